@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages that DEHP's build, tests and benchmarks need.
+# Idempotent: when every package is already installed it only runs dpkg-query
+# (well under a second) and touches nothing.
+#
+#   tools/setup.sh            build + test + benchmark dependencies
+#   tools/setup.sh --check    list what is missing, install nothing (exit 1 if any)
+set -euo pipefail
+
+# build: compilers come with the machine; libraries and code generators from Debian.
+build_pkgs=(
+  build-essential cmake pkg-config
+  libeigen3-dev libmujoco-dev libqhull-dev
+  libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
+  libabsl-dev libgtest-dev libgmock-dev libbenchmark-dev libopenblas-dev
+)
+# tests and benchmarks: the independent PyTorch reference and OpenBLAS for it.
+test_pkgs=(
+  python3 python3-torch python3-numpy libopenblas0-pthread
+)
+
+check_only=0
+for arg in "$@"; do
+  case "$arg" in
+    --check) check_only=1 ;;
+    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
+    *) echo "setup.sh: unknown argument '$arg' (try --help)" >&2; exit 2 ;;
+  esac
+done
+
+missing=()
+for p in "${build_pkgs[@]}" "${test_pkgs[@]}"; do
+  status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
+  [[ "$status" == "install ok installed" ]] || missing+=("$p")
+done
+
+if [[ ${#missing[@]} -eq 0 ]]; then
+  echo "setup.sh: all packages present"
+  exit 0
+fi
+if [[ $check_only -eq 1 ]]; then
+  echo "setup.sh: missing: ${missing[*]}"
+  exit 1
+fi
+if [[ $(id -u) -ne 0 ]]; then
+  if command -v sudo >/dev/null 2>&1; then SUDO=sudo; else
+    echo "setup.sh: need root to install: ${missing[*]}" >&2; exit 1
+  fi
+else
+  SUDO=
+fi
+echo "setup.sh: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+echo "setup.sh: done"
