@@ -4,6 +4,7 @@ add_library(dehp_common
   file_io.cc
   npy.cc
   rng.cc
+  text_config.cc
   thread_pool.cc
   nn/adamw.cc
   nn/ema.cc
@@ -22,6 +23,7 @@ add_library(dehp_common
   diffusion/normalizer.cc
   diffusion/policy.cc
   diffusion/policy_checkpoint.cc
+  diffusion/synthetic_reach.cc
 )
 add_library(dehp::common ALIAS dehp_common)
 set_target_properties(dehp_common PROPERTIES EXPORT_NAME common)

@@ -65,14 +65,7 @@ void ChunkSampler::PredictNoise(const nn::MatrixF& x, int t, nn::MatrixF* eps) {
 
 void ChunkSampler::Finish(nn::MatrixF* chunks) {
   x_ = x_.cwiseMax(-1.0f).cwiseMin(1.0f);
-  // Unnormalise per action column: view (B, H*A) as (B*H, A).
-  const int a = policy_->action_dim();
-  Eigen::Map<nn::MatrixF> flat(x_.data(), x_.rows() * policy_->horizon(), a);
-  nn::MatrixF flat_in = flat;
-  nn::MatrixF flat_out;
-  policy_->action_normalizer().Unnormalize(flat_in, &flat_out);
-  chunks->resize(x_.rows(), x_.cols());
-  std::copy(flat_out.data(), flat_out.data() + flat_out.size(), chunks->data());
+  policy_->action_normalizer().UnnormalizeChunks(x_, chunks);
 }
 
 void ChunkSampler::SampleDdim(const nn::MatrixF& obs, const NoiseSource& noise,
@@ -154,6 +147,29 @@ void ChunkSampler::SampleDdpm(const nn::MatrixF& obs, const NoiseSource& noise,
 void ChunkSampler::SampleDdim(const nn::MatrixF& obs, absl::Span<Rng> rngs,
                               nn::MatrixF* chunks) {
   SampleDdim(obs, RowStreamNoise(rngs), chunks);
+}
+
+ShardedChunkSampler::ShardedChunkSampler(const DiffusionPolicy* policy, ThreadPool* pool,
+                                         int shard_rows)
+    : pool_(pool), shard_rows_(std::max(1, shard_rows)) {
+  for (int w = 0; w < pool_->num_threads(); ++w) {
+    samplers_.push_back(std::make_unique<ChunkSampler>(policy));
+  }
+}
+
+void ShardedChunkSampler::SampleDdim(const nn::MatrixF& obs, absl::Span<Rng> rngs,
+                                     nn::MatrixF* chunks) {
+  const Eigen::Index batch = obs.rows();
+  const int num_shards = static_cast<int>((batch + shard_rows_ - 1) / shard_rows_);
+  chunks->resize(batch, samplers_[0]->chunk_dim());
+  pool_->ParallelFor(num_shards, [&](int shard, int worker) {
+    const Eigen::Index r0 = static_cast<Eigen::Index>(shard) * shard_rows_;
+    const Eigen::Index n = std::min<Eigen::Index>(shard_rows_, batch - r0);
+    const nn::MatrixF shard_obs = obs.middleRows(r0, n);
+    nn::MatrixF shard_chunks;
+    samplers_[worker]->SampleDdim(shard_obs, rngs.subspan(r0, n), &shard_chunks);
+    chunks->middleRows(r0, n) = shard_chunks;
+  });
 }
 
 }  // namespace dehp::diffusion

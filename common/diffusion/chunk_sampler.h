@@ -12,12 +12,14 @@
 #define DEHP_COMMON_DIFFUSION_CHUNK_SAMPLER_H_
 
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "absl/types/span.h"
 #include "common/diffusion/policy.h"
 #include "common/nn/residual_mlp.h"
 #include "common/rng.h"
+#include "common/thread_pool.h"
 
 namespace dehp::diffusion {
 
@@ -43,6 +45,8 @@ class ChunkSampler {
   // Convenience: DDIM with per-row streams; rngs.size() == obs.rows().
   void SampleDdim(const nn::MatrixF& obs, absl::Span<Rng> rngs, nn::MatrixF* chunks);
 
+  int chunk_dim() const { return policy_->model().chunk_dim(); }
+
  private:
   // Caches the normalised observation's contribution to the first layer.
   void Begin(const nn::MatrixF& obs);
@@ -56,6 +60,22 @@ class ChunkSampler {
   std::vector<bool> have_time_row_;
   nn::MatrixF obs_norm_, cond_, static0_, hidden0_, x_, eps_, x0_, z_;
   nn::ResidualMlp<float>::Cache mlp_cache_;
+};
+
+// Samples a large batch on a thread pool in fixed shards of shard_rows rows,
+// one ChunkSampler per worker. Shard boundaries depend only on shard_rows,
+// so the chunks are bit-identical for any thread count.
+class ShardedChunkSampler {
+ public:
+  ShardedChunkSampler(const DiffusionPolicy* policy, ThreadPool* pool, int shard_rows = 32);
+
+  // obs (B, obs_dim) raw, rngs.size() == B, chunks (B, H*A) raw.
+  void SampleDdim(const nn::MatrixF& obs, absl::Span<Rng> rngs, nn::MatrixF* chunks);
+
+ private:
+  ThreadPool* pool_;
+  int shard_rows_;
+  std::vector<std::unique_ptr<ChunkSampler>> samplers_;  // one per worker
 };
 
 }  // namespace dehp::diffusion

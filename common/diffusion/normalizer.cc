@@ -57,4 +57,23 @@ void MinMaxNormalizer::Unnormalize(const nn::MatrixF& y, nn::MatrixF* x) const {
   x->array() = ((y.array() + 1.0f).rowwise() / scale_.array()).rowwise() + lo_.array();
 }
 
+void MinMaxNormalizer::NormalizeChunks(const nn::MatrixF& x, nn::MatrixF* y) const {
+  y->resize(x.rows(), x.cols());
+  const Eigen::Index d = dim();
+  for (Eigen::Index c0 = 0; c0 < x.cols(); c0 += d) {
+    y->middleCols(c0, d).array() =
+        (x.middleCols(c0, d).array().rowwise() - lo_.array()).rowwise() * scale_.array() - 1.0f;
+  }
+}
+
+void MinMaxNormalizer::UnnormalizeChunks(const nn::MatrixF& y, nn::MatrixF* x) const {
+  x->resize(y.rows(), y.cols());
+  const Eigen::Index d = dim();
+  for (Eigen::Index c0 = 0; c0 < y.cols(); c0 += d) {
+    x->middleCols(c0, d).array() =
+        ((y.middleCols(c0, d).array() + 1.0f).rowwise() / scale_.array()).rowwise() +
+        lo_.array();
+  }
+}
+
 }  // namespace dehp::diffusion

@@ -28,6 +28,10 @@ class MinMaxNormalizer {
   // x and y are (B, D). Normalize may be applied in place.
   void Normalize(const nn::MatrixF& x, nn::MatrixF* y) const;
   void Unnormalize(const nn::MatrixF& y, nn::MatrixF* x) const;
+  // Chunks (B, H * D), row-major over (H, D): every group of D columns is
+  // one action. Out may alias in.
+  void NormalizeChunks(const nn::MatrixF& x, nn::MatrixF* y) const;
+  void UnnormalizeChunks(const nn::MatrixF& y, nn::MatrixF* x) const;
 
  private:
   std::vector<float> min_, max_;

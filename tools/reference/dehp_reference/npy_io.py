@@ -47,10 +47,22 @@ def load_config(directory):
 
 
 def save_config(directory, cfg):
+    """Writes config.json, plus policy.textproto (dehp.v1 text format) for the C++ importer."""
     os.makedirs(directory, exist_ok=True)
     with open(os.path.join(directory, "config.json"), "w") as f:
         json.dump(cfg.to_dict(), f, indent=2)
         f.write("\n")
+    lines = ["# written by tools/reference; read by `dehp import-weights`", "model {"]
+    for key in ("obs_dim", "action_dim", "horizon", "time_dim"):
+        lines.append(f"  {key}: {getattr(cfg, key)}")
+    lines += [f"  mlp_dims: {w}" for w in cfg.mlp_dims]
+    lines += [f"  cond_mlp_dims: {w}" for w in (cfg.cond_mlp_dims or [])]
+    lines.append(f"  use_layernorm: {'true' if cfg.use_layernorm else 'false'}")
+    lines.append(f"  denoising_steps: {cfg.denoising_steps}")
+    lines += ["}", "sampler {", f"  ddim_steps: {cfg.ddim_steps}", f"  eta: {cfg.eta!r}",
+              f"  denoised_clip: {cfg.denoised_clip!r}", f"  randn_clip: {cfg.randn_clip!r}", "}"]
+    with open(os.path.join(directory, "policy.textproto"), "w") as f:
+        f.write("\n".join(lines) + "\n")
 
 
 def expected_weight_shapes(cfg):

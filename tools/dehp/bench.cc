@@ -1,0 +1,274 @@
+// dehp bench policy: DDIM-5 chunk sampling and pretraining throughput of our
+// Eigen/OpenBLAS implementation against the PyTorch reference, single-
+// threaded, with the machine's sgemm rate measured in the same run.
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+
+#include "absl/flags/flag.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "absl/strings/strip.h"
+#include "absl/time/clock.h"
+#include "common/diffusion/chunk_sampler.h"
+#include "common/diffusion/diffusion_trainer.h"
+#include "common/nn/gemm.h"
+#include "common/text_config.h"
+#include "tools/dehp/command.h"
+#include "tools/dehp/flags.h"
+
+ABSL_FLAG(std::string, batches, "1,16,64,256", "bench: sampling batch sizes");
+ABSL_FLAG(std::string, configs, "configs/policy_1024x3.textproto,configs/policy_512x3.textproto",
+          "bench: policy configs to measure");
+ABSL_FLAG(std::string, torch, "auto", "bench: auto (run if /usr/bin/python3 has torch) | off");
+ABSL_FLAG(std::string, gemm, "auto", "bench: float GEMM backend: auto | eigen | blas");
+
+namespace dehp::cli {
+namespace {
+
+using nn::MatrixF;
+
+// Runs fn until `seconds` have passed (after one warm-up call); calls/s.
+template <typename Fn>
+double CallsPerSecond(Fn fn, double seconds) {
+  fn();
+  int64_t n = 0;
+  const absl::Time start = absl::Now();
+  double elapsed = 0.0;
+  do {
+    fn();
+    ++n;
+    elapsed = absl::ToDoubleSeconds(absl::Now() - start);
+  } while (elapsed < seconds);
+  return n / elapsed;
+}
+
+double SgemmGflops(double seconds) {
+  const int n = 1024;
+  MatrixF a = MatrixF::Random(n, n), b = MatrixF::Random(n, n), c(n, n);
+  const double calls = CallsPerSecond(
+      [&] { nn::Gemm<float>(nn::View(a), false, nn::View(b), false, 1.0f, 0.0f, &c); }, seconds);
+  return calls * 2.0 * n * n * n / 1e9;
+}
+
+// Multiply-adds x2 that one DDIM chunk actually executes in our sampler (the
+// cond encoder and its first-layer product once per chunk; time rows are
+// cached per sampler).
+double ExecutedFlopsPerChunk(const v1::DiffusionMlpConfig& m, int k) {
+  const double w = m.mlp_dims(0);
+  const double ha = m.horizon() * m.action_dim();
+  const double blocks = (m.mlp_dims_size() - 1) / 2;
+  double once = 0.0;
+  int prev = m.obs_dim();
+  for (int c : m.cond_mlp_dims()) {
+    once += 2.0 * prev * c;
+    prev = c;
+  }
+  once += 2.0 * prev * w;
+  const double per_step = 2.0 * ha * w + blocks * 2.0 * (2.0 * w * w) + 2.0 * w * ha;
+  return once + k * per_step;
+}
+
+std::string ConfigJson(const v1::DiffusionMlpConfig& m) {
+  return absl::StrCat("{\"obs_dim\": ", m.obs_dim(), ", \"action_dim\": ", m.action_dim(),
+                      ", \"horizon\": ", m.horizon(), ", \"time_dim\": ", m.time_dim(),
+                      ", \"mlp_dims\": [", absl::StrJoin(m.mlp_dims(), ", "),
+                      "], \"cond_mlp_dims\": ",
+                      m.cond_mlp_dims_size() ? absl::StrCat("[", absl::StrJoin(m.cond_mlp_dims(), ", "), "]")
+                                             : std::string("null"),
+                      ", \"use_layernorm\": ", m.use_layernorm() ? "true" : "false", "}");
+}
+
+struct TorchResult {
+  bool ok = false;
+  std::string error;
+  std::map<int, double> sample;  // batch -> chunks/s
+  double train = 0.0;
+};
+
+// Pulls `"key": number` pairs out of the one-line JSON of bench_torch.py.
+TorchResult ParseTorchJson(const std::string& text) {
+  TorchResult r;
+  const size_t s = text.find("\"sample\": {");
+  const size_t t = text.find("\"train_samples_per_s\": ");
+  if (s == std::string::npos || t == std::string::npos) {
+    r.error = "unexpected output: " + text;
+    return r;
+  }
+  const size_t end = text.find('}', s);
+  for (absl::string_view kv : absl::StrSplit(text.substr(s + 11, end - s - 11), ',')) {
+    std::vector<std::string> parts = absl::StrSplit(kv, ':');
+    if (parts.size() != 2) continue;
+    absl::string_view key = absl::StripAsciiWhitespace(parts[0]);
+    key = absl::StripSuffix(absl::StripPrefix(key, "\""), "\"");
+    int b;
+    double v;
+    if (absl::SimpleAtoi(key, &b) && absl::SimpleAtod(absl::StripAsciiWhitespace(parts[1]), &v)) {
+      r.sample[b] = v;
+    }
+  }
+  std::string tail = text.substr(t + 23);
+  tail = tail.substr(0, tail.find_first_of(",}"));
+  r.ok = absl::SimpleAtod(absl::StripAsciiWhitespace(tail), &r.train);
+  if (!r.ok) r.error = "cannot parse train rate";
+  return r;
+}
+
+TorchResult RunTorch(const v1::DiffusionMlpConfig& m, const std::string& batches, double seconds) {
+  // One thread for torch and for its BLAS; the AVX2-limiting variables are
+  // already unset in this process (see Run).
+  const std::string cmd = absl::StrCat(
+      "OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 /usr/bin/python3 tools/reference/bench_torch.py "
+      "--config '", ConfigJson(m), "' --batches ", batches, " --seconds ", seconds, " 2>&1");
+  TorchResult r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (p == nullptr) {
+    r.error = "cannot start python";
+    return r;
+  }
+  std::string out;
+  char buf[4096];
+  while (size_t n = std::fread(buf, 1, sizeof(buf), p)) out.append(buf, n);
+  const int rc = ::pclose(p);
+  if (rc != 0) {
+    r.error = absl::StrCat("bench_torch.py failed: ", out);
+    return r;
+  }
+  return ParseTorchJson(out.substr(out.rfind('{')));
+}
+
+// OpenBLAS reads OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE at load time and they
+// cap it at AVX2 kernels, so the bench re-executes itself without them.
+void ReexecWithoutBlasLimits(char** argv_for_exec) {
+  if (std::getenv("OPENBLAS_CORETYPE") == nullptr && std::getenv("OPENBLAS_L2_SIZE") == nullptr) {
+    return;
+  }
+  ::unsetenv("OPENBLAS_CORETYPE");
+  ::unsetenv("OPENBLAS_L2_SIZE");
+  std::fprintf(stderr, "bench: re-running with OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE unset\n");
+  ::execv("/proc/self/exe", argv_for_exec);
+  std::perror("bench: execv");  // fall through and measure as is
+}
+
+absl::Status Run(const std::vector<std::string>& args) {
+  if (args.size() < 2 || args[1] != "policy") {
+    return absl::InvalidArgumentError("usage: dehp bench policy [flags] (see dehp bench --help)");
+  }
+  const std::string gemm = absl::GetFlag(FLAGS_gemm);
+  if (gemm == "eigen") nn::SetGemmBackend(nn::GemmBackend::kEigen);
+  else if (gemm == "blas") nn::SetGemmBackend(nn::GemmBackend::kBlas);
+  else if (gemm != "auto") return absl::InvalidArgumentError("--gemm must be auto, eigen or blas");
+  const double seconds = absl::GetFlag(FLAGS_seconds) > 0 ? absl::GetFlag(FLAGS_seconds) : 2.0;
+  std::vector<int> batches;
+  for (absl::string_view b : absl::StrSplit(absl::GetFlag(FLAGS_batches), ',', absl::SkipEmpty())) {
+    int v;
+    if (!absl::SimpleAtoi(b, &v) || v < 1) {
+      return absl::InvalidArgumentError(absl::StrCat("--batches: bad entry '", b, "'"));
+    }
+    batches.push_back(v);
+  }
+  const bool want_torch = absl::GetFlag(FLAGS_torch) != "off" &&
+                          std::system("/usr/bin/python3 -c 'import torch' >/dev/null 2>&1") == 0;
+
+  const double sgemm = SgemmGflops(seconds);
+  std::printf("single-thread sgemm 1024^3 (%s): %.1f GFLOP/s\n",
+              nn::HaveBlas() && gemm != "eigen" ? "OpenBLAS" : "Eigen", sgemm);
+  std::printf("backend: %s; %s\n\n", gemm.c_str(),
+              want_torch ? "torch: /usr/bin/python3, torch.set_num_threads(1), OPENBLAS_NUM_THREADS=1"
+                         : "torch: not measured");
+
+  for (absl::string_view path : absl::StrSplit(absl::GetFlag(FLAGS_configs), ',', absl::SkipEmpty())) {
+    v1::PolicySpec spec;
+    absl::Status s = LoadTextConfig(std::string(path), &spec);
+    if (!s.ok()) return s;
+    v1::NormStats norm;
+    for (int i = 0; i < spec.model().obs_dim(); ++i) {
+      norm.add_obs_min(-1);
+      norm.add_obs_max(1);
+    }
+    for (int i = 0; i < spec.model().action_dim(); ++i) {
+      norm.add_action_min(-1);
+      norm.add_action_max(1);
+    }
+    absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> policy =
+        diffusion::DiffusionPolicy::Create(spec.model(), spec.sampler(), norm);
+    if (!policy.ok()) return policy.status();
+    Rng init(1);
+    (*policy)->model().InitializeDefault(&init);
+    const v1::DiffusionMlpConfig& m = (*policy)->model().config();
+    const int k = (*policy)->sampler_config().ddim_steps();
+    const double flops = ExecutedFlopsPerChunk(m, k);
+
+    TorchResult torch;
+    if (want_torch) torch = RunTorch(m, absl::GetFlag(FLAGS_batches), seconds);
+    if (want_torch && !torch.ok) std::printf("torch failed: %s\n", torch.error.c_str());
+
+    std::printf("== %s: [%d]x%d, obs %d, action %d, H %d, DDIM-%d, %lld parameters\n",
+                std::string(path).c_str(), m.mlp_dims(0), m.mlp_dims_size(), m.obs_dim(),
+                m.action_dim(), m.horizon(), k,
+                static_cast<long long>((*policy)->model().num_parameters()));
+    std::printf("  %6s %14s %14s %8s %10s %10s\n", "batch", "ours chunks/s", "torch chunks/s",
+                "ratio", "GFLOP/s", "of sgemm");
+    for (int b : batches) {
+      diffusion::ChunkSampler sampler(policy->get());
+      MatrixF obs = MatrixF::Random(b, m.obs_dim());
+      std::vector<Rng> rngs;
+      for (int i = 0; i < b; ++i) rngs.emplace_back(7, i);
+      MatrixF chunks;
+      const double rate =
+          b * CallsPerSecond([&] { sampler.SampleDdim(obs, absl::MakeSpan(rngs), &chunks); }, seconds);
+      const double gflops = rate * flops / 1e9;
+      const auto it = torch.sample.find(b);
+      if (it != torch.sample.end()) {
+        std::printf("  %6d %14.1f %14.1f %8.2f %10.1f %9.0f%%\n", b, rate, it->second,
+                    rate / it->second, gflops, 100.0 * gflops / sgemm);
+      } else {
+        std::printf("  %6d %14.1f %14s %8s %10.1f %9.0f%%\n", b, rate, "-", "-", gflops,
+                    100.0 * gflops / sgemm);
+      }
+    }
+    // pretraining step: forward + backward + AdamW + EMA, batch 256
+    const int tb = 256;
+    absl::StatusOr<std::unique_ptr<diffusion::DiffusionTrainer>> trainer =
+        diffusion::DiffusionTrainer::Create(policy->get(), spec.pretrain());
+    if (!trainer.ok()) return trainer.status();
+    MatrixF obs_n = MatrixF::Random(tb, m.obs_dim());
+    MatrixF x0 = MatrixF::Random(tb, m.horizon() * m.action_dim());
+    Rng rng(3);
+    const double train = tb * CallsPerSecond([&] { (*trainer)->Step(obs_n, x0, &rng); }, seconds);
+    if (torch.ok) {
+      std::printf("  train step (batch %d): ours %.0f samples/s, torch %.0f samples/s, ratio %.2f\n\n",
+                  tb, train, torch.train, train / torch.train);
+    } else {
+      std::printf("  train step (batch %d): ours %.0f samples/s\n\n", tb, train);
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+const Command kBenchCommand = {
+    "bench", "benchmarks: `dehp bench policy` (sampling + training vs PyTorch)",
+    "dehp bench policy [--configs=a.textproto,b.textproto] [--batches=1,16,64,256]\n"
+    "                  [--seconds=2] [--torch=auto|off] [--gemm=auto|eigen|blas]\n\n"
+    "Single-threaded DDIM chunk sampling throughput (chunks/s) per batch size and the\n"
+    "pretraining step rate (samples/s, batch 256), against tools/reference/bench_torch.py\n"
+    "run in the same invocation with torch.set_num_threads(1), plus the machine's\n"
+    "single-thread sgemm rate (1024^3). GFLOP/s counts the multiply-adds our sampler\n"
+    "executes. OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE are unset for the run (the bench\n"
+    "re-executes itself). Run from the repository root.\n",
+    &Run};
+
+// Called from main() before flag parsing.
+void MaybeReexecBench(int argc, char** argv) {
+  if (argc >= 2 && std::strcmp(argv[1], "bench") == 0) ReexecWithoutBlasLimits(argv);
+}
+
+}  // namespace dehp::cli

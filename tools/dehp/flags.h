@@ -1,0 +1,23 @@
+// Flags shared by the dehp subcommands; each command's --help lists the ones
+// it reads. Parsed only in main().
+#ifndef DEHP_TOOLS_DEHP_FLAGS_H_
+#define DEHP_TOOLS_DEHP_FLAGS_H_
+
+#include <cstdint>
+#include <string>
+
+#include "absl/flags/declare.h"
+
+ABSL_DECLARE_FLAG(std::string, config);
+ABSL_DECLARE_FLAG(std::string, out);
+ABSL_DECLARE_FLAG(std::string, policy);
+ABSL_DECLARE_FLAG(std::string, dir);
+ABSL_DECLARE_FLAG(uint64_t, seed);
+ABSL_DECLARE_FLAG(int, batch);
+ABSL_DECLARE_FLAG(int, steps);
+ABSL_DECLARE_FLAG(int, threads);
+ABSL_DECLARE_FLAG(double, eta);
+ABSL_DECLARE_FLAG(double, seconds);
+ABSL_DECLARE_FLAG(bool, force);
+
+#endif  // DEHP_TOOLS_DEHP_FLAGS_H_

@@ -1,0 +1,109 @@
+// dehp inspect / import-weights / export-weights.
+#include <sys/stat.h>
+
+#include <cstdio>
+
+#include "absl/flags/flag.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "common/diffusion/policy_checkpoint.h"
+#include "common/text_config.h"
+#include "tools/dehp/command.h"
+#include "tools/dehp/flags.h"
+#include "tools/dehp/weights_dir.h"
+
+namespace dehp::cli {
+namespace {
+
+bool Exists(const std::string& path) {
+  struct stat st;
+  return ::stat(path.c_str(), &st) == 0;
+}
+
+absl::Status RunInspect(const std::vector<std::string>& args) {
+  std::string path = absl::GetFlag(FLAGS_policy);
+  if (path.empty() && args.size() > 1) path = args[1];
+  if (path.empty()) return absl::InvalidArgumentError("give a checkpoint: --policy=FILE");
+  v1::PolicyCheckpoint raw;
+  absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> policy =
+      diffusion::LoadPolicy(path, &raw);
+  if (!policy.ok()) return policy.status();
+  std::printf("checkpoint %s: valid (checksum ok)\n", path.c_str());
+  std::printf("task: %s\ntrain_step: %lld\nparameters: %lld\nresume state: %s\n",
+              raw.task().empty() ? "(none)" : raw.task().c_str(),
+              static_cast<long long>(raw.train_step()),
+              static_cast<long long>((*policy)->model().num_parameters()),
+              raw.has_training() ? "yes" : "no");
+  v1::PolicySpec spec;
+  *spec.mutable_model() = raw.model();
+  *spec.mutable_sampler() = raw.sampler();
+  std::printf("%s", ToTextConfig(spec).c_str());
+  return absl::OkStatus();
+}
+
+absl::Status RunImport(const std::vector<std::string>&) {
+  const std::string dir = absl::GetFlag(FLAGS_dir);
+  const std::string out = absl::GetFlag(FLAGS_out);
+  if (dir.empty() || out.empty()) {
+    return absl::InvalidArgumentError("need --dir=WEIGHTS_DIR and --out=FILE.ckpt");
+  }
+  if (Exists(out) && !absl::GetFlag(FLAGS_force)) {
+    return absl::AlreadyExistsError(absl::StrCat("'", out, "' exists; pass --force to replace it"));
+  }
+  absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> policy = ReadWeightsDir(dir);
+  if (!policy.ok()) return policy.status();
+  absl::Status s =
+      diffusion::SavePolicy(out, diffusion::MakePolicyCheckpoint(**policy, 0, "imported"));
+  if (!s.ok()) return s;
+  std::printf("imported %lld parameters from %s into %s\n",
+              static_cast<long long>((*policy)->model().num_parameters()), dir.c_str(),
+              out.c_str());
+  return absl::OkStatus();
+}
+
+absl::Status RunExport(const std::vector<std::string>&) {
+  const std::string path = absl::GetFlag(FLAGS_policy);
+  const std::string out = absl::GetFlag(FLAGS_out);
+  if (path.empty() || out.empty()) {
+    return absl::InvalidArgumentError("need --policy=FILE.ckpt and --out=WEIGHTS_DIR");
+  }
+  if (Exists(out + "/policy.textproto") && !absl::GetFlag(FLAGS_force)) {
+    return absl::AlreadyExistsError(
+        absl::StrCat("'", out, "' already holds weights; pass --force to replace them"));
+  }
+  absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> policy = diffusion::LoadPolicy(path);
+  if (!policy.ok()) return policy.status();
+  absl::Status s = WriteWeightsDir(out, **policy, 0);
+  if (!s.ok()) return s;
+  std::printf("exported %s to %s (DPPO key names; tools/reference/dppo_weights.py export makes "
+              "a .pt)\n",
+              path.c_str(), out.c_str());
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+const Command kInspectCommand = {
+    "inspect", "validate a policy checkpoint and print its configuration",
+    "dehp inspect --policy=FILE.ckpt   (or: dehp inspect FILE.ckpt)\n\n"
+    "Checks magic, format version and checksum, rebuilds the model and checks every\n"
+    "tensor's shape, then prints task, training step, parameter count and config.\n",
+    &RunInspect};
+
+const Command kImportWeightsCommand = {
+    "import-weights", "build a policy checkpoint from a weights directory (e.g. from DPPO)",
+    "dehp import-weights --dir=WEIGHTS_DIR --out=FILE.ckpt [--force]\n\n"
+    "WEIGHTS_DIR holds policy.textproto, weights/<dppo key>.npy and norm/*.npy, as\n"
+    "written by `tools/reference/dppo_weights.py import --pt model.pt ...` from a\n"
+    "DPPO-trained DiffusionMLP, or by `dehp export-weights`.\n",
+    &RunImport};
+
+const Command kExportWeightsCommand = {
+    "export-weights", "write a policy's weights as .npy files under DPPO key names",
+    "dehp export-weights --policy=FILE.ckpt --out=WEIGHTS_DIR [--force]\n\n"
+    "Writes policy.textproto, config.json, weights/<dppo key>.npy and norm/*.npy;\n"
+    "`tools/reference/dppo_weights.py export --dir WEIGHTS_DIR --out model.pt` turns\n"
+    "them into a PyTorch state dict.\n",
+    &RunExport};
+
+}  // namespace dehp::cli
