@@ -14,6 +14,7 @@ add_library(dehp_common
   nn/lr_schedule.cc
   nn/mish.cc
   nn/mlp.cc
+  nn/packed_matrix.cc
   nn/residual_mlp.cc
   nn/time_embedding.cc
   diffusion/chunk_sampler.cc

@@ -20,6 +20,9 @@ NoiseSource RowStreamNoise(absl::Span<Rng> rngs) {
 
 ChunkSampler::ChunkSampler(const DiffusionPolicy* policy)
     : policy_(policy),
+      first_chunk_cols_(nn::ColBlock(policy->model().mlp().first().weight().value, 0,
+                                     policy->model().chunk_dim())),
+      rest_(policy->model().mlp()),
       time_rows_(policy->schedule().num_steps),
       have_time_row_(policy->schedule().num_steps, false) {}
 
@@ -54,13 +57,10 @@ void ChunkSampler::Begin(const nn::MatrixF& obs) {
 }
 
 void ChunkSampler::PredictNoise(const nn::MatrixF& x, int t, nn::MatrixF* eps) {
-  const DiffusionMlp<float>& m = policy_->model();
-  const nn::MatrixF& w0 = m.mlp().first().weight().value;
   hidden0_ = static0_;
   hidden0_.rowwise() += TimeRow(t).row(0);
-  nn::Gemm<float>(nn::View(x), false, nn::ColBlock(w0, 0, m.chunk_dim()), true, 1.0f, 1.0f,
-                  &hidden0_);
-  m.mlp().ForwardFromHidden(hidden0_, eps, &mlp_cache_);
+  first_chunk_cols_.MultiplyTransposed(nn::View(x), true, &hidden0_);
+  rest_.ForwardFromHidden(hidden0_, eps);
 }
 
 void ChunkSampler::Finish(nn::MatrixF* chunks) {

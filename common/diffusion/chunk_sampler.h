@@ -17,6 +17,7 @@
 
 #include "absl/types/span.h"
 #include "common/diffusion/policy.h"
+#include "common/nn/packed_matrix.h"
 #include "common/nn/residual_mlp.h"
 #include "common/rng.h"
 #include "common/thread_pool.h"
@@ -56,10 +57,11 @@ class ChunkSampler {
   void Finish(nn::MatrixF* chunks);
 
   const DiffusionPolicy* policy_;
+  nn::PackedMatrix first_chunk_cols_;  // layer 0 columns that read x_t, (w, H*A)
+  nn::FrozenResidualMlp rest_;         // everything after layer 0
   std::vector<nn::MatrixF> time_rows_;  // per t: (1, w) time part of layer 0, lazily
   std::vector<bool> have_time_row_;
   nn::MatrixF obs_norm_, cond_, static0_, hidden0_, x_, eps_, x0_, z_;
-  nn::ResidualMlp<float>::Cache mlp_cache_;
 };
 
 // Samples a large batch on a thread pool in fixed shards of shard_rows rows,

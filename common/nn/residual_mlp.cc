@@ -127,6 +127,47 @@ void ResidualMlp<T>::AppendParameters(ParameterList<T>* out) {
   last_.AppendParameters(out);
 }
 
+FrozenResidualMlp::FrozenResidualMlp(const ResidualMlp<float>& mlp)
+    : last_(View(mlp.last().weight().value)), last_bias_(mlp.last().bias().value.row(0)) {
+  for (int i = 0; i < mlp.num_blocks(); ++i) {
+    const ResidualBlock<float>& b = mlp.block(i);
+    blocks_.push_back({PackedMatrix(View(b.l1().weight().value)),
+                       PackedMatrix(View(b.l2().weight().value)), b.l1().bias().value.row(0),
+                       b.l2().bias().value.row(0), b.norm1(), b.norm2()});
+  }
+}
+
+void FrozenResidualMlp::Affine(const PackedMatrix& w, const Eigen::RowVectorXf& b,
+                               const MatrixF& x, MatrixF* y) {
+  y->resize(x.rows(), w.rows());
+  y->rowwise() = b;
+  w.MultiplyTransposed(View(x), true, y);
+}
+
+void FrozenResidualMlp::ForwardFromHidden(const MatrixF& h0, MatrixF* y) {
+  cur_ = h0;
+  for (const Block& b : blocks_) {
+    // same block as ResidualBlock::Forward: x + L2(Mish(LN2(L1(Mish(LN1(x))))))
+    const MatrixF* a1 = &cur_;
+    if (b.norm1 != nullptr) {
+      b.norm1->Forward(cur_, &a_);
+      a1 = &a_;
+    }
+    MishForward(*a1, &m_);
+    Affine(b.l1, b.b1, m_, &h_);
+    const MatrixF* a2 = &h_;
+    if (b.norm2 != nullptr) {
+      b.norm2->Forward(h_, &a_);
+      a2 = &a_;
+    }
+    MishForward(*a2, &m_);
+    Affine(b.l2, b.b2, m_, &next_);
+    next_ += cur_;
+    std::swap(cur_, next_);
+  }
+  Affine(last_, last_bias_, cur_, y);
+}
+
 template class ResidualBlock<float>;
 template class ResidualBlock<double>;
 template class ResidualMlp<float>;

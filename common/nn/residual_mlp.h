@@ -12,6 +12,7 @@
 
 #include "common/nn/layer_norm.h"
 #include "common/nn/linear.h"
+#include "common/nn/packed_matrix.h"
 #include "common/nn/tensor.h"
 
 namespace dehp::nn {
@@ -36,6 +37,11 @@ class ResidualBlock {
   void Backward(const Cache& cache, const Matrix<T>& dy, Matrix<T>* dx);
 
   void AppendParameters(ParameterList<T>* out);
+
+  const Linear<T>& l1() const { return l1_; }
+  const Linear<T>& l2() const { return l2_; }
+  const LayerNorm<T>* norm1() const { return norm1_.get(); }  // null without LN
+  const LayerNorm<T>* norm2() const { return norm2_.get(); }
 
  private:
   Linear<T> l1_;
@@ -65,6 +71,8 @@ class ResidualMlp {
   int width() const { return first_.out(); }
   Linear<T>& first() { return first_; }
   const Linear<T>& first() const { return first_; }
+  const ResidualBlock<T>& block(int i) const { return *blocks_[i]; }
+  const Linear<T>& last() const { return last_; }
 
   // x is (B, in), y is (B, out).
   void Forward(const Matrix<T>& x, Matrix<T>* y, Cache* cache) const;
@@ -79,6 +87,34 @@ class ResidualMlp {
   Linear<T> first_;
   std::vector<std::unique_ptr<ResidualBlock<T>>> blocks_;
   Linear<T> last_;
+};
+
+// Inference-only copy of a float ResidualMlp's layers after the first, with
+// every weight packed for small-batch products (PackedMatrix). Computes the
+// same function as ResidualMlp::ForwardFromHidden; snapshot of the weights at
+// construction.
+class FrozenResidualMlp {
+ public:
+  explicit FrozenResidualMlp(const ResidualMlp<float>& mlp);
+
+  // h0 is (B, w) = first(x); y is (B, out). Not thread-safe (scratch).
+  void ForwardFromHidden(const MatrixF& h0, MatrixF* y);
+
+ private:
+  struct Block {
+    PackedMatrix l1, l2;
+    Eigen::RowVectorXf b1, b2;
+    const LayerNorm<float>* norm1;
+    const LayerNorm<float>* norm2;
+  };
+  // y = x W^T + b with packed W.
+  static void Affine(const PackedMatrix& w, const Eigen::RowVectorXf& b, const MatrixF& x,
+                     MatrixF* y);
+
+  std::vector<Block> blocks_;
+  PackedMatrix last_;
+  Eigen::RowVectorXf last_bias_;
+  MatrixF cur_, next_, a_, m_, h_;
 };
 
 }  // namespace dehp::nn

@@ -140,7 +140,12 @@ TorchResult RunTorch(const v1::DiffusionMlpConfig& m, const std::string& batches
     r.error = absl::StrCat("bench_torch.py failed: ", out);
     return r;
   }
-  return ParseTorchJson(out.substr(out.rfind('{')));
+  const size_t json = out.find("{\"torch_version\"");
+  if (json == std::string::npos) {
+    r.error = absl::StrCat("bench_torch.py printed no result: ", out);
+    return r;
+  }
+  return ParseTorchJson(out.substr(json));
 }
 
 // OpenBLAS reads OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE at load time and they
