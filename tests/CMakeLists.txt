@@ -1,1 +1,40 @@
+include(GoogleTest)
 
+# One binary per source folder mirror; tests read configs relative to the
+# source tree through DEHP_SOURCE_DIR.
+function(dehp_test name)
+  add_executable(${name} ${ARGN})
+  target_compile_options(${name} PRIVATE ${DEHP_WARNINGS})
+  target_compile_definitions(${name} PRIVATE DEHP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(${name} PRIVATE dehp_common GTest::gtest_main)
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+dehp_test(common_test
+  common/npy_test.cc
+  common/rng_test.cc
+  common/text_config_test.cc
+  common/thread_pool_test.cc)
+
+dehp_test(common_nn_test
+  common/nn/gemm_test.cc
+  common/nn/layers_test.cc
+  common/nn/optim_test.cc
+  common/nn/packed_matrix_test.cc)
+
+dehp_test(common_diffusion_test
+  common/diffusion/chunk_sampler_test.cc
+  common/diffusion/diffusion_mlp_test.cc
+  common/diffusion/diffusion_trainer_test.cc
+  common/diffusion/noise_schedule_test.cc
+  common/diffusion/normalizer_test.cc
+  common/diffusion/policy_checkpoint_test.cc)
+
+# End-to-end checks through the dehp binary and the PyTorch reference.
+add_test(NAME parity_with_pytorch
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/parity_test.sh $<TARGET_FILE:dehp>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_end_to_end
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_test.sh $<TARGET_FILE:dehp>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(parity_with_pytorch cli_end_to_end PROPERTIES TIMEOUT 600)

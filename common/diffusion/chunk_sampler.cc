@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "common/nn/gemm.h"
+#include "common/nn/mish.h"
 
 namespace dehp::diffusion {
 
@@ -20,11 +21,19 @@ NoiseSource RowStreamNoise(absl::Span<Rng> rngs) {
 
 ChunkSampler::ChunkSampler(const DiffusionPolicy* policy)
     : policy_(policy),
+      first_cond_cols_(nn::ColBlock(
+          policy->model().mlp().first().weight().value,
+          policy->model().chunk_dim() + policy->model().config().time_dim(),
+          policy->model().cond_dim())),
       first_chunk_cols_(nn::ColBlock(policy->model().mlp().first().weight().value, 0,
                                      policy->model().chunk_dim())),
       rest_(policy->model().mlp()),
       time_rows_(policy->schedule().num_steps),
-      have_time_row_(policy->schedule().num_steps, false) {}
+      have_time_row_(policy->schedule().num_steps, false) {
+  for (const nn::Linear<float>* l : policy->model().cond_layers()) {
+    cond_layers_.push_back({nn::PackedMatrix(nn::View(l->weight().value)), l->bias().value.row(0)});
+  }
+}
 
 const nn::MatrixF& ChunkSampler::TimeRow(int t) {
   if (!have_time_row_[t]) {
@@ -44,16 +53,19 @@ const nn::MatrixF& ChunkSampler::TimeRow(int t) {
 void ChunkSampler::Begin(const nn::MatrixF& obs) {
   const DiffusionMlp<float>& m = policy_->model();
   policy_->obs_normalizer().Normalize(obs, &obs_norm_);
-  m.EncodeCond(obs_norm_, &cond_);
+  // cond (B, c): Linear -> Mish -> ... -> Linear, or the observation itself.
+  cond_ = obs_norm_;
+  for (size_t i = 0; i < cond_layers_.size(); ++i) {
+    cond_tmp_.resize(cond_.rows(), cond_layers_[i].w.rows());
+    cond_tmp_.rowwise() = cond_layers_[i].b;
+    cond_layers_[i].w.MultiplyTransposed(nn::View(cond_), true, &cond_tmp_);
+    if (i + 1 < cond_layers_.size()) nn::MishForward(cond_tmp_, &cond_);
+    else std::swap(cond_, cond_tmp_);
+  }
   // static0 (B, w) = cond W0[:, cond cols]^T + b0, shared by all K steps.
-  const nn::Linear<float>& first = m.mlp().first();
-  static0_.resize(obs.rows(), first.out());
-  static0_.rowwise() = first.bias().value.row(0);
-  nn::Gemm<float>(nn::View(cond_),
-                  false,
-                  nn::ColBlock(first.weight().value, m.chunk_dim() + m.config().time_dim(),
-                               m.cond_dim()),
-                  true, 1.0f, 1.0f, &static0_);
+  static0_.resize(obs.rows(), m.mlp().first().out());
+  static0_.rowwise() = m.mlp().first().bias().value.row(0);
+  first_cond_cols_.MultiplyTransposed(nn::View(cond_), true, &static0_);
 }
 
 void ChunkSampler::PredictNoise(const nn::MatrixF& x, int t, nn::MatrixF* eps) {

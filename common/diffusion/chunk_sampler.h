@@ -56,12 +56,21 @@ class ChunkSampler {
   const nn::MatrixF& TimeRow(int t);
   void Finish(nn::MatrixF* chunks);
 
+  struct PackedAffine {
+    nn::PackedMatrix w;
+    Eigen::RowVectorXf b;
+  };
+
   const DiffusionPolicy* policy_;
-  nn::PackedMatrix first_chunk_cols_;  // layer 0 columns that read x_t, (w, H*A)
+  // Every product goes through packed weights, so a row's result never
+  // depends on its batch neighbours (the kernel is row-independent).
+  std::vector<PackedAffine> cond_layers_;  // cond encoder, Mish between layers
+  nn::PackedMatrix first_cond_cols_;       // layer 0 columns that read cond, (w, c)
+  nn::PackedMatrix first_chunk_cols_;      // layer 0 columns that read x_t, (w, H*A)
   nn::FrozenResidualMlp rest_;         // everything after layer 0
   std::vector<nn::MatrixF> time_rows_;  // per t: (1, w) time part of layer 0, lazily
   std::vector<bool> have_time_row_;
-  nn::MatrixF obs_norm_, cond_, static0_, hidden0_, x_, eps_, x0_, z_;
+  nn::MatrixF obs_norm_, cond_, cond_tmp_, static0_, hidden0_, x_, eps_, x0_, z_;
 };
 
 // Samples a large batch on a thread pool in fixed shards of shard_rows rows,

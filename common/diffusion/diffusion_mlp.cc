@@ -106,6 +106,15 @@ nn::Parameter<T>* DiffusionMlp<T>::FindParameter(const std::string& name) const 
 }
 
 template <typename T>
+std::vector<const nn::Linear<T>*> DiffusionMlp<T>::cond_layers() const {
+  std::vector<const nn::Linear<T>*> out;
+  if (cond_) {
+    for (int i = 0; i < cond_->num_layers(); ++i) out.push_back(&cond_->layer(i));
+  }
+  return out;
+}
+
+template <typename T>
 int64_t DiffusionMlp<T>::num_parameters() const {
   int64_t n = 0;
   for (const nn::Parameter<T>* p : params_) n += p->size();

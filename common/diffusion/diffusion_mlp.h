@@ -64,6 +64,8 @@ class DiffusionMlp {
   void InitializeDefault(Rng* rng);
 
   const nn::TimeEmbedding<T>& time_embedding() const { return time_; }
+  // The cond encoder's layers in order; empty without an encoder.
+  std::vector<const nn::Linear<T>*> cond_layers() const;
   const nn::ResidualMlp<T>& mlp() const { return *mlp_; }
 
  private:

@@ -28,6 +28,7 @@ class Mlp {
   int out() const { return layers_.back().out(); }
   int num_layers() const { return static_cast<int>(layers_.size()); }
   Linear<T>& layer(int i) { return layers_[i]; }
+  const Linear<T>& layer(int i) const { return layers_[i]; }
 
   // x is (B, in), y is (B, out). cache may be null for inference.
   void Forward(const Matrix<T>& x, Matrix<T>* y, Cache* cache) const;

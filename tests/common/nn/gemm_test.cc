@@ -45,7 +45,15 @@ TEST_P(GemmTest, ReadsStridedColumnBlocks) {
 
 INSTANTIATE_TEST_SUITE_P(Backends, GemmTest,
                          ::testing::Values(GemmBackend::kEigen, GemmBackend::kBlas,
-                                           GemmBackend::kAuto));
+                                           GemmBackend::kAuto),
+                         [](const ::testing::TestParamInfo<GemmBackend>& info) {
+                           switch (info.param) {
+                             case GemmBackend::kEigen: return std::string("Eigen");
+                             case GemmBackend::kBlas: return std::string("Blas");
+                             case GemmBackend::kAuto: break;
+                           }
+                           return std::string("Auto");
+                         });
 
 }  // namespace
 }  // namespace dehp::nn

@@ -1,0 +1,33 @@
+#include "common/text_config.h"
+
+#include "dehp/v1/policy.pb.h"
+#include "gtest/gtest.h"
+
+namespace dehp {
+namespace {
+
+TEST(TextConfigTest, ParsesShippedConfigs) {
+  for (const char* path : {"configs/policy_1024x3.textproto", "configs/policy_512x3.textproto",
+                           "configs/policy_ln7.textproto", "configs/demo_reach.textproto"}) {
+    v1::PolicySpec spec;
+    const absl::Status s = LoadTextConfig(std::string(DEHP_SOURCE_DIR "/") + path, &spec);
+    EXPECT_TRUE(s.ok()) << s;
+    EXPECT_GT(spec.model().obs_dim(), 0) << path;
+  }
+}
+
+TEST(TextConfigTest, UnknownFieldIsAnErrorWithPosition) {
+  v1::PolicySpec spec;
+  const absl::Status s = ParseTextConfig("model {\n  obs_dim: 3\n  hidden: 4\n}\n", "cfg", &spec);
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("line 3"), absl::string_view::npos) << s;
+  EXPECT_NE(s.message().find("hidden"), absl::string_view::npos) << s;
+}
+
+TEST(TextConfigTest, MissingFileIsNotFound) {
+  v1::PolicySpec spec;
+  EXPECT_EQ(LoadTextConfig("/nonexistent/x.textproto", &spec).code(), absl::StatusCode::kNotFound);
+}
+
+}  // namespace
+}  // namespace dehp

@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# End-to-end: the quick-start demo trains and beats its baseline; checkpoints
+# survive export -> PyTorch state dict (DPPO key names) -> import; bad files
+# and bad configs are refused with clear messages.
+set -euo pipefail
+dehp=$1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+expect_fail() {  # expect_fail "<text the error must contain>" cmd...
+  local want=$1; shift
+  if "$@" > "$work/out.txt" 2>&1; then echo "expected failure: $*"; cat "$work/out.txt"; exit 1; fi
+  grep -q -- "$want" "$work/out.txt" || { echo "missing '$want' in:"; cat "$work/out.txt"; exit 1; }
+}
+
+"$dehp" --help | grep -q "commands:"
+"$dehp" demo --help | grep -q "synthetic reach"
+expect_fail "unknown command" "$dehp" frobnicate
+
+# quick start, shortened
+"$dehp" demo --steps=1500 --out="$work/demo.ckpt"
+"$dehp" inspect --policy="$work/demo.ckpt" | grep -q "checksum ok"
+
+# DPPO-style round trip: our checkpoint -> npy dir -> torch .pt -> npy dir -> our checkpoint
+"$dehp" export-weights --policy="$work/demo.ckpt" --out="$work/w"
+/usr/bin/python3 tools/reference/dppo_weights.py export --dir "$work/w" --out "$work/model.pt"
+/usr/bin/python3 tools/reference/dppo_weights.py import --pt "$work/model.pt" --out "$work/w2" \
+    --action-dim 2 --horizon 8
+cp -r "$work/w/norm" "$work/w2/norm"
+"$dehp" import-weights --dir="$work/w2" --out="$work/back.ckpt"
+expect_fail "exists" "$dehp" import-weights --dir="$work/w2" --out="$work/back.ckpt"
+"$dehp" export-weights --policy="$work/back.ckpt" --out="$work/w3"
+same_weights() {  # every tensor bit-identical between two weight dirs
+  /usr/bin/python3 - "$1" "$2" <<'PY'
+import glob, os, sys, numpy as np
+a, b = sys.argv[1], sys.argv[2]
+files = sorted(glob.glob(a + "/weights/*.npy"))
+assert len(files) == len(glob.glob(b + "/weights/*.npy")) > 0
+for f in files:
+    x, y = np.load(f), np.load(os.path.join(b, "weights", os.path.basename(f)))
+    assert x.dtype == y.dtype and x.shape == y.shape and np.array_equal(x, y), f
+PY
+}
+same_weights "$work/w" "$work/w2"
+same_weights "$work/w" "$work/w3"
+
+# broken checkpoints: truncated, flipped byte, empty
+head -c 5000 "$work/demo.ckpt" > "$work/trunc.ckpt"
+expect_fail "trunc.ckpt" "$dehp" inspect --policy="$work/trunc.ckpt"
+cp "$work/demo.ckpt" "$work/flip.ckpt"
+printf '\xff' | dd of="$work/flip.ckpt" bs=1 seek=30000 conv=notrunc status=none
+expect_fail "checksum mismatch" "$dehp" inspect --policy="$work/flip.ckpt"
+: > "$work/empty.ckpt"
+expect_fail "empty" "$dehp" inspect --policy="$work/empty.ckpt"
+
+# broken weights dir: one tensor with a wrong shape
+/usr/bin/python3 -c "import numpy as np; np.save('$work/w2/weights/network.mlp_mean.layers.0.weight.npy', np.zeros((3, 3), np.float32))"
+expect_fail "shape" "$dehp" import-weights --dir="$work/w2" --out="$work/bad.ckpt"
+test ! -e "$work/bad.ckpt"
+
+# bad config: unknown field, with its line
+printf 'model {\n  obs_dim: 4\n  widths: 3\n}\n' > "$work/bad.textproto"
+expect_fail "line 3" "$dehp" demo --config="$work/bad.textproto"
+echo "cli_test: OK"
