@@ -38,3 +38,6 @@ add_test(NAME cli_end_to_end
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_test.sh $<TARGET_FILE:dehp>
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(parity_with_pytorch cli_end_to_end PROPERTIES TIMEOUT 600)
+add_test(NAME install_and_find_package
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/install_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 300)

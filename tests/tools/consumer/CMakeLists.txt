@@ -1,0 +1,6 @@
+cmake_minimum_required(VERSION 3.22)
+project(consumer CXX)
+set(CMAKE_CXX_STANDARD 17)
+find_package(dehp REQUIRED)
+add_executable(consumer main.cc)
+target_link_libraries(consumer PRIVATE dehp::common)
