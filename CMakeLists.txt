@@ -40,6 +40,8 @@ elseif(DEHP_SANITIZE_THREAD)
   set(DEHP_SANITIZER_FLAGS -fsanitize=thread -fno-omit-frame-pointer)
 endif()
 add_compile_options(${DEHP_ARCH_FLAGS} ${DEHP_SANITIZER_FLAGS})
+# Eigen's memory layout depends on the SIMD flags, so code linking our
+# libraries must be compiled with the same -march (exported on dehp_common).
 add_link_options(${DEHP_SANITIZER_FLAGS})
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -28,7 +28,7 @@ add_library(dehp_common
 )
 add_library(dehp::common ALIAS dehp_common)
 set_target_properties(dehp_common PROPERTIES EXPORT_NAME common)
-target_compile_options(dehp_common PRIVATE ${DEHP_WARNINGS})
+target_compile_options(dehp_common PRIVATE ${DEHP_WARNINGS} PUBLIC ${DEHP_ARCH_FLAGS})
 target_include_directories(dehp_common PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
