@@ -17,6 +17,9 @@ add_library(dehp_common
   nn/packed_matrix.cc
   nn/residual_mlp.cc
   nn/time_embedding.cc
+  dehp/categorical.cc
+  dehp/distributional_critic.cc
+  dehp/execution_horizon_head.cc
   diffusion/chunk_sampler.cc
   diffusion/diffusion_mlp.cc
   diffusion/diffusion_trainer.cc

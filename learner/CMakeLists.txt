@@ -1,7 +1,16 @@
-# The learner library (GAE, PPO, gRPC service) lands with the learning-core
-# and service issues; until then it only carries the edge learner -> common.
-add_library(dehp_learner INTERFACE)
+# The DEHP learner: chunk-level GAE, the PPO loss and updater (transport-
+# independent, shared by the single-process trainer and the gRPC service).
+add_library(dehp_learner
+  ppo_loss.cc
+  ppo_updater.cc
+  step_discounted_gae.cc
+)
 add_library(dehp::learner ALIAS dehp_learner)
 set_target_properties(dehp_learner PROPERTIES EXPORT_NAME learner)
-target_link_libraries(dehp_learner INTERFACE dehp_common)
-install(TARGETS dehp_learner EXPORT dehpTargets)
+target_compile_options(dehp_learner PRIVATE ${DEHP_WARNINGS})
+target_link_libraries(dehp_learner PUBLIC dehp_common)
+install(TARGETS dehp_learner EXPORT dehpTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/learner
+        FILES_MATCHING PATTERN "*.h")

@@ -30,6 +30,24 @@ dehp_test(common_diffusion_test
   common/diffusion/normalizer_test.cc
   common/diffusion/policy_checkpoint_test.cc)
 
+dehp_test(common_dehp_test
+  common/dehp/distributional_critic_test.cc
+  common/dehp/execution_horizon_head_test.cc)
+
+dehp_test(learner_test
+  learner/ppo_loss_test.cc
+  learner/ppo_updater_test.cc
+  learner/step_discounted_gae_test.cc)
+target_link_libraries(learner_test PRIVATE dehp_learner)
+
+add_executable(learner_reference_dump learner/reference_dump.cc)
+target_compile_options(learner_reference_dump PRIVATE ${DEHP_WARNINGS})
+target_link_libraries(learner_reference_dump PRIVATE dehp_learner absl::str_format)
+add_test(NAME gae_matches_python_reference
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/gae_reference_test.sh
+                 $<TARGET_FILE:learner_reference_dump>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+
 # End-to-end checks through the dehp binary and the PyTorch reference.
 add_test(NAME parity_with_pytorch
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/parity_test.sh $<TARGET_FILE:dehp>

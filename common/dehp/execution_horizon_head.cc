@@ -1,0 +1,82 @@
+#include "common/dehp/execution_horizon_head.h"
+
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+
+namespace dehp {
+
+template <typename T>
+void InitializeLinearDefault(const nn::ParameterList<T>& params, Rng* rng) {
+  for (size_t i = 0; i + 1 < params.size(); i += 2) {
+    const double bound = 1.0 / std::sqrt(static_cast<double>(params[i]->value.cols()));
+    for (nn::Parameter<T>* p : {params[i], params[i + 1]}) {
+      for (Eigen::Index k = 0; k < p->value.size(); ++k) {
+        p->value.data()[k] = static_cast<T>((2.0 * rng->Uniform() - 1.0) * bound);
+      }
+    }
+  }
+}
+
+template <typename T>
+absl::StatusOr<std::unique_ptr<ExecutionHorizonHead<T>>> ExecutionHorizonHead<T>::Create(
+    int obs_dim, int chunk_dim, int horizon, const v1::HeadConfig& config) {
+  if (obs_dim <= 0 || chunk_dim <= 0 || horizon <= 0) {
+    return absl::InvalidArgumentError(absl::StrCat("horizon head: obs_dim ", obs_dim,
+                                                   ", chunk_dim ", chunk_dim, " and horizon ",
+                                                   horizon, " must all be positive"));
+  }
+  std::vector<int> dims = {obs_dim + chunk_dim};
+  if (config.hidden_dims_size() == 0) {
+    dims.insert(dims.end(), {256, 256});
+  } else {
+    for (int w : config.hidden_dims()) {
+      if (w <= 0) return absl::InvalidArgumentError("horizon head: hidden_dims must be positive");
+      dims.push_back(w);
+    }
+  }
+  dims.push_back(horizon);
+  return std::unique_ptr<ExecutionHorizonHead<T>>(new ExecutionHorizonHead<T>(dims, horizon));
+}
+
+template <typename T>
+ExecutionHorizonHead<T>::ExecutionHorizonHead(const std::vector<int>& dims, int horizon)
+    : horizon_(horizon),
+      mlp_(dims, [](int i) { return absl::StrCat("head.layers.", i, "."); }) {
+  mlp_.AppendParameters(&params_);
+}
+
+template <typename T>
+void ExecutionHorizonHead<T>::MakeInput(const nn::Matrix<T>& obs, const nn::Matrix<T>& chunk,
+                                        nn::Matrix<T>* input) {
+  input->resize(obs.rows(), obs.cols() + chunk.cols());
+  input->leftCols(obs.cols()) = obs;
+  input->rightCols(chunk.cols()) = chunk;
+}
+
+template <typename T>
+void ExecutionHorizonHead<T>::Forward(const nn::Matrix<T>& input, nn::Matrix<T>* logits,
+                                      typename nn::Mlp<T>::Cache* cache) const {
+  mlp_.Forward(input, logits, cache);
+}
+
+template <typename T>
+void ExecutionHorizonHead<T>::Backward(const typename nn::Mlp<T>::Cache& cache,
+                                       const nn::Matrix<T>& dlogits) {
+  mlp_.Backward(cache, dlogits, nullptr);
+}
+
+template <typename T>
+void ExecutionHorizonHead<T>::Initialize(Rng* rng) {
+  InitializeLinearDefault(params_, rng);
+  nn::Linear<T>& last = mlp_.layer(mlp_.num_layers() - 1);
+  last.weight().value.setZero();
+  last.bias().value.setZero();
+}
+
+template class ExecutionHorizonHead<float>;
+template class ExecutionHorizonHead<double>;
+template void InitializeLinearDefault<float>(const nn::ParameterList<float>&, Rng*);
+template void InitializeLinearDefault<double>(const nn::ParameterList<double>&, Rng*);
+
+}  // namespace dehp
