@@ -38,21 +38,21 @@ absl::Status ReadCheckpoint(const std::string& path, google::protobuf::Message* 
     return loss("not a DEHP checkpoint (bad magic) or truncated");
   }
   if (file.format_version() != kCheckpointFormatVersion) {
-    return absl::FailedPreconditionError(
-        absl::StrCat("checkpoint '", path, "': format version ", file.format_version(),
-                     " is not supported (this build reads version ", kCheckpointFormatVersion,
-                     ")"));
+    return absl::FailedPreconditionError(absl::StrCat(
+        "checkpoint '", path, "': format version ", file.format_version(),
+        " is not supported (this build reads version ", kCheckpointFormatVersion, ")"));
   }
   if (file.payload_type() != payload->GetDescriptor()->full_name()) {
-    return absl::FailedPreconditionError(
-        absl::StrCat("checkpoint '", path, "': holds a ", file.payload_type(), ", expected a ",
-                     payload->GetDescriptor()->full_name()));
+    return absl::FailedPreconditionError(absl::StrCat("checkpoint '", path, "': holds a ",
+                                                      file.payload_type(), ", expected a ",
+                                                      payload->GetDescriptor()->full_name()));
   }
   const uint32_t crc = Crc32c(file.payload());
   if (crc != file.payload_crc32c()) {
-    return loss(absl::StrFormat("checksum mismatch (stored %08x, computed %08x): the file is "
-                                "corrupted or truncated",
-                                file.payload_crc32c(), crc));
+    return loss(
+        absl::StrFormat("checksum mismatch (stored %08x, computed %08x): the file is "
+                        "corrupted or truncated",
+                        file.payload_crc32c(), crc));
   }
   if (!payload->ParseFromString(file.payload())) {
     payload->Clear();

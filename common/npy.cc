@@ -147,8 +147,8 @@ absl::StatusOr<NpyArray> ReadNpy(const std::string& path) {
   }
   const size_t want = static_cast<size_t>(arr.num_elements()) * ItemSize(arr.descr);
   if (s.size() - offset - header_len != want) {
-    return bad(absl::StrCat("data is ", s.size() - offset - header_len, " bytes, shape needs ",
-                            want));
+    return bad(
+        absl::StrCat("data is ", s.size() - offset - header_len, " bytes, shape needs ", want));
   }
   arr.bytes = s.substr(offset + header_len);
   return arr;

@@ -36,9 +36,8 @@ void ThreadPool::WorkerLoop(int worker) {
   while (true) {
     {
       absl::MutexLock lock(&mu_);
-      auto ready = [this, &seen]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
-        return stop_ || generation_ != seen;
-      };
+      auto ready = [this, &seen]()
+                       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return stop_ || generation_ != seen; };
       mu_.Await(absl::Condition(&ready));
       if (stop_) return;
       seen = generation_;

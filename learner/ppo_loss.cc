@@ -48,12 +48,10 @@ PpoLossStats PpoLossAndGrad(const nn::Matrix<T>& logits, const std::vector<int>&
 }
 
 template PpoLossStats PpoLossAndGrad<float>(const nn::MatrixF&, const std::vector<int>&,
-                                            const std::vector<double>&,
-                                            const std::vector<double>&, double, double,
-                                            nn::MatrixF*);
+                                            const std::vector<double>&, const std::vector<double>&,
+                                            double, double, nn::MatrixF*);
 template PpoLossStats PpoLossAndGrad<double>(const nn::MatrixD&, const std::vector<int>&,
-                                             const std::vector<double>&,
-                                             const std::vector<double>&, double, double,
-                                             nn::MatrixD*);
+                                             const std::vector<double>&, const std::vector<double>&,
+                                             double, double, nn::MatrixD*);
 
 }  // namespace dehp

@@ -120,7 +120,8 @@ UpdateStats PpoUpdater::Update(const ChunkBatch& batch, int iteration, Rng* rng)
       st.value_loss += critic_->CrossEntropyLossAndGrad(logits, ret, &dlogits);
       nn::ZeroGrads(critic_->parameters());
       critic_->Backward(cache, dlogits);
-      if (config_.max_grad_norm() > 0) nn::ClipGradNorm(critic_->parameters(), config_.max_grad_norm());
+      if (config_.max_grad_norm() > 0)
+        nn::ClipGradNorm(critic_->parameters(), config_.max_grad_norm());
       critic_opt_->Step(config_.critic_learning_rate());
       ++critic_steps;
       if (!train_head || kl_stop) continue;
@@ -151,7 +152,8 @@ UpdateStats PpoUpdater::Update(const ChunkBatch& batch, int iteration, Rng* rng)
     if (train_head && !kl_stop) {
       ++st.epochs;
       // Stop moving the head once the epoch's mean KL passes 1.5x the target.
-      if (config_.target_kl() > 0 && epoch_mbs > 0 && epoch_kl / epoch_mbs > 1.5 * config_.target_kl()) {
+      if (config_.target_kl() > 0 && epoch_mbs > 0 &&
+          epoch_kl / epoch_mbs > 1.5 * config_.target_kl()) {
         kl_stop = true;
       }
     }

@@ -25,7 +25,7 @@ struct ChunkSegment {
   // V_old(s_K) after the last chunk: used when the segment ends by time-limit
   // truncation or is cut mid-episode; ignored when terminated.
   double bootstrap_value = 0.0;
-  bool terminated = false;            // the episode terminated at the segment's end
+  bool terminated = false;  // the episode terminated at the segment's end
 };
 
 struct GaeResult {

@@ -38,7 +38,8 @@ absl::StatusOr<std::unique_ptr<DistributionalCritic<T>>> DistributionalCritic<T>
   const double v_min = config.has_v_min() ? config.v_min() : 0.0;
   const double v_max = config.has_v_max() ? config.v_max() : 1.0;
   if (obs_dim <= 0) return absl::InvalidArgumentError("critic: obs_dim must be positive");
-  if (atoms < 2) return absl::InvalidArgumentError(absl::StrCat("critic: atoms must be >= 2, got ", atoms));
+  if (atoms < 2)
+    return absl::InvalidArgumentError(absl::StrCat("critic: atoms must be >= 2, got ", atoms));
   if (!(v_max > v_min) || !std::isfinite(v_min) || !std::isfinite(v_max)) {
     return absl::InvalidArgumentError(
         absl::StrCat("critic: need finite v_min < v_max, got [", v_min, ", ", v_max, "]"));

@@ -41,8 +41,7 @@ absl::StatusOr<std::unique_ptr<ExecutionHorizonHead<T>>> ExecutionHorizonHead<T>
 
 template <typename T>
 ExecutionHorizonHead<T>::ExecutionHorizonHead(const std::vector<int>& dims, int horizon)
-    : horizon_(horizon),
-      mlp_(dims, [](int i) { return absl::StrCat("head.layers.", i, "."); }) {
+    : horizon_(horizon), mlp_(dims, [](int i) { return absl::StrCat("head.layers.", i, "."); }) {
   mlp_.AppendParameters(&params_);
 }
 

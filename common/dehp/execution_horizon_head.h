@@ -20,15 +20,15 @@ class ExecutionHorizonHead {
  public:
   // obs_dim and chunk_dim (= H * A) give the input width; horizon H the
   // number of logits.
-  static absl::StatusOr<std::unique_ptr<ExecutionHorizonHead>> Create(
-      int obs_dim, int chunk_dim, int horizon, const v1::HeadConfig& config);
+  static absl::StatusOr<std::unique_ptr<ExecutionHorizonHead>> Create(int obs_dim, int chunk_dim,
+                                                                      int horizon,
+                                                                      const v1::HeadConfig& config);
 
   int horizon() const { return horizon_; }
   int input_dim() const { return mlp_.in(); }
 
   // input (B, obs_dim + chunk_dim) = [obs | chunk].
-  static void MakeInput(const nn::Matrix<T>& obs, const nn::Matrix<T>& chunk,
-                        nn::Matrix<T>* input);
+  static void MakeInput(const nn::Matrix<T>& obs, const nn::Matrix<T>& chunk, nn::Matrix<T>* input);
 
   // logits (B, H); cache may be null for inference.
   void Forward(const nn::Matrix<T>& input, nn::Matrix<T>* logits,

@@ -21,10 +21,10 @@ NoiseSource RowStreamNoise(absl::Span<Rng> rngs) {
 
 ChunkSampler::ChunkSampler(const DiffusionPolicy* policy)
     : policy_(policy),
-      first_cond_cols_(nn::ColBlock(
-          policy->model().mlp().first().weight().value,
-          policy->model().chunk_dim() + policy->model().config().time_dim(),
-          policy->model().cond_dim())),
+      first_cond_cols_(
+          nn::ColBlock(policy->model().mlp().first().weight().value,
+                       policy->model().chunk_dim() + policy->model().config().time_dim(),
+                       policy->model().cond_dim())),
       first_chunk_cols_(nn::ColBlock(policy->model().mlp().first().weight().value, 0,
                                      policy->model().chunk_dim())),
       rest_(policy->model().mlp()),
@@ -59,8 +59,10 @@ void ChunkSampler::Begin(const nn::MatrixF& obs) {
     cond_tmp_.resize(cond_.rows(), cond_layers_[i].w.rows());
     cond_tmp_.rowwise() = cond_layers_[i].b;
     cond_layers_[i].w.MultiplyTransposed(nn::View(cond_), true, &cond_tmp_);
-    if (i + 1 < cond_layers_.size()) nn::MishForward(cond_tmp_, &cond_);
-    else std::swap(cond_, cond_tmp_);
+    if (i + 1 < cond_layers_.size())
+      nn::MishForward(cond_tmp_, &cond_);
+    else
+      std::swap(cond_, cond_tmp_);
   }
   // static0 (B, w) = cond W0[:, cond cols]^T + b0, shared by all K steps.
   static0_.resize(obs.rows(), m.mlp().first().out());
@@ -80,8 +82,8 @@ void ChunkSampler::Finish(nn::MatrixF* chunks) {
   policy_->action_normalizer().UnnormalizeChunks(x_, chunks);
 }
 
-void ChunkSampler::SampleDdim(const nn::MatrixF& obs, const NoiseSource& noise,
-                              nn::MatrixF* chunks, double eta) {
+void ChunkSampler::SampleDdim(const nn::MatrixF& obs, const NoiseSource& noise, nn::MatrixF* chunks,
+                              double eta) {
   const v1::SamplerConfig& sc = policy_->sampler_config();
   if (eta < 0.0) eta = sc.eta();
   const float dclip = sc.denoised_clip();
@@ -156,8 +158,7 @@ void ChunkSampler::SampleDdpm(const nn::MatrixF& obs, const NoiseSource& noise,
   Finish(chunks);
 }
 
-void ChunkSampler::SampleDdim(const nn::MatrixF& obs, absl::Span<Rng> rngs,
-                              nn::MatrixF* chunks) {
+void ChunkSampler::SampleDdim(const nn::MatrixF& obs, absl::Span<Rng> rngs, nn::MatrixF* chunks) {
   SampleDdim(obs, RowStreamNoise(rngs), chunks);
 }
 

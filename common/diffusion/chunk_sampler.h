@@ -67,8 +67,8 @@ class ChunkSampler {
   std::vector<PackedAffine> cond_layers_;  // cond encoder, Mish between layers
   nn::PackedMatrix first_cond_cols_;       // layer 0 columns that read cond, (w, c)
   nn::PackedMatrix first_chunk_cols_;      // layer 0 columns that read x_t, (w, H*A)
-  nn::FrozenResidualMlp rest_;         // everything after layer 0
-  std::vector<nn::MatrixF> time_rows_;  // per t: (1, w) time part of layer 0, lazily
+  nn::FrozenResidualMlp rest_;             // everything after layer 0
+  std::vector<nn::MatrixF> time_rows_;     // per t: (1, w) time part of layer 0, lazily
   std::vector<bool> have_time_row_;
   nn::MatrixF obs_norm_, cond_, cond_tmp_, static0_, hidden0_, x_, eps_, x0_, z_;
 };

@@ -19,9 +19,10 @@ absl::StatusOr<v1::DiffusionMlpConfig> ResolveModelConfig(const v1::DiffusionMlp
     return bad(absl::StrCat("time_dim must be even and >= 4, got ", c.time_dim()));
   }
   if (c.mlp_dims_size() == 0 || c.mlp_dims_size() % 2 == 0) {
-    return bad(absl::StrCat("mlp_dims must hold an odd number of widths ([w]*3 = one residual "
-                            "block), got ",
-                            c.mlp_dims_size()));
+    return bad(
+        absl::StrCat("mlp_dims must hold an odd number of widths ([w]*3 = one residual "
+                     "block), got ",
+                     c.mlp_dims_size()));
   }
   for (int w : c.mlp_dims()) {
     if (w != c.mlp_dims(0) || w <= 0) {
@@ -51,9 +52,8 @@ DiffusionMlp<T>::DiffusionMlp(const v1::DiffusionMlpConfig& config)
   if (config_.cond_mlp_dims_size() > 0) {
     std::vector<int> dims = {config_.obs_dim()};
     dims.insert(dims.end(), config_.cond_mlp_dims().begin(), config_.cond_mlp_dims().end());
-    cond_ = std::make_unique<nn::Mlp<T>>(dims, [](int i) {
-      return absl::StrCat("network.cond_mlp.moduleList.", i, ".linear_1.");
-    });
+    cond_ = std::make_unique<nn::Mlp<T>>(
+        dims, [](int i) { return absl::StrCat("network.cond_mlp.moduleList.", i, ".linear_1."); });
   }
   const std::vector<int> hidden(config_.mlp_dims().begin(), config_.mlp_dims().end());
   mlp_ = std::make_unique<nn::ResidualMlp<T>>(input_dim(), hidden, chunk_dim(),
@@ -66,8 +66,10 @@ DiffusionMlp<T>::DiffusionMlp(const v1::DiffusionMlpConfig& config)
 
 template <typename T>
 void DiffusionMlp<T>::EncodeCond(const nn::Matrix<T>& obs, nn::Matrix<T>* cond) const {
-  if (cond_) cond_->Forward(obs, cond, nullptr);
-  else *cond = obs;
+  if (cond_)
+    cond_->Forward(obs, cond, nullptr);
+  else
+    *cond = obs;
 }
 
 template <typename T>
@@ -75,8 +77,10 @@ void DiffusionMlp<T>::Forward(const nn::Matrix<T>& x, const std::vector<double>&
                               const nn::Matrix<T>& obs, nn::Matrix<T>* eps, Cache* c) const {
   const Eigen::Index batch = x.rows();
   time_.Forward(t, &c->time_embedding, &c->time);
-  if (cond_) cond_->Forward(obs, &c->cond_encoding, &c->cond);
-  else c->cond_encoding = obs;
+  if (cond_)
+    cond_->Forward(obs, &c->cond_encoding, &c->cond);
+  else
+    c->cond_encoding = obs;
   // input = [x | time embedding | cond]
   c->input.resize(batch, input_dim());
   c->input.leftCols(chunk_dim()) = x;

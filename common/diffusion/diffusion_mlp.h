@@ -31,13 +31,12 @@ class DiffusionMlp {
     typename nn::TimeEmbedding<T>::Cache time;
     nn::Matrix<T> time_embedding;  // (B, d)
     typename nn::Mlp<T>::Cache cond;
-    nn::Matrix<T> cond_encoding;   // (B, c)
-    nn::Matrix<T> input;           // (B, H*A + d + c)
+    nn::Matrix<T> cond_encoding;  // (B, c)
+    nn::Matrix<T> input;          // (B, H*A + d + c)
     typename nn::ResidualMlp<T>::Cache mlp;
   };
 
-  static absl::StatusOr<std::unique_ptr<DiffusionMlp>> Create(
-      const v1::DiffusionMlpConfig& config);
+  static absl::StatusOr<std::unique_ptr<DiffusionMlp>> Create(const v1::DiffusionMlpConfig& config);
 
   const v1::DiffusionMlpConfig& config() const { return config_; }
   int chunk_dim() const { return config_.horizon() * config_.action_dim(); }

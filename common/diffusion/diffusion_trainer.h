@@ -36,8 +36,8 @@ class DiffusionTrainer {
  public:
   // Trains a copy of policy's weights; the EMA is written back into policy by
   // PublishEma(). policy must outlive the trainer.
-  static absl::StatusOr<std::unique_ptr<DiffusionTrainer>> Create(
-      DiffusionPolicy* policy, const v1::PretrainConfig& config);
+  static absl::StatusOr<std::unique_ptr<DiffusionTrainer>> Create(DiffusionPolicy* policy,
+                                                                  const v1::PretrainConfig& config);
 
   // One optimisation step on a batch; draws t and eps from rng. Returns the
   // loss before the update.

@@ -8,10 +8,10 @@
 namespace dehp::diffusion {
 
 struct NoiseSchedule {
-  int num_steps = 0;                     // T
-  std::vector<double> betas;             // beta_t, t = 0..T-1, clipped to [0, 0.999]
-  std::vector<double> alphas;            // 1 - beta_t
-  std::vector<double> alphas_cumprod;    // abar_t = prod_{s<=t} alpha_s
+  int num_steps = 0;                        // T
+  std::vector<double> betas;                // beta_t, t = 0..T-1, clipped to [0, 0.999]
+  std::vector<double> alphas;               // 1 - beta_t
+  std::vector<double> alphas_cumprod;       // abar_t = prod_{s<=t} alpha_s
   std::vector<double> alphas_cumprod_prev;  // abar_{t-1}, with abar_{-1} = 1
 
   // abar(i) = cos^2(((i / T) + s) / (1 + s) * pi / 2) / abar(0), i = 0..T;

@@ -9,8 +9,8 @@ namespace dehp::diffusion {
 absl::StatusOr<MinMaxNormalizer> MinMaxNormalizer::Create(const std::vector<float>& min,
                                                           const std::vector<float>& max) {
   if (min.size() != max.size() || min.empty()) {
-    return absl::InvalidArgumentError(absl::StrCat("normaliser stats: min has ", min.size(),
-                                                   " columns, max has ", max.size()));
+    return absl::InvalidArgumentError(
+        absl::StrCat("normaliser stats: min has ", min.size(), " columns, max has ", max.size()));
   }
   MinMaxNormalizer n;
   n.min_ = min;
@@ -19,8 +19,8 @@ absl::StatusOr<MinMaxNormalizer> MinMaxNormalizer::Create(const std::vector<floa
   n.scale_.resize(min.size());
   for (size_t i = 0; i < min.size(); ++i) {
     if (!std::isfinite(min[i]) || !std::isfinite(max[i]) || min[i] > max[i]) {
-      return absl::InvalidArgumentError(absl::StrCat("normaliser stats: column ", i, " has min ",
-                                                     min[i], " and max ", max[i]));
+      return absl::InvalidArgumentError(
+          absl::StrCat("normaliser stats: column ", i, " has min ", min[i], " and max ", max[i]));
     }
     double lo = min[i];
     double hi = max[i];
@@ -71,8 +71,7 @@ void MinMaxNormalizer::UnnormalizeChunks(const nn::MatrixF& y, nn::MatrixF* x) c
   const Eigen::Index d = dim();
   for (Eigen::Index c0 = 0; c0 < y.cols(); c0 += d) {
     x->middleCols(c0, d).array() =
-        ((y.middleCols(c0, d).array() + 1.0f).rowwise() / scale_.array()).rowwise() +
-        lo_.array();
+        ((y.middleCols(c0, d).array() + 1.0f).rowwise() / scale_.array()).rowwise() + lo_.array();
   }
 }
 

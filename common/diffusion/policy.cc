@@ -37,15 +37,15 @@ absl::StatusOr<std::unique_ptr<DiffusionPolicy>> DiffusionPolicy::Create(
   absl::StatusOr<v1::SamplerConfig> sampler =
       ResolveSamplerConfig(sampler_config, mc.denoising_steps());
   if (!sampler.ok()) return sampler.status();
-  absl::StatusOr<MinMaxNormalizer> obs_norm = MinMaxNormalizer::Create(
-      {norm.obs_min().begin(), norm.obs_min().end()},
-      {norm.obs_max().begin(), norm.obs_max().end()});
+  absl::StatusOr<MinMaxNormalizer> obs_norm =
+      MinMaxNormalizer::Create({norm.obs_min().begin(), norm.obs_min().end()},
+                               {norm.obs_max().begin(), norm.obs_max().end()});
   if (!obs_norm.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("observation ", obs_norm.status().message()));
   }
-  absl::StatusOr<MinMaxNormalizer> action_norm = MinMaxNormalizer::Create(
-      {norm.action_min().begin(), norm.action_min().end()},
-      {norm.action_max().begin(), norm.action_max().end()});
+  absl::StatusOr<MinMaxNormalizer> action_norm =
+      MinMaxNormalizer::Create({norm.action_min().begin(), norm.action_min().end()},
+                               {norm.action_max().begin(), norm.action_max().end()});
   if (!action_norm.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("action ", action_norm.status().message()));
   }

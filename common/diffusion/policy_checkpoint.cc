@@ -25,7 +25,8 @@ absl::Status ImportTensors(const google::protobuf::RepeatedPtrField<v1::Tensor>&
   std::map<std::string, const v1::Tensor*> by_name;
   for (const v1::Tensor& t : tensors) {
     if (!by_name.emplace(t.name(), &t).second) {
-      return absl::InvalidArgumentError(absl::StrCat(what, ": tensor '", t.name(), "' appears twice"));
+      return absl::InvalidArgumentError(
+          absl::StrCat(what, ": tensor '", t.name(), "' appears twice"));
     }
   }
   // Validate everything before writing anything.
@@ -37,9 +38,9 @@ absl::Status ImportTensors(const google::protobuf::RepeatedPtrField<v1::Tensor>&
     const v1::Tensor& t = *it->second;
     const std::vector<int64_t> shape(t.shape().begin(), t.shape().end());
     if (shape != p->shape) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          what, ": tensor '", p->name, "' has shape [", absl::StrJoin(shape, ", "),
-          "], the model expects [", absl::StrJoin(p->shape, ", "), "]"));
+      return absl::InvalidArgumentError(
+          absl::StrCat(what, ": tensor '", p->name, "' has shape [", absl::StrJoin(shape, ", "),
+                       "], the model expects [", absl::StrJoin(p->shape, ", "), "]"));
     }
     if (t.data_size() != p->size()) {
       return absl::InvalidArgumentError(absl::StrCat(what, ": tensor '", p->name, "' holds ",

@@ -1,8 +1,7 @@
 #include "common/nn/gemm.h"
 
-#include <atomic>
-
 #include <Eigen/Core>
+#include <atomic>
 
 #ifdef DEHP_HAVE_OPENBLAS
 #include <cblas.h>
@@ -22,16 +21,21 @@ Map<T> AsEigen(ConstView<T> v) {
 }
 
 template <typename T>
-void EigenGemm(ConstView<T> a, bool ta, ConstView<T> b, bool tb, T alpha, T beta,
-               Matrix<T>* c) {
+void EigenGemm(ConstView<T> a, bool ta, ConstView<T> b, bool tb, T alpha, T beta, Matrix<T>* c) {
   const Map<T> ma = AsEigen(a);
   const Map<T> mb = AsEigen(b);
-  if (beta == T(0)) c->setZero();
-  else if (beta != T(1)) *c *= beta;
-  if (!ta && !tb) c->noalias() += alpha * ma * mb;
-  else if (!ta && tb) c->noalias() += alpha * ma * mb.transpose();
-  else if (ta && !tb) c->noalias() += alpha * ma.transpose() * mb;
-  else c->noalias() += alpha * ma.transpose() * mb.transpose();
+  if (beta == T(0))
+    c->setZero();
+  else if (beta != T(1))
+    *c *= beta;
+  if (!ta && !tb)
+    c->noalias() += alpha * ma * mb;
+  else if (!ta && tb)
+    c->noalias() += alpha * ma * mb.transpose();
+  else if (ta && !tb)
+    c->noalias() += alpha * ma.transpose() * mb;
+  else
+    c->noalias() += alpha * ma.transpose() * mb.transpose();
 }
 
 #ifdef DEHP_HAVE_OPENBLAS
@@ -50,9 +54,12 @@ constexpr double kBlasMinFlops = 64.0 * 64.0 * 64.0;
 
 bool UseBlas(int m, int n, int k) {
   switch (g_backend.load(std::memory_order_relaxed)) {
-    case GemmBackend::kEigen: return false;
-    case GemmBackend::kBlas: return true;
-    case GemmBackend::kAuto: break;
+    case GemmBackend::kEigen:
+      return false;
+    case GemmBackend::kBlas:
+      return true;
+    case GemmBackend::kAuto:
+      break;
   }
   return static_cast<double>(m) * n * k >= kBlasMinFlops;
 }
@@ -81,8 +88,8 @@ void Gemm<double>(ConstView<double> a, bool ta, ConstView<double> b, bool tb, do
 }
 
 template <>
-void Gemm<float>(ConstView<float> a, bool ta, ConstView<float> b, bool tb, float alpha,
-                 float beta, Matrix<float>* c) {
+void Gemm<float>(ConstView<float> a, bool ta, ConstView<float> b, bool tb, float alpha, float beta,
+                 Matrix<float>* c) {
   const int m = ta ? a.cols : a.rows;
   const int k = ta ? a.rows : a.cols;
   const int n = tb ? b.rows : b.cols;
@@ -92,13 +99,12 @@ void Gemm<float>(ConstView<float> a, bool ta, ConstView<float> b, bool tb, float
     PinBlasThreads();
     if (m == 1 && !ta) {
       // y(1, N) = x(1, K) op(B): one matrix-vector product.
-      cblas_sgemv(CblasRowMajor, tb ? CblasNoTrans : CblasTrans, b.rows, b.cols, alpha,
-                  b.data, b.ld, a.data, 1, beta, c->data(), 1);
+      cblas_sgemv(CblasRowMajor, tb ? CblasNoTrans : CblasTrans, b.rows, b.cols, alpha, b.data,
+                  b.ld, a.data, 1, beta, c->data(), 1);
       return;
     }
-    cblas_sgemm(CblasRowMajor, ta ? CblasTrans : CblasNoTrans, tb ? CblasTrans : CblasNoTrans,
-                m, n, k, alpha, a.data, a.ld, b.data, b.ld, beta, c->data(),
-                static_cast<int>(c->cols()));
+    cblas_sgemm(CblasRowMajor, ta ? CblasTrans : CblasNoTrans, tb ? CblasTrans : CblasNoTrans, m, n,
+                k, alpha, a.data, a.ld, b.data, b.ld, beta, c->data(), static_cast<int>(c->cols()));
     return;
   }
 #endif

@@ -24,8 +24,8 @@ void LayerNorm<T>::Forward(const Matrix<T>& x, Matrix<T>* y) const {
     const T mean = row.mean();
     const T var = (row - mean).square().sum() / T(n);
     const T rstd = T(1) / std::sqrt(var + T(eps_));
-    y->row(r).array() = (row - mean) * rstd * gain_.value.row(0).array() +
-                        shift_.value.row(0).array();
+    y->row(r).array() =
+        (row - mean) * rstd * gain_.value.row(0).array() + shift_.value.row(0).array();
   }
 }
 

@@ -63,7 +63,8 @@ PackedMatrix::PackedMatrix(ConstView<float> w) : n_(w.rows), k_(w.cols) {
   for (int p = 0; p < num_panels; ++p) {
     for (int kk = 0; kk < k_; ++kk) {
       float* dst = base + (static_cast<size_t>(p) * k_ + kk) * kPanel;
-      for (int c = 0; c < kPanel && p * kPanel + c < n_; ++c) dst[c] = w.data[(p * kPanel + c) * w.ld + kk];
+      for (int c = 0; c < kPanel && p * kPanel + c < n_; ++c)
+        dst[c] = w.data[(p * kPanel + c) * w.ld + kk];
     }
   }
 }

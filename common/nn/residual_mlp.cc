@@ -137,8 +137,8 @@ FrozenResidualMlp::FrozenResidualMlp(const ResidualMlp<float>& mlp)
   }
 }
 
-void FrozenResidualMlp::Affine(const PackedMatrix& w, const Eigen::RowVectorXf& b,
-                               const MatrixF& x, MatrixF* y) {
+void FrozenResidualMlp::Affine(const PackedMatrix& w, const Eigen::RowVectorXf& b, const MatrixF& x,
+                               MatrixF* y) {
   y->resize(x.rows(), w.rows());
   y->rowwise() = b;
   w.MultiplyTransposed(View(x), true, y);

@@ -21,12 +21,12 @@ template <typename T>
 class ResidualBlock {
  public:
   struct Cache {
-    Matrix<T> x;    // block input (B, w)
-    Matrix<T> a1;   // LN1(x) or x
-    Matrix<T> m1;   // Mish(a1)
-    Matrix<T> h1;   // L1(m1)
-    Matrix<T> a2;   // LN2(h1) or h1
-    Matrix<T> m2;   // Mish(a2)
+    Matrix<T> x;   // block input (B, w)
+    Matrix<T> a1;  // LN1(x) or x
+    Matrix<T> m1;  // Mish(a1)
+    Matrix<T> h1;  // L1(m1)
+    Matrix<T> a2;  // LN2(h1) or h1
+    Matrix<T> m2;  // Mish(a2)
   };
 
   ResidualBlock(int width, bool use_layernorm, const std::string& prefix);
@@ -54,9 +54,9 @@ template <typename T>
 class ResidualMlp {
  public:
   struct Cache {
-    Matrix<T> input;                                // (B, in)
+    Matrix<T> input;  // (B, in)
     std::vector<typename ResidualBlock<T>::Cache> blocks;
-    Matrix<T> last_hidden;                          // input of the output layer (B, w)
+    Matrix<T> last_hidden;  // input of the output layer (B, w)
     // Output of the first layer and of every block, recorded only when
     // record_outputs is set (per-layer parity checks).
     bool record_outputs = false;

@@ -2,11 +2,10 @@
 #ifndef DEHP_COMMON_NN_TENSOR_H_
 #define DEHP_COMMON_NN_TENSOR_H_
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace dehp::nn {
 

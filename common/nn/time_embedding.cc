@@ -25,8 +25,7 @@ TimeEmbedding<T>::TimeEmbedding(int dim, const std::string& prefix)
     : dim_(dim), l1_(dim, 2 * dim, prefix + "1."), l2_(2 * dim, dim, prefix + "3.") {}
 
 template <typename T>
-void TimeEmbedding<T>::Forward(const std::vector<double>& t, Matrix<T>* out,
-                               Cache* cache) const {
+void TimeEmbedding<T>::Forward(const std::vector<double>& t, Matrix<T>* out, Cache* cache) const {
   SinusoidalEmbedding(t, dim_, &cache->sinusoid);
   l1_.Forward(cache->sinusoid, &cache->hidden);
   MishForward(cache->hidden, &cache->act);

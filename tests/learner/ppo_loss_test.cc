@@ -70,7 +70,8 @@ TEST(PpoLossTest, GradientFlowsThroughHeadParameters) {
   ASSERT_TRUE(head.ok());
   (*head)->Initialize(&rng);
   // move the zero-initialised last layer so that every path is exercised
-  for (nn::Parameter<double>* p : (*head)->parameters()) p->value += nn::RandomMatrix(p->value.rows(), p->value.cols(), &rng, 0.3);
+  for (nn::Parameter<double>* p : (*head)->parameters())
+    p->value += nn::RandomMatrix(p->value.rows(), p->value.cols(), &rng, 0.3);
   const nn::MatrixD input = nn::RandomMatrix(5, 7, &rng);
   const std::vector<int> hs = {1, 2, 3, 4, 2};
   const std::vector<double> lp_old = {-1.2, -1.5, -1.3, -1.4, -1.0};

@@ -17,12 +17,17 @@
 namespace {
 
 std::string List(const std::vector<double>& v) {
-  return absl::StrCat("[", absl::StrJoin(v, ", ", [](std::string* out, double x) {
-                        absl::StrAppend(out, absl::StrFormat("%.17g", x));
-                      }), "]");
+  return absl::StrCat("[",
+                      absl::StrJoin(v, ", ",
+                                    [](std::string* out, double x) {
+                                      absl::StrAppend(out, absl::StrFormat("%.17g", x));
+                                    }),
+                      "]");
 }
 
-std::string List(const std::vector<int>& v) { return absl::StrCat("[", absl::StrJoin(v, ", "), "]"); }
+std::string List(const std::vector<int>& v) {
+  return absl::StrCat("[", absl::StrJoin(v, ", "), "]");
+}
 
 }  // namespace
 
@@ -60,19 +65,21 @@ int main(int argc, char** argv) {
     }
     for (size_t u = 0; u < rewards.size(); ++u) step_sum += std::pow(gamma, u) * rewards[u];
     gae.push_back(absl::StrCat(
-        "{\"gamma\": ", absl::StrFormat("%.17g", gamma), ", \"lambda\": ",
-        absl::StrFormat("%.17g", lambda), ", \"step_rewards\": ", List(rewards),
+        "{\"gamma\": ", absl::StrFormat("%.17g", gamma),
+        ", \"lambda\": ", absl::StrFormat("%.17g", lambda), ", \"step_rewards\": ", List(rewards),
         ", \"horizons\": ", List(horizons), ", \"values\": ", List(values),
         ", \"bootstrap\": ", absl::StrFormat("%.17g", s.bootstrap_value),
-        ", \"terminated\": ", s.terminated ? "true" : "false", ", \"cpp\": {\"chunk_rewards\": ",
-        List(s.chunk_rewards), ", \"deltas\": ", List(g.deltas), ", \"advantages\": ",
-        List(g.advantages), ", \"returns\": ", List(g.returns), ", \"discounted_chunk_sum\": ",
-        absl::StrFormat("%.17g", chunk_sum), ", \"discounted_step_sum\": ",
-        absl::StrFormat("%.17g", step_sum), "}}"));
+        ", \"terminated\": ", s.terminated ? "true" : "false",
+        ", \"cpp\": {\"chunk_rewards\": ", List(s.chunk_rewards), ", \"deltas\": ", List(g.deltas),
+        ", \"advantages\": ", List(g.advantages), ", \"returns\": ", List(g.returns),
+        ", \"discounted_chunk_sum\": ", absl::StrFormat("%.17g", chunk_sum),
+        ", \"discounted_step_sum\": ", absl::StrFormat("%.17g", step_sum), "}}"));
   }
   std::vector<std::string> two_hot;
-  for (const auto& [lo, hi, n] : {std::tuple<double, double, int>{0.0, 1.0, 201}, {-1.0, 2.0, 51},
-                                  {0.0, 1.0, 2}, {-10.0, 10.0, 7}}) {
+  for (const auto& [lo, hi, n] : {std::tuple<double, double, int>{0.0, 1.0, 201},
+                                  {-1.0, 2.0, 51},
+                                  {0.0, 1.0, 2},
+                                  {-10.0, 10.0, 7}}) {
     const dehp::ValueSupport support(lo, hi, n);
     std::vector<double> targets = {lo - 1.0, lo, hi, hi + 0.5, support.values()[n / 2]};
     for (int i = 0; i < 20; ++i) targets.push_back(lo - 0.2 + (hi - lo + 0.4) * rng.Uniform());
@@ -86,8 +93,9 @@ int main(int argc, char** argv) {
                                    ", \"targets\": ", List(targets), ", \"cpp\": [",
                                    absl::StrJoin(rows, ", "), "]}"));
   }
-  const std::string json = absl::StrCat("{\"gae\": [", absl::StrJoin(gae, ",\n"),
-                                        "],\n\"two_hot\": [", absl::StrJoin(two_hot, ",\n"), "]}\n");
+  const std::string json =
+      absl::StrCat("{\"gae\": [", absl::StrJoin(gae, ",\n"), "],\n\"two_hot\": [",
+                   absl::StrJoin(two_hot, ",\n"), "]}\n");
   const absl::Status s = dehp::WriteFileAtomic(argv[1], json);
   if (!s.ok()) {
     std::fprintf(stderr, "%s\n", std::string(s.message()).c_str());

@@ -53,7 +53,8 @@ TEST(ChunkRewardsTest, ReturnInvarianceHoldsOnRandomSchedules) {
       chunk_sum += std::pow(gamma, t) * r[k];
       t += e.horizons[k];
     }
-    for (size_t s = 0; s < e.step_rewards.size(); ++s) step_sum += std::pow(gamma, s) * e.step_rewards[s];
+    for (size_t s = 0; s < e.step_rewards.size(); ++s)
+      step_sum += std::pow(gamma, s) * e.step_rewards[s];
     ASSERT_NEAR(chunk_sum, step_sum, 1e-12) << "trial " << trial;
   }
 }
@@ -95,8 +96,8 @@ TEST(StepDiscountedGaeTest, ConstantHorizonIsSmdpGaeWithDiscountGammaToTheC) {
     s.horizons.assign(k, c);
     s.bootstrap_value = 0.3;
     const GaeResult g = StepDiscountedGae(s, gamma, lambda);
-    const std::vector<double> want = TextbookGae(s.chunk_rewards, s.values, 0.3,
-                                                 std::pow(gamma, c), std::pow(lambda, c));
+    const std::vector<double> want =
+        TextbookGae(s.chunk_rewards, s.values, 0.3, std::pow(gamma, c), std::pow(lambda, c));
     for (int i = 0; i < k; ++i) EXPECT_NEAR(g.advantages[i], want[i], 1e-12) << "c=" << c;
   }
 }

@@ -76,13 +76,13 @@ double ExecutedFlopsPerChunk(const v1::DiffusionMlpConfig& m, int k) {
 }
 
 std::string ConfigJson(const v1::DiffusionMlpConfig& m) {
-  return absl::StrCat("{\"obs_dim\": ", m.obs_dim(), ", \"action_dim\": ", m.action_dim(),
-                      ", \"horizon\": ", m.horizon(), ", \"time_dim\": ", m.time_dim(),
-                      ", \"mlp_dims\": [", absl::StrJoin(m.mlp_dims(), ", "),
-                      "], \"cond_mlp_dims\": ",
-                      m.cond_mlp_dims_size() ? absl::StrCat("[", absl::StrJoin(m.cond_mlp_dims(), ", "), "]")
-                                             : std::string("null"),
-                      ", \"use_layernorm\": ", m.use_layernorm() ? "true" : "false", "}");
+  return absl::StrCat(
+      "{\"obs_dim\": ", m.obs_dim(), ", \"action_dim\": ", m.action_dim(),
+      ", \"horizon\": ", m.horizon(), ", \"time_dim\": ", m.time_dim(), ", \"mlp_dims\": [",
+      absl::StrJoin(m.mlp_dims(), ", "), "], \"cond_mlp_dims\": ",
+      m.cond_mlp_dims_size() ? absl::StrCat("[", absl::StrJoin(m.cond_mlp_dims(), ", "), "]")
+                             : std::string("null"),
+      ", \"use_layernorm\": ", m.use_layernorm() ? "true" : "false", "}");
 }
 
 struct TorchResult {
@@ -125,7 +125,8 @@ TorchResult RunTorch(const v1::DiffusionMlpConfig& m, const std::string& batches
   // already unset in this process (see Run).
   const std::string cmd = absl::StrCat(
       "OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 /usr/bin/python3 tools/reference/bench_torch.py "
-      "--config '", ConfigJson(m), "' --batches ", batches, " --seconds ", seconds, " 2>&1");
+      "--config '",
+      ConfigJson(m), "' --batches ", batches, " --seconds ", seconds, " 2>&1");
   TorchResult r;
   FILE* p = ::popen(cmd.c_str(), "r");
   if (p == nullptr) {
@@ -166,9 +167,12 @@ absl::Status Run(const std::vector<std::string>& args) {
     return absl::InvalidArgumentError("usage: dehp bench policy [flags] (see dehp bench --help)");
   }
   const std::string gemm = absl::GetFlag(FLAGS_gemm);
-  if (gemm == "eigen") nn::SetGemmBackend(nn::GemmBackend::kEigen);
-  else if (gemm == "blas") nn::SetGemmBackend(nn::GemmBackend::kBlas);
-  else if (gemm != "auto") return absl::InvalidArgumentError("--gemm must be auto, eigen or blas");
+  if (gemm == "eigen")
+    nn::SetGemmBackend(nn::GemmBackend::kEigen);
+  else if (gemm == "blas")
+    nn::SetGemmBackend(nn::GemmBackend::kBlas);
+  else if (gemm != "auto")
+    return absl::InvalidArgumentError("--gemm must be auto, eigen or blas");
   const double seconds = absl::GetFlag(FLAGS_seconds) > 0 ? absl::GetFlag(FLAGS_seconds) : 2.0;
   std::vector<int> batches;
   for (absl::string_view b : absl::StrSplit(absl::GetFlag(FLAGS_batches), ',', absl::SkipEmpty())) {
@@ -185,10 +189,12 @@ absl::Status Run(const std::vector<std::string>& args) {
   std::printf("single-thread sgemm 1024^3 (%s): %.1f GFLOP/s\n",
               nn::HaveBlas() && gemm != "eigen" ? "OpenBLAS" : "Eigen", sgemm);
   std::printf("backend: %s; %s\n\n", gemm.c_str(),
-              want_torch ? "torch: /usr/bin/python3, torch.set_num_threads(1), OPENBLAS_NUM_THREADS=1"
-                         : "torch: not measured");
+              want_torch
+                  ? "torch: /usr/bin/python3, torch.set_num_threads(1), OPENBLAS_NUM_THREADS=1"
+                  : "torch: not measured");
 
-  for (absl::string_view path : absl::StrSplit(absl::GetFlag(FLAGS_configs), ',', absl::SkipEmpty())) {
+  for (absl::string_view path :
+       absl::StrSplit(absl::GetFlag(FLAGS_configs), ',', absl::SkipEmpty())) {
     v1::PolicySpec spec;
     absl::Status s = LoadTextConfig(std::string(path), &spec);
     if (!s.ok()) return s;
@@ -227,7 +233,8 @@ absl::Status Run(const std::vector<std::string>& args) {
       for (int i = 0; i < b; ++i) rngs.emplace_back(7, i);
       MatrixF chunks;
       const double rate =
-          b * CallsPerSecond([&] { sampler.SampleDdim(obs, absl::MakeSpan(rngs), &chunks); }, seconds);
+          b *
+          CallsPerSecond([&] { sampler.SampleDdim(obs, absl::MakeSpan(rngs), &chunks); }, seconds);
       const double gflops = rate * flops / 1e9;
       const auto it = torch.sample.find(b);
       if (it != torch.sample.end()) {
@@ -248,8 +255,9 @@ absl::Status Run(const std::vector<std::string>& args) {
     Rng rng(3);
     const double train = tb * CallsPerSecond([&] { (*trainer)->Step(obs_n, x0, &rng); }, seconds);
     if (torch.ok) {
-      std::printf("  train step (batch %d): ours %.0f samples/s, torch %.0f samples/s, ratio %.2f\n\n",
-                  tb, train, torch.train, train / torch.train);
+      std::printf(
+          "  train step (batch %d): ours %.0f samples/s, torch %.0f samples/s, ratio %.2f\n\n", tb,
+          train, torch.train, train / torch.train);
     } else {
       std::printf("  train step (batch %d): ours %.0f samples/s\n\n", tb, train);
     }

@@ -32,8 +32,10 @@ double SampleRmse(const diffusion::DiffusionPolicy& policy, const MatrixF& obs,
   std::vector<Rng> rngs;
   for (Eigen::Index b = 0; b < obs.rows(); ++b) rngs.emplace_back(seed, b);
   MatrixF chunks;
-  if (ddpm) sampler.SampleDdpm(obs, diffusion::RowStreamNoise(absl::MakeSpan(rngs)), &chunks);
-  else sampler.SampleDdim(obs, absl::MakeSpan(rngs), &chunks);
+  if (ddpm)
+    sampler.SampleDdpm(obs, diffusion::RowStreamNoise(absl::MakeSpan(rngs)), &chunks);
+  else
+    sampler.SampleDdim(obs, absl::MakeSpan(rngs), &chunks);
   return Rmse(chunks, expert);
 }
 
@@ -46,13 +48,16 @@ absl::Status Run(const std::vector<std::string>&) {
   if (!s.ok()) return s;
   if (spec.model().obs_dim() != diffusion::kReachObsDim ||
       spec.model().action_dim() != diffusion::kReachActionDim) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "%s: the synthetic reach data needs obs_dim %d and action_dim %d", config_path,
-        diffusion::kReachObsDim, diffusion::kReachActionDim));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("%s: the synthetic reach data needs obs_dim %d and action_dim %d",
+                        config_path, diffusion::kReachObsDim, diffusion::kReachActionDim));
   }
-  if (absl::GetFlag(FLAGS_steps) > 0) spec.mutable_pretrain()->set_total_steps(absl::GetFlag(FLAGS_steps));
-  if (absl::GetFlag(FLAGS_batch) > 0) spec.mutable_pretrain()->set_batch_size(absl::GetFlag(FLAGS_batch));
-  const std::string out = absl::GetFlag(FLAGS_out).empty() ? "demo_policy.ckpt" : absl::GetFlag(FLAGS_out);
+  if (absl::GetFlag(FLAGS_steps) > 0)
+    spec.mutable_pretrain()->set_total_steps(absl::GetFlag(FLAGS_steps));
+  if (absl::GetFlag(FLAGS_batch) > 0)
+    spec.mutable_pretrain()->set_batch_size(absl::GetFlag(FLAGS_batch));
+  const std::string out =
+      absl::GetFlag(FLAGS_out).empty() ? "demo_policy.ckpt" : absl::GetFlag(FLAGS_out);
   const uint64_t seed = absl::GetFlag(FLAGS_seed);
   const int h = spec.model().horizon();
 
@@ -62,7 +67,8 @@ absl::Status Run(const std::vector<std::string>&) {
   Rng test_rng(seed, 1);
   const diffusion::ChunkDataset test = diffusion::MakeSyntheticReach(1000, h, &test_rng);
 
-  absl::StatusOr<diffusion::MinMaxNormalizer> obs_norm = diffusion::MinMaxNormalizer::FromData(train.obs);
+  absl::StatusOr<diffusion::MinMaxNormalizer> obs_norm =
+      diffusion::MinMaxNormalizer::FromData(train.obs);
   if (!obs_norm.ok()) return obs_norm.status();
   const Eigen::Map<const MatrixF> flat_actions(train.chunks.data(), train.chunks.rows() * h,
                                                diffusion::kReachActionDim);
@@ -87,11 +93,12 @@ absl::Status Run(const std::vector<std::string>&) {
       diffusion::DiffusionTrainer::Create(&policy, spec.pretrain());
   if (!trainer.ok()) return trainer.status();
   const v1::PretrainConfig& pc = (*trainer)->config();
-  std::printf("demo: pretraining a %lld-parameter DiffusionMLP on %lld synthetic reach chunks "
-              "(H=%d, batch %d, %lld steps)\n",
-              static_cast<long long>(policy.model().num_parameters()),
-              static_cast<long long>(train.obs.rows()), h, pc.batch_size(),
-              static_cast<long long>(pc.total_steps()));
+  std::printf(
+      "demo: pretraining a %lld-parameter DiffusionMLP on %lld synthetic reach chunks "
+      "(H=%d, batch %d, %lld steps)\n",
+      static_cast<long long>(policy.model().num_parameters()),
+      static_cast<long long>(train.obs.rows()), h, pc.batch_size(),
+      static_cast<long long>(pc.total_steps()));
   std::fflush(stdout);
 
   MatrixF obs_n, chunks_n;
@@ -110,14 +117,16 @@ absl::Status Run(const std::vector<std::string>&) {
     }
     const double loss = (*trainer)->Step(bo, bx, &batch_rng);
     recent = step == 0 ? loss : 0.98 * recent + 0.02 * loss;
-    progress.Update(step + 1, absl::StrFormat("loss %.4f lr %.1e", recent, (*trainer)->learning_rate()));
+    progress.Update(step + 1,
+                    absl::StrFormat("loss %.4f lr %.1e", recent, (*trainer)->learning_rate()));
   }
   const double train_secs = absl::ToDoubleSeconds(absl::Now() - start);
   progress.Finish(absl::StrFormat("loss %.4f (%.0f samples/s)", recent,
                                   pc.total_steps() * pc.batch_size() / train_secs));
   (*trainer)->PublishEma();
 
-  v1::PolicyCheckpoint ckpt = diffusion::MakePolicyCheckpoint(policy, (*trainer)->step(), "synthetic_reach");
+  v1::PolicyCheckpoint ckpt =
+      diffusion::MakePolicyCheckpoint(policy, (*trainer)->step(), "synthetic_reach");
   (*trainer)->SaveState(ckpt.mutable_training());
   s = diffusion::SavePolicy(out, ckpt);
   if (!s.ok()) return s;
@@ -130,8 +139,8 @@ absl::Status Run(const std::vector<std::string>&) {
   const MatrixF mean_pred = mean_chunk.replicate(test.obs.rows(), 1);
   const double baseline = Rmse(mean_pred, test.chunks);
   const double ddim = SampleRmse(**loaded, test.obs, test.chunks, false, seed + 7);
-  const double ddpm = SampleRmse(**loaded, test.obs.topRows(200), test.chunks.topRows(200), true,
-                                 seed + 8);
+  const double ddpm =
+      SampleRmse(**loaded, test.obs.topRows(200), test.chunks.topRows(200), true, seed + 8);
   std::printf("\nheld-out chunk error (RMSE vs the expert's chunk, action units; 1000 obs)\n");
   std::printf("  %-34s %10s\n", "predictor", "RMSE");
   std::printf("  %-34s %10.5f\n", "dataset mean chunk", baseline);
@@ -140,8 +149,8 @@ absl::Status Run(const std::vector<std::string>&) {
   std::printf("  %-34s %10.5f\n", "pretrained policy, DDPM-100 (200)", ddpm);
   if (!(ddim < 0.5 * baseline)) {
     return absl::InternalError(absl::StrFormat(
-        "the pretrained policy (RMSE %.5f) did not beat half the mean-chunk baseline (%.5f)",
-        ddim, baseline));
+        "the pretrained policy (RMSE %.5f) did not beat half the mean-chunk baseline (%.5f)", ddim,
+        baseline));
   }
   return absl::OkStatus();
 }

@@ -20,9 +20,10 @@ const dehp::cli::Command* const kCommands[] = {
 };
 
 void PrintOverview(FILE* out) {
-  std::fprintf(out,
-               "dehp - Dynamic Execution Horizon Prediction: frozen diffusion chunk policy tools\n\n"
-               "usage: dehp <command> [--flag=value ...]\n\ncommands:\n");
+  std::fprintf(
+      out,
+      "dehp - Dynamic Execution Horizon Prediction: frozen diffusion chunk policy tools\n\n"
+      "usage: dehp <command> [--flag=value ...]\n\ncommands:\n");
   for (const auto* c : kCommands) std::fprintf(out, "  %-15s %s\n", c->name, c->summary);
   std::fprintf(out, "\n`dehp help <command>` or `dehp <command> --help` explains one command.\n");
 }
@@ -72,7 +73,8 @@ int main(int argc, char** argv) {
   // Flags follow the command: parse argv without argv[1] in front of them.
   std::vector<char*> rest = {argv[0]};
   for (int i = 2; i < argc; ++i) rest.push_back(argv[i]);
-  std::vector<char*> positional = absl::ParseCommandLine(static_cast<int>(rest.size()), rest.data());
+  std::vector<char*> positional =
+      absl::ParseCommandLine(static_cast<int>(rest.size()), rest.data());
   std::vector<std::string> args = {command->name};
   for (size_t i = 1; i < positional.size(); ++i) args.push_back(positional[i]);
   const absl::Status s = command->run(args);

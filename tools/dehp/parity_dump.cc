@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include "absl/flags/flag.h"
-#include "tools/dehp/flags.h"
 #include "absl/strings/str_cat.h"
 #include "common/diffusion/chunk_sampler.h"
 #include "common/diffusion/diffusion_trainer.h"
@@ -11,8 +10,8 @@
 #include "common/rng.h"
 #include "common/text_config.h"
 #include "tools/dehp/command.h"
+#include "tools/dehp/flags.h"
 #include "tools/dehp/weights_dir.h"
-
 
 namespace dehp::cli {
 namespace {
@@ -21,7 +20,8 @@ using nn::MatrixF;
 
 MatrixF Gaussian(Eigen::Index rows, Eigen::Index cols, double scale, Rng* rng) {
   MatrixF m(rows, cols);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<float>(scale * rng->Normal());
+  for (Eigen::Index i = 0; i < m.size(); ++i)
+    m.data()[i] = static_cast<float>(scale * rng->Normal());
   return m;
 }
 
@@ -49,10 +49,10 @@ absl::Status Run(const std::vector<std::string>&) {
   if (out.empty()) return absl::InvalidArgumentError("--out=DIR is required");
   const int batch = absl::GetFlag(FLAGS_batch) > 0 ? absl::GetFlag(FLAGS_batch) : 8;
   v1::PolicySpec spec;
-  absl::Status s = LoadTextConfig(
-      absl::GetFlag(FLAGS_config).empty() ? "configs/policy_1024x3.textproto"
-                                          : absl::GetFlag(FLAGS_config),
-      &spec);
+  absl::Status s =
+      LoadTextConfig(absl::GetFlag(FLAGS_config).empty() ? "configs/policy_1024x3.textproto"
+                                                         : absl::GetFlag(FLAGS_config),
+                     &spec);
   if (!s.ok()) return s;
   // The policy's configured eta is the second DDIM run's (config.json says so).
   const double eta = absl::GetFlag(FLAGS_eta) >= 0.0 ? absl::GetFlag(FLAGS_eta) : 0.5;
@@ -93,7 +93,8 @@ absl::Status Run(const std::vector<std::string>&) {
   for (int j = 0; j < obs_dim; ++j) {
     const double lo = norm.obs_min(j), hi = norm.obs_max(j);
     const double span = std::max(hi - lo, 1.0);
-    for (int b = 0; b < batch; ++b) obs(b, j) = static_cast<float>(lo - 0.05 * span + 1.1 * span * rng.Uniform());
+    for (int b = 0; b < batch; ++b)
+      obs(b, j) = static_cast<float>(lo - 0.05 * span + 1.1 * span * rng.Uniform());
   }
   const MatrixF fx = Gaussian(batch, chunk, 1.0, &rng);
   std::vector<int64_t> ft(batch), tt(batch);
@@ -144,7 +145,8 @@ absl::Status Run(const std::vector<std::string>&) {
       {"mlp_input", {&cache.input, {batch, cache.input.cols()}}},
       {"eps", {&pred, bha}}};
   if (spec.model().cond_mlp_dims_size() > 0) {
-    layers.push_back({"cond_encoding", {&cache.cond_encoding, {batch, cache.cond_encoding.cols()}}});
+    layers.push_back(
+        {"cond_encoding", {&cache.cond_encoding, {batch, cache.cond_encoding.cols()}}});
   }
   for (size_t i = 0; i < cache.mlp.block_outputs.size(); ++i) {
     const MatrixF& m = cache.mlp.block_outputs[i];
@@ -174,9 +176,9 @@ absl::Status Run(const std::vector<std::string>&) {
   // Loss and gradients.
   nn::ZeroGrads(model.parameters());
   diffusion::DiffusionMlp<float>::Cache train_cache;
-  const float loss = static_cast<float>(diffusion::EpsilonMseLossAndGrad(
-      &model, policy.schedule(), obs_n, x0, std::vector<int>(tt.begin(), tt.end()), eps,
-      &train_cache));
+  const float loss = static_cast<float>(
+      diffusion::EpsilonMseLossAndGrad(&model, policy.schedule(), obs_n, x0,
+                                       std::vector<int>(tt.begin(), tt.end()), eps, &train_cache));
   s = WriteNpy(cpp + "loss.npy", {}, &loss);
   if (!s.ok()) return s;
   for (const nn::Parameter<float>* p : model.parameters()) {

@@ -75,9 +75,10 @@ absl::Status RunExport(const std::vector<std::string>&) {
   if (!policy.ok()) return policy.status();
   absl::Status s = WriteWeightsDir(out, **policy, 0);
   if (!s.ok()) return s;
-  std::printf("exported %s to %s (DPPO key names; tools/reference/dppo_weights.py export makes "
-              "a .pt)\n",
-              path.c_str(), out.c_str());
+  std::printf(
+      "exported %s to %s (DPPO key names; tools/reference/dppo_weights.py export makes "
+      "a .pt)\n",
+      path.c_str(), out.c_str());
   return absl::OkStatus();
 }
 

@@ -75,8 +75,8 @@ absl::Status WriteWeightsDir(const std::string& dir, const diffusion::DiffusionP
       ",\n  \"use_layernorm\": ", m.use_layernorm() ? "true" : "false",
       ",\n  \"denoising_steps\": ", m.denoising_steps(), ",\n  \"ddim_steps\": ", sc.ddim_steps(),
       ",\n  \"eta\": ", sc.eta(), ",\n  \"denoised_clip\": ", sc.denoised_clip(),
-      ",\n  \"randn_clip\": ", sc.randn_clip(), ",\n  \"batch\": ",
-      batch_hint > 0 ? absl::StrCat(batch_hint) : std::string("null"), "\n}\n");
+      ",\n  \"randn_clip\": ", sc.randn_clip(),
+      ",\n  \"batch\": ", batch_hint > 0 ? absl::StrCat(batch_hint) : std::string("null"), "\n}\n");
   s = WriteFileAtomic(dir + "/config.json", json);
   if (!s.ok()) return s;
   for (const nn::Parameter<float>* p : policy.model().parameters()) {
@@ -96,18 +96,16 @@ absl::Status WriteWeightsDir(const std::string& dir, const diffusion::DiffusionP
   return absl::OkStatus();
 }
 
-absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> ReadWeightsDir(
-    const std::string& dir) {
+absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> ReadWeightsDir(const std::string& dir) {
   v1::PolicySpec spec;
   absl::Status s = LoadTextConfig(dir + "/policy.textproto", &spec);
   if (!s.ok()) return s;
   v1::NormStats norm;
-  for (const auto& [name, field] :
-       {std::pair<const char*, google::protobuf::RepeatedField<float>*>{
-            "obs_min", norm.mutable_obs_min()},
-        {"obs_max", norm.mutable_obs_max()},
-        {"action_min", norm.mutable_action_min()},
-        {"action_max", norm.mutable_action_max()}}) {
+  for (const auto& [name, field] : {std::pair<const char*, google::protobuf::RepeatedField<float>*>{
+                                        "obs_min", norm.mutable_obs_min()},
+                                    {"obs_max", norm.mutable_obs_max()},
+                                    {"action_min", norm.mutable_action_min()},
+                                    {"action_max", norm.mutable_action_max()}}) {
     absl::StatusOr<std::vector<float>> v = ReadVector(absl::StrCat(dir, "/norm/", name, ".npy"));
     if (!v.ok()) return v.status();
     field->Add(v->begin(), v->end());
@@ -126,7 +124,8 @@ absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> ReadWeightsDir(
     absl::StatusOr<NpyArray> a = ReadNpy(path);
     if (!a.ok()) return a.status();
     absl::StatusOr<std::vector<float>> data = a->AsFloat();
-    if (!data.ok()) return absl::InvalidArgumentError(absl::StrCat(path, ": ", data.status().message()));
+    if (!data.ok())
+      return absl::InvalidArgumentError(absl::StrCat(path, ": ", data.status().message()));
     v1::Tensor* t = ckpt.add_weights();
     t->set_name(p->name);
     for (int64_t d : a->shape) t->add_shape(d);

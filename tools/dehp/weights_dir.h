@@ -26,8 +26,7 @@ absl::Status WriteMatrixNpy(const std::string& path, const nn::MatrixF& m,
 absl::Status WriteWeightsDir(const std::string& dir, const diffusion::DiffusionPolicy& policy,
                              int batch_hint);
 
-absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> ReadWeightsDir(
-    const std::string& dir);
+absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> ReadWeightsDir(const std::string& dir);
 
 }  // namespace dehp::cli
 

@@ -48,7 +48,8 @@ TEST(CategoricalTest, SamplingFollowsTheProbabilitiesAndModeIsArgmax) {
   EXPECT_NEAR(counts[0] / 30000.0, 0.2, 0.01);
   EXPECT_NEAR(counts[1] / 30000.0, 0.5, 0.01);
   EXPECT_EQ(ModeCategorical(logp, 0), 1);
-  EXPECT_NEAR(EntropyCategorical(logp, 0), -(0.2 * std::log(0.2) + 0.5 * std::log(0.5) + 0.3 * std::log(0.3)), 1e-12);
+  EXPECT_NEAR(EntropyCategorical(logp, 0),
+              -(0.2 * std::log(0.2) + 0.5 * std::log(0.5) + 0.3 * std::log(0.3)), 1e-12);
 }
 
 TEST(CategoricalTest, LogSoftmaxIsStableForLargeLogits) {

@@ -17,7 +17,8 @@ using nn::MatrixF;
 MatrixF RandomObs(int rows, int dim, uint64_t seed) {
   Rng rng(seed);
   MatrixF obs(rows, dim);
-  for (Eigen::Index i = 0; i < obs.size(); ++i) obs.data()[i] = static_cast<float>(4 * rng.Uniform() - 2);
+  for (Eigen::Index i = 0; i < obs.size(); ++i)
+    obs.data()[i] = static_cast<float>(4 * rng.Uniform() - 2);
   return obs;
 }
 
@@ -26,7 +27,8 @@ std::vector<MatrixF> FixedNoise(int steps, int rows, int cols, uint64_t seed) {
   std::vector<MatrixF> out;
   for (int s = 0; s < steps; ++s) {
     MatrixF m(rows, cols);
-    for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<float>(1.5 * rng.Normal());
+    for (Eigen::Index i = 0; i < m.size(); ++i)
+      m.data()[i] = static_cast<float>(1.5 * rng.Normal());
     out.push_back(m);
   }
   return out;
@@ -66,7 +68,8 @@ TEST_P(ChunkSamplerTest, MatchesPlainDdimOverConcatenatedForward) {
   ChunkSampler sampler(policy.get());
   for (double eta : {0.0, 0.7}) {
     MatrixF chunks;
-    sampler.SampleDdim(obs, [&](int step, MatrixF* n) { *n = noise[step]; }, &chunks, eta);
+    sampler.SampleDdim(
+        obs, [&](int step, MatrixF* n) { *n = noise[step]; }, &chunks, eta);
     const MatrixF want = PlainDdim(*policy, obs, noise, eta);
     EXPECT_LT((chunks - want).cwiseAbs().maxCoeff(), 1e-5) << "eta " << eta;
   }

@@ -125,7 +125,8 @@ TEST_F(PolicyCheckpointTest, RejectsWrongShapeMissingExtraAndNonFiniteTensors) {
   EXPECT_NE(s.message().find("NaN"), absl::string_view::npos) << s;
   s = LoadModified([](v1::PolicyCheckpoint* c) { c->mutable_model()->set_horizon(5); });
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << s;
-  s = LoadModified([](v1::PolicyCheckpoint* c) { c->mutable_norm()->mutable_obs_min()->RemoveLast(); });
+  s = LoadModified(
+      [](v1::PolicyCheckpoint* c) { c->mutable_norm()->mutable_obs_min()->RemoveLast(); });
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << s;
 }
 

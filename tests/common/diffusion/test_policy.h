@@ -39,8 +39,8 @@ inline v1::NormStats TestStats(int obs_dim, int action_dim) {
 
 inline std::unique_ptr<DiffusionPolicy> MakeTestPolicy(uint64_t seed, bool layernorm = false) {
   const v1::PolicySpec spec = TestSpec(layernorm);
-  auto policy = DiffusionPolicy::Create(spec.model(), spec.sampler(),
-                                        TestStats(spec.model().obs_dim(), spec.model().action_dim()));
+  auto policy = DiffusionPolicy::Create(
+      spec.model(), spec.sampler(), TestStats(spec.model().obs_dim(), spec.model().action_dim()));
   EXPECT_TRUE(policy.ok()) << policy.status();
   Rng rng(seed);
   (*policy)->model().InitializeDefault(&rng);

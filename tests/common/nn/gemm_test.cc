@@ -22,9 +22,9 @@ TEST_P(GemmTest, MatchesNaiveProductForAllTransposes) {
         MatrixF b = tb ? MatrixF::Random(n, k) : MatrixF::Random(k, n);
         MatrixF c = MatrixF::Random(m, n);
         const MatrixD ad = a.cast<double>(), bd = b.cast<double>();
-        const MatrixD want = 2.0 * (ta ? MatrixD(ad.transpose()) : ad) *
-                                 (tb ? MatrixD(bd.transpose()) : bd) +
-                             0.5 * c.cast<double>();
+        const MatrixD want =
+            2.0 * (ta ? MatrixD(ad.transpose()) : ad) * (tb ? MatrixD(bd.transpose()) : bd) +
+            0.5 * c.cast<double>();
         Gemm<float>(View(a), ta, View(b), tb, 2.0f, 0.5f, &c);
         EXPECT_LT((c.cast<double>() - want).cwiseAbs().maxCoeff(), 1e-3)
             << "m=" << m << " ta=" << ta << " tb=" << tb;
@@ -48,9 +48,12 @@ INSTANTIATE_TEST_SUITE_P(Backends, GemmTest,
                                            GemmBackend::kAuto),
                          [](const ::testing::TestParamInfo<GemmBackend>& info) {
                            switch (info.param) {
-                             case GemmBackend::kEigen: return std::string("Eigen");
-                             case GemmBackend::kBlas: return std::string("Blas");
-                             case GemmBackend::kAuto: break;
+                             case GemmBackend::kEigen:
+                               return std::string("Eigen");
+                             case GemmBackend::kBlas:
+                               return std::string("Blas");
+                             case GemmBackend::kAuto:
+                               break;
                            }
                            return std::string("Auto");
                          });

@@ -29,7 +29,8 @@ inline double MaxGradientError(MatrixD* x, const MatrixD& analytic,
     const double down = f();
     x->data()[i] = saved;
     const double numeric = (up - down) / (2.0 * h);
-    worst = std::max(worst, std::abs(analytic.data()[i] - numeric) / std::max(1.0, std::abs(numeric)));
+    worst =
+        std::max(worst, std::abs(analytic.data()[i] - numeric) / std::max(1.0, std::abs(numeric)));
   }
   return worst;
 }

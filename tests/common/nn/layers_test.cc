@@ -20,7 +20,8 @@ constexpr double kTol = 1e-6;
 double Dot(const MatrixD& a, const MatrixD& b) { return (a.array() * b.array()).sum(); }
 
 void FillParams(const ParameterList<double>& params, Rng* rng) {
-  for (Parameter<double>* p : params) p->value = RandomMatrix(p->value.rows(), p->value.cols(), rng, 0.5);
+  for (Parameter<double>* p : params)
+    p->value = RandomMatrix(p->value.rows(), p->value.cols(), rng, 0.5);
 }
 
 // Checks d loss / d param for every parameter, given a forward+backward pair.
@@ -73,7 +74,8 @@ TEST(MishTest, MatchesTanhSoftplusIncludingTails) {
   MishForward(x, &y);
   for (int i = 0; i < x.cols(); ++i) {
     const double v = x(0, i);
-    EXPECT_NEAR(y(0, i), v * std::tanh(std::log1p(std::exp(v))), 1e-12 * std::max(1.0, std::abs(v)));
+    EXPECT_NEAR(y(0, i), v * std::tanh(std::log1p(std::exp(v))),
+                1e-12 * std::max(1.0, std::abs(v)));
   }
   MatrixF xf = x.cast<float>(), yf;
   MishForward(xf, &yf);
@@ -128,8 +130,8 @@ TEST(SinusoidalEmbeddingTest, SinFirstWithDppoFrequencies) {
   MatrixD e;
   SinusoidalEmbedding<double>({0.0, 80.0}, 16, &e);
   ASSERT_EQ(e.cols(), 16);
-  EXPECT_DOUBLE_EQ(e(0, 0), 0.0);  // sin(0)
-  EXPECT_DOUBLE_EQ(e(0, 8), 1.0);  // cos(0)
+  EXPECT_DOUBLE_EQ(e(0, 0), 0.0);                          // sin(0)
+  EXPECT_DOUBLE_EQ(e(0, 8), 1.0);                          // cos(0)
   const double f7 = std::exp(-7 * std::log(10000.0) / 7);  // last frequency is 1e-4
   EXPECT_NEAR(e(1, 7), std::sin(80.0 * f7), 1e-15);
   EXPECT_NEAR(e(1, 15), std::cos(80.0 * f7), 1e-15);
@@ -221,7 +223,8 @@ TEST(ResidualMlpTest, ParameterNamesFollowDppo) {
   std::vector<std::string> names;
   for (auto* p : params) names.push_back(p->name);
   EXPECT_EQ(names.front(), "network.mlp_mean.layers.0.weight");
-  EXPECT_NE(std::find(names.begin(), names.end(), "network.mlp_mean.layers.2.norm2.bias"), names.end());
+  EXPECT_NE(std::find(names.begin(), names.end(), "network.mlp_mean.layers.2.norm2.bias"),
+            names.end());
   EXPECT_EQ(names.back(), "network.mlp_mean.layers.3.bias");
 }
 
