@@ -1,8 +1,22 @@
-# The actor library (MuJoCo tasks, batched envs, rollout, gRPC client) lands
-# with the task-suite and service issues; until then it only carries the
-# dependency edge actor -> common so that dependents link the right things.
-add_library(dehp_actor INTERFACE)
+# The actor library: MuJoCo tasks (one file each under tasks/), scripted
+# experts, the Gymnasium-like Env wrapper and the batched env runner.
+add_library(dehp_actor
+  batched_envs.cc
+  env.cc
+  mujoco_util.cc
+  task.cc
+  tasks/point_insert.cc
+)
 add_library(dehp::actor ALIAS dehp_actor)
+# TEMPORARY while the task is being written in parallel.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tasks/multi_insertion.cc)
+  target_sources(dehp_actor PRIVATE tasks/multi_insertion.cc)
+endif()
 set_target_properties(dehp_actor PROPERTIES EXPORT_NAME actor)
-target_link_libraries(dehp_actor INTERFACE dehp_common)
-install(TARGETS dehp_actor EXPORT dehpTargets)
+target_compile_options(dehp_actor PRIVATE ${DEHP_WARNINGS})
+target_link_libraries(dehp_actor PUBLIC dehp_common mujoco::mujoco PRIVATE absl::str_format)
+install(TARGETS dehp_actor EXPORT dehpTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/actor
+        FILES_MATCHING PATTERN "*.h")

@@ -40,6 +40,9 @@ dehp_test(learner_test
   learner/step_discounted_gae_test.cc)
 target_link_libraries(learner_test PRIVATE dehp_learner)
 
+dehp_test(actor_test actor/point_insert_test.cc)
+target_link_libraries(actor_test PRIVATE dehp_actor)
+
 add_executable(learner_reference_dump learner/reference_dump.cc)
 target_compile_options(learner_reference_dump PRIVATE ${DEHP_WARNINGS})
 target_link_libraries(learner_reference_dump PRIVATE dehp_learner absl::str_format)
@@ -59,3 +62,13 @@ set_tests_properties(parity_with_pytorch cli_end_to_end PROPERTIES TIMEOUT 600)
 add_test(NAME install_and_find_package
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/install_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 300)
+
+add_executable(expert_probe actor/expert_probe.cc)
+target_compile_options(expert_probe PRIVATE ${DEHP_WARNINGS})
+target_link_libraries(expert_probe PRIVATE dehp_actor)
+
+# TEMPORARY guard while the test is being written in parallel.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/actor/multi_insertion_test.cc)
+  dehp_test(actor_multi_insertion_test actor/multi_insertion_test.cc)
+  target_link_libraries(actor_multi_insertion_test PRIVATE dehp_actor)
+endif()

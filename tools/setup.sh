@@ -12,11 +12,11 @@ build_pkgs=(
   build-essential cmake pkg-config
   libeigen3-dev libmujoco-dev libqhull-dev
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
-  libabsl-dev libgtest-dev libgmock-dev libbenchmark-dev libopenblas-dev
+  libabsl-dev libgtest-dev libgmock-dev libbenchmark-dev libopenblas-dev libhdf5-dev
 )
 # tests and benchmarks: the independent PyTorch reference and OpenBLAS for it.
 test_pkgs=(
-  python3 python3-torch python3-numpy libopenblas0-pthread
+  python3 python3-torch python3-numpy python3-h5py python3-matplotlib libopenblas0-pthread
 )
 
 check_only=0

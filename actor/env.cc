@@ -1,0 +1,50 @@
+#include "actor/env.h"
+
+#include <algorithm>
+
+#include "actor/mujoco_util.h"
+
+namespace dehp::actor {
+
+Env::Env(const Task* task, double action_noise)
+    : task_(task),
+      env_(task->NewEnv()),
+      action_noise_(action_noise),
+      noisy_(task->spec().action_dim) {}
+
+void Env::Reset(Rng* rng, float* obs) {
+  env_->Reset(rng);
+  t_ = 0;
+  env_->Observe(obs);
+}
+
+StepResult Env::Step(const float* action, Rng* rng, float* obs) {
+  const TaskSpec& spec = task_->spec();
+  for (int i = 0; i < spec.action_dim; ++i) {
+    double a = action[i];
+    if (action_noise_ > 0.0) a += action_noise_ * rng->Normal();
+    noisy_[i] = static_cast<float>(std::clamp(a, -1.0, 1.0));
+  }
+  const int warnings_before = FatalWarningCount(env_->data());
+  env_->Control(noisy_.data());
+  ++t_;
+  env_->Observe(obs);
+
+  StepResult r;
+  r.stages_done = env_->StagesDone();
+  if (FatalWarningCount(env_->data()) != warnings_before) {
+    r.truncated = true;
+    r.warning = true;
+    ++warning_episodes_;
+    return r;
+  }
+  if (r.stages_done >= spec.num_stages) {
+    r.reward = 1.0f;
+    r.terminated = true;
+  } else if (t_ >= spec.max_steps) {
+    r.truncated = true;
+  }
+  return r;
+}
+
+}  // namespace dehp::actor

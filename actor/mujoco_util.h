@@ -1,0 +1,37 @@
+// Small MuJoCo helpers shared by the tasks: owning handles and loading a
+// model from an MJCF string generated in code.
+#ifndef DEHP_ACTOR_MUJOCO_UTIL_H_
+#define DEHP_ACTOR_MUJOCO_UTIL_H_
+
+#include <memory>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "mujoco/mujoco.h"
+
+namespace dehp::actor {
+
+struct MjModelDeleter {
+  void operator()(mjModel* m) const { mj_deleteModel(m); }
+};
+struct MjDataDeleter {
+  void operator()(mjData* d) const { mj_deleteData(d); }
+};
+using MjModelPtr = std::unique_ptr<mjModel, MjModelDeleter>;
+using MjDataPtr = std::unique_ptr<mjData, MjDataDeleter>;
+
+// Compiles an MJCF document held in memory. The error names the task so a
+// user who edits a generated model can tell which one failed.
+absl::StatusOr<MjModelPtr> LoadModelFromXml(const std::string& task, const std::string& xml);
+
+// Sum of the warning counters that end an episode: bad qpos/qvel/qacc and a
+// full contact or constraint buffer.
+int FatalWarningCount(const mjData* d);
+
+// Id of a named object; aborts with a message if the generated model lacks it
+// (a programming error, never user input).
+int RequireId(const mjModel* m, int type, const char* name);
+
+}  // namespace dehp::actor
+
+#endif  // DEHP_ACTOR_MUJOCO_UTIL_H_

@@ -1,0 +1,32 @@
+#include "actor/task.h"
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#if __has_include("actor/tasks/multi_insertion.h")  // TEMPORARY guard
+#include "actor/tasks/multi_insertion.h"
+#define DEHP_HAVE_MI 1
+#endif
+#include "actor/tasks/point_insert.h"
+
+namespace dehp::actor {
+
+const char* KnownTaskNames() { return "point_insert, multi_insertion"; }
+
+absl::StatusOr<std::unique_ptr<Task>> MakeTask(const v1::TaskConfig& config) {
+  if (!(config.action_noise() >= 0.0 && config.action_noise() <= 1.0)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("task: action_noise must be in [0, 1], got ", config.action_noise()));
+  }
+  if (config.max_steps() < 0 || config.max_steps() > 100000) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "task: max_steps must be in [0, 100000] (0 = task default), got ", config.max_steps()));
+  }
+  if (config.name() == "point_insert") return MakePointInsert(config);
+#ifdef DEHP_HAVE_MI
+  if (config.name() == "multi_insertion") return MakeMultiInsertion(config);
+#endif
+  return absl::InvalidArgumentError(
+      absl::StrCat("task: unknown task '", config.name(), "' (known: ", KnownTaskNames(), ")"));
+}
+
+}  // namespace dehp::actor

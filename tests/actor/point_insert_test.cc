@@ -1,0 +1,184 @@
+#include "actor/tasks/point_insert.h"
+
+#include <cmath>
+#include <vector>
+
+#include "actor/batched_envs.h"
+#include "actor/env.h"
+#include "actor/task.h"
+#include "common/thread_pool.h"
+#include "gtest/gtest.h"
+
+namespace dehp::actor {
+namespace {
+
+std::unique_ptr<Task> Make(const v1::TaskConfig& config) {
+  auto task = MakeTask(config);
+  EXPECT_TRUE(task.ok()) << task.status();
+  return std::move(*task);
+}
+
+struct EpisodeLog {
+  bool success = false;
+  int length = 0;
+  double min_z = 1e9;
+  int first_stage_step = -1;
+};
+
+EpisodeLog RunExpert(const Task& task, double noise, uint64_t seed) {
+  Env env(&task, noise);
+  auto expert = task.NewExpert();
+  std::vector<float> obs(task.spec().obs_dim), act(task.spec().action_dim);
+  Rng rng(seed, 0);
+  env.Reset(&rng, obs.data());
+  expert->Reset(env.task_env(), &rng);
+  EpisodeLog log;
+  for (;;) {
+    expert->Act(env.task_env(), act.data());
+    const StepResult r = env.Step(act.data(), &rng, obs.data());
+    log.min_z = std::min<double>(log.min_z, obs[2]);
+    if (r.stages_done > 0 && log.first_stage_step < 0) log.first_stage_step = env.t();
+    if (r.done()) {
+      log.success = r.terminated;
+      log.length = env.t();
+      EXPECT_EQ(r.reward, r.terminated ? 1.0f : 0.0f);
+      return log;
+    }
+    EXPECT_EQ(r.reward, 0.0f);
+  }
+}
+
+TEST(PointInsertTest, ExpertSucceedsAcrossSeeds) {
+  for (bool obstacle : {false, true}) {
+    v1::TaskConfig config;
+    config.mutable_point_insert()->set_obstacle(obstacle);
+    auto task = Make(config);
+    int ok = 0;
+    for (int s = 0; s < 40; ++s) ok += RunExpert(*task, 0.0, 100 + s).success;
+    EXPECT_GE(ok, 39) << "obstacle=" << obstacle;
+  }
+}
+
+TEST(PointInsertTest, OversizedPegNeverReachesDepthNorPassesThePlate) {
+  v1::TaskConfig config;
+  config.mutable_point_insert()->set_clearance_mm(-1.0);  // peg 1 mm wider than the hole
+  config.mutable_point_insert()->set_allow_interference(true);
+  auto task = Make(config);
+  for (int s = 0; s < 10; ++s) {
+    const EpisodeLog log = RunExpert(*task, 0.0, 500 + s);
+    EXPECT_FALSE(log.success);
+    EXPECT_EQ(log.length, task->spec().max_steps);
+    // Pushed onto the rim, the peg may sink into the soft contact by about a
+    // millimetre, never through the 20 mm plate.
+    EXPECT_GT(log.min_z, -0.003) << "seed " << s;
+  }
+}
+
+TEST(PointInsertTest, StageFlagSwitchesAtInsertionAndEndsTheEpisode) {
+  v1::TaskConfig config;
+  auto task = Make(config);
+  const EpisodeLog log = RunExpert(*task, 0.0, 7);
+  ASSERT_TRUE(log.success);
+  // The stage completes on the very step that ends the episode with reward 1.
+  EXPECT_EQ(log.first_stage_step, log.length);
+  EXPECT_LT(log.min_z, -0.015);
+}
+
+TEST(PointInsertTest, BadConfigsGiveClearErrors) {
+  v1::TaskConfig config;
+  config.mutable_point_insert()->set_clearance_mm(-1.0);
+  auto t = MakeTask(config);
+  ASSERT_FALSE(t.ok());
+  EXPECT_EQ(t.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(t.status().message().find("clearance_mm"), std::string::npos) << t.status();
+
+  v1::TaskConfig unknown;
+  unknown.set_name("peg_in_hole_9000");
+  t = MakeTask(unknown);
+  ASSERT_FALSE(t.ok());
+  EXPECT_NE(t.status().message().find("unknown task 'peg_in_hole_9000'"), std::string::npos);
+
+  v1::TaskConfig noise;
+  noise.set_action_noise(-0.1);
+  EXPECT_FALSE(MakeTask(noise).ok());
+}
+
+// Drives B envs through the action queues with the expert and records every
+// observation; the log must not depend on the thread count.
+std::vector<float> RunBatched(const Task& task, int threads, int steps) {
+  ThreadPool pool(threads);
+  BatchedEnvs envs(&task, 6, 42, 0.1, &pool);
+  envs.ResetAll();
+  std::vector<std::unique_ptr<Expert>> experts;
+  for (int i = 0; i < envs.size(); ++i) {
+    experts.push_back(task.NewExpert());
+    experts[i]->Reset(envs.env(i).task_env(), envs.rng(i));
+  }
+  std::vector<float> log, act(task.spec().action_dim);
+  for (int s = 0; s < steps; ++s) {
+    for (int i : envs.NeedsChunk()) {
+      // Env i executes i % 3 + 1 actions per "chunk": queues differ per env.
+      for (int k = 0; k < i % 3 + 1; ++k) {
+        experts[i]->Act(envs.env(i).task_env(), act.data());
+        envs.Enqueue(i, act.data(), 1);
+      }
+    }
+    envs.Step();
+    for (int i = 0; i < envs.size(); ++i) {
+      if (envs.result(i).done()) experts[i]->Reset(envs.env(i).task_env(), envs.rng(i));
+      log.insert(log.end(), envs.obs(i), envs.obs(i) + task.spec().obs_dim);
+    }
+  }
+  return log;
+}
+
+TEST(BatchedEnvsTest, IdenticalForOneAndTwoThreads) {
+  v1::TaskConfig config;
+  config.mutable_point_insert()->set_obstacle(true);
+  auto task = Make(config);
+  const std::vector<float> a = RunBatched(*task, 1, 150);
+  const std::vector<float> b = RunBatched(*task, 2, 150);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(float)));
+}
+
+TEST(BatchedEnvsTest, QueuesReportWhichEnvsNeedAChunkAndEpisodesAutoReset) {
+  v1::TaskConfig config;
+  auto task = Make(config);
+  ThreadPool pool(2);
+  BatchedEnvs envs(task.get(), 3, 1, 0.0, &pool);
+  envs.ResetAll();
+  EXPECT_EQ(envs.NeedsChunk(), (std::vector<int>{0, 1, 2}));
+  std::vector<float> zeros(4 * task->spec().action_dim, 0.0f);
+  envs.Enqueue(0, zeros.data(), 1);
+  envs.Enqueue(1, zeros.data(), 3);
+  envs.Enqueue(2, zeros.data(), 2);
+  envs.Step();
+  EXPECT_EQ(envs.NeedsChunk(), (std::vector<int>{0}));
+  EXPECT_EQ(envs.queued(1), 2);
+  envs.Enqueue(0, zeros.data(), 4);
+  envs.Step();
+  EXPECT_EQ(envs.NeedsChunk(), (std::vector<int>{2}));
+  EXPECT_EQ(envs.t(0), 2);
+
+  // A zero action never succeeds: the episode truncates at the time limit,
+  // clears the queue and starts over with a new first observation.
+  v1::TaskConfig short_config;
+  short_config.set_max_steps(3);
+  auto short_task = Make(short_config);
+  BatchedEnvs e2(short_task.get(), 1, 9, 0.0, &pool);
+  e2.ResetAll();
+  std::vector<float> first(e2.obs(0), e2.obs(0) + short_task->spec().obs_dim);
+  e2.Enqueue(0, zeros.data(), 4);
+  for (int s = 0; s < 3; ++s) e2.Step();
+  EXPECT_TRUE(e2.result(0).truncated);
+  EXPECT_EQ(e2.episodes_done(0), 1);
+  EXPECT_EQ(e2.queued(0), 0);
+  EXPECT_EQ(e2.t(0), 0);
+  // The new episode's hole differs from the first one (obs 9..10).
+  EXPECT_NE(first[9], e2.obs(0)[9]);
+  EXPECT_FLOAT_EQ(e2.final_obs(0)[9], first[9]);
+}
+
+}  // namespace
+}  // namespace dehp::actor
