@@ -39,10 +39,12 @@ void EigenGemm(ConstView<T> a, bool ta, ConstView<T> b, bool tb, T alpha, T beta
 }
 
 #ifdef DEHP_HAVE_OPENBLAS
-// Pins OpenBLAS to one thread once, before the first call.
+std::atomic<int> blas_threads{1};
+// Applies the requested OpenBLAS thread count (1 unless SetBlasThreads said
+// otherwise) before the first call.
 void PinBlasThreads() {
   static const bool pinned = [] {
-    openblas_set_num_threads(1);
+    openblas_set_num_threads(blas_threads.load());
     return true;
   }();
   (void)pinned;
@@ -110,6 +112,15 @@ void Gemm<float>(ConstView<float> a, bool ta, ConstView<float> b, bool tb, float
 #endif
   (void)k;
   EigenGemm(a, ta, b, tb, alpha, beta, c);
+}
+
+void SetBlasThreads(int n) {
+#ifdef DEHP_HAVE_OPENBLAS
+  blas_threads.store(n < 1 ? 1 : n);
+  openblas_set_num_threads(n < 1 ? 1 : n);
+#else
+  (void)n;
+#endif
 }
 
 }  // namespace dehp::nn

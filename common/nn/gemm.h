@@ -11,6 +11,10 @@
 
 namespace dehp::nn {
 
+// Lets OpenBLAS use n threads for the large products of training (pretrain
+// only: sampling and the head stay pinned to one). A no-op without OpenBLAS.
+void SetBlasThreads(int n);
+
 // A strided row-major view: element (r, c) is data[r * ld + c].
 template <typename T>
 struct ConstView {

@@ -24,6 +24,8 @@ extern const Command kParityDumpCommand;
 extern const Command kImportWeightsCommand;
 extern const Command kExportWeightsCommand;
 extern const Command kInspectCommand;
+extern const Command kCollectCommand;
+extern const Command kPretrainCommand;
 
 // `dehp bench` re-executes itself without OpenBLAS's AVX2-limiting
 // environment variables; call before parsing flags.

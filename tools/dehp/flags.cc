@@ -13,3 +13,11 @@ ABSL_FLAG(int, threads, 2, "worker threads");
 ABSL_FLAG(double, eta, -1.0, "DDIM eta (-1 = the command's default)");
 ABSL_FLAG(double, seconds, 0.0, "seconds per measurement (0 = the command's default)");
 ABSL_FLAG(bool, force, false, "overwrite existing output");
+ABSL_FLAG(std::string, task, "point_insert",
+          "task name (point_insert, multi_insertion, ...) or a TaskConfig .textproto file");
+ABSL_FLAG(int, episodes, 0, "episodes (0 = the command's default)");
+ABSL_FLAG(double, noise, -1.0, "action noise std on normalised actions (-1 = the task config's)");
+ABSL_FLAG(bool, keep_failed, false, "collect: also write unsuccessful episodes");
+ABSL_FLAG(std::string, demos, "", "demonstration dataset (.h5, robomimic layout)");
+ABSL_FLAG(bool, resume, false, "continue from the newest checkpoint in the output directory");
+ABSL_FLAG(int, envs, 0, "parallel environments (0 = the command's default)");

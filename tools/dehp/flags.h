@@ -19,5 +19,12 @@ ABSL_DECLARE_FLAG(int, threads);
 ABSL_DECLARE_FLAG(double, eta);
 ABSL_DECLARE_FLAG(double, seconds);
 ABSL_DECLARE_FLAG(bool, force);
+ABSL_DECLARE_FLAG(std::string, task);
+ABSL_DECLARE_FLAG(int, episodes);
+ABSL_DECLARE_FLAG(double, noise);
+ABSL_DECLARE_FLAG(bool, keep_failed);
+ABSL_DECLARE_FLAG(std::string, demos);
+ABSL_DECLARE_FLAG(bool, resume);
+ABSL_DECLARE_FLAG(int, envs);
 
 #endif  // DEHP_TOOLS_DEHP_FLAGS_H_

@@ -14,7 +14,8 @@
 namespace {
 
 const dehp::cli::Command* const kCommands[] = {
-    &dehp::cli::kDemoCommand,          &dehp::cli::kBenchCommand,
+    &dehp::cli::kDemoCommand,          &dehp::cli::kCollectCommand,
+    &dehp::cli::kPretrainCommand,    &dehp::cli::kBenchCommand,
     &dehp::cli::kInspectCommand,       &dehp::cli::kImportWeightsCommand,
     &dehp::cli::kExportWeightsCommand, &dehp::cli::kParityDumpCommand,
 };

@@ -1,0 +1,252 @@
+// dehp pretrain: behaviour-cloning pretraining of the diffusion base policy on
+// a demonstration dataset (HDF5, robomimic layout).
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "absl/flags/flag.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/time/clock.h"
+#include "actor/task.h"
+#include "common/dataset/demo_file.h"
+#include "common/diffusion/diffusion_trainer.h"
+#include "common/diffusion/policy_checkpoint.h"
+#include "common/nn/gemm.h"
+#include "common/text_config.h"
+#include "tools/dehp/command.h"
+#include "tools/dehp/flags.h"
+#include "tools/dehp/progress.h"
+#include "tools/dehp/task_flags.h"
+
+namespace dehp::cli {
+namespace {
+
+using nn::MatrixF;
+
+// Training pairs: the observation at step t and the H actions from t on. A
+// chunk never crosses into another demo; near a demo's end it is completed by
+// repeating the demo's last action (the episode has ended by then, so those
+// actions are never executed) so that the final approach is trained too.
+struct Chunks {
+  MatrixF obs;     // (N, obs_dim)
+  MatrixF chunks;  // (N, H * action_dim)
+};
+
+Chunks MakeChunks(const DemoSet& set, int horizon) {
+  const int od = set.obs_dim, ad = set.action_dim;
+  Chunks c;
+  const auto n = static_cast<Eigen::Index>(set.total_samples());
+  c.obs.resize(n, od);
+  c.chunks.resize(n, horizon * ad);
+  Eigen::Index row = 0;
+  for (const Demo& d : set.demos) {
+    for (int t = 0; t < d.length; ++t, ++row) {
+      for (int i = 0; i < od; ++i) c.obs(row, i) = d.obs[static_cast<size_t>(t) * od + i];
+      for (int j = 0; j < horizon; ++j) {
+        const int s = std::min(t + j, d.length - 1);
+        for (int i = 0; i < ad; ++i) {
+          c.chunks(row, j * ad + i) = d.actions[static_cast<size_t>(s) * ad + i];
+        }
+      }
+    }
+  }
+  return c;
+}
+
+absl::Status Run(const std::vector<std::string>&) {
+  const std::string demos_path = absl::GetFlag(FLAGS_demos);
+  const std::string config_path = absl::GetFlag(FLAGS_config);
+  const std::string out = absl::GetFlag(FLAGS_out);
+  if (demos_path.empty() || config_path.empty() || out.empty()) {
+    return absl::InvalidArgumentError(
+        "--demos, --config and --out are required (see `dehp pretrain --help`)");
+  }
+  v1::PolicySpec spec;
+  absl::Status s = LoadTextConfig(config_path, &spec);
+  if (!s.ok()) return s;
+  absl::StatusOr<v1::TaskConfig> task_config = TaskConfigFromFlags();
+  if (!task_config.ok()) return task_config.status();
+  absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(*task_config);
+  if (!task.ok()) return task.status();
+  const actor::TaskSpec& ts = (*task)->spec();
+  const v1::DiffusionMlpConfig& mc = spec.model();
+  if (mc.obs_dim() != ts.obs_dim || mc.action_dim() != ts.action_dim ||
+      mc.horizon() != ts.horizon) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "%s: model obs_dim/action_dim/horizon %d/%d/%d do not match task %s (%d/%d/%d)",
+        config_path, mc.obs_dim(), mc.action_dim(), mc.horizon(), ts.name, ts.obs_dim,
+        ts.action_dim, ts.horizon));
+  }
+  if (absl::GetFlag(FLAGS_steps) > 0)
+    spec.mutable_pretrain()->set_total_steps(absl::GetFlag(FLAGS_steps));
+  if (absl::GetFlag(FLAGS_batch) > 0)
+    spec.mutable_pretrain()->set_batch_size(absl::GetFlag(FLAGS_batch));
+
+  // The whole dataset is validated before any training.
+  absl::StatusOr<DemoSet> set = ReadDemos(demos_path);
+  if (!set.ok()) return set.status();
+  if (set->obs_dim != ts.obs_dim || set->action_dim != ts.action_dim) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "dataset '%s' has obs/action widths %d/%d but task %s needs %d/%d", demos_path,
+        set->obs_dim, set->action_dim, ts.name, ts.obs_dim, ts.action_dim));
+  }
+  if (auto it = set->attrs.find("task"); it != set->attrs.end() && it->second != ts.name) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "dataset '%s' was collected on task %s, not %s", demos_path, it->second, ts.name));
+  }
+  const Chunks data = MakeChunks(*set, ts.horizon);
+
+  const uint64_t seed = absl::GetFlag(FLAGS_seed);
+  const int threads = std::max(1, absl::GetFlag(FLAGS_threads));
+  nn::SetBlasThreads(threads);
+
+  std::unique_ptr<diffusion::DiffusionPolicy> policy;
+  v1::PolicyCheckpoint resumed;
+  const bool resume = absl::GetFlag(FLAGS_resume) && std::filesystem::exists(out);
+  if (resume) {
+    absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> loaded =
+        diffusion::LoadPolicy(out, &resumed);
+    if (!loaded.ok()) return loaded.status();
+    if (!resumed.has_training()) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("'", out, "' holds no training state to resume from"));
+    }
+    policy = std::move(*loaded);
+  } else {
+    if (std::filesystem::exists(out) && !absl::GetFlag(FLAGS_force)) {
+      return absl::AlreadyExistsError(absl::StrCat(
+          "'", out, "' exists; pass --resume to continue it or --force to start over"));
+    }
+    absl::StatusOr<diffusion::MinMaxNormalizer> obs_norm =
+        diffusion::MinMaxNormalizer::FromData(data.obs);
+    if (!obs_norm.ok()) return obs_norm.status();
+    const Eigen::Map<const MatrixF> flat(data.chunks.data(), data.chunks.rows() * ts.horizon,
+                                         ts.action_dim);
+    absl::StatusOr<diffusion::MinMaxNormalizer> act_norm =
+        diffusion::MinMaxNormalizer::FromData(MatrixF(flat));
+    if (!act_norm.ok()) return act_norm.status();
+    v1::NormStats stats;
+    stats.mutable_obs_min()->Add(obs_norm->min().begin(), obs_norm->min().end());
+    stats.mutable_obs_max()->Add(obs_norm->max().begin(), obs_norm->max().end());
+    stats.mutable_action_min()->Add(act_norm->min().begin(), act_norm->min().end());
+    stats.mutable_action_max()->Add(act_norm->max().begin(), act_norm->max().end());
+    absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> made =
+        diffusion::DiffusionPolicy::Create(spec.model(), spec.sampler(), stats);
+    if (!made.ok()) return made.status();
+    policy = std::move(*made);
+    Rng init_rng(seed, 2);
+    policy->model().InitializeDefault(&init_rng);
+  }
+  absl::StatusOr<std::unique_ptr<diffusion::DiffusionTrainer>> trainer =
+      diffusion::DiffusionTrainer::Create(policy.get(), spec.pretrain());
+  if (!trainer.ok()) return trainer.status();
+  Rng batch_rng(seed, 3);
+  if (resume) {
+    s = (*trainer)->RestoreState(resumed.training(), out);
+    if (!s.ok()) return s;
+    const auto& rs = resumed.training().rng_state();
+    if (rs.size() != 6) return absl::DataLossError(absl::StrCat("'", out, "': bad RNG state"));
+    batch_rng.SetState({rs[0], rs[1], rs[2], rs[3], rs[4], rs[5]});
+  }
+  const v1::PretrainConfig& pc = (*trainer)->config();
+  const int64_t every = std::max<int64_t>(1, pc.total_steps() / 10);
+  std::printf(
+      "pretrain: %s, %zu demos -> %lld chunks (H=%d), %lld-parameter DiffusionMLP, batch %d, "
+      "%lld steps%s, %d BLAS threads\n",
+      demos_path.c_str(), set->demos.size(), static_cast<long long>(data.obs.rows()),
+      ts.horizon, static_cast<long long>(policy->model().num_parameters()), pc.batch_size(),
+      static_cast<long long>(pc.total_steps()),
+      resume ? absl::StrCat(" (resuming at ", (*trainer)->step(), ")").c_str() : "", threads);
+  std::fflush(stdout);
+
+  const std::string csv_path = out + ".loss.csv";
+  std::ofstream csv(csv_path, resume ? std::ios::app : std::ios::trunc);
+  if (!csv) return absl::PermissionDeniedError(absl::StrCat("cannot write '", csv_path, "'"));
+  if (!resume) csv << "step,loss,lr,seconds\n";
+
+  auto save = [&]() -> absl::Status {
+    // The checkpoint's sampling weights are the EMA; the raw weights, Adam
+    // moments and the batch RNG go into the training state for --resume.
+    (*trainer)->PublishEma();
+    v1::PolicyCheckpoint ckpt =
+        diffusion::MakePolicyCheckpoint(*policy, (*trainer)->step(), ts.name);
+    (*trainer)->SaveState(ckpt.mutable_training());
+    for (uint64_t w : batch_rng.State()) ckpt.mutable_training()->add_rng_state(w);
+    return diffusion::SavePolicy(out, ckpt);
+  };
+
+  MatrixF obs_n, chunks_n;
+  policy->obs_normalizer().Normalize(data.obs, &obs_n);
+  policy->action_normalizer().NormalizeChunks(data.chunks, &chunks_n);
+  MatrixF bo(pc.batch_size(), obs_n.cols()), bx(pc.batch_size(), chunks_n.cols());
+  Progress progress("pretrain", pc.total_steps());
+  double recent = 0.0, window = 0.0;
+  int window_n = 0;
+  const absl::Time start = absl::Now();
+  for (int64_t step = (*trainer)->step(); step < pc.total_steps(); ++step) {
+    for (int b = 0; b < pc.batch_size(); ++b) {
+      const auto i = static_cast<Eigen::Index>(batch_rng.UniformInt(obs_n.rows()));
+      bo.row(b) = obs_n.row(i);
+      bx.row(b) = chunks_n.row(i);
+    }
+    const double loss = (*trainer)->Step(bo, bx, &batch_rng);
+    if (!std::isfinite(loss)) {
+      return absl::InternalError(absl::StrCat("loss became non-finite at step ", step,
+                                              "; lower the learning rate"));
+    }
+    recent = window_n == 0 && step == 0 ? loss : 0.98 * recent + 0.02 * loss;
+    window += loss;
+    ++window_n;
+    if ((step + 1) % 100 == 0 || step + 1 == pc.total_steps()) {
+      csv << absl::StrFormat("%lld,%.6f,%.3e,%.1f\n", static_cast<long long>(step + 1),
+                             window / window_n, (*trainer)->learning_rate(),
+                             absl::ToDoubleSeconds(absl::Now() - start));
+      csv.flush();
+      window = 0.0;
+      window_n = 0;
+    }
+    progress.Update(step + 1,
+                    absl::StrFormat("loss %.4f lr %.1e", recent, (*trainer)->learning_rate()));
+    if ((step + 1) % every == 0 && step + 1 < pc.total_steps()) {
+      s = save();
+      if (!s.ok()) return s;
+    }
+  }
+  s = save();
+  if (!s.ok()) return s;
+  progress.Finish(absl::StrFormat("loss %.4f", recent));
+  std::printf("pretrain: wrote %s (loss curve %s)\n", out.c_str(), csv_path.c_str());
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+const Command kPretrainCommand = {
+    "pretrain",
+    "behaviour-cloning pretraining of the diffusion base policy on demos",
+    R"(dehp pretrain: train the DiffusionMLP base policy on demonstrations.
+
+usage: dehp pretrain --task=point_insert --demos=demos.h5
+                     --config=configs/point_insert_policy.textproto --out=policy.ckpt
+
+  --task=NAME|FILE  task the demos come from (checks obs/action widths and H)
+  --demos=FILE      HDF5 dataset from `dehp collect` (robomimic layout)
+  --config=FILE     PolicySpec textproto: model, sampler and pretrain settings
+  --out=FILE        checkpoint, written atomically every 10% of training and at the end;
+                    the loss curve goes to FILE.loss.csv
+  --resume          continue the run stored in --out (same config and dataset)
+  --force           start over even if --out exists
+  --steps=N         override pretrain.total_steps;  --batch=N  override batch_size
+  --threads=T       BLAS threads for the training products (default 2)
+  --seed=S          initialisation and batch-sampling seed (default 1)
+
+Training pairs are (obs_t, a_t..a_t+H-1) inside one demo (the last action repeats past
+its end); epsilon-MSE, AdamW with warmup + cosine schedule, EMA weights for sampling.
+The dataset is validated completely (keys, shapes, NaNs, task) before training starts.
+)",
+    Run,
+};
+
+}  // namespace dehp::cli
