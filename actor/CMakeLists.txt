@@ -5,6 +5,7 @@ add_library(dehp_actor
   env.cc
   mujoco_util.cc
   task.cc
+  rollout.cc
   tasks/point_insert.cc
 )
 add_library(dehp::actor ALIAS dehp_actor)

@@ -20,6 +20,7 @@ BatchedEnvs::BatchedEnvs(const Task* task, int num_envs, uint64_t seed, double a
   final_obs_.assign(n, 0.0f);
   results_.resize(num_envs);
   episodes_done_.assign(num_envs, 0);
+  active_.assign(num_envs, 1);
 }
 
 void BatchedEnvs::ResetAll() {
@@ -33,7 +34,7 @@ void BatchedEnvs::ResetAll() {
 std::vector<int> BatchedEnvs::NeedsChunk() const {
   std::vector<int> out;
   for (int i = 0; i < size(); ++i) {
-    if (queues_[i].empty()) out.push_back(i);
+    if (active_[i] && queues_[i].empty()) out.push_back(i);
   }
   return out;
 }
@@ -45,13 +46,17 @@ void BatchedEnvs::Enqueue(int i, const float* actions, int count) {
 
 void BatchedEnvs::Step() {
   for (int i = 0; i < size(); ++i) {
-    if (queues_[i].empty()) {
+    if (active_[i] && queues_[i].empty()) {
       std::fprintf(stderr, "BatchedEnvs::Step: env %d has no queued action\n", i);
       std::abort();
     }
   }
   const int od = spec().obs_dim;
   pool_->ParallelFor(size(), [&](int i, int) {
+    if (!active_[i]) {
+      results_[i] = StepResult();
+      return;
+    }
     float* o = &obs_[static_cast<size_t>(i) * od];
     const std::vector<float> action = std::move(queues_[i].front());
     queues_[i].pop_front();
@@ -63,7 +68,13 @@ void BatchedEnvs::Step() {
       envs_[i]->Reset(&rngs_[i], o);
     }
   });
-  total_steps_ += size();
+  total_steps_ += num_active();
+}
+
+int BatchedEnvs::num_active() const {
+  int n = 0;
+  for (char a : active_) n += a;
+  return n;
 }
 
 int64_t BatchedEnvs::warning_episodes() const {

@@ -49,9 +49,14 @@ class BatchedEnvs {
   // Drops whatever env i still has queued.
   void ClearQueue(int i) { queues_[i].clear(); }
 
-  // Pops one action per env and advances all envs by one control step.
-  // Every queue must be non-empty (a programming error otherwise: aborts).
+  // Pops one action per active env and advances those envs by one control
+  // step. Every active env's queue must be non-empty (aborts otherwise: a
+  // programming error). Inactive envs stand still.
   void Step();
+  // Envs start active; an inactive env is skipped by Step and NeedsChunk.
+  void SetActive(int i, bool active) { active_[i] = active; }
+  bool active(int i) const { return active_[i]; }
+  int num_active() const;
 
   const StepResult& result(int i) const { return results_[i]; }
   // Steps taken in env i's current episode, and episodes it has finished.
@@ -72,6 +77,7 @@ class BatchedEnvs {
   std::vector<float> obs_, final_obs_;
   std::vector<StepResult> results_;
   std::vector<int64_t> episodes_done_;
+  std::vector<char> active_;
   int64_t total_steps_ = 0;
 };
 

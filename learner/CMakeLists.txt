@@ -1,6 +1,7 @@
 # The DEHP learner: chunk-level GAE, the PPO loss and updater (transport-
 # independent, shared by the single-process trainer and the gRPC service).
 add_library(dehp_learner
+  dehp_learner.cc
   ppo_loss.cc
   ppo_updater.cc
   step_discounted_gae.cc

@@ -2,6 +2,9 @@ add_executable(dehp
   dehp/bench.cc
   dehp/collect.cc
   dehp/demo.cc
+  dehp/eval_commands.cc
+  dehp/evaluate.cc
+  dehp/head_file.cc
   dehp/flags.cc
   dehp/main.cc
   dehp/parity_dump.cc
@@ -12,7 +15,7 @@ add_executable(dehp
   dehp/weights_dir.cc
 )
 target_compile_options(dehp PRIVATE ${DEHP_WARNINGS})
-target_link_libraries(dehp PRIVATE dehp_common dehp_actor dehp_dataset absl::flags absl::flags_parse absl::flags_usage
+target_link_libraries(dehp PRIVATE dehp_common dehp_actor dehp_dataset dehp_learner absl::flags absl::flags_parse absl::flags_usage
                                    absl::str_format absl::time)
 install(TARGETS dehp EXPORT dehpTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/reference/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dehp/reference

@@ -21,7 +21,8 @@ constexpr double kPostHalf = 0.012;
 constexpr double kPostHalfHeight = 0.125;
 constexpr double kStartHalf = 0.12;         // start xy drawn from this square
 constexpr double kMinStartHoleDist = 0.10;  // with an obstacle
-constexpr double kLead = 0.012;             // servo target stays this close to the peg
+constexpr double kLead = 0.012;  // servo target stays this close to the peg
+constexpr double kDescentFraction = 0.5;  // of max_step during insertion
 constexpr double kKpLateral = 20000.0, kKpVertical = 3000.0, kMass = 1.0;
 constexpr int kSubsteps = 10;
 constexpr double kTimestep = 0.002;
@@ -253,7 +254,9 @@ void PointInsertExpert::Act(const TaskEnv& env, float* action) {
   const auto p = e.pos();
   const auto& tgt = e.target();
   const auto h = e.hole();
-  constexpr double kHover = 0.008;
+  // Hover 20 mm above the plate, then descend slowly (2 mm per step) while
+  // staying centred: the precision phase lasts about ten control steps.
+  constexpr double kHover = 0.020;
   std::array<double, 3> goal{};
   switch (phase_) {
     case 0:
@@ -278,7 +281,8 @@ void PointInsertExpert::Act(const TaskEnv& env, float* action) {
   // moving toward the hole so the path bends around the post smoothly.
   for (int i = 0; i < 3; ++i) {
     const double err = goal[i] - tgt[i];
-    action[i] = static_cast<float>(std::clamp(err / task_->max_step(), -1.0, 1.0));
+    const double limit = (phase_ == 3 && i == 2) ? kDescentFraction : 1.0;
+    action[i] = static_cast<float>(std::clamp(err / task_->max_step(), -limit, limit));
   }
 }
 

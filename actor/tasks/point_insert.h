@@ -8,6 +8,8 @@
 // obs (13): peg-bottom position (3), velocity (3), servo target minus
 //           position (3), hole centre xy (2), post xy (2; zeros without one).
 // One stage: the peg bottom is 15 mm deep in the 20 mm hole. H = 8, 200 steps.
+// The expert hovers 20 mm above the hole, aligns to 0.4 mm and descends at half
+// speed, so the precision phase spans about ten control steps.
 #ifndef DEHP_ACTOR_TASKS_POINT_INSERT_H_
 #define DEHP_ACTOR_TASKS_POINT_INSERT_H_
 

@@ -26,6 +26,8 @@ extern const Command kExportWeightsCommand;
 extern const Command kInspectCommand;
 extern const Command kCollectCommand;
 extern const Command kPretrainCommand;
+extern const Command kEvalCommand;
+extern const Command kSweepCommand;
 
 // `dehp bench` re-executes itself without OpenBLAS's AVX2-limiting
 // environment variables; call before parsing flags.

@@ -26,5 +26,10 @@ ABSL_DECLARE_FLAG(bool, keep_failed);
 ABSL_DECLARE_FLAG(std::string, demos);
 ABSL_DECLARE_FLAG(bool, resume);
 ABSL_DECLARE_FLAG(int, envs);
+ABSL_DECLARE_FLAG(int, h);
+ABSL_DECLARE_FLAG(int, seeds);
+ABSL_DECLARE_FLAG(std::string, head);
+ABSL_DECLARE_FLAG(std::string, hs);
+ABSL_DECLARE_FLAG(std::string, noises);
 
 #endif  // DEHP_TOOLS_DEHP_FLAGS_H_

@@ -1,0 +1,770 @@
+#include "actor/tasks/multi_insertion.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "actor/mujoco_util.h"
+
+namespace dehp::actor {
+namespace {
+
+constexpr int kNumPegs = 3;
+constexpr int kArmDofs = 7;
+constexpr int kHandTreeDofs = kArmDofs + 2;  // arm + two fingers: the only coupled dofs
+constexpr int kObsDim = 49;
+constexpr int kActionDim = 7;
+constexpr double kTimestep = 0.002;
+constexpr int kSubsteps = 20;  // 25 Hz control
+
+// Geometry, metres. The table surface is z = 0.
+constexpr double kPegHalf = 0.010;
+constexpr double kPegHalfHeight = 0.035;
+constexpr double kPegMass = 0.05;
+constexpr double kFixtureHalf = 0.035;
+constexpr double kFixtureHeight = 0.025;  // = hole depth
+constexpr double kInsertDepth = 0.015;
+constexpr double kFingerRange = 0.030;  // each finger's inner face from the centre
+constexpr double kFingerOpen = 0.025;   // servo target for gripper = -1
+// Nominal layout in front of the arm; pegs and holes in reversed order so
+// every transport crosses the workspace.
+constexpr double kPegNominal[kNumPegs][2] = {{0.40, 0.15}, {0.40, 0.0}, {0.40, -0.15}};
+constexpr double kHoleNominal[kNumPegs][2] = {{0.58, -0.15}, {0.58, 0.0}, {0.58, 0.15}};
+
+// Home posture: hand pointing down above the middle of the workspace (planar
+// joints sum to pi). The null-space term pulls toward it.
+constexpr double kHome[kArmDofs] = {0.0, 0.6, 0.0, 1.9, 0.0, 0.6416, 0.0};
+constexpr double kTorqueLimit[kArmDofs] = {80, 80, 60, 60, 20, 20, 10};  // N m
+
+// Controller: task-space stiffness in 1/s² (scaled by Λ into N/m), critical
+// damping; the lead bounds how far the target may run ahead of the hand, which
+// bounds contact forces (about Λ_z · Kp · lead ≈ 25 N pushing down).
+constexpr double kKpPos = 400.0, kKdPos = 40.0;
+constexpr double kKpRot = 300.0, kKdRot = 35.0;
+constexpr double kKpNull = 5.0, kKdNull = 1.0;  // N m / rad, N m s / rad
+constexpr double kLambdaReg = 1e-3;             // added to J M⁻¹ Jᵀ before inverting
+constexpr double kLeadPos = 0.02;
+constexpr double kLeadRot = 0.3;
+constexpr double kTargetLo[3] = {0.15, -0.40, 0.02};
+constexpr double kTargetHi[3] = {0.80, 0.40, 0.45};
+
+using Vec3 = std::array<double, 3>;
+using Quat = std::array<double, 4>;
+
+double HoleWidth(const v1::MultiInsertionConfig& c, int k) {
+  const double clearance[kNumPegs] = {c.peg1_clearance_mm(), c.peg2_clearance_mm(),
+                                      c.peg3_clearance_mm()};
+  return 2 * kPegHalf + clearance[k] * c.clearance_scale() * 1e-3;
+}
+
+// Contact: stiff (time constant 2 timesteps) and hard (impedance 0.99 from
+// the first 0.1 mm) so a pushed peg sinks well under 0.1 mm into a wall; the
+// defaults (0.02 s, 0.9) let it sink millimetres, more than the clearances.
+std::string BuildXml(const v1::MultiInsertionConfig& c) {
+  std::string x;
+  absl::StrAppendFormat(&x, R"(<mujoco model="multi_insertion">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="%g" integrator="Euler" cone="pyramidal"/>
+  <default>
+    <geom solref="0.004 1" solimp="0.99 0.995 0.0001" friction="0.3 0.005 0.0001"/>
+    <default class="static"><geom contype="1" conaffinity="0"/></default>
+    <default class="peg"><geom contype="2" conaffinity="7"/></default>
+    <default class="arm">
+      <geom contype="4" conaffinity="1"/>
+      <joint armature="0.05" damping="0.5"/>
+    </default>
+  </default>
+  <worldbody>
+    <geom name="table" class="static" type="plane" size="1 1 0.01"/>
+)",
+                        kTimestep);
+  // Fixtures: four walls around a w x w hole, the table as its bottom.
+  const double L = kFixtureHalf, hz = kFixtureHeight / 2;
+  for (int k = 0; k < kNumPegs; ++k) {
+    const double w = HoleWidth(c, k);
+    const double side = (L - w / 2) / 2, mid = (L + w / 2) / 2;
+    absl::StrAppendFormat(&x, R"(    <body name="hole%d" mocap="true" pos="%g %g 0">
+      <geom class="static" type="box" pos="%g 0 %g" size="%g %g %g"/>
+      <geom class="static" type="box" pos="%g 0 %g" size="%g %g %g"/>
+      <geom class="static" type="box" pos="0 %g %g" size="%g %g %g"/>
+      <geom class="static" type="box" pos="0 %g %g" size="%g %g %g"/>
+    </body>
+)",
+                          k + 1, kHoleNominal[k][0], kHoleNominal[k][1],  //
+                          -mid, hz, side, L, hz, mid, hz, side, L, hz,    //
+                          -mid, hz, w / 2, side, hz, mid, hz, w / 2, side, hz);
+  }
+  // The arm: a pedestal, then one capsule per link along its local z.
+  absl::StrAppendFormat(
+      &x, R"(    <geom type="cylinder" contype="0" conaffinity="0" pos="0 0 0.05" size="0.07 0.05"/>
+    <body name="link1" pos="0 0 0.1">
+      <joint name="j1" class="arm" axis="0 0 1" range="-2.9 2.9"/>
+      <geom class="arm" contype="0" type="capsule" fromto="0 0 0 0 0 0.25" size="0.06" mass="3"/>
+      <body name="link2" pos="0 0 0.25">
+        <joint name="j2" class="arm" axis="0 1 0" range="-1.8 1.8"/>
+        <geom class="arm" type="capsule" fromto="0 0 0 0 0 0.2" size="0.05" mass="2"/>
+        <body name="link3" pos="0 0 0.2">
+          <joint name="j3" class="arm" axis="0 0 1" range="-2.9 2.9"/>
+          <geom class="arm" type="capsule" fromto="0 0 0 0 0 0.2" size="0.05" mass="2"/>
+          <body name="link4" pos="0 0 0.2">
+            <joint name="j4" class="arm" axis="0 1 0" range="0.05 2.9"/>
+            <geom class="arm" type="capsule" fromto="0 0 0 0 0 0.2" size="0.045" mass="1.5"/>
+            <body name="link5" pos="0 0 0.2">
+              <joint name="j5" class="arm" axis="0 0 1" range="-2.9 2.9"/>
+              <geom class="arm" type="capsule" fromto="0 0 0 0 0 0.2" size="0.04" mass="1.5"/>
+              <body name="link6" pos="0 0 0.2">
+                <joint name="j6" class="arm" axis="0 1 0" range="-1.0 3.0"/>
+                <geom class="arm" type="capsule" fromto="0 0 0 0 0 0.06" size="0.035" mass="0.8"/>
+                <body name="hand" pos="0 0 0.08">
+                  <joint name="j7" class="arm" axis="0 0 1" range="-2.9 2.9"/>
+                  <geom class="arm" type="box" pos="0 0 0.03" size="0.02 0.045 0.01" mass="0.4"/>
+                  <site name="grip" pos="0 0 0.075"/>
+                  <body name="finger_l" pos="0 0 0.04">
+                    <joint name="finger_l" type="slide" axis="0 1 0" range="0 %g" damping="10"/>
+                    <geom class="arm" type="box" pos="0 0.005 0.025" size="0.012 0.005 0.025"
+                          mass="0.05" friction="1.5 0.005 0.0001"/>
+                  </body>
+                  <body name="finger_r" pos="0 0 0.04">
+                    <joint name="finger_r" type="slide" axis="0 -1 0" range="0 %g" damping="10"/>
+                    <geom class="arm" type="box" pos="0 -0.005 0.025" size="0.012 0.005 0.025"
+                          mass="0.05" friction="1.5 0.005 0.0001"/>
+                  </body>
+                </body>
+              </body>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+)",
+      kFingerRange, kFingerRange);
+  for (int k = 0; k < kNumPegs; ++k) {
+    absl::StrAppendFormat(&x, R"(    <body name="peg%d" pos="%g %g %g">
+      <freejoint/>
+      <geom class="peg" type="box" size="%g %g %g" mass="%g"/>
+    </body>
+)",
+                          k + 1, kPegNominal[k][0], kPegNominal[k][1], kPegHalfHeight, kPegHalf,
+                          kPegHalf, kPegHalfHeight, kPegMass);
+  }
+  x += "  </worldbody>\n  <actuator>\n";
+  for (int j = 0; j < kArmDofs; ++j) {
+    absl::StrAppendFormat(&x,
+                          "    <motor joint=\"j%d\" ctrllimited=\"true\" ctrlrange=\"%g %g\"/>\n",
+                          j + 1, -kTorqueLimit[j], kTorqueLimit[j]);
+  }
+  // Finger servos: about 10 N of squeeze on a 20 mm peg, capped at 20 N.
+  for (const char* f : {"finger_l", "finger_r"}) {
+    absl::StrAppendFormat(&x,
+                          "    <position joint=\"%s\" kp=\"1000\" ctrllimited=\"true\" "
+                          "ctrlrange=\"0 %g\" forcelimited=\"true\" forcerange=\"-20 20\"/>\n",
+                          f, kFingerRange);
+  }
+  x += "  </actuator>\n</mujoco>\n";
+  return x;
+}
+
+// The hand pointing straight down with yaw psi: Rz(psi) * Ry(pi).
+Quat DownQuat(double psi) { return {0.0, -std::sin(psi / 2), std::cos(psi / 2), 0.0}; }
+
+// World-frame axis-angle taking `from` to `to`.
+Vec3 RotationError(const Quat& to, const Quat& from) {
+  mjtNum inv[4], err[4], v[3];
+  mju_negQuat(inv, from.data());
+  mju_mulQuat(err, to.data(), inv);
+  mju_quat2Vel(v, err, 1.0);
+  return {v[0], v[1], v[2]};
+}
+
+// Wraps an angle to [-pi/4, pi/4]: a square peg looks the same every 90°.
+double WrapQuarter(double a) { return a - M_PI_2 * std::round(a / M_PI_2); }
+
+class MultiInsertionTask;
+
+// End-effector state, refreshed after every control step.
+struct EeState {
+  Vec3 pos{};
+  double mat[9] = {0};
+  Quat quat{};
+  Vec3 linvel{}, angvel{};
+};
+
+class MultiInsertionEnv : public TaskEnv {
+ public:
+  explicit MultiInsertionEnv(const MultiInsertionTask* task);
+  void Reset(Rng* rng) override;
+  void Observe(float* obs) const override;
+  void Control(const float* action) override;
+  int StagesDone() const override { return stages_; }
+  const mjData* data() const override { return d_.get(); }
+
+  // State the expert and tests read.
+  const EeState& ee() const { return ee_; }
+  const Vec3& target_pos() const { return target_pos_; }
+  const Quat& target_quat() const { return target_quat_; }
+  Vec3 peg_pos(int k) const;
+  Quat peg_quat(int k) const;
+  Vec3 peg_bottom(int k) const;
+  double peg_yaw(int k) const;
+  const std::array<double, 2>& hole(int k) const { return hole_[k]; }
+  double finger_opening() const;
+
+ private:
+  void ApplyOsc();
+  void RefreshEe();
+  bool Inserted(int k) const;
+
+  const MultiInsertionTask* task_;
+  MjDataPtr d_;
+  EeState ee_;
+  Vec3 target_pos_{};
+  Quat target_quat_{};
+  std::array<std::array<double, 2>, kNumPegs> hole_{};
+  int stages_ = 0;
+  // Scratch for the controller, nv x 6 each (row-major 6 x nv).
+  std::vector<mjtNum> jac_, jminv_;
+};
+
+class MultiInsertionExpert : public Expert {
+ public:
+  explicit MultiInsertionExpert(const MultiInsertionTask* task) : task_(task) {}
+  void Reset(const TaskEnv& env, Rng* rng) override;
+  void Act(const TaskEnv& env, float* action) override;
+
+ private:
+  enum class Phase {
+    kApproach,
+    kDescend,
+    kClose,
+    kLift,
+    kTransport,
+    kAlign,
+    kInsert,
+    kRelease,
+    kRetreat,
+    kIdle
+  };
+  // Waypoint randomisation, drawn for every peg at Reset.
+  struct Plan {
+    double travel_z;     // grasp-site height while moving, m
+    double grasp_below;  // grasp site below the peg top, m
+    double hover;        // peg bottom above the fixture top before inserting, m
+    int close_steps, release_steps;
+  };
+  void Enter(Phase p) {
+    phase_ = p;
+    steps_in_phase_ = 0;
+  }
+
+  const MultiInsertionTask* task_;
+  std::array<Plan, kNumPegs> plan_{};
+  Phase phase_ = Phase::kApproach;
+  int peg_ = 0;
+  int steps_in_phase_ = 0;
+  int retries_ = 0;
+  double yaw_ = 0.0;           // hand yaw held through the grasp
+  Vec3 insert_xy_{};           // controller target xy when the insertion started
+  double best_depth_z_ = 1.0;  // lowest peg bottom seen in this insertion try
+  int last_progress_ = 0;
+};
+
+class MultiInsertionTask : public Task {
+ public:
+  MultiInsertionTask(const v1::TaskConfig& config, MjModelPtr model)
+      : config_(config), model_(std::move(model)) {
+    spec_.name = "multi_insertion";
+    spec_.obs_dim = kObsDim;
+    spec_.action_dim = kActionDim;
+    spec_.horizon = 16;
+    spec_.max_steps = config.max_steps() > 0 ? config.max_steps() : 640;
+    spec_.num_stages = kNumPegs;
+    spec_.substeps = kSubsteps;
+    spec_.control_dt = kSubsteps * kTimestep;
+    const v1::MultiInsertionConfig& c = config.multi_insertion();
+    const mjModel* m = model_.get();
+    site_ = RequireId(m, mjOBJ_SITE, "grip");
+    for (int k = 0; k < kNumPegs; ++k) {
+      hole_width_[k] = HoleWidth(c, k);
+      const std::string n = std::to_string(k + 1);
+      const int peg = RequireId(m, mjOBJ_BODY, ("peg" + n).c_str());
+      peg_qpos_[k] = m->jnt_qposadr[m->body_jntadr[peg]];
+      hole_mocap_[k] = m->body_mocapid[RequireId(m, mjOBJ_BODY, ("hole" + n).c_str())];
+    }
+    finger_qpos_[0] = m->jnt_qposadr[RequireId(m, mjOBJ_JOINT, "finger_l")];
+    finger_qpos_[1] = m->jnt_qposadr[RequireId(m, mjOBJ_JOINT, "finger_r")];
+    max_step_ = c.max_step_mm() * 1e-3;
+    max_rot_ = c.max_rotation_deg() * M_PI / 180.0;
+    jitter_ = c.randomization_mm() * 1e-3;
+    yaw_range_ = c.peg_yaw_deg() * M_PI / 180.0;
+  }
+  const TaskSpec& spec() const override { return spec_; }
+  const mjModel* model() const override { return model_.get(); }
+  const v1::TaskConfig& config() const override { return config_; }
+  std::unique_ptr<TaskEnv> NewEnv() const override {
+    return std::make_unique<MultiInsertionEnv>(this);
+  }
+  std::unique_ptr<Expert> NewExpert() const override {
+    return std::make_unique<MultiInsertionExpert>(this);
+  }
+
+  int site() const { return site_; }
+  int peg_qpos(int k) const { return peg_qpos_[k]; }
+  int hole_mocap(int k) const { return hole_mocap_[k]; }
+  int finger_qpos(int i) const { return finger_qpos_[i]; }
+  double hole_width(int k) const { return hole_width_[k]; }
+  double max_step() const { return max_step_; }
+  double max_rot() const { return max_rot_; }
+  double jitter() const { return jitter_; }
+  double yaw_range() const { return yaw_range_; }
+
+ private:
+  v1::TaskConfig config_;
+  MjModelPtr model_;
+  TaskSpec spec_;
+  int site_ = -1;
+  int peg_qpos_[kNumPegs] = {0}, hole_mocap_[kNumPegs] = {0}, finger_qpos_[2] = {0};
+  double hole_width_[kNumPegs] = {0};
+  double max_step_ = 0, max_rot_ = 0, jitter_ = 0, yaw_range_ = 0;
+};
+
+// ---------------------------------------------------------------------------
+// Environment.
+
+MultiInsertionEnv::MultiInsertionEnv(const MultiInsertionTask* task)
+    : task_(task),
+      d_(mj_makeData(task->model())),
+      jac_(6 * task->model()->nv),
+      jminv_(6 * task->model()->nv) {}
+
+void MultiInsertionEnv::Reset(Rng* rng) {
+  const mjModel* m = task_->model();
+  mjData* d = d_.get();
+  mj_resetData(m, d);
+  auto jitter = [&] { return (2 * rng->Uniform() - 1) * task_->jitter(); };
+  for (int k = 0; k < kNumPegs; ++k) {
+    hole_[k] = {kHoleNominal[k][0] + jitter(), kHoleNominal[k][1] + jitter()};
+    const int mc = task_->hole_mocap(k);
+    d->mocap_pos[3 * mc + 0] = hole_[k][0];
+    d->mocap_pos[3 * mc + 1] = hole_[k][1];
+    d->mocap_pos[3 * mc + 2] = 0.0;
+  }
+  for (int k = 0; k < kNumPegs; ++k) {
+    mjtNum* q = d->qpos + task_->peg_qpos(k);
+    q[0] = kPegNominal[k][0] + jitter();
+    q[1] = kPegNominal[k][1] + jitter();
+    q[2] = kPegHalfHeight;
+    const double yaw = (2 * rng->Uniform() - 1) * task_->yaw_range();
+    q[3] = std::cos(yaw / 2);
+    q[4] = 0.0;
+    q[5] = 0.0;
+    q[6] = std::sin(yaw / 2);
+  }
+  // Arm near home, fingers open; the controller starts by holding this pose.
+  for (int j = 0; j < kArmDofs; ++j) d->qpos[j] = kHome[j] + 0.1 * (rng->Uniform() - 0.5);
+  for (int i = 0; i < 2; ++i) {
+    d->qpos[task_->finger_qpos(i)] = kFingerOpen;
+    d->ctrl[kArmDofs + i] = kFingerOpen;
+  }
+  mj_forward(m, d);
+  RefreshEe();
+  target_pos_ = ee_.pos;
+  target_quat_ = ee_.quat;
+  stages_ = 0;
+}
+
+void MultiInsertionEnv::RefreshEe() {
+  const mjModel* m = task_->model();
+  const mjData* d = d_.get();
+  const int s = task_->site();
+  for (int i = 0; i < 3; ++i) ee_.pos[i] = d->site_xpos[3 * s + i];
+  for (int i = 0; i < 9; ++i) ee_.mat[i] = d->site_xmat[9 * s + i];
+  mju_mat2Quat(ee_.quat.data(), ee_.mat);
+  mj_jacSite(m, d, jac_.data(), jac_.data() + 3 * m->nv, s);
+  for (int i = 0; i < 3; ++i) {
+    double v = 0, w = 0;
+    for (int j = 0; j < kHandTreeDofs; ++j) {
+      v += jac_[i * m->nv + j] * d->qvel[j];
+      w += jac_[(3 + i) * m->nv + j] * d->qvel[j];
+    }
+    ee_.linvel[i] = v;
+    ee_.angvel[i] = w;
+  }
+}
+
+Vec3 MultiInsertionEnv::peg_pos(int k) const {
+  const mjtNum* q = d_->qpos + task_->peg_qpos(k);
+  return {q[0], q[1], q[2]};
+}
+
+Quat MultiInsertionEnv::peg_quat(int k) const {
+  const mjtNum* q = d_->qpos + task_->peg_qpos(k) + 3;
+  const double s = q[0] < 0 ? -1.0 : 1.0;  // q and -q are the same rotation
+  return {s * q[0], s * q[1], s * q[2], s * q[3]};
+}
+
+Vec3 MultiInsertionEnv::peg_bottom(int k) const {
+  const Quat q = peg_quat(k);
+  const mjtNum down[3] = {0, 0, -kPegHalfHeight};
+  mjtNum off[3];
+  mju_rotVecQuat(off, down, q.data());
+  const Vec3 p = peg_pos(k);
+  return {p[0] + off[0], p[1] + off[1], p[2] + off[2]};
+}
+
+double MultiInsertionEnv::peg_yaw(int k) const {
+  const Quat q = peg_quat(k);
+  mjtNum r[9];
+  mju_quat2Mat(r, q.data());
+  return std::atan2(r[3], r[0]);
+}
+
+double MultiInsertionEnv::finger_opening() const {
+  return d_->qpos[task_->finger_qpos(0)] + d_->qpos[task_->finger_qpos(1)];
+}
+
+bool MultiInsertionEnv::Inserted(int k) const {
+  const Vec3 b = peg_bottom(k);
+  const double half = task_->hole_width(k) / 2;
+  return b[2] < kFixtureHeight - kInsertDepth && std::abs(b[0] - hole_[k][0]) < half &&
+         std::abs(b[1] - hole_[k][1]) < half;
+}
+
+void MultiInsertionEnv::Observe(float* obs) const {
+  int o = 0;
+  auto put = [&](double v) { obs[o++] = static_cast<float>(v); };
+  for (int i = 0; i < 3; ++i) put(ee_.pos[i]);
+  for (int c = 0; c < 2; ++c) {
+    for (int r = 0; r < 3; ++r) put(ee_.mat[3 * r + c]);
+  }
+  for (int i = 0; i < 3; ++i) put(ee_.linvel[i]);
+  for (int i = 0; i < 3; ++i) put(ee_.angvel[i]);
+  put(finger_opening());
+  for (int i = 0; i < 3; ++i) put(target_pos_[i] - ee_.pos[i]);
+  const Vec3 rot = RotationError(target_quat_, ee_.quat);
+  for (int i = 0; i < 3; ++i) put(rot[i]);
+  for (int k = 0; k < kNumPegs; ++k) {
+    const Vec3 p = peg_pos(k);
+    const Quat q = peg_quat(k);
+    for (double v : p) put(v);
+    for (double v : q) put(v);
+  }
+  for (int k = 0; k < kNumPegs; ++k) {
+    put(hole_[k][0]);
+    put(hole_[k][1]);
+  }
+}
+
+void MultiInsertionEnv::Control(const float* action) {
+  const mjModel* m = task_->model();
+  mjData* d = d_.get();
+  // Move the target pose, then keep it within a lead of the hand so that a
+  // blocked hand never winds up an unbounded force.
+  for (int i = 0; i < 3; ++i) {
+    double t = target_pos_[i] + action[i] * task_->max_step();
+    t = std::clamp(t, ee_.pos[i] - kLeadPos, ee_.pos[i] + kLeadPos);
+    target_pos_[i] = std::clamp(t, kTargetLo[i], kTargetHi[i]);
+  }
+  const mjtNum omega[3] = {action[3] * task_->max_rot(), action[4] * task_->max_rot(),
+                           action[5] * task_->max_rot()};
+  const mjtNum angle = mju_norm3(omega);
+  if (angle > 0) {
+    mjtNum axis[3] = {omega[0] / angle, omega[1] / angle, omega[2] / angle}, dq[4], q[4];
+    mju_axisAngle2Quat(dq, axis, angle);
+    mju_mulQuat(q, dq, target_quat_.data());
+    mju_normalize4(q);
+    target_quat_ = {q[0], q[1], q[2], q[3]};
+  }
+  const Vec3 lead = RotationError(target_quat_, ee_.quat);
+  const double lead_angle = std::sqrt(lead[0] * lead[0] + lead[1] * lead[1] + lead[2] * lead[2]);
+  if (lead_angle > kLeadRot) {
+    // Pull the target back onto the cone of half-angle kLeadRot around the hand.
+    mjtNum axis[3] = {lead[0] / lead_angle, lead[1] / lead_angle, lead[2] / lead_angle}, dq[4],
+           q[4];
+    mju_axisAngle2Quat(dq, axis, kLeadRot);
+    mju_mulQuat(q, dq, ee_.quat.data());
+    target_quat_ = {q[0], q[1], q[2], q[3]};
+  }
+  const double grip = std::clamp(static_cast<double>(action[6]), -1.0, 1.0);
+  d->ctrl[kArmDofs] = d->ctrl[kArmDofs + 1] = kFingerOpen * (1.0 - grip) / 2;
+
+  // The controller runs at the physics rate: mj_step1 computes kinematics,
+  // the mass matrix factor and qfrc_bias for the current state, then the
+  // torques are set and mj_step2 integrates.
+  for (int s = 0; s < kSubsteps; ++s) {
+    mj_step1(m, d);
+    ApplyOsc();
+    mj_step2(m, d);
+  }
+  // Positions after the last integration (mj_step2 leaves them stale).
+  mj_kinematics(m, d);
+  mj_comPos(m, d);
+  RefreshEe();
+  while (stages_ < kNumPegs && Inserted(stages_)) ++stages_;
+}
+
+void MultiInsertionEnv::ApplyOsc() {
+  const mjModel* m = task_->model();
+  mjData* d = d_.get();
+  const int nv = m->nv, s = task_->site();
+  // jac_ rows: 3 translational, then 3 rotational, nv columns each.
+  mj_jacSite(m, d, jac_.data(), jac_.data() + 3 * nv, s);
+  // Rows of J M⁻¹ (M is symmetric, so solving M X = Jᵀ row by row).
+  mj_solveM(m, d, jminv_.data(), jac_.data(), 6);
+
+  Eigen::Matrix<double, 6, 6> lambda_inv;
+  Eigen::Matrix<double, 6, kArmDofs> J;
+  Eigen::Matrix<double, 6, kArmDofs> JMinv;
+  for (int r = 0; r < 6; ++r) {
+    for (int j = 0; j < kArmDofs; ++j) {
+      J(r, j) = jac_[r * nv + j];
+      JMinv(r, j) = jminv_[r * nv + j];
+    }
+  }
+  for (int r = 0; r < 6; ++r) {
+    for (int c = 0; c < 6; ++c) {
+      double sum = 0;
+      for (int j = 0; j < kHandTreeDofs; ++j) sum += jminv_[r * nv + j] * jac_[c * nv + j];
+      lambda_inv(r, c) = sum;
+    }
+  }
+  lambda_inv.diagonal().array() += kLambdaReg;
+  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> lambda_inv_ldlt(lambda_inv);
+
+  Eigen::Matrix<double, kArmDofs, 1> qd, q;
+  for (int j = 0; j < kArmDofs; ++j) {
+    q(j) = d->qpos[j];
+    qd(j) = d->qvel[j];
+  }
+  const Eigen::Matrix<double, 6, 1> v = J * qd;
+  Quat cur;
+  mju_mat2Quat(cur.data(), d->site_xmat + 9 * s);
+  const Vec3 er = RotationError(target_quat_, cur);
+  Eigen::Matrix<double, 6, 1> acc;
+  for (int i = 0; i < 3; ++i) {
+    acc(i) = kKpPos * (target_pos_[i] - d->site_xpos[3 * s + i]) - kKdPos * v(i);
+    acc(3 + i) = kKpRot * er[i] - kKdRot * v(3 + i);
+  }
+  const Eigen::Matrix<double, 6, 1> force = lambda_inv_ldlt.solve(acc);
+  Eigen::Matrix<double, kArmDofs, 1> tau = J.transpose() * force;
+
+  // Posture torque projected into the dynamically consistent null space:
+  // τ0 - Jᵀ Λ J M⁻¹ τ0.
+  Eigen::Matrix<double, kArmDofs, 1> tau0;
+  for (int j = 0; j < kArmDofs; ++j) tau0(j) = kKpNull * (kHome[j] - q(j)) - kKdNull * qd(j);
+  tau += tau0 - J.transpose() * lambda_inv_ldlt.solve(JMinv * tau0);
+
+  for (int j = 0; j < kArmDofs; ++j) {
+    d->ctrl[j] = std::clamp(tau(j) + d->qfrc_bias[j], -kTorqueLimit[j], kTorqueLimit[j]);
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Scripted expert.
+
+void MultiInsertionExpert::Reset(const TaskEnv& env, Rng* rng) {
+  for (Plan& p : plan_) {
+    p.travel_z = 0.15 + 0.03 * rng->Uniform();
+    p.grasp_below = 0.017 + 0.006 * rng->Uniform();
+    p.hover = 0.006 + 0.004 * rng->Uniform();
+    p.close_steps = 5 + static_cast<int>(rng->UniformInt(3));
+    p.release_steps = 4 + static_cast<int>(rng->UniformInt(3));
+  }
+  peg_ = env.StagesDone();
+  retries_ = 0;
+  Enter(peg_ < kNumPegs ? Phase::kApproach : Phase::kIdle);
+}
+
+void MultiInsertionExpert::Act(const TaskEnv& env, float* action) {
+  const auto& e = static_cast<const MultiInsertionEnv&>(env);
+  const EeState& ee = e.ee();
+  const Vec3& tgt = e.target_pos();
+  ++steps_in_phase_;
+  if (peg_ < e.StagesDone()) {
+    // The current peg counted (possibly while still pushing): let go.
+    if (phase_ == Phase::kInsert || phase_ == Phase::kAlign) Enter(Phase::kRelease);
+  }
+  const int k = std::min(peg_, kNumPegs - 1);
+  const Vec3 peg = e.peg_pos(k), bottom = e.peg_bottom(k);
+  const auto& hole = e.hole(k);
+  const Plan& plan = plan_[k];
+  const double travel_z = plan.travel_z;
+  const double peg_top = bottom[2] + 2 * kPegHalfHeight;
+  // Hand yaw from its y axis (the finger direction), see DownQuat.
+  const double hand_yaw = std::atan2(-ee.mat[1], ee.mat[4]);
+
+  Vec3 goal = ee.pos;  // grasp-site goal
+  double yaw = yaw_;
+  double grip = -1.0;
+  bool integrate_xy = false;  // goal xy is a correction added to the target
+  Vec3 correction{};
+  switch (phase_) {
+    case Phase::kApproach: {
+      yaw_ = WrapQuarter(e.peg_yaw(k));
+      yaw = yaw_;
+      goal = {peg[0], peg[1], travel_z};
+      // Only come down once over the peg (cuts the corner high above it).
+      const double dxy = std::hypot(ee.pos[0] - peg[0], ee.pos[1] - peg[1]);
+      if (dxy < 0.03) goal[2] = std::max(peg_top + 0.03, ee.pos[2] - 0.01);
+      if (dxy < 0.004 && std::abs(WrapQuarter(hand_yaw - yaw_)) < 0.05) Enter(Phase::kDescend);
+      break;
+    }
+    case Phase::kDescend: {
+      yaw_ = WrapQuarter(e.peg_yaw(k));
+      yaw = yaw_;
+      const double grasp_z = peg_top - plan.grasp_below;
+      const double dxy = std::hypot(ee.pos[0] - peg[0], ee.pos[1] - peg[1]);
+      goal = {peg[0], peg[1], dxy < 0.003 ? grasp_z : ee.pos[2]};
+      if (std::abs(ee.pos[2] - grasp_z) < 0.003 && dxy < 0.003) Enter(Phase::kClose);
+      break;
+    }
+    case Phase::kClose:
+      grip = 1.0;
+      goal = tgt;
+      if (steps_in_phase_ >= plan.close_steps) Enter(Phase::kLift);
+      break;
+    case Phase::kLift: {
+      grip = 1.0;
+      goal = {tgt[0], tgt[1], travel_z};
+      if (ee.pos[2] > travel_z - 0.01) {
+        const double open = e.finger_opening();
+        const bool held =
+            open > 2 * kPegHalf - 0.003 && open < 2 * kPegHalf + 0.004 && bottom[2] > 0.03;
+        Enter(held ? Phase::kTransport : Phase::kApproach);
+      }
+      break;
+    }
+    case Phase::kTransport: {
+      grip = 1.0;
+      // Carry the peg bottom over the hole, turning the peg square to it.
+      yaw = hand_yaw + WrapQuarter(-e.peg_yaw(k));
+      goal = {hole[0] + ee.pos[0] - bottom[0], hole[1] + ee.pos[1] - bottom[1], travel_z};
+      const double err = std::hypot(hole[0] - bottom[0], hole[1] - bottom[1]);
+      if (ee.pos[2] - bottom[2] > 0.09) {
+        Enter(Phase::kApproach);  // dropped it
+      } else if (err < 0.005) {
+        Enter(Phase::kAlign);
+      }
+      break;
+    }
+    case Phase::kAlign: {
+      grip = 1.0;
+      yaw = hand_yaw + WrapQuarter(-e.peg_yaw(k));
+      integrate_xy = true;
+      correction = {0.5 * (hole[0] - bottom[0]), 0.5 * (hole[1] - bottom[1]), 0};
+      goal[2] = ee.pos[2] + (kFixtureHeight + plan.hover - bottom[2]);
+      const double err = std::hypot(hole[0] - bottom[0], hole[1] - bottom[1]);
+      const double speed = std::hypot(ee.linvel[0], ee.linvel[1]);
+      // The tolerance grows with time so that action noise cannot stall it.
+      const double tol = 0.0004 + 0.00003 * steps_in_phase_;
+      if (ee.pos[2] - bottom[2] > 0.09) {
+        Enter(Phase::kApproach);
+      } else if (err < tol && std::abs(bottom[2] - kFixtureHeight - plan.hover) < 0.003 &&
+                 speed < 0.01) {
+        insert_xy_ = tgt;
+        best_depth_z_ = bottom[2];
+        last_progress_ = 0;
+        Enter(Phase::kInsert);
+      }
+      break;
+    }
+    case Phase::kInsert: {
+      grip = 1.0;
+      yaw = hand_yaw + WrapQuarter(-e.peg_yaw(k));
+      goal = {insert_xy_[0], insert_xy_[1], ee.pos[2] - 0.015};
+      if (bottom[2] < best_depth_z_ - 0.001) {
+        best_depth_z_ = bottom[2];
+        last_progress_ = steps_in_phase_;
+      }
+      // Stuck on the rim: back off and align again.
+      if (steps_in_phase_ - last_progress_ > 15 && bottom[2] > kFixtureHeight - 0.003) {
+        ++retries_;
+        Enter(Phase::kAlign);
+      }
+      break;
+    }
+    case Phase::kRelease:
+      grip = -1.0;
+      goal = tgt;
+      if (steps_in_phase_ >= plan.release_steps) Enter(Phase::kRetreat);
+      break;
+    case Phase::kRetreat:
+      goal = {tgt[0], tgt[1], travel_z};
+      if (ee.pos[2] > travel_z - 0.015) {
+        peg_ = e.StagesDone();
+        if (peg_ >= kNumPegs) {
+          Enter(Phase::kIdle);
+        } else {
+          Enter(Phase::kApproach);
+        }
+      }
+      break;
+    case Phase::kIdle:
+      goal = tgt;
+      break;
+  }
+
+  for (int i = 0; i < 3; ++i) {
+    const double step = integrate_xy && i < 2 ? correction[i] : goal[i] - tgt[i];
+    action[i] = static_cast<float>(std::clamp(step / task_->max_step(), -1.0, 1.0));
+  }
+  const Vec3 rot = RotationError(DownQuat(yaw), e.target_quat());
+  for (int i = 0; i < 3; ++i) {
+    action[3 + i] = static_cast<float>(std::clamp(rot[i] / task_->max_rot(), -1.0, 1.0));
+  }
+  action[6] = static_cast<float>(grip);
+}
+
+}  // namespace
+
+absl::StatusOr<std::unique_ptr<Task>> MakeMultiInsertion(const v1::TaskConfig& config) {
+  const v1::MultiInsertionConfig& c = config.multi_insertion();
+  auto bad = [](const std::string& m) {
+    return absl::InvalidArgumentError(absl::StrCat("multi_insertion: ", m));
+  };
+  const double clearances[kNumPegs] = {c.peg1_clearance_mm(), c.peg2_clearance_mm(),
+                                       c.peg3_clearance_mm()};
+  for (int k = 0; k < kNumPegs; ++k) {
+    const double v = clearances[k];
+    const bool ok = v <= 12.0 && (c.allow_interference() ? v > -5.0 : v > 0.0);
+    if (!ok) {
+      return bad(
+          absl::StrCat("peg", k + 1, "_clearance_mm must be in (0, 12] millimetres, got ", v,
+                       c.allow_interference() ? " (with allow_interference: (-5, 12])" : ""));
+    }
+  }
+  if (!(c.clearance_scale() > 0.0 && c.clearance_scale() <= 4.0)) {
+    return bad(absl::StrCat("clearance_scale must be in (0, 4], got ", c.clearance_scale()));
+  }
+  for (int k = 0; k < kNumPegs; ++k) {
+    // Keeps every fixture wall at least 15 mm thick.
+    const double scaled = clearances[k] * c.clearance_scale();
+    if (!(scaled <= 20.0)) {
+      return bad(absl::StrCat("peg", k + 1, "_clearance_mm x clearance_scale must be <= 20 ",
+                              "millimetres, got ", scaled));
+    }
+  }
+  // Beyond 40 mm neighbouring fixtures could overlap.
+  if (!(c.randomization_mm() >= 0.0 && c.randomization_mm() <= 40.0)) {
+    return bad(absl::StrCat("randomization_mm must be in [0, 40], got ", c.randomization_mm()));
+  }
+  if (!(c.peg_yaw_deg() >= 0.0 && c.peg_yaw_deg() <= 40.0)) {
+    return bad(absl::StrCat("peg_yaw_deg must be in [0, 40], got ", c.peg_yaw_deg()));
+  }
+  if (!(c.max_step_mm() > 0.0 && c.max_step_mm() <= 20.0)) {
+    return bad(absl::StrCat("max_step_mm must be in (0, 20], got ", c.max_step_mm()));
+  }
+  if (!(c.max_rotation_deg() > 0.0 && c.max_rotation_deg() <= 15.0)) {
+    return bad(absl::StrCat("max_rotation_deg must be in (0, 15], got ", c.max_rotation_deg()));
+  }
+  auto model = LoadModelFromXml("multi_insertion", BuildXml(c));
+  if (!model.ok()) return model.status();
+  return std::unique_ptr<Task>(new MultiInsertionTask(config, std::move(*model)));
+}
+
+}  // namespace dehp::actor

@@ -1,0 +1,51 @@
+// multi_insertion: a 7-DoF capsule arm with a parallel-jaw gripper inserts
+// three square pegs into three square holes, tightest first.
+//
+// Arm: joint axes z-y-z-y-z-y-z (yaw, shoulder pitch, upper-arm roll, elbow,
+// forearm roll, wrist pitch, flange roll), shoulder 0.35 m above the table,
+// 0.4 m upper arm, 0.4 m forearm, hand pointing down in its home posture. Two
+// slide-joint fingers (box pads, friction 1.5) hold a peg by friction only.
+// Torques come from an operational-space controller run at the physics rate
+// (2 ms): F = Λ (Kp e - Kd v) with Λ = (J M⁻¹ Jᵀ + εI)⁻¹, τ = Jᵀ F + null-space
+// posture torque + qfrc_bias. Only the arm's tree couples to the hand, so
+// M⁻¹ Jᵀ comes from mj_solveM on the full model.
+//
+// Pegs: 20 x 20 x 70 mm free boxes (50 g) standing in a row, each jittered
+// within ±randomization_mm and rotated by up to ±peg_yaw_deg about z. Holes:
+// 25 mm deep square holes in 70 mm fixtures (mocap bodies, jittered the same
+// way, axis-aligned); widths = 20 mm + clearance (2, 4, 6 mm by default, times
+// clearance_scale). The table is the hole bottom.
+//
+// action (7): Δposition (3) × max_step_mm, Δrotation as a world-frame
+//             axis-angle (3) × max_rotation_deg, applied to the controller's
+//             target pose; gripper (1): -1 open … +1 closed (finger servo
+//             target, linear in between). All in [-1, 1].
+// obs (49):   [0, 3)   end-effector (grasp site) position, m
+//             [3, 9)   its rotation as the first two columns of R (6D)
+//             [9, 12)  its linear velocity, m/s
+//             [12, 15) its angular velocity, rad/s (world frame)
+//             [15]     finger opening (sum of both finger joints), m
+//             [16, 19) target position minus current position, m
+//             [19, 22) target rotation error (world axis-angle), rad
+//             [22, 43) for each peg 1..3: position (3) + quaternion (4, w >= 0)
+//             [43, 49) for each hole 1..3: centre xy (2)
+// Stages: stage k is done once stage k-1 is done and peg k's bottom centre is
+// within hole k's footprint and at least 15 mm below the fixture top. Stages
+// are latched. H = 16, 640 steps at 25 Hz (20 physics steps per control step).
+#ifndef DEHP_ACTOR_TASKS_MULTI_INSERTION_H_
+#define DEHP_ACTOR_TASKS_MULTI_INSERTION_H_
+
+#include <memory>
+
+#include "absl/status/statusor.h"
+#include "actor/task.h"
+
+namespace dehp::actor {
+
+// Validates config.multi_insertion() (INVALID_ARGUMENT naming the field) and
+// compiles the model.
+absl::StatusOr<std::unique_ptr<Task>> MakeMultiInsertion(const v1::TaskConfig& config);
+
+}  // namespace dehp::actor
+
+#endif  // DEHP_ACTOR_TASKS_MULTI_INSERTION_H_

@@ -1,0 +1,254 @@
+// dehp eval / dehp sweep: fixed-horizon (or trained-head) evaluation of a
+// frozen base policy.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "absl/flags/flag.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
+#include "actor/task.h"
+#include "common/diffusion/policy_checkpoint.h"
+#include "common/file_io.h"
+#include "tools/dehp/command.h"
+#include "tools/dehp/evaluate.h"
+#include "tools/dehp/flags.h"
+#include "tools/dehp/head_file.h"
+#include "tools/dehp/task_flags.h"
+
+namespace dehp::cli {
+namespace {
+
+struct Loaded {
+  std::unique_ptr<actor::Task> task;
+  std::unique_ptr<diffusion::DiffusionPolicy> policy;
+};
+
+absl::StatusOr<Loaded> LoadTaskAndPolicy() {
+  if (absl::GetFlag(FLAGS_policy).empty()) {
+    return absl::InvalidArgumentError("--policy=FILE (a checkpoint from dehp pretrain) is required");
+  }
+  absl::StatusOr<v1::TaskConfig> config = TaskConfigFromFlags();
+  if (!config.ok()) return config.status();
+  Loaded l;
+  absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(*config);
+  if (!task.ok()) return task.status();
+  l.task = std::move(*task);
+  absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> policy =
+      diffusion::LoadPolicy(absl::GetFlag(FLAGS_policy));
+  if (!policy.ok()) return policy.status();
+  l.policy = std::move(*policy);
+  const actor::TaskSpec& s = l.task->spec();
+  if (l.policy->obs_dim() != s.obs_dim || l.policy->action_dim() != s.action_dim ||
+      l.policy->horizon() != s.horizon) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "policy '%s' has obs/action/H %d/%d/%d but task %s needs %d/%d/%d",
+        absl::GetFlag(FLAGS_policy), l.policy->obs_dim(), l.policy->action_dim(),
+        l.policy->horizon(), s.name, s.obs_dim, s.action_dim, s.horizon));
+  }
+  return l;
+}
+
+EvalOptions OptionsFromFlags() {
+  EvalOptions o;
+  o.episodes = absl::GetFlag(FLAGS_episodes) > 0 ? absl::GetFlag(FLAGS_episodes) : 100;
+  o.seeds = std::max(1, absl::GetFlag(FLAGS_seeds));
+  o.seed = absl::GetFlag(FLAGS_seed);
+  o.envs = absl::GetFlag(FLAGS_envs) > 0 ? absl::GetFlag(FLAGS_envs) : 32;
+  o.threads = std::max(1, absl::GetFlag(FLAGS_threads));
+  return o;
+}
+
+std::string StageText(const EvalResult& r) {
+  std::string s;
+  for (size_t k = 0; k < r.stage_mean.size(); ++k) {
+    absl::StrAppendFormat(&s, " stage%zu %.1f±%.1f%%", k + 1, 100 * r.stage_mean[k],
+                          100 * r.stage_std[k]);
+  }
+  return s;
+}
+
+absl::Status RunEval(const std::vector<std::string>&) {
+  absl::StatusOr<Loaded> l = LoadTaskAndPolicy();
+  if (!l.ok()) return l.status();
+  const actor::TaskSpec& spec = l->task->spec();
+  const EvalOptions o = OptionsFromFlags();
+  std::unique_ptr<HeadFile> head;
+  std::function<std::unique_ptr<actor::HorizonPolicy>()> make;
+  std::string what;
+  if (!absl::GetFlag(FLAGS_head).empty()) {
+    absl::StatusOr<std::unique_ptr<HeadFile>> h = LoadHeadFile(absl::GetFlag(FLAGS_head), spec);
+    if (!h.ok()) return h.status();
+    head = std::move(*h);
+    make = [&] { return std::make_unique<actor::HeadHorizon>(head->head.get(), /*greedy=*/false); };
+    what = absl::StrCat("head ", absl::GetFlag(FLAGS_head));
+  } else {
+    const int h = absl::GetFlag(FLAGS_h) > 0 ? absl::GetFlag(FLAGS_h) : spec.horizon;
+    if (h > spec.horizon) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--h must be in 1..", spec.horizon, " (H of ", spec.name, "), got ", h));
+    }
+    make = [h] { return std::make_unique<actor::FixedHorizon>(h); };
+    what = absl::StrCat("fixed h=", h);
+  }
+  const EvalResult r = Evaluate(*l->task, *l->policy, make, o);
+  std::printf(
+      "eval %s, %s, noise %g: %d episodes x %d seeds\n  success %.1f ± %.1f%%%s\n"
+      "  mean episode length %.1f, mean executed h %.2f, base-policy calls/episode %.1f\n",
+      spec.name.c_str(), what.c_str(), l->task->config().action_noise(), o.episodes, o.seeds,
+      100 * r.success_mean, 100 * r.success_std, StageText(r).c_str(), r.length_mean,
+      r.executed_h_mean, r.calls_mean);
+  if (!absl::GetFlag(FLAGS_out).empty()) {
+    absl::Status s = WriteFileAtomic(absl::GetFlag(FLAGS_out), r.Json() + "\n");
+    if (!s.ok()) return s;
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::vector<double>> ParseList(const std::string& flag, const std::string& text) {
+  std::vector<double> out;
+  for (absl::string_view part : absl::StrSplit(text, ',', absl::SkipEmpty())) {
+    double v;
+    if (!absl::SimpleAtod(part, &v)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--", flag, ": '", part, "' is not a number (expected e.g. 1,2,4)"));
+    }
+    out.push_back(v);
+  }
+  if (out.empty()) return absl::InvalidArgumentError(absl::StrCat("--", flag, " is empty"));
+  return out;
+}
+
+absl::Status RunSweep(const std::vector<std::string>&) {
+  absl::StatusOr<Loaded> l = LoadTaskAndPolicy();
+  if (!l.ok()) return l.status();
+  const actor::TaskSpec& spec = l->task->spec();
+  std::string hs_text = absl::GetFlag(FLAGS_hs);
+  if (hs_text.empty()) {
+    for (int h : {1, 2, 4, 6, 8, 12, 16, 24, 32}) {
+      if (h <= spec.horizon) absl::StrAppend(&hs_text, hs_text.empty() ? "" : ",", h);
+    }
+  }
+  absl::StatusOr<std::vector<double>> hs = ParseList("hs", hs_text);
+  if (!hs.ok()) return hs.status();
+  absl::StatusOr<std::vector<double>> noises = ParseList("noises", absl::GetFlag(FLAGS_noises));
+  if (!noises.ok()) return noises.status();
+  for (double h : *hs) {
+    if (h < 1 || h > spec.horizon || h != std::floor(h)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--hs: ", h, " is not an integer in 1..", spec.horizon));
+    }
+  }
+  const std::string out =
+      absl::GetFlag(FLAGS_out).empty() ? "sweep.csv" : absl::GetFlag(FLAGS_out);
+  const EvalOptions o = OptionsFromFlags();
+
+  // Resumable: rows already in the CSV (same h and noise) are not rerun.
+  std::set<std::pair<int, std::string>> done;
+  std::string header = "h,noise,episodes,seeds,success_mean,success_std";
+  for (int k = 0; k < spec.num_stages; ++k) absl::StrAppend(&header, ",stage", k + 1, "_mean");
+  for (int k = 0; k < spec.num_stages; ++k) absl::StrAppend(&header, ",stage", k + 1, "_std");
+  absl::StrAppend(&header, ",mean_length,mean_executed_h,calls_per_episode");
+  if (std::filesystem::exists(out)) {
+    std::ifstream in(out);
+    std::string line;
+    std::getline(in, line);
+    if (line != header) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "'", out, "' exists with a different header; move it away or pick another --out"));
+    }
+    while (std::getline(in, line)) {
+      std::vector<std::string> f = absl::StrSplit(line, ',');
+      int h;
+      if (f.size() > 3 && absl::SimpleAtoi(f[0], &h) && f[2] == absl::StrCat(o.episodes) &&
+          f[3] == absl::StrCat(o.seeds)) {
+        done.insert({h, f[1]});
+      }
+    }
+  } else {
+    absl::Status s = WriteFileAtomic(out, header + "\n");
+    if (!s.ok()) return s;
+  }
+  std::printf("sweep %s: %d episodes x %d seeds per cell -> %s\n", spec.name.c_str(), o.episodes,
+              o.seeds, out.c_str());
+  std::printf("  %6s %4s %16s%s %8s %8s %8s\n", "noise", "h", "success %", "", "length", "exec h",
+              "calls");
+  for (double noise : *noises) {
+    v1::TaskConfig config = l->task->config();
+    config.set_action_noise(noise);
+    absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(config);
+    if (!task.ok()) return task.status();
+    for (double hd : *hs) {
+      const int h = static_cast<int>(hd);
+      const std::string noise_text = absl::StrCat(noise);
+      if (done.count({h, noise_text})) {
+        std::printf("  %6s %4d   (already in %s)\n", noise_text.c_str(), h, out.c_str());
+        continue;
+      }
+      const EvalResult r =
+          Evaluate(**task, *l->policy, [h] { return std::make_unique<actor::FixedHorizon>(h); }, o);
+      std::string row = absl::StrFormat("%d,%s,%d,%d,%.4f,%.4f", h, noise_text, o.episodes,
+                                        o.seeds, r.success_mean, r.success_std);
+      for (double m : r.stage_mean) absl::StrAppendFormat(&row, ",%.4f", m);
+      for (double m : r.stage_std) absl::StrAppendFormat(&row, ",%.4f", m);
+      absl::StrAppendFormat(&row, ",%.2f,%.3f,%.2f\n", r.length_mean, r.executed_h_mean,
+                            r.calls_mean);
+      std::ofstream app(out, std::ios::app);
+      app << row;
+      app.flush();
+      if (!app) return absl::DataLossError(absl::StrCat("cannot append to '", out, "'"));
+      std::printf("  %6s %4d %7.1f ± %5.1f%s %8.1f %8.2f %8.1f\n", noise_text.c_str(), h,
+                  100 * r.success_mean, 100 * r.success_std, StageText(r).c_str(), r.length_mean,
+                  r.executed_h_mean, r.calls_mean);
+      std::fflush(stdout);
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+const Command kEvalCommand = {
+    "eval",
+    "evaluate a frozen policy with a fixed horizon h or a trained head",
+    R"(dehp eval: run a frozen base policy over N episodes x S seeds.
+
+usage: dehp eval --task=point_insert --policy=policy.ckpt --h=4 [--head=head.ckpt]
+
+  --policy=FILE     base-policy checkpoint (dehp pretrain)
+  --task=NAME|FILE  task name or TaskConfig .textproto
+  --h=N             fixed execution horizon 1..H (default H); ignored with --head
+  --head=FILE       trained horizon head (dehp train-local); samples h from pi_len
+  --noise=SIGMA     action noise at execution (default: the task config's)
+  --episodes=N      episodes per seed (default 100);  --seeds=S  seeds (default 3)
+  --envs=B          parallel environments (default 32);  --threads=T (default 2)
+  --seed=S          evaluation seeds are S..S+seeds-1 in the evaluation seed domain,
+                    disjoint from demo and training seeds
+  --out=FILE        also write the result as JSON
+
+Reports success and per-stage success (mean ± std over seeds), mean episode length,
+mean executed horizon and base-policy calls per episode.
+)",
+    RunEval,
+};
+
+const Command kSweepCommand = {
+    "sweep",
+    "fixed-horizon sweep: eval over h x noise, table + resumable CSV",
+    R"(dehp sweep: evaluate every fixed horizon at every noise level.
+
+usage: dehp sweep --task=point_insert --policy=policy.ckpt --out=sweep.csv
+                  [--hs=1,2,4,6,8] [--noises=0,0.05,0.1,0.15] [--episodes=N --seeds=S]
+
+Each (h, noise) cell runs `dehp eval`'s evaluation and appends one CSV row at once;
+rerunning with the same --out, --episodes and --seeds skips the cells already there, so
+an interrupted sweep resumes. Default --hs: 1,2,4,6,8,12,16,24,32 up to the task's H.
+)",
+    RunSweep,
+};
+
+}  // namespace dehp::cli

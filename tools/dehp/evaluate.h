@@ -1,0 +1,59 @@
+// Fixed-budget evaluation of a frozen base policy with a horizon policy
+// (fixed h or a trained head) over N episodes x S seeds.
+#ifndef DEHP_TOOLS_DEHP_EVALUATE_H_
+#define DEHP_TOOLS_DEHP_EVALUATE_H_
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "actor/rollout.h"
+#include "actor/task.h"
+#include "common/diffusion/policy.h"
+
+namespace dehp::cli {
+
+struct EvalOptions {
+  int episodes = 100;  // per seed
+  int seeds = 3;
+  uint64_t seed = 1;   // seed s uses DomainSeed(seed + s, kEval)
+  int envs = 32;
+  int threads = 2;
+  double gamma = 0.99;
+};
+
+struct SeedResult {
+  double success = 0.0;
+  std::vector<double> stage_success;  // fraction with >= k stages done
+  double mean_length = 0.0;
+  double mean_executed_h = 0.0;
+  double calls_per_episode = 0.0;
+  double warning_rate = 0.0;
+};
+
+struct EvalResult {
+  std::vector<SeedResult> seeds;
+  // Mean and std over seeds.
+  double success_mean = 0, success_std = 0;
+  std::vector<double> stage_mean, stage_std;
+  double length_mean = 0, executed_h_mean = 0, calls_mean = 0;
+  // Per-decision (distance feature, h) pairs when a feature is given.
+  std::vector<std::pair<double, int>> decisions;
+  std::string Json() const;
+};
+
+// A feature of a decision's raw observation, e.g. distance to the goal.
+using DecisionFeature = std::function<double(const std::vector<float>& obs)>;
+
+// make_horizon builds a fresh horizon policy per seed.
+EvalResult Evaluate(const actor::Task& task, const diffusion::DiffusionPolicy& policy,
+                    const std::function<std::unique_ptr<actor::HorizonPolicy>()>& make_horizon,
+                    const EvalOptions& options, const DecisionFeature& feature = nullptr);
+
+// point_insert: horizontal distance from the peg to the hole centre (m).
+DecisionFeature DistanceToHoleFeature(const actor::Task& task);
+
+}  // namespace dehp::cli
+
+#endif  // DEHP_TOOLS_DEHP_EVALUATE_H_
