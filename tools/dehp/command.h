@@ -28,6 +28,7 @@ extern const Command kCollectCommand;
 extern const Command kPretrainCommand;
 extern const Command kEvalCommand;
 extern const Command kSweepCommand;
+extern const Command kTrainLocalCommand;
 
 // `dehp bench` re-executes itself without OpenBLAS's AVX2-limiting
 // environment variables; call before parsing flags.

@@ -1,6 +1,8 @@
 #include "tools/dehp/evaluate.h"
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -48,6 +50,11 @@ EvalResult Evaluate(const actor::Task& task, const diffusion::DiffusionPolicy& p
         executed += c.executed;
         ++chunks;
         if (feature) result.decisions.emplace_back(feature(c.obs), c.h);
+        if (std::getenv("DEHP_EVAL_DEBUG") && c.truncated) {
+          std::string o;
+          for (float x : c.next_obs) absl::StrAppendFormat(&o, " %.4f", x);
+          std::fprintf(stderr, "truncated env %d:%s\n", c.env, o.c_str());
+        }
       }
       for (size_t k = before; k < episodes.size(); ++k) {
         // The env has already begun its next episode; keep it only while

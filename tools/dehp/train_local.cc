@@ -1,0 +1,378 @@
+// dehp train-local: single-process DEHP training. Batched envs with the frozen
+// base policy produce chunk transitions; the DEHP learner (critic + PPO on the
+// horizon head) updates; metrics, evaluations and checkpoints go to --out.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <regex>
+
+#include "absl/flags/flag.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "absl/time/clock.h"
+#include "actor/rollout.h"
+#include "actor/task.h"
+#include "common/checkpoint.h"
+#include "common/crc32c.h"
+#include "common/diffusion/policy_checkpoint.h"
+#include "common/file_io.h"
+#include "common/text_config.h"
+#include "learner/dehp_learner.h"
+#include "tools/dehp/command.h"
+#include "tools/dehp/evaluate.h"
+#include "tools/dehp/flags.h"
+#include "tools/dehp/task_flags.h"
+
+namespace dehp::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+v1::TrainConfig ResolveTrainConfig(v1::TrainConfig c) {
+  if (c.envs() <= 0) c.set_envs(32);
+  if (c.steps_per_env() <= 0) c.set_steps_per_env(64);
+  if (c.iterations() <= 0) c.set_iterations(50);
+  if (c.eval_every() == 0) c.set_eval_every(10);
+  if (c.eval_episodes() <= 0) c.set_eval_episodes(100);
+  if (c.checkpoint_every() <= 0) c.set_checkpoint_every(5);
+  if (c.keep_checkpoints() <= 0) c.set_keep_checkpoints(3);
+  if (c.seed() == 0) c.set_seed(1);
+  return c;
+}
+
+std::string CheckpointName(int64_t iteration) {
+  return absl::StrFormat("ckpt-%06d.ckpt", static_cast<int>(iteration));
+}
+
+// Newest checkpoint in dir that reads back cleanly; corrupt ones are skipped
+// with a warning.
+absl::StatusOr<v1::LearnerCheckpoint> NewestCheckpoint(const std::string& dir, std::string* path) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    if (std::regex_match(n, std::regex("ckpt-[0-9]{6}\\.ckpt"))) names.push_back(n);
+  }
+  std::sort(names.rbegin(), names.rend());
+  for (const std::string& n : names) {
+    v1::LearnerCheckpoint c;
+    const std::string p = (fs::path(dir) / n).string();
+    absl::Status s = ReadCheckpoint(p, &c);
+    if (s.ok()) {
+      *path = p;
+      return c;
+    }
+    std::fprintf(stderr, "train-local: warning: skipping %s: %s\n", p.c_str(),
+                 std::string(s.message()).c_str());
+  }
+  return absl::NotFoundError(absl::StrCat("no readable checkpoint in '", dir, "'"));
+}
+
+// Keeps the lines of a metrics file whose "iteration" is <= last.
+void TruncateMetrics(const std::string& path, int64_t last, bool csv) {
+  std::ifstream in(path);
+  if (!in) return;
+  std::string line, kept;
+  bool header = csv;
+  while (std::getline(in, line)) {
+    if (header) {
+      kept += line + "\n";
+      header = false;
+      continue;
+    }
+    long long it = -1;
+    if (csv) {
+      it = std::atoll(line.c_str());
+    } else {
+      const size_t p = line.find("\"iteration\": ");
+      if (p != std::string::npos) it = std::atoll(line.c_str() + p + 13);
+    }
+    if (it >= 0 && it <= last) kept += line + "\n";
+  }
+  in.close();
+  (void)WriteFileAtomic(path, kept);
+}
+
+struct DistanceProfile {
+  std::vector<double> edges = {0.0, 0.01, 0.025, 0.05, 0.1, 1e9};  // metres
+  std::vector<double> sum_h, count;
+  void Add(const std::vector<std::pair<double, int>>& d) {
+    sum_h.assign(edges.size() - 1, 0.0);
+    count.assign(edges.size() - 1, 0.0);
+    for (const auto& [dist, h] : d) {
+      for (size_t b = 0; b + 1 < edges.size(); ++b) {
+        if (dist >= edges[b] && dist < edges[b + 1]) {
+          sum_h[b] += h;
+          count[b] += 1;
+        }
+      }
+    }
+  }
+  std::string Json() const {
+    std::vector<std::string> bins;
+    for (size_t b = 0; b < sum_h.size(); ++b) {
+      bins.push_back(absl::StrFormat(
+          "{\"from_mm\": %.0f, \"to_mm\": %.0f, \"decisions\": %.0f, \"mean_h\": %.3f}",
+          edges[b] * 1e3, std::min(edges[b + 1] * 1e3, 1e6), count[b],
+          count[b] > 0 ? sum_h[b] / count[b] : 0.0));
+    }
+    return absl::StrCat("[", absl::StrJoin(bins, ", "), "]");
+  }
+};
+
+absl::Status Run(const std::vector<std::string>&) {
+  const std::string out = absl::GetFlag(FLAGS_out);
+  const std::string policy_path = absl::GetFlag(FLAGS_policy);
+  if (out.empty() || policy_path.empty()) {
+    return absl::InvalidArgumentError(
+        "--policy=FILE and --out=DIR are required (see `dehp train-local --help`)");
+  }
+  v1::TrainConfig tc;
+  if (!absl::GetFlag(FLAGS_config).empty()) {
+    absl::Status s = LoadTextConfig(absl::GetFlag(FLAGS_config), &tc);
+    if (!s.ok()) return s;
+  }
+  tc = ResolveTrainConfig(tc);
+  if (absl::GetFlag(FLAGS_steps) > 0) tc.set_iterations(absl::GetFlag(FLAGS_steps));
+  if (absl::GetFlag(FLAGS_envs) > 0) tc.set_envs(absl::GetFlag(FLAGS_envs));
+
+  absl::StatusOr<v1::TaskConfig> task_config = TaskConfigFromFlags();
+  if (!task_config.ok()) return task_config.status();
+  absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(*task_config);
+  if (!task.ok()) return task.status();
+  const actor::TaskSpec& spec = (*task)->spec();
+  absl::StatusOr<std::string> policy_bytes = ReadFile(policy_path);
+  if (!policy_bytes.ok()) return policy_bytes.status();
+  const uint32_t policy_crc = Crc32c(*policy_bytes);
+  absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> policy =
+      diffusion::LoadPolicy(policy_path);
+  if (!policy.ok()) return policy.status();
+  if ((*policy)->obs_dim() != spec.obs_dim || (*policy)->action_dim() != spec.action_dim ||
+      (*policy)->horizon() != spec.horizon) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("policy '", policy_path, "' does not fit task ", spec.name));
+  }
+
+  LearnerSpec ls;
+  ls.obs_dim = spec.obs_dim;
+  ls.action_dim = spec.action_dim;
+  ls.horizon = spec.horizon;
+  ls.head = tc.head();
+  ls.critic = tc.critic();
+  ls.ppo = tc.ppo();
+  ls.seed = tc.seed();
+  absl::StatusOr<std::unique_ptr<DehpLearner>> learner =
+      DehpLearner::Create(ls, (*policy)->obs_normalizer());
+  if (!learner.ok()) return learner.status();
+
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec) return absl::PermissionDeniedError(absl::StrCat("cannot create '", out, "'"));
+  const std::string csv_path = (fs::path(out) / "metrics.csv").string();
+  const std::string jsonl_path = (fs::path(out) / "metrics.jsonl").string();
+  const std::string eval_path = (fs::path(out) / "eval.jsonl").string();
+  int64_t env_steps = 0, chunks_total = 0;
+  if (absl::GetFlag(FLAGS_resume)) {
+    std::string from;
+    absl::StatusOr<v1::LearnerCheckpoint> c = NewestCheckpoint(out, &from);
+    if (!c.ok()) return c.status();
+    if (c->base_policy_crc32c() != policy_crc) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          from, " was trained on a different base policy than '", policy_path, "'"));
+    }
+    absl::Status s = (*learner)->Restore(*c, from);
+    if (!s.ok()) return s;
+    env_steps = c->env_steps();
+    chunks_total = c->chunks();
+    TruncateMetrics(csv_path, c->iteration() - 1, true);
+    TruncateMetrics(jsonl_path, c->iteration() - 1, false);
+    TruncateMetrics(eval_path, c->iteration() - 1, false);
+    std::printf("train-local: resumed from %s at iteration %lld\n", from.c_str(),
+                static_cast<long long>(c->iteration()));
+  } else {
+    if (fs::exists(csv_path) && !absl::GetFlag(FLAGS_force)) {
+      return absl::AlreadyExistsError(absl::StrCat(
+          "'", out, "' already holds a run; pass --resume to continue it or --force to restart"));
+    }
+    for (const auto& e : fs::directory_iterator(out, ec)) {
+      if (e.path().extension() == ".ckpt") fs::remove(e.path(), ec);
+    }
+    std::string header =
+        "iteration,env_steps,chunks,episodes,success,stage_success,mean_h,policy_loss,"
+        "value_loss,entropy,approx_kl,clip_fraction,explained_variance,head_updated,seconds";
+    for (int h = 1; h <= spec.horizon; ++h) absl::StrAppend(&header, ",h", h);
+    absl::Status s = WriteFileAtomic(csv_path, header + "\n");
+    if (!s.ok()) return s;
+    s = WriteFileAtomic(jsonl_path, "");
+    if (!s.ok()) return s;
+    s = WriteFileAtomic(eval_path, "");
+    if (!s.ok()) return s;
+  }
+
+  const int threads = std::max(1, absl::GetFlag(FLAGS_threads));
+  ThreadPool pool(threads);
+  const double gamma = (*learner)->ppo().gamma();
+  const DecisionFeature feature = DistanceToHoleFeature(**task);
+  std::printf(
+      "train-local: %s, %d envs x %d steps/iteration, %d iterations, noise %g, gamma %g\n",
+      spec.name.c_str(), tc.envs(), tc.steps_per_env(), tc.iterations(),
+      (*task)->config().action_noise(), gamma);
+  std::printf("  %5s %9s %7s %8s %6s %8s %8s %7s %6s %7s\n", "iter", "env_steps", "chunks",
+              "success", "mean_h", "pi_loss", "v_loss", "kl", "clip", "ev");
+  const absl::Time start = absl::Now();
+
+  auto evaluate = [&](int64_t iteration) {
+    EvalOptions o;
+    o.episodes = tc.eval_episodes();
+    o.seeds = 1;
+    o.seed = tc.seed();
+    o.envs = tc.envs();
+    o.threads = threads;
+    const ExecutionHorizonHead<float>* head = &(*learner)->head();
+    const EvalResult r = Evaluate(
+        **task, **policy, [head] { return std::make_unique<actor::HeadHorizon>(head, false); }, o,
+        feature);
+    DistanceProfile prof;
+    prof.Add(r.decisions);
+    std::ofstream f(eval_path, std::ios::app);
+    f << absl::StrFormat("{\"iteration\": %lld, \"result\": %s, \"h_vs_distance\": %s}\n",
+                         static_cast<long long>(iteration), r.Json(), prof.Json());
+    std::printf("  eval @%lld: success %.1f%%, mean executed h %.2f, calls/episode %.1f\n",
+                static_cast<long long>(iteration), 100 * r.success_mean, r.executed_h_mean,
+                r.calls_mean);
+  };
+
+  for (int64_t it = (*learner)->iteration(); it < tc.iterations(); ++it) {
+    // Every iteration starts fresh episodes from streams of (seed, iteration),
+    // so a resumed run sees exactly the episodes an uninterrupted one would.
+    const uint64_t seed =
+        DomainSeed(tc.seed() * 0x100000001b3ull + static_cast<uint64_t>(it), SeedDomain::kTrain);
+    actor::BatchedEnvs envs(task->get(), tc.envs(), seed, (*task)->config().action_noise(),
+                            &pool);
+    actor::Rollout rollout(&envs, policy->get(), &pool, seed, gamma);
+    rollout.Reset();
+    actor::HeadHorizon horizon(&(*learner)->head(), /*greedy=*/false);
+    std::vector<ChunkTransition> transitions;
+    std::vector<actor::EpisodeSummary> episodes;
+    std::vector<int> steps(envs.size(), 0);
+    const int64_t steps_before = envs.total_steps();
+    // Each env runs steps_per_env steps, then finishes its current episode.
+    while (envs.num_active() > 0) {
+      const size_t before = episodes.size();
+      for (int i = 0; i < envs.size(); ++i) steps[i] += envs.active(i);
+      rollout.Step(&horizon, &transitions, &episodes);
+      for (size_t k = before; k < episodes.size(); ++k) {
+        const int i = episodes[k].env;
+        if (steps[i] >= tc.steps_per_env()) envs.SetActive(i, false);
+      }
+    }
+    env_steps += envs.total_steps() - steps_before;
+    chunks_total += static_cast<int64_t>(transitions.size());
+    const UpdateStats st = (*learner)->Learn(transitions);
+
+    std::vector<int> hist(spec.horizon, 0);
+    double sum_h = 0;
+    for (const auto& c : transitions) {
+      ++hist[c.h - 1];
+      sum_h += c.h;
+    }
+    double success = 0, stages = 0;
+    for (const auto& e : episodes) {
+      success += e.success;
+      stages += static_cast<double>(e.stages_done) / spec.num_stages;
+    }
+    success /= std::max<size_t>(1, episodes.size());
+    stages /= std::max<size_t>(1, episodes.size());
+    const double mean_h = sum_h / std::max<size_t>(1, transitions.size());
+    const double secs = absl::ToDoubleSeconds(absl::Now() - start);
+    {
+      std::ofstream csv(csv_path, std::ios::app);
+      csv << absl::StrFormat("%lld,%lld,%zu,%zu,%.4f,%.4f,%.3f,%.6f,%.6f,%.4f,%.6f,%.4f,%.4f,%d,%.1f",
+                             static_cast<long long>(it), static_cast<long long>(env_steps),
+                             transitions.size(), episodes.size(), success, stages, mean_h,
+                             st.policy_loss, st.value_loss, st.entropy, st.approx_kl,
+                             st.clip_fraction, st.explained_variance, st.head_updated ? 1 : 0,
+                             secs);
+      for (int c : hist) csv << "," << c;
+      csv << "\n";
+      std::ofstream jl(jsonl_path, std::ios::app);
+      jl << absl::StrFormat(
+          "{\"iteration\": %lld, \"env_steps\": %lld, \"chunks\": %zu, \"episodes\": %zu, "
+          "\"success\": %.4f, \"stage_success\": %.4f, \"mean_h\": %.3f, \"horizon_hist\": [%s], "
+          "\"policy_loss\": %.6f, \"value_loss\": %.6f, \"entropy\": %.4f, \"approx_kl\": %.6f, "
+          "\"clip_fraction\": %.4f, \"explained_variance\": %.4f, \"head_updated\": %s, "
+          "\"epochs\": %d, \"seconds\": %.1f}\n",
+          static_cast<long long>(it), static_cast<long long>(env_steps), transitions.size(),
+          episodes.size(), success, stages, mean_h, absl::StrJoin(hist, ", "), st.policy_loss,
+          st.value_loss, st.entropy, st.approx_kl, st.clip_fraction, st.explained_variance,
+          st.head_updated ? "true" : "false", st.epochs, secs);
+    }
+    std::printf("  %5lld %9lld %7zu %7.1f%% %6.2f %8.4f %8.4f %7.4f %6.3f %7.3f\n",
+                static_cast<long long>(it), static_cast<long long>(env_steps), transitions.size(),
+                100 * success, mean_h, st.policy_loss, st.value_loss, st.approx_kl,
+                st.clip_fraction, st.explained_variance);
+    std::fflush(stdout);
+
+    const int64_t done = it + 1;
+    if (tc.eval_every() > 0 && (done % tc.eval_every() == 0 || done == tc.iterations())) {
+      evaluate(it);
+    }
+    if (done % tc.checkpoint_every() == 0 || done == tc.iterations()) {
+      v1::LearnerCheckpoint c;
+      (*learner)->Save(&c);
+      c.set_version(done);
+      c.set_env_steps(env_steps);
+      c.set_chunks(chunks_total);
+      c.set_base_policy_crc32c(policy_crc);
+      c.set_task(spec.name);
+      absl::Status s = WriteCheckpoint((fs::path(out) / CheckpointName(done)).string(), c);
+      if (!s.ok()) return s;
+      s = WriteCheckpoint((fs::path(out) / "head.ckpt").string(), c);
+      if (!s.ok()) return s;
+      // Keep only the newest keep_checkpoints numbered checkpoints.
+      std::vector<std::string> names;
+      for (const auto& e : fs::directory_iterator(out, ec)) {
+        const std::string n = e.path().filename().string();
+        if (std::regex_match(n, std::regex("ckpt-[0-9]{6}\\.ckpt"))) names.push_back(n);
+      }
+      std::sort(names.begin(), names.end());
+      for (size_t k = 0; k + tc.keep_checkpoints() < names.size(); ++k) {
+        fs::remove(fs::path(out) / names[k], ec);
+      }
+    }
+  }
+  std::printf("train-local: done; head in %s/head.ckpt, metrics in %s\n", out.c_str(),
+              csv_path.c_str());
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+const Command kTrainLocalCommand = {
+    "train-local",
+    "single-process DEHP training of the horizon head (PPO) on batched envs",
+    R"(dehp train-local: train the execution-horizon head and critic in one process.
+
+usage: dehp train-local --task=point_insert --policy=policy.ckpt --out=run/
+                        [--config=configs/point_insert_train.textproto] [--resume]
+
+  --policy=FILE     frozen base policy (dehp pretrain)
+  --task=NAME|FILE  task name or TaskConfig .textproto;  --noise=SIGMA overrides its noise
+  --config=FILE     TrainConfig textproto: head, critic, PPO, envs, iterations, eval,
+                    checkpoints (every field has a default)
+  --out=DIR         run directory: metrics.csv, metrics.jsonl (per iteration), eval.jsonl
+                    (periodic evaluation with the h-vs-distance profile), ckpt-NNNNNN.ckpt
+                    (newest kept) and head.ckpt (latest head, for `dehp eval --head`)
+  --resume          continue from the newest readable checkpoint in DIR (corrupt ones are
+                    skipped with a warning); the run continues exactly as if uninterrupted
+  --force           start over in a DIR that already holds a run
+  --steps=N         override iterations;  --envs=B  override envs;  --threads=T (default 2)
+)",
+    Run,
+};
+
+}  // namespace dehp::cli
