@@ -37,6 +37,7 @@ dehp_test(common_dehp_test
 dehp_test(learner_test
   learner/ppo_loss_test.cc
   learner/ppo_updater_test.cc
+  learner/dehp_learner_test.cc
   learner/step_discounted_gae_test.cc)
 target_link_libraries(learner_test PRIVATE dehp_learner)
 
@@ -58,7 +59,10 @@ add_test(NAME parity_with_pytorch
 add_test(NAME cli_end_to_end
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_test.sh $<TARGET_FILE:dehp>
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(parity_with_pytorch cli_end_to_end PROPERTIES TIMEOUT 600)
+add_test(NAME pipeline_end_to_end
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/pipeline_test.sh $<TARGET_FILE:dehp>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(parity_with_pytorch cli_end_to_end pipeline_end_to_end PROPERTIES TIMEOUT 600)
 add_test(NAME install_and_find_package
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/install_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 300)

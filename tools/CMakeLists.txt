@@ -11,6 +11,7 @@ add_executable(dehp
   dehp/pretrain.cc
   dehp/progress.cc
   dehp/task_flags.cc
+  dehp/train_local.cc
   dehp/weights_commands.cc
   dehp/weights_dir.cc
 )

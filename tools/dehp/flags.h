@@ -27,6 +27,7 @@ ABSL_DECLARE_FLAG(std::string, demos);
 ABSL_DECLARE_FLAG(bool, resume);
 ABSL_DECLARE_FLAG(int, envs);
 ABSL_DECLARE_FLAG(int, h);
+ABSL_DECLARE_FLAG(int, stop_after);
 ABSL_DECLARE_FLAG(int, seeds);
 ABSL_DECLARE_FLAG(std::string, head);
 ABSL_DECLARE_FLAG(std::string, hs);

@@ -185,7 +185,16 @@ absl::Status Run(const std::vector<std::string>&) {
   double recent = 0.0, window = 0.0;
   int window_n = 0;
   const absl::Time start = absl::Now();
-  for (int64_t step = (*trainer)->step(); step < pc.total_steps(); ++step) {
+  const int64_t first = (*trainer)->step();
+  const int stop_after = absl::GetFlag(FLAGS_stop_after);
+  for (int64_t step = first; step < pc.total_steps(); ++step) {
+    if (stop_after > 0 && step - first >= stop_after) {
+      s = save();
+      if (!s.ok()) return s;
+      std::printf("pretrain: stopped after %d steps at step %lld; continue with --resume\n",
+                  stop_after, static_cast<long long>(step));
+      return absl::OkStatus();
+    }
     for (int b = 0; b < pc.batch_size(); ++b) {
       const auto i = static_cast<Eigen::Index>(batch_rng.UniformInt(obs_n.rows()));
       bo.row(b) = obs_n.row(i);
@@ -239,6 +248,7 @@ usage: dehp pretrain --task=point_insert --demos=demos.h5
   --resume          continue the run stored in --out (same config and dataset)
   --force           start over even if --out exists
   --steps=N         override pretrain.total_steps;  --batch=N  override batch_size
+  --stop_after=N    run at most N steps now, checkpoint and exit (continue with --resume)
   --threads=T       BLAS threads for the training products (default 2)
   --seed=S          initialisation and batch-sampling seed (default 1)
 

@@ -246,7 +246,10 @@ absl::Status Run(const std::vector<std::string>&) {
                 r.calls_mean);
   };
 
-  for (int64_t it = (*learner)->iteration(); it < tc.iterations(); ++it) {
+  const int64_t first = (*learner)->iteration();
+  const int stop_after = absl::GetFlag(FLAGS_stop_after);
+  for (int64_t it = first; it < tc.iterations(); ++it) {
+    const bool last_now = (stop_after > 0 && it + 1 - first >= stop_after);
     // Every iteration starts fresh episodes from streams of (seed, iteration),
     // so a resumed run sees exactly the episodes an uninterrupted one would.
     const uint64_t seed =
@@ -321,7 +324,7 @@ absl::Status Run(const std::vector<std::string>&) {
     if (tc.eval_every() > 0 && (done % tc.eval_every() == 0 || done == tc.iterations())) {
       evaluate(it);
     }
-    if (done % tc.checkpoint_every() == 0 || done == tc.iterations()) {
+    if (done % tc.checkpoint_every() == 0 || done == tc.iterations() || last_now) {
       v1::LearnerCheckpoint c;
       (*learner)->Save(&c);
       c.set_version(done);
@@ -343,6 +346,11 @@ absl::Status Run(const std::vector<std::string>&) {
       for (size_t k = 0; k + tc.keep_checkpoints() < names.size(); ++k) {
         fs::remove(fs::path(out) / names[k], ec);
       }
+    }
+    if (last_now && done < tc.iterations()) {
+      std::printf("train-local: stopped after %d iterations; continue with --resume\n",
+                  stop_after);
+      return absl::OkStatus();
     }
   }
   std::printf("train-local: done; head in %s/head.ckpt, metrics in %s\n", out.c_str(),
@@ -370,6 +378,7 @@ usage: dehp train-local --task=point_insert --policy=policy.ckpt --out=run/
   --resume          continue from the newest readable checkpoint in DIR (corrupt ones are
                     skipped with a warning); the run continues exactly as if uninterrupted
   --force           start over in a DIR that already holds a run
+  --stop_after=N    run at most N iterations now, checkpoint and exit (continue with --resume)
   --steps=N         override iterations;  --envs=B  override envs;  --threads=T (default 2)
 )",
     Run,

@@ -1,0 +1,97 @@
+#!/usr/bin/env bash
+# End-to-end pipeline on point_insert with tiny models: collect -> HDF5 (read
+# back by h5py) -> pretrain (+ resume) -> eval -> sweep (+ resume) ->
+# train-local (+ resume, which must continue exactly), and the clear errors
+# for bad inputs along the way.
+set -euo pipefail
+dehp=$1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+py=/usr/bin/python3
+
+expect_fail() {  # expect_fail "<text the error must contain>" cmd...
+  local want=$1; shift
+  if "$@" > "$work/out.txt" 2>&1; then echo "expected failure: $*"; cat "$work/out.txt"; exit 1; fi
+  grep -q -- "$want" "$work/out.txt" || { echo "missing '$want' in:"; cat "$work/out.txt"; exit 1; }
+}
+
+# collect: successful demos only, robomimic layout, readable by h5py
+"$dehp" collect --task=point_insert --episodes=40 --out="$work/demos.h5" | tee "$work/c.txt"
+grep -q "40 demos" "$work/c.txt"
+$py - "$work/demos.h5" <<'PY'
+import sys, h5py
+f = h5py.File(sys.argv[1], "r")
+d = f["data"]
+assert d.attrs["task"] == b"point_insert", d.attrs["task"]
+assert len([k for k in d.keys() if k.startswith("demo_")]) == 40
+g = d["demo_0"]
+T = g["obs"].shape[0]
+assert g["obs"].shape == (T, 13) and g["actions"].shape == (T, 3)
+assert g["rewards"].shape == (T,) and g["dones"].shape == (T,)
+assert g["rewards"][-1] == 1.0 and g["dones"][-1] == 1 and g.attrs["num_samples"] == T
+assert abs(g["actions"][:]).max() <= 1.0
+PY
+expect_fail "already exists" "$dehp" collect --episodes=2 --out="$work/demos.h5"
+expect_fail "unknown task 'nope'" "$dehp" collect --task=nope --episodes=2 --out="$work/x.h5"
+ls "$work" | grep -q partial && { echo "partial file left behind"; exit 1; }
+
+# bad datasets are refused before training
+$py - "$work" <<'PY'
+import sys, h5py, numpy as np
+w = sys.argv[1]
+src = h5py.File(w + "/demos.h5", "r")
+with h5py.File(w + "/nan.h5", "w") as f:
+    src.copy("data", f)
+    a = f["data/demo_3/actions"]; x = a[:]; x[2, 1] = np.nan; a[...] = x
+with h5py.File(w + "/nokey.h5", "w") as f:
+    src.copy("data", f); del f["data/demo_1/actions"]
+with h5py.File(w + "/empty.h5", "w") as f:
+    f.create_group("data")
+with h5py.File(w + "/shape.h5", "w") as f:
+    src.copy("data", f); del f["data/demo_2/obs"]; f["data/demo_2/obs"] = np.zeros((5, 7), np.float32)
+PY
+pre=(pretrain --task=point_insert --config=tests/data/point_insert_tiny_policy.textproto)
+expect_fail "demo_3: holds NaN" "$dehp" "${pre[@]}" --demos="$work/nan.h5" --out="$work/p.ckpt"
+expect_fail "demo_1: missing dataset 'actions'" "$dehp" "${pre[@]}" --demos="$work/nokey.h5" --out="$work/p.ckpt"
+expect_fail "no demos" "$dehp" "${pre[@]}" --demos="$work/empty.h5" --out="$work/p.ckpt"
+expect_fail "lengths disagree" "$dehp" "${pre[@]}" --demos="$work/shape.h5" --out="$work/p.ckpt"
+expect_fail "does not exist" "$dehp" "${pre[@]}" --demos="$work/missing.h5" --out="$work/p.ckpt"
+[[ ! -e "$work/p.ckpt" ]]
+
+# pretrain, interrupted at 100 steps and resumed, equals one straight run
+"$dehp" "${pre[@]}" --demos="$work/demos.h5" --out="$work/straight.ckpt" --threads=1
+"$dehp" "${pre[@]}" --demos="$work/demos.h5" --out="$work/resumed.ckpt" --threads=1 --stop_after=100
+"$dehp" "${pre[@]}" --demos="$work/demos.h5" --out="$work/resumed.ckpt" --threads=1 --resume
+cmp "$work/straight.ckpt" "$work/resumed.ckpt"
+[[ $(wc -l < "$work/straight.ckpt.loss.csv") -eq 3 ]]
+expect_fail "pass --resume" "$dehp" "${pre[@]}" --demos="$work/demos.h5" --out="$work/straight.ckpt"
+policy="$work/straight.ckpt"
+
+# eval and sweep (the sweep resumes: a second run reruns nothing)
+"$dehp" eval --task=point_insert --policy="$policy" --h=8 --episodes=8 --seeds=2 --out="$work/e.json" \
+    | grep "success" > /dev/null
+$py -c "import json,sys; r=json.load(open('$work/e.json')); assert len(r['seeds'])==2"
+expect_fail "--h must be in 1..8" "$dehp" eval --task=point_insert --policy="$policy" --h=9
+sw=(sweep --task=point_insert --policy="$policy" --hs=2,8 --noises=0,0.1 --episodes=4 --seeds=1)
+"$dehp" "${sw[@]}" --out="$work/sweep.csv"
+[[ $(wc -l < "$work/sweep.csv") -eq 5 ]]
+"$dehp" "${sw[@]}" --out="$work/sweep.csv" | grep -c "already in" | grep -q 4
+[[ $(wc -l < "$work/sweep.csv") -eq 5 ]]
+
+# train-local: 4 iterations straight vs 2 + resume 2 give the same head
+tr=(train-local --task=point_insert --policy="$policy" --config=tests/data/point_insert_tiny_train.textproto)
+"$dehp" "${tr[@]}" --out="$work/run_a" --threads=2
+"$dehp" "${tr[@]}" --out="$work/run_b" --threads=1 --stop_after=2
+"$dehp" "${tr[@]}" --out="$work/run_b" --threads=1 --resume | grep "resumed from" > /dev/null
+cmp "$work/run_a/head.ckpt" "$work/run_b/head.ckpt"
+[[ $(wc -l < "$work/run_b/metrics.csv") -eq 5 ]]
+[[ $(ls "$work/run_a" | grep -c '^ckpt-') -eq 2 ]]
+grep -q h_vs_distance "$work/run_a/eval.jsonl"
+"$dehp" eval --task=point_insert --policy="$policy" --head="$work/run_a/head.ckpt" --episodes=4 --seeds=1 \
+    | grep "head" > /dev/null
+expect_fail "already holds a run" "$dehp" "${tr[@]}" --out="$work/run_a"
+# a corrupt newest checkpoint is skipped with a warning
+newest=$(ls "$work/run_b"/ckpt-* | tail -1)
+head -c 100 "$newest" > "$newest.tmp" && mv "$newest.tmp" "$newest"
+"$dehp" "${tr[@]}" --out="$work/run_b" --steps=4 --resume 2>&1 | grep "warning: skipping" > /dev/null
+echo "pipeline test passed"
