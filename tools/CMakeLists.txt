@@ -1,5 +1,6 @@
 add_executable(dehp
   dehp/bench.cc
+  dehp/bench_envs.cc
   dehp/collect.cc
   dehp/demo.cc
   dehp/eval_commands.cc

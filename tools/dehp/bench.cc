@@ -163,8 +163,10 @@ void ReexecWithoutBlasLimits(char** argv_for_exec) {
 }
 
 absl::Status Run(const std::vector<std::string>& args) {
+  if (args.size() >= 2 && args[1] == "envs") return RunEnvBench();
   if (args.size() < 2 || args[1] != "policy") {
-    return absl::InvalidArgumentError("usage: dehp bench policy [flags] (see dehp bench --help)");
+    return absl::InvalidArgumentError(
+        "usage: dehp bench policy|envs [flags] (see dehp bench --help)");
   }
   const std::string gemm = absl::GetFlag(FLAGS_gemm);
   if (gemm == "eigen")
@@ -269,6 +271,9 @@ absl::Status Run(const std::vector<std::string>& args) {
 
 const Command kBenchCommand = {
     "bench", "benchmarks: `dehp bench policy` (sampling + training vs PyTorch)",
+    "dehp bench envs [--tasks=point_insert,multi_insertion] [--envs=8] [--seconds=2]\n"
+    "  env control steps/s through the batched runner vs a raw mj_step loop on the same\n"
+    "  model (same run), 1 -> 2 thread scaling, and the expert-driven cost per step.\n\n"
     "dehp bench policy [--configs=a.textproto,b.textproto] [--batches=1,16,64,256]\n"
     "                  [--seconds=2] [--torch=auto|off] [--gemm=auto|eigen|blas]\n\n"
     "Single-threaded DDIM chunk sampling throughput (chunks/s) per batch size and the\n"

@@ -34,6 +34,9 @@ extern const Command kTrainLocalCommand;
 // environment variables; call before parsing flags.
 void MaybeReexecBench(int argc, char** argv);
 
+// `dehp bench envs` (bench_envs.cc).
+absl::Status RunEnvBench();
+
 }  // namespace dehp::cli
 
 #endif  // DEHP_TOOLS_DEHP_COMMAND_H_
