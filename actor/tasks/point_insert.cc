@@ -22,7 +22,7 @@ constexpr double kPostHalfHeight = 0.125;
 constexpr double kStartHalf = 0.12;         // start xy drawn from this square
 constexpr double kMinStartHoleDist = 0.10;  // with an obstacle
 constexpr double kLead = 0.012;  // servo target stays this close to the peg
-constexpr double kDescentFraction = 0.5;  // of max_step during insertion
+constexpr double kDescentFraction = 0.25;  // of max_step during insertion
 constexpr double kKpLateral = 20000.0, kKpVertical = 3000.0, kMass = 1.0;
 constexpr int kSubsteps = 10;
 constexpr double kTimestep = 0.002;
@@ -254,7 +254,8 @@ void PointInsertExpert::Act(const TaskEnv& env, float* action) {
   const auto p = e.pos();
   const auto& tgt = e.target();
   const auto h = e.hole();
-  // Hover 20 mm above the plate, then descend slowly (2 mm per step) while
+  // Hover 20 mm above the plate, then descend slowly (a quarter of max_step,
+  // 2 mm per step by default) while
   // staying centred: the precision phase lasts about ten control steps.
   constexpr double kHover = 0.020;
   std::array<double, 3> goal{};

@@ -95,15 +95,23 @@ absl::Status RunEval(const std::vector<std::string>&) {
     make = [h] { return std::make_unique<actor::FixedHorizon>(h); };
     what = absl::StrCat("fixed h=", h);
   }
-  const EvalResult r = Evaluate(*l->task, *l->policy, make, o);
+  const DecisionFeature feature = head ? DistanceToHoleFeature(*l->task) : nullptr;
+  const EvalResult r = Evaluate(*l->task, *l->policy, make, o, feature);
   std::printf(
       "eval %s, %s, noise %g: %d episodes x %d seeds\n  success %.1f ± %.1f%%%s\n"
       "  mean episode length %.1f, mean executed h %.2f, base-policy calls/episode %.1f\n",
       spec.name.c_str(), what.c_str(), l->task->config().action_noise(), o.episodes, o.seeds,
       100 * r.success_mean, 100 * r.success_std, StageText(r).c_str(), r.length_mean,
       r.executed_h_mean, r.calls_mean);
+  std::string json = r.Json();
+  if (feature) {
+    DistanceProfile prof;
+    prof.Add(r.decisions);
+    std::printf("  chosen h by distance to the hole:\n%s", prof.Table().c_str());
+    json = absl::StrCat(json.substr(0, json.size() - 1), ", \"h_vs_distance\": ", prof.Json(), "}");
+  }
   if (!absl::GetFlag(FLAGS_out).empty()) {
-    absl::Status s = WriteFileAtomic(absl::GetFlag(FLAGS_out), r.Json() + "\n");
+    absl::Status s = WriteFileAtomic(absl::GetFlag(FLAGS_out), json + "\n");
     if (!s.ok()) return s;
   }
   return absl::OkStatus();

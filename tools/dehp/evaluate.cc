@@ -131,4 +131,40 @@ DecisionFeature DistanceToHoleFeature(const actor::Task& task) {
   };
 }
 
+void DistanceProfile::Add(const std::vector<std::pair<double, int>>& d) {
+  sum_h.assign(edges.size() - 1, 0.0);
+  count.assign(edges.size() - 1, 0.0);
+  for (const auto& [dist, h] : d) {
+    for (size_t b = 0; b + 1 < edges.size(); ++b) {
+      if (dist >= edges[b] && dist < edges[b + 1]) {
+        sum_h[b] += h;
+        count[b] += 1;
+      }
+    }
+  }
+}
+
+std::string DistanceProfile::Json() const {
+  std::vector<std::string> bins;
+  for (size_t b = 0; b < sum_h.size(); ++b) {
+    bins.push_back(absl::StrFormat(
+        "{\"from_mm\": %.0f, \"to_mm\": %.0f, \"decisions\": %.0f, \"mean_h\": %.3f}",
+        edges[b] * 1e3, std::min(edges[b + 1] * 1e3, 1e6), count[b],
+        count[b] > 0 ? sum_h[b] / count[b] : 0.0));
+  }
+  return absl::StrCat("[", absl::StrJoin(bins, ", "), "]");
+}
+
+std::string DistanceProfile::Table() const {
+  std::string t = "  distance to hole      decisions   mean h\n";
+  for (size_t b = 0; b < sum_h.size(); ++b) {
+    const std::string range =
+        edges[b + 1] > 1.0 ? absl::StrFormat(">= %.0f mm", edges[b] * 1e3)
+                           : absl::StrFormat("%.0f-%.0f mm", edges[b] * 1e3, edges[b + 1] * 1e3);
+    absl::StrAppendFormat(&t, "  %-18s %12.0f %8.2f\n", range, count[b],
+                          count[b] > 0 ? sum_h[b] / count[b] : 0.0);
+  }
+  return t;
+}
+
 }  // namespace dehp::cli

@@ -54,6 +54,15 @@ EvalResult Evaluate(const actor::Task& task, const diffusion::DiffusionPolicy& p
 // point_insert: horizontal distance from the peg to the hole centre (m).
 DecisionFeature DistanceToHoleFeature(const actor::Task& task);
 
+// Mean chosen h per distance bin (point_insert: peg-to-hole distance).
+struct DistanceProfile {
+  std::vector<double> edges = {0.0, 0.01, 0.025, 0.05, 0.1, 1e9};  // metres
+  std::vector<double> sum_h, count;
+  void Add(const std::vector<std::pair<double, int>>& decisions);
+  std::string Json() const;
+  std::string Table() const;
+};
+
 }  // namespace dehp::cli
 
 #endif  // DEHP_TOOLS_DEHP_EVALUATE_H_

@@ -97,33 +97,6 @@ void TruncateMetrics(const std::string& path, int64_t last, bool csv) {
   (void)WriteFileAtomic(path, kept);
 }
 
-struct DistanceProfile {
-  std::vector<double> edges = {0.0, 0.01, 0.025, 0.05, 0.1, 1e9};  // metres
-  std::vector<double> sum_h, count;
-  void Add(const std::vector<std::pair<double, int>>& d) {
-    sum_h.assign(edges.size() - 1, 0.0);
-    count.assign(edges.size() - 1, 0.0);
-    for (const auto& [dist, h] : d) {
-      for (size_t b = 0; b + 1 < edges.size(); ++b) {
-        if (dist >= edges[b] && dist < edges[b + 1]) {
-          sum_h[b] += h;
-          count[b] += 1;
-        }
-      }
-    }
-  }
-  std::string Json() const {
-    std::vector<std::string> bins;
-    for (size_t b = 0; b < sum_h.size(); ++b) {
-      bins.push_back(absl::StrFormat(
-          "{\"from_mm\": %.0f, \"to_mm\": %.0f, \"decisions\": %.0f, \"mean_h\": %.3f}",
-          edges[b] * 1e3, std::min(edges[b + 1] * 1e3, 1e6), count[b],
-          count[b] > 0 ? sum_h[b] / count[b] : 0.0));
-    }
-    return absl::StrCat("[", absl::StrJoin(bins, ", "), "]");
-  }
-};
-
 absl::Status Run(const std::vector<std::string>&) {
   const std::string out = absl::GetFlag(FLAGS_out);
   const std::string policy_path = absl::GetFlag(FLAGS_policy);
