@@ -6,13 +6,10 @@ add_library(dehp_actor
   mujoco_util.cc
   task.cc
   rollout.cc
+  tasks/multi_insertion.cc
   tasks/point_insert.cc
 )
 add_library(dehp::actor ALIAS dehp_actor)
-# TEMPORARY while the task is being written in parallel.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tasks/multi_insertion.cc)
-  target_sources(dehp_actor PRIVATE tasks/multi_insertion.cc)
-endif()
 set_target_properties(dehp_actor PROPERTIES EXPORT_NAME actor)
 target_compile_options(dehp_actor PRIVATE ${DEHP_WARNINGS})
 target_link_libraries(dehp_actor PUBLIC dehp_common mujoco::mujoco PRIVATE absl::str_format)

@@ -2,10 +2,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
-#if __has_include("actor/tasks/multi_insertion.h")  // TEMPORARY guard
 #include "actor/tasks/multi_insertion.h"
-#define DEHP_HAVE_MI 1
-#endif
 #include "actor/tasks/point_insert.h"
 
 namespace dehp::actor {
@@ -22,9 +19,7 @@ absl::StatusOr<std::unique_ptr<Task>> MakeTask(const v1::TaskConfig& config) {
         "task: max_steps must be in [0, 100000] (0 = task default), got ", config.max_steps()));
   }
   if (config.name() == "point_insert") return MakePointInsert(config);
-#ifdef DEHP_HAVE_MI
   if (config.name() == "multi_insertion") return MakeMultiInsertion(config);
-#endif
   return absl::InvalidArgumentError(
       absl::StrCat("task: unknown task '", config.name(), "' (known: ", KnownTaskNames(), ")"));
 }

@@ -71,8 +71,5 @@ add_executable(expert_probe actor/expert_probe.cc)
 target_compile_options(expert_probe PRIVATE ${DEHP_WARNINGS})
 target_link_libraries(expert_probe PRIVATE dehp_actor)
 
-# TEMPORARY guard while the test is being written in parallel.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/actor/multi_insertion_test.cc)
-  dehp_test(actor_multi_insertion_test actor/multi_insertion_test.cc)
-  target_link_libraries(actor_multi_insertion_test PRIVATE dehp_actor)
-endif()
+dehp_test(actor_multi_insertion_test actor/multi_insertion_test.cc)
+target_link_libraries(actor_multi_insertion_test PRIVATE dehp_actor)

@@ -42,9 +42,10 @@ constexpr double kHoleNominal[kNumPegs][2] = {{0.58, -0.15}, {0.58, 0.0}, {0.58,
 constexpr double kHome[kArmDofs] = {0.0, 0.6, 0.0, 1.9, 0.0, 0.6416, 0.0};
 constexpr double kTorqueLimit[kArmDofs] = {80, 80, 60, 60, 20, 20, 10};  // N m
 
-// Controller: task-space stiffness in 1/s² (scaled by Λ into N/m), critical
-// damping; the lead bounds how far the target may run ahead of the hand, which
-// bounds contact forces (about Λ_z · Kp · lead ≈ 25 N pushing down).
+// Controller: task-space stiffness in 1/s², critical damping. Λ at the hand
+// is about 4-5 kg in translation, so the stiffness is about 2000 N/m. The lead
+// bounds how far the target may run ahead of the hand and so the force on a
+// blocked hand: about 40 N at 2 cm (the expert pushes pegs in with 8 mm).
 constexpr double kKpPos = 400.0, kKdPos = 40.0;
 constexpr double kKpRot = 300.0, kKdRot = 35.0;
 constexpr double kKpNull = 5.0, kKdNull = 1.0;  // N m / rad, N m s / rad
@@ -63,9 +64,49 @@ double HoleWidth(const v1::MultiInsertionConfig& c, int k) {
   return 2 * kPegHalf + clearance[k] * c.clearance_scale() * 1e-3;
 }
 
+// An axis-aligned static box given by its extents, metres.
+void AppendBox(double x0, double x1, double y0, double y1, double z0, double z1, std::string* x) {
+  absl::StrAppendFormat(
+      x, "      <geom class=\"static\" type=\"box\" pos=\"%g %g %g\" size=\"%g %g %g\"/>\n",
+      (x0 + x1) / 2, (y0 + y1) / 2, (z0 + z1) / 2, (x1 - x0) / 2, (y1 - y0) / 2, (z1 - z0) / 2);
+}
+
+// A square hole of width w through a 2L x 2L block of height H, with a 45°
+// chamfer of depth ch around its mouth. Primitives cannot be subtracted, so
+// the block is built up: four full-height walls around a (w + 2 ch) opening,
+// four lips of height H - ch narrowing it to w, and on each lip a square bar
+// turned 45° whose upper face is the chamfer slope (every bar lies outside
+// the w x w shaft and below the top).
+void AppendFixture(double w, double ch, std::string* x) {
+  const double L = kFixtureHalf, H = kFixtureHeight, W = w + 2 * ch;
+  AppendBox(-L, -W / 2, -L, L, 0, H, x);
+  AppendBox(W / 2, L, -L, L, 0, H, x);
+  AppendBox(-W / 2, W / 2, -L, -W / 2, 0, H, x);
+  AppendBox(-W / 2, W / 2, W / 2, L, 0, H, x);
+  if (ch <= 0) return;
+  AppendBox(-W / 2, -w / 2, -W / 2, W / 2, 0, H - ch, x);
+  AppendBox(w / 2, W / 2, -W / 2, W / 2, 0, H - ch, x);
+  AppendBox(-w / 2, w / 2, -W / 2, -w / 2, 0, H - ch, x);
+  AppendBox(-w / 2, w / 2, w / 2, W / 2, 0, H - ch, x);
+  const double a = ch / std::sqrt(2.0);  // half side of the bar's square section
+  const double c = std::cos(M_PI / 8), s = std::sin(M_PI / 8);
+  for (double sign : {-1.0, 1.0}) {
+    absl::StrAppendFormat(x,
+                          "      <geom class=\"static\" type=\"box\" pos=\"%g 0 %g\" "
+                          "quat=\"%g 0 %g 0\" size=\"%g %g %g\"/>\n",
+                          sign * W / 2, H - ch, c, s, a, W / 2, a);
+    absl::StrAppendFormat(x,
+                          "      <geom class=\"static\" type=\"box\" pos=\"0 %g %g\" "
+                          "quat=\"%g %g 0 0\" size=\"%g %g %g\"/>\n",
+                          sign * W / 2, H - ch, c, s, W / 2, a, a);
+  }
+}
+
 // Contact: stiff (time constant 2 timesteps) and hard (impedance 0.99 from
-// the first 0.1 mm) so a pushed peg sinks well under 0.1 mm into a wall; the
-// defaults (0.02 s, 0.9) let it sink millimetres, more than the clearances.
+// the first 0.1 mm), so a peg pressed with tens of newtons sinks about 0.1 mm
+// into a wall; the defaults (0.02 s, 0.9) let it sink millimetres, more than
+// the clearances. The arm's links and hand collide with the world and the
+// pegs, never with each other; the pedestal and first link with nothing.
 std::string BuildXml(const v1::MultiInsertionConfig& c) {
   std::string x;
   absl::StrAppendFormat(&x, R"(<mujoco model="multi_insertion">
@@ -84,28 +125,19 @@ std::string BuildXml(const v1::MultiInsertionConfig& c) {
     <geom name="table" class="static" type="plane" size="1 1 0.01"/>
 )",
                         kTimestep);
-  // Fixtures: four walls around a w x w hole, the table as its bottom.
-  const double L = kFixtureHalf, hz = kFixtureHeight / 2;
+  // Fixtures (see AppendFixture), the table as each hole's bottom.
   for (int k = 0; k < kNumPegs; ++k) {
-    const double w = HoleWidth(c, k);
-    const double side = (L - w / 2) / 2, mid = (L + w / 2) / 2;
-    absl::StrAppendFormat(&x, R"(    <body name="hole%d" mocap="true" pos="%g %g 0">
-      <geom class="static" type="box" pos="%g 0 %g" size="%g %g %g"/>
-      <geom class="static" type="box" pos="%g 0 %g" size="%g %g %g"/>
-      <geom class="static" type="box" pos="0 %g %g" size="%g %g %g"/>
-      <geom class="static" type="box" pos="0 %g %g" size="%g %g %g"/>
-    </body>
-)",
-                          k + 1, kHoleNominal[k][0], kHoleNominal[k][1],  //
-                          -mid, hz, side, L, hz, mid, hz, side, L, hz,    //
-                          -mid, hz, w / 2, side, hz, mid, hz, w / 2, side, hz);
+    absl::StrAppendFormat(&x, "    <body name=\"hole%d\" mocap=\"true\" pos=\"%g %g 0\">\n", k + 1,
+                          kHoleNominal[k][0], kHoleNominal[k][1]);
+    AppendFixture(HoleWidth(c, k), c.chamfer_mm() * 1e-3, &x);
+    x += "    </body>\n";
   }
   // The arm: a pedestal, then one capsule per link along its local z.
   absl::StrAppendFormat(
       &x, R"(    <geom type="cylinder" contype="0" conaffinity="0" pos="0 0 0.05" size="0.07 0.05"/>
     <body name="link1" pos="0 0 0.1">
       <joint name="j1" class="arm" axis="0 0 1" range="-2.9 2.9"/>
-      <geom class="arm" contype="0" type="capsule" fromto="0 0 0 0 0 0.25" size="0.06" mass="3"/>
+      <geom class="arm" contype="0" conaffinity="0" type="capsule" fromto="0 0 0 0 0 0.25" size="0.06" mass="3"/>
       <body name="link2" pos="0 0 0.25">
         <joint name="j2" class="arm" axis="0 1 0" range="-1.8 1.8"/>
         <geom class="arm" type="capsule" fromto="0 0 0 0 0 0.2" size="0.05" mass="2"/>
@@ -126,14 +158,14 @@ std::string BuildXml(const v1::MultiInsertionConfig& c) {
                   <geom class="arm" type="box" pos="0 0 0.03" size="0.02 0.045 0.01" mass="0.4"/>
                   <site name="grip" pos="0 0 0.075"/>
                   <body name="finger_l" pos="0 0 0.04">
-                    <joint name="finger_l" type="slide" axis="0 1 0" range="0 %g" damping="10"/>
+                    <joint name="finger_l" type="slide" axis="0 1 0" range="0 %g" damping="15"/>
                     <geom class="arm" type="box" pos="0 0.005 0.025" size="0.012 0.005 0.025"
-                          mass="0.05" friction="1.5 0.005 0.0001"/>
+                          mass="0.05" condim="4" friction="1.5 0.01 0.0001"/>
                   </body>
                   <body name="finger_r" pos="0 0 0.04">
-                    <joint name="finger_r" type="slide" axis="0 -1 0" range="0 %g" damping="10"/>
+                    <joint name="finger_r" type="slide" axis="0 -1 0" range="0 %g" damping="15"/>
                     <geom class="arm" type="box" pos="0 -0.005 0.025" size="0.012 0.005 0.025"
-                          mass="0.05" friction="1.5 0.005 0.0001"/>
+                          mass="0.05" condim="4" friction="1.5 0.01 0.0001"/>
                   </body>
                 </body>
               </body>
@@ -159,11 +191,11 @@ std::string BuildXml(const v1::MultiInsertionConfig& c) {
                           "    <motor joint=\"j%d\" ctrllimited=\"true\" ctrlrange=\"%g %g\"/>\n",
                           j + 1, -kTorqueLimit[j], kTorqueLimit[j]);
   }
-  // Finger servos: about 10 N of squeeze on a 20 mm peg, capped at 20 N.
+  // Finger servos: about 20 N of squeeze on a 20 mm peg, capped at 40 N.
   for (const char* f : {"finger_l", "finger_r"}) {
     absl::StrAppendFormat(&x,
-                          "    <position joint=\"%s\" kp=\"1000\" ctrllimited=\"true\" "
-                          "ctrlrange=\"0 %g\" forcelimited=\"true\" forcerange=\"-20 20\"/>\n",
+                          "    <position joint=\"%s\" kp=\"2000\" ctrllimited=\"true\" "
+                          "ctrlrange=\"0 %g\" forcelimited=\"true\" forcerange=\"-40 40\"/>\n",
                           f, kFingerRange);
   }
   x += "  </actuator>\n</mujoco>\n";
@@ -184,6 +216,30 @@ Vec3 RotationError(const Quat& to, const Quat& from) {
 
 // Wraps an angle to [-pi/4, pi/4]: a square peg looks the same every 90°.
 double WrapQuarter(double a) { return a - M_PI_2 * std::round(a / M_PI_2); }
+
+// The hand orientation that would turn a rigidly held peg (orientation
+// peg_quat) upright and square to an axis-aligned hole, given the hand's
+// orientation hand_quat: first tilt the peg's axis onto world z, then yaw.
+Quat UprightingHandQuat(const Quat& peg_quat, const Quat& hand_quat) {
+  mjtNum r[9];
+  mju_quat2Mat(r, peg_quat.data());
+  const double u[3] = {r[2], r[5], r[8]};  // peg axis in the world
+  mjtNum tilt[4] = {1, 0, 0, 0};
+  const double s = std::hypot(u[0], u[1]);  // |u x z|
+  if (s > 1e-9) {
+    const mjtNum axis[3] = {u[1] / s, -u[0] / s, 0.0};
+    mju_axisAngle2Quat(tilt, axis, std::atan2(s, u[2]));
+  }
+  mjtNum upright[4], rr[9];
+  mju_mulQuat(upright, tilt, peg_quat.data());
+  mju_quat2Mat(rr, upright);
+  const mjtNum z[3] = {0, 0, 1};
+  mjtNum yaw[4], fix[4], out[4];
+  mju_axisAngle2Quat(yaw, z, WrapQuarter(-std::atan2(rr[3], rr[0])));
+  mju_mulQuat(fix, yaw, tilt);
+  mju_mulQuat(out, fix, hand_quat.data());
+  return {out[0], out[1], out[2], out[3]};
+}
 
 class MultiInsertionTask;
 
@@ -267,11 +323,8 @@ class MultiInsertionExpert : public Expert {
   Phase phase_ = Phase::kApproach;
   int peg_ = 0;
   int steps_in_phase_ = 0;
-  int retries_ = 0;
-  double yaw_ = 0.0;           // hand yaw held through the grasp
-  Vec3 insert_xy_{};           // controller target xy when the insertion started
-  double best_depth_z_ = 1.0;  // lowest peg bottom seen in this insertion try
-  int last_progress_ = 0;
+  double yaw_ = 0.0;  // hand yaw held through the grasp
+  Vec3 insert_xy_{};  // controller target xy when the insertion started
 };
 
 class MultiInsertionTask : public Task {
@@ -576,7 +629,6 @@ void MultiInsertionExpert::Reset(const TaskEnv& env, Rng* rng) {
     p.release_steps = 4 + static_cast<int>(rng->UniformInt(3));
   }
   peg_ = env.StagesDone();
-  retries_ = 0;
   Enter(peg_ < kNumPegs ? Phase::kApproach : Phase::kIdle);
 }
 
@@ -599,14 +651,17 @@ void MultiInsertionExpert::Act(const TaskEnv& env, float* action) {
   const double hand_yaw = std::atan2(-ee.mat[1], ee.mat[4]);
 
   Vec3 goal = ee.pos;  // grasp-site goal
-  double yaw = yaw_;
+  // Hand orientation goal: straight down at the grasp yaw unless a phase
+  // steers the held peg upright.
+  Quat want = DownQuat(yaw_);
+  const Quat upright = UprightingHandQuat(e.peg_quat(k), ee.quat);
   double grip = -1.0;
   bool integrate_xy = false;  // goal xy is a correction added to the target
   Vec3 correction{};
   switch (phase_) {
     case Phase::kApproach: {
       yaw_ = WrapQuarter(e.peg_yaw(k));
-      yaw = yaw_;
+      want = DownQuat(yaw_);
       goal = {peg[0], peg[1], travel_z};
       // Only come down once over the peg (cuts the corner high above it).
       const double dxy = std::hypot(ee.pos[0] - peg[0], ee.pos[1] - peg[1]);
@@ -616,7 +671,7 @@ void MultiInsertionExpert::Act(const TaskEnv& env, float* action) {
     }
     case Phase::kDescend: {
       yaw_ = WrapQuarter(e.peg_yaw(k));
-      yaw = yaw_;
+      want = DownQuat(yaw_);
       const double grasp_z = peg_top - plan.grasp_below;
       const double dxy = std::hypot(ee.pos[0] - peg[0], ee.pos[1] - peg[1]);
       goal = {peg[0], peg[1], dxy < 0.003 ? grasp_z : ee.pos[2]};
@@ -642,7 +697,7 @@ void MultiInsertionExpert::Act(const TaskEnv& env, float* action) {
     case Phase::kTransport: {
       grip = 1.0;
       // Carry the peg bottom over the hole, turning the peg square to it.
-      yaw = hand_yaw + WrapQuarter(-e.peg_yaw(k));
+      want = upright;
       goal = {hole[0] + ee.pos[0] - bottom[0], hole[1] + ee.pos[1] - bottom[1], travel_z};
       const double err = std::hypot(hole[0] - bottom[0], hole[1] - bottom[1]);
       if (ee.pos[2] - bottom[2] > 0.09) {
@@ -654,46 +709,46 @@ void MultiInsertionExpert::Act(const TaskEnv& env, float* action) {
     }
     case Phase::kAlign: {
       grip = 1.0;
-      yaw = hand_yaw + WrapQuarter(-e.peg_yaw(k));
+      want = upright;
       integrate_xy = true;
       correction = {0.5 * (hole[0] - bottom[0]), 0.5 * (hole[1] - bottom[1]), 0};
       goal[2] = ee.pos[2] + (kFixtureHeight + plan.hover - bottom[2]);
       const double err = std::hypot(hole[0] - bottom[0], hole[1] - bottom[1]);
       const double speed = std::hypot(ee.linvel[0], ee.linvel[1]);
-      // The tolerance grows with time so that action noise cannot stall it.
-      const double tol = 0.0004 + 0.00003 * steps_in_phase_;
+      // The tolerance grows with time so that action noise cannot stall it,
+      // up to half the clearance (the per-side gap).
+      const double clearance = task_->hole_width(k) - 2 * kPegHalf;
+      const double tol =
+          std::min(0.0004 + 0.00002 * steps_in_phase_, std::max(0.0004, 0.5 * clearance));
       if (ee.pos[2] - bottom[2] > 0.09) {
         Enter(Phase::kApproach);
       } else if (err < tol && std::abs(bottom[2] - kFixtureHeight - plan.hover) < 0.003 &&
-                 speed < 0.01) {
+                 speed < 0.02) {
         insert_xy_ = tgt;
-        best_depth_z_ = bottom[2];
-        last_progress_ = 0;
         Enter(Phase::kInsert);
       }
       break;
     }
     case Phase::kInsert: {
       grip = 1.0;
-      yaw = hand_yaw + WrapQuarter(-e.peg_yaw(k));
-      goal = {insert_xy_[0], insert_xy_[1], ee.pos[2] - 0.015};
-      if (bottom[2] < best_depth_z_ - 0.001) {
-        best_depth_z_ = bottom[2];
-        last_progress_ = steps_in_phase_;
-      }
-      // Stuck on the rim: back off and align again.
-      if (steps_in_phase_ - last_progress_ > 15 && bottom[2] > kFixtureHeight - 0.003) {
-        ++retries_;
-        Enter(Phase::kAlign);
-      }
+      want = upright;
+      // A gentle push (about Λ_z · Kp · 8 mm) that the grasp can transmit
+      // without the peg turning in the fingers.
+      goal = {insert_xy_[0], insert_xy_[1], ee.pos[2] - 0.008};
+      // Jammed or tipped in the fingers: back out and align again.
+      mjtNum r[9];
+      mju_quat2Mat(r, e.peg_quat(k).data());
+      if (steps_in_phase_ > 30 || r[8] < std::cos(0.1)) Enter(Phase::kAlign);
       break;
     }
     case Phase::kRelease:
       grip = -1.0;
+      want = DownQuat(hand_yaw);
       goal = tgt;
       if (steps_in_phase_ >= plan.release_steps) Enter(Phase::kRetreat);
       break;
     case Phase::kRetreat:
+      want = DownQuat(hand_yaw);
       goal = {tgt[0], tgt[1], travel_z};
       if (ee.pos[2] > travel_z - 0.015) {
         peg_ = e.StagesDone();
@@ -713,7 +768,7 @@ void MultiInsertionExpert::Act(const TaskEnv& env, float* action) {
     const double step = integrate_xy && i < 2 ? correction[i] : goal[i] - tgt[i];
     action[i] = static_cast<float>(std::clamp(step / task_->max_step(), -1.0, 1.0));
   }
-  const Vec3 rot = RotationError(DownQuat(yaw), e.target_quat());
+  const Vec3 rot = RotationError(want, e.target_quat());
   for (int i = 0; i < 3; ++i) {
     action[3 + i] = static_cast<float>(std::clamp(rot[i] / task_->max_rot(), -1.0, 1.0));
   }
@@ -752,6 +807,9 @@ absl::StatusOr<std::unique_ptr<Task>> MakeMultiInsertion(const v1::TaskConfig& c
   // Beyond 40 mm neighbouring fixtures could overlap.
   if (!(c.randomization_mm() >= 0.0 && c.randomization_mm() <= 40.0)) {
     return bad(absl::StrCat("randomization_mm must be in [0, 40], got ", c.randomization_mm()));
+  }
+  if (!(c.chamfer_mm() >= 0.0 && c.chamfer_mm() <= 5.0)) {
+    return bad(absl::StrCat("chamfer_mm must be in [0, 5], got ", c.chamfer_mm()));
   }
   if (!(c.peg_yaw_deg() >= 0.0 && c.peg_yaw_deg() <= 40.0)) {
     return bad(absl::StrCat("peg_yaw_deg must be in [0, 40], got ", c.peg_yaw_deg()));

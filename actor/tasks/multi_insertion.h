@@ -7,18 +7,22 @@
 // slide-joint fingers (box pads, friction 1.5) hold a peg by friction only.
 // Torques come from an operational-space controller run at the physics rate
 // (2 ms): F = Λ (Kp e - Kd v) with Λ = (J M⁻¹ Jᵀ + εI)⁻¹, τ = Jᵀ F + null-space
-// posture torque + qfrc_bias. Only the arm's tree couples to the hand, so
-// M⁻¹ Jᵀ comes from mj_solveM on the full model.
+// posture torque + qfrc_bias. The pegs are separate kinematic trees, so M is
+// block diagonal and mj_solveM on the full model gives the arm's M⁻¹ Jᵀ.
 //
 // Pegs: 20 x 20 x 70 mm free boxes (50 g) standing in a row, each jittered
 // within ±randomization_mm and rotated by up to ±peg_yaw_deg about z. Holes:
 // 25 mm deep square holes in 70 mm fixtures (mocap bodies, jittered the same
 // way, axis-aligned); widths = 20 mm + clearance (2, 4, 6 mm by default, times
-// clearance_scale). The table is the hole bottom.
+// clearance_scale), with a 45° chamfer_mm (1.5) chamfer at the mouth. The
+// table is the hole bottom. Contacts are stiff (solref 4 ms, solimp 0.99), so
+// a peg 1 mm wider than its hole stops on the chamfer, 24 mm above the bottom.
 //
-// action (7): Δposition (3) × max_step_mm, Δrotation as a world-frame
-//             axis-angle (3) × max_rotation_deg, applied to the controller's
-//             target pose; gripper (1): -1 open … +1 closed (finger servo
+// action (7): Δposition (3) × max_step_mm (10), Δrotation as a world-frame
+//             axis-angle (3) × max_rotation_deg (6), applied to the
+//             controller's target pose, which is then kept within 2 cm and
+//             0.3 rad of the hand (this bounds the force of a blocked hand to
+//             about 40 N); gripper (1): -1 open … +1 closed (finger servo
 //             target, linear in between). All in [-1, 1].
 // obs (49):   [0, 3)   end-effector (grasp site) position, m
 //             [3, 9)   its rotation as the first two columns of R (6D)
@@ -32,6 +36,15 @@
 // Stages: stage k is done once stage k-1 is done and peg k's bottom centre is
 // within hole k's footprint and at least 15 mm below the fixture top. Stages
 // are latched. H = 16, 640 steps at 25 Hz (20 physics steps per control step).
+//
+// Expert: a state machine per peg, steering the controller target through
+// normalised actions: approach above the peg (random travel height), descend
+// (random grasp height), close, lift (back to the approach if the fingers
+// missed), carry the peg's bottom over its hole while turning the hand so the
+// peg stands upright and square to the hole, align at a random hover height,
+// press in with a small push, open, retreat. It reads the same object poses
+// the observation carries, and backs out to align again when a peg jams or
+// tips in the fingers.
 #ifndef DEHP_ACTOR_TASKS_MULTI_INSERTION_H_
 #define DEHP_ACTOR_TASKS_MULTI_INSERTION_H_
 

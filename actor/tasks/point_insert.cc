@@ -108,6 +108,8 @@ class PointInsertEnv : public TaskEnv {
   std::array<double, 3> start_{};
   std::array<double, 2> hole_{};
   std::array<double, 2> post_{};
+  std::array<double, 2> hole_start_{};
+  Rng drift_rng_{0};  // seeded from the env stream at every reset
   bool inserted_ = false;
 };
 
@@ -158,6 +160,7 @@ class PointInsertTask : public Task {
   int plate_mocap() const { return model_->body_mocapid[plate_body_]; }
   int post_mocap() const { return post_body_ >= 0 ? model_->body_mocapid[post_body_] : -1; }
   double hole_range() const { return config_.point_insert().hole_range_mm() * 1e-3; }
+  double hole_drift() const { return config_.point_insert().hole_drift_mm() * 1e-3; }
 
  private:
   v1::TaskConfig config_;
@@ -175,6 +178,8 @@ void PointInsertEnv::Reset(Rng* rng) {
   mj_resetData(m, d_.get());
   const double r = task_->hole_range();
   hole_ = {(2 * rng->Uniform() - 1) * r, (2 * rng->Uniform() - 1) * r};
+  hole_start_ = hole_;
+  drift_rng_ = Rng(rng->NextU64(), 0);
   for (;;) {
     start_ = {(2 * rng->Uniform() - 1) * kStartHalf, (2 * rng->Uniform() - 1) * kStartHalf,
               0.05 + 0.04 * rng->Uniform()};
@@ -216,6 +221,14 @@ void PointInsertEnv::Observe(float* obs) const {
 
 void PointInsertEnv::Control(const float* action) {
   const mjModel* m = task_->model();
+  if (task_->hole_drift() > 0.0) {
+    constexpr double kMaxWander = 0.006;
+    for (int i = 0; i < 2; ++i) {
+      hole_[i] = std::clamp(hole_[i] + task_->hole_drift() * drift_rng_.Normal(),
+                            hole_start_[i] - kMaxWander, hole_start_[i] + kMaxWander);
+      d_->mocap_pos[3 * task_->plate_mocap() + i] = hole_[i];
+    }
+  }
   for (int i = 0; i < 3; ++i) {
     double t = target_[i] + action[i] * task_->max_step();
     t = std::clamp(t, d_->qpos[i] - kLead, d_->qpos[i] + kLead);
@@ -307,6 +320,9 @@ absl::StatusOr<std::unique_ptr<Task>> MakePointInsert(const v1::TaskConfig& conf
   }
   if (!(c.max_step_mm() > 0.0 && c.max_step_mm() <= 12.0)) {
     return bad(absl::StrCat("max_step_mm must be in (0, 12], got ", c.max_step_mm()));
+  }
+  if (!(c.hole_drift_mm() >= 0.0 && c.hole_drift_mm() <= 3.0)) {
+    return bad(absl::StrCat("hole_drift_mm must be in [0, 3], got ", c.hole_drift_mm()));
   }
   auto model = LoadModelFromXml("point_insert", BuildXml(c));
   if (!model.ok()) return model.status();

@@ -132,9 +132,33 @@ std::vector<float> RunBatched(const Task& task, int threads, int steps) {
   return log;
 }
 
+TEST(PointInsertTest, HoleDriftWandersWithinBoundsAndExpertTracksIt) {
+  v1::TaskConfig config;
+  config.mutable_point_insert()->set_obstacle(true);
+  config.mutable_point_insert()->set_hole_drift_mm(0.5);
+  auto task = Make(config);
+  Env env(task.get(), 0.0);
+  std::vector<float> obs(task->spec().obs_dim), act(task->spec().action_dim, 0.0f);
+  Rng rng(3, 0);
+  env.Reset(&rng, obs.data());
+  const float hx = obs[9], hy = obs[10];
+  double moved = 0;
+  for (int t = 0; t < 100; ++t) {
+    env.Step(act.data(), &rng, obs.data());
+    moved = std::max<double>(moved, std::hypot(obs[9] - hx, obs[10] - hy));
+    EXPECT_LE(std::abs(obs[9] - hx), 0.006 + 1e-6);
+    EXPECT_LE(std::abs(obs[10] - hy), 0.006 + 1e-6);
+  }
+  EXPECT_GT(moved, 0.002);
+  int ok = 0;
+  for (int s = 0; s < 20; ++s) ok += RunExpert(*task, 0.0, 900 + s).success;
+  EXPECT_GE(ok, 19);
+}
+
 TEST(BatchedEnvsTest, IdenticalForOneAndTwoThreads) {
   v1::TaskConfig config;
   config.mutable_point_insert()->set_obstacle(true);
+  config.mutable_point_insert()->set_hole_drift_mm(0.5);
   auto task = Make(config);
   const std::vector<float> a = RunBatched(*task, 1, 150);
   const std::vector<float> b = RunBatched(*task, 2, 150);

@@ -1,0 +1,258 @@
+#include "actor/tasks/multi_insertion.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "actor/env.h"
+#include "actor/task.h"
+#include "common/rng.h"
+#include "common/text_config.h"
+
+namespace dehp::actor {
+namespace {
+
+// Geometry and observation layout as documented in multi_insertion.h.
+constexpr double kFixtureTop = 0.025;     // hole depth, m
+constexpr double kInsertDepth = 0.015;    // stage depth below the top, m
+constexpr double kPegHalfHeight = 0.035;  // 70 mm pegs
+constexpr int kPegObs = 22;               // peg k: pos at 22 + 7k, quat at 25 + 7k
+constexpr int kHoleObs = 43;              // hole k: xy at 43 + 2k
+
+v1::TaskConfig Config(const std::string& text) {
+  v1::TaskConfig config;
+  EXPECT_TRUE(ParseTextConfig("name: 'multi_insertion' " + text, "test", &config).ok());
+  return config;
+}
+
+std::unique_ptr<Task> MustMake(const v1::TaskConfig& config) {
+  auto task = MakeTask(config);
+  EXPECT_TRUE(task.ok()) << task.status();
+  return std::move(*task);
+}
+
+// World position of peg k's bottom centre, from the observation.
+std::array<double, 3> PegBottom(const std::vector<float>& obs, int k) {
+  const float* p = &obs[kPegObs + 7 * k];
+  const double w = p[3], x = p[4], y = p[5], z = p[6];
+  // Third column of the rotation matrix: the peg's axis in the world.
+  const double ax = 2 * (x * z + w * y), ay = 2 * (y * z - w * x), az = 1 - 2 * (x * x + y * y);
+  return {p[0] - kPegHalfHeight * ax, p[1] - kPegHalfHeight * ay, p[2] - kPegHalfHeight * az};
+}
+
+struct Episode {
+  bool success = false;
+  bool warning = false;
+  int steps = 0;
+  std::vector<int> stages;              // after each step
+  std::vector<std::vector<float>> obs;  // after each step
+};
+
+Episode RunExpert(const Task& task, double noise, uint64_t seed, int max_steps = 0) {
+  Env env(&task, noise);
+  auto expert = task.NewExpert();
+  std::vector<float> obs(task.spec().obs_dim), act(task.spec().action_dim);
+  Rng rng(7, seed);
+  env.Reset(&rng, obs.data());
+  expert->Reset(env.task_env(), &rng);
+  Episode e;
+  for (;;) {
+    expert->Act(env.task_env(), act.data());
+    const StepResult r = env.Step(act.data(), &rng, obs.data());
+    e.stages.push_back(r.stages_done);
+    e.obs.push_back(obs);
+    if (r.done() || (max_steps > 0 && env.t() >= max_steps)) {
+      e.success = r.terminated;
+      e.warning = r.warning;
+      e.steps = env.t();
+      return e;
+    }
+  }
+}
+
+TEST(MultiInsertionTest, SpecDescribesTheTask) {
+  auto task = MustMake(Config(""));
+  const TaskSpec& s = task->spec();
+  EXPECT_EQ(s.name, "multi_insertion");
+  EXPECT_EQ(s.obs_dim, 49);
+  EXPECT_EQ(s.action_dim, 7);
+  EXPECT_EQ(s.horizon, 16);
+  EXPECT_EQ(s.max_steps, 640);
+  EXPECT_EQ(s.num_stages, 3);
+  EXPECT_NEAR(s.control_dt, 0.04, 1e-12);
+  EXPECT_NEAR(s.substeps * task->model()->opt.timestep, s.control_dt, 1e-12);
+}
+
+TEST(MultiInsertionTest, ExpertSucceedsWithoutNoise) {
+  auto task = MustMake(Config(""));
+  int ok = 0;
+  for (int seed = 0; seed < 20; ++seed) {
+    const Episode e = RunExpert(*task, 0.0, seed);
+    EXPECT_FALSE(e.warning) << "seed " << seed;
+    ok += e.success;
+  }
+  EXPECT_GE(ok, 19);
+}
+
+TEST(MultiInsertionTest, ExpertToleratesActionNoise) {
+  auto task = MustMake(Config("action_noise: 0.1"));
+  int ok = 0;
+  for (int seed = 100; seed < 110; ++seed) ok += RunExpert(*task, 0.1, seed).success;
+  EXPECT_GE(ok, 8);
+}
+
+TEST(MultiInsertionTest, StagesSwitchOnInOrderAndStayLatched) {
+  auto task = MustMake(Config(""));
+  const Episode e = RunExpert(*task, 0.0, 3);
+  ASSERT_TRUE(e.success);
+  EXPECT_EQ(e.stages.back(), 3);
+  int prev = 0;
+  for (size_t t = 0; t < e.stages.size(); ++t) {
+    const int s = e.stages[t];
+    ASSERT_GE(s, prev) << "stages went back at step " << t;
+    ASSERT_LE(s, prev + 1) << "two stages at once at step " << t;
+    if (s > prev) {
+      // Stage s is peg s-1 sitting in hole s-1 to depth; later pegs are still
+      // far from their holes.
+      const int k = s - 1;
+      const auto b = PegBottom(e.obs[t], k);
+      const float* hole = &e.obs[t][kHoleObs + 2 * k];
+      EXPECT_LT(b[2], kFixtureTop - kInsertDepth);
+      EXPECT_LT(std::hypot(b[0] - hole[0], b[1] - hole[1]), 0.005);
+      for (int later = s; later < 3; ++later) {
+        const auto bl = PegBottom(e.obs[t], later);
+        const float* hl = &e.obs[t][kHoleObs + 2 * later];
+        EXPECT_GT(std::hypot(bl[0] - hl[0], bl[1] - hl[1]), 0.05) << "peg " << later;
+      }
+    }
+    prev = s;
+  }
+}
+
+TEST(MultiInsertionTest, PegOneMillimetreTooWideNeverReachesDepth) {
+  auto task =
+      MustMake(Config("multi_insertion { peg1_clearance_mm: -1 allow_interference: true }"));
+  for (int seed = 0; seed < 3; ++seed) {
+    const Episode e = RunExpert(*task, 0.0, seed, 300);
+    EXPECT_FALSE(e.success);
+    double lowest_near_hole = 1.0;
+    for (size_t t = 0; t < e.obs.size(); ++t) {
+      ASSERT_EQ(e.stages[t], 0) << "seed " << seed << " step " << t;
+      const auto b = PegBottom(e.obs[t], 0);
+      const float* hole = &e.obs[t][kHoleObs];
+      if (std::hypot(b[0] - hole[0], b[1] - hole[1]) < 0.01) {
+        lowest_near_hole = std::min(lowest_near_hole, b[2]);
+      }
+    }
+    // The expert did press the peg onto the mouth (down into the 1.5 mm
+    // chamfer), but it stayed there: more than 20 mm above the hole bottom.
+    EXPECT_LT(lowest_near_hole, kFixtureTop + 0.001) << "seed " << seed;
+    EXPECT_GT(lowest_near_hole, kFixtureTop - 0.005) << "seed " << seed;
+  }
+}
+
+TEST(MultiInsertionTest, SameSeedGivesBitIdenticalTrajectory) {
+  auto task = MustMake(Config("action_noise: 0.1"));
+  const Episode a = RunExpert(*task, 0.1, 11, 150);
+  const Episode b = RunExpert(*task, 0.1, 11, 150);
+  const Episode c = RunExpert(*task, 0.1, 12, 150);
+  ASSERT_EQ(a.obs.size(), b.obs.size());
+  for (size_t t = 0; t < a.obs.size(); ++t) {
+    ASSERT_EQ(std::memcmp(a.obs[t].data(), b.obs[t].data(), a.obs[t].size() * sizeof(float)), 0)
+        << "step " << t;
+  }
+  EXPECT_NE(a.obs.back(), c.obs.back());
+}
+
+TEST(MultiInsertionTest, ObjectsAreJitteredWithinTheSquare) {
+  auto task = MustMake(Config(""));
+  auto env = task->NewEnv();
+  std::vector<float> obs(task->spec().obs_dim);
+  // Peg xy (3 x 2) then hole xy (3 x 2): min and max over resets.
+  std::vector<double> lo(12, 1e9), hi(12, -1e9);
+  for (int seed = 0; seed < 60; ++seed) {
+    Rng rng(5, seed);
+    env->Reset(&rng);
+    env->Observe(obs.data());
+    for (int k = 0; k < 3; ++k) {
+      for (int i = 0; i < 2; ++i) {
+        const double peg = obs[kPegObs + 7 * k + i], hole = obs[kHoleObs + 2 * k + i];
+        lo[2 * k + i] = std::min(lo[2 * k + i], peg);
+        hi[2 * k + i] = std::max(hi[2 * k + i], peg);
+        lo[6 + 2 * k + i] = std::min(lo[6 + 2 * k + i], hole);
+        hi[6 + 2 * k + i] = std::max(hi[6 + 2 * k + i], hole);
+      }
+    }
+  }
+  for (int i = 0; i < 12; ++i) {
+    EXPECT_LE(hi[i] - lo[i], 0.070) << i;
+    EXPECT_GT(hi[i] - lo[i], 0.050) << i;
+  }
+}
+
+TEST(MultiInsertionTest, ZeroActionHoldsTheHandStill) {
+  auto task = MustMake(Config(""));
+  Env env(task.get(), 0.0);
+  std::vector<float> obs(task->spec().obs_dim), act(task->spec().action_dim, 0.0f);
+  act[6] = -1.0f;  // gripper open, as at reset
+  Rng rng(1, 0);
+  env.Reset(&rng, obs.data());
+  const std::vector<float> start = obs;
+  for (int t = 0; t < 50; ++t) ASSERT_FALSE(env.Step(act.data(), &rng, obs.data()).done());
+  const double drift = std::hypot(obs[0] - start[0], obs[1] - start[1], obs[2] - start[2]);
+  EXPECT_LT(drift, 0.001);
+}
+
+TEST(MultiInsertionTest, ActionsMoveTheHandByTheirPhysicalScale) {
+  // 10 mm and 6° per control step for a full action (the config defaults).
+  auto task = MustMake(Config(""));
+  Env env(task.get(), 0.0);
+  std::vector<float> obs(task->spec().obs_dim), act(task->spec().action_dim, 0.0f);
+  Rng rng(1, 0);
+  env.Reset(&rng, obs.data());
+  const std::vector<float> start = obs;
+  // Half actions, slow enough that the target never runs into its lead limit.
+  act[6] = -1.0f;
+  act[0] = 0.5f;  // +x
+  act[5] = 0.5f;  // yaw about world z
+  for (int t = 0; t < 10; ++t) env.Step(act.data(), &rng, obs.data());
+  act[0] = act[5] = 0.0f;
+  for (int t = 0; t < 15; ++t) env.Step(act.data(), &rng, obs.data());
+  EXPECT_NEAR(obs[0] - start[0], 0.05, 0.003);
+  EXPECT_NEAR(obs[1] - start[1], 0.0, 0.003);
+  EXPECT_NEAR(obs[2] - start[2], 0.0, 0.003);
+  // Yaw of the first rotation column, projected on the table.
+  const double yaw0 = std::atan2(start[4], start[3]), yaw1 = std::atan2(obs[4], obs[3]);
+  EXPECT_NEAR(std::remainder(yaw1 - yaw0, 2 * M_PI), 10 * 3.0 * M_PI / 180, 0.02);
+}
+
+TEST(MultiInsertionTest, OutOfRangeConfigIsInvalidArgument) {
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"multi_insertion { peg1_clearance_mm: 0 }", "peg1_clearance_mm"},
+      {"multi_insertion { peg3_clearance_mm: -1 }", "peg3_clearance_mm"},
+      {"multi_insertion { peg2_clearance_mm: 13 }", "peg2_clearance_mm"},
+      {"multi_insertion { clearance_scale: 0 }", "clearance_scale"},
+      {"multi_insertion { randomization_mm: 50 }", "randomization_mm"},
+      {"multi_insertion { peg_yaw_deg: -1 }", "peg_yaw_deg"},
+      {"multi_insertion { max_step_mm: 0 }", "max_step_mm"},
+      {"multi_insertion { max_rotation_deg: 30 }", "max_rotation_deg"},
+      {"multi_insertion { chamfer_mm: 6 }", "chamfer_mm"},
+  };
+  for (const auto& [text, field] : bad) {
+    auto task = MakeTask(Config(text));
+    ASSERT_FALSE(task.ok()) << text;
+    EXPECT_EQ(task.status().code(), absl::StatusCode::kInvalidArgument) << text;
+    EXPECT_NE(std::string(task.status().message()).find(field), std::string::npos) << task.status();
+  }
+  // A peg wider than its hole is accepted only as a physics test.
+  EXPECT_TRUE(
+      MakeTask(Config("multi_insertion { peg1_clearance_mm: -1 allow_interference: true }")).ok());
+}
+
+}  // namespace
+}  // namespace dehp::actor
