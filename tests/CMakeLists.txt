@@ -38,6 +38,7 @@ dehp_test(learner_test
   learner/ppo_loss_test.cc
   learner/ppo_updater_test.cc
   learner/dehp_learner_test.cc
+  learner/known_answer_test.cc
   learner/step_discounted_gae_test.cc)
 target_link_libraries(learner_test PRIVATE dehp_learner)
 

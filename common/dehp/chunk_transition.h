@@ -19,8 +19,8 @@ struct ChunkTransition {
   int executed = 0;            // steps actually run (< h if the episode ended)
   double logp = 0.0;           // behaviour log pi_len(h | s, a)
   double reward = 0.0;         // R_k = sum_j gamma^j r_{t_k + j}
-  bool terminated = false;     // episode succeeded inside this chunk
-  bool truncated = false;      // time limit / MuJoCo warning inside this chunk
+  bool terminated = false;     // episode reached an absorbing end (our tasks: success); no bootstrap
+  bool truncated = false;      // time limit / MuJoCo warning: bootstrap from next_obs
   int stages_done = 0;         // at the chunk's end
   std::vector<float> next_obs;  // raw obs after the chunk (bootstrap state)
   bool episode_end() const { return terminated || truncated; }
