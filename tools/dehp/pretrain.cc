@@ -13,6 +13,7 @@
 #include "common/dataset/demo_file.h"
 #include "common/diffusion/diffusion_trainer.h"
 #include "common/diffusion/policy_checkpoint.h"
+#include "common/file_io.h"
 #include "common/nn/gemm.h"
 #include "common/text_config.h"
 #include "tools/dehp/command.h"
@@ -162,6 +163,17 @@ absl::Status Run(const std::vector<std::string>&) {
   std::fflush(stdout);
 
   const std::string csv_path = out + ".loss.csv";
+  if (resume) {
+    // Rows written after the checkpoint we resume from would repeat: drop them.
+    std::ifstream in(csv_path);
+    std::string line, kept;
+    while (std::getline(in, line)) {
+      if (kept.empty() || std::atoll(line.c_str()) <= (*trainer)->step()) kept += line + "\n";
+    }
+    in.close();
+    s = WriteFileAtomic(csv_path, kept);
+    if (!s.ok()) return s;
+  }
   std::ofstream csv(csv_path, resume ? std::ios::app : std::ios::trunc);
   if (!csv) return absl::PermissionDeniedError(absl::StrCat("cannot write '", csv_path, "'"));
   if (!resume) csv << "step,loss,lr,seconds\n";

@@ -4,15 +4,20 @@
 # h-vs-distance-to-hole profile -> plot. Every stage is resumable: rerun the
 # script after an interruption and finished stages are skipped.
 #
-#   tools/experiments/point_insert.sh [build/tools/dehp] [EPISODES] [SEEDS]
+#   tools/experiments/point_insert.sh VARIANT [EPISODES] [SEEDS] [NOISES]
+#
+# VARIANT names configs/VARIANT.textproto (point_insert_post: fixed hole;
+# point_insert_detour: wandering hole); results go to results/VARIANT/.
 set -euo pipefail
-dehp=${1:-build/tools/dehp}
+variant=${1:?usage: point_insert.sh VARIANT [EPISODES] [SEEDS] [DEHP_NOISES]}
 episodes=${2:-300}
 seeds=${3:-3}
-out=results/point_insert
+dehp_noises=${4:-0.1}
+dehp=${DEHP:-build/tools/dehp}
+out=results/$variant
 work=${DEHP_WORK:-$out/work}   # large files (demos, checkpoints) stay out of git
 mkdir -p "$out" "$work"
-task=configs/point_insert_detour.textproto
+task=configs/$variant.textproto
 log() { echo "[$(date +%H:%M:%S)] $*" | tee -a "$out/commands.log"; }
 run() { log "$*"; "$@"; }
 
@@ -28,7 +33,7 @@ fi
 run "$dehp" sweep --task=$task --policy=$work/policy.ckpt --hs=1,2,3,4,6,8 \
   --noises=0,0.05,0.1,0.15 --episodes=$episodes --seeds=$seeds --out=$out/sweep.csv
 
-for noise in 0.1; do
+for noise in $dehp_noises; do
   run_dir=$work/dehp_noise$noise
   if [[ ! -f $run_dir/done ]]; then
     resume=(); [[ -f $run_dir/metrics.csv ]] && resume=(--resume)
@@ -42,6 +47,7 @@ for noise in 0.1; do
     --head=$run_dir/head.ckpt --episodes=$episodes --seeds=$seeds \
     --out=$out/dehp_noise${noise}_eval.json | tee $out/dehp_noise${noise}_eval.txt
 done
+marks=(); for noise in $dehp_noises; do marks+=("$noise=$out/dehp_noise${noise}_eval.json"); done
 run /usr/bin/python3 tools/experiments/plot_sweep.py $out/sweep.csv $out/sweep.png \
-  --title "point_insert (detour), fixed h vs DEHP" --dehp 0.1=$out/dehp_noise0.1_eval.json
+  --title "$variant: fixed h vs DEHP" --dehp "${marks[@]}"
 log "done"
