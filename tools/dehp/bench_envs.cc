@@ -43,6 +43,24 @@ double RawControlStepsPerSecond(const actor::Task& task, double seconds) {
   return steps / absl::ToDoubleSeconds(elapsed);
 }
 
+// The task's own control step (controller + physics) on one TaskEnv with
+// zero actions, without the runner: isolates the runner's overhead.
+double DirectControlStepsPerSecond(const actor::Task& task, double seconds) {
+  auto env = task.NewEnv();
+  Rng rng(7, 0);
+  env->Reset(&rng);
+  std::vector<float> zeros(task.spec().action_dim, 0.0f);
+  int64_t steps = 0;
+  const absl::Time start = absl::Now();
+  absl::Duration elapsed;
+  do {
+    for (int k = 0; k < 50; ++k) env->Control(zeros.data());
+    steps += 50;
+    elapsed = absl::Now() - start;
+  } while (elapsed < absl::Seconds(seconds));
+  return steps / absl::ToDoubleSeconds(elapsed);
+}
+
 // The batched runner with B envs per thread holding still (zero actions:
 // the same physics as the raw loop) or driven by the expert. Returns env
 // control steps/s over all envs.
@@ -87,8 +105,9 @@ absl::Status RunEnvBench() {
   const double seconds = absl::GetFlag(FLAGS_seconds) > 0 ? absl::GetFlag(FLAGS_seconds) : 2.0;
   const int per_thread = absl::GetFlag(FLAGS_envs) > 0 ? absl::GetFlag(FLAGS_envs) : 8;
   std::printf("bench envs: %d envs per thread, %.1f s per measurement\n\n", per_thread, seconds);
-  std::printf("%-18s %12s %12s %8s %12s %12s %8s %12s %10s\n", "task", "raw ctl/s", "runner 1T",
-              "of raw", "runner 2T", "", "scaling", "expert 1T", "us/ctl");
+  std::printf("%-18s %11s %11s %11s %8s %8s %11s %8s %11s %8s\n", "task", "raw ctl/s",
+              "direct", "runner 1T", "of raw", "of dir", "runner 2T", "scaling", "expert 1T",
+              "us/ctl");
   for (absl::string_view name : absl::StrSplit(absl::GetFlag(FLAGS_tasks), ',', absl::SkipEmpty())) {
     v1::TaskConfig config;
     config.set_name(std::string(name));
@@ -99,17 +118,20 @@ absl::Status RunEnvBench() {
       continue;
     }
     const double raw = RawControlStepsPerSecond(**task, seconds);
+    const double direct = DirectControlStepsPerSecond(**task, seconds);
     const double one = RunnerStepsPerSecond(**task, 1, per_thread, false, seconds);
     const double two = RunnerStepsPerSecond(**task, 2, per_thread, false, seconds);
     const double exp1 = RunnerStepsPerSecond(**task, 1, per_thread, true, seconds);
-    std::printf("%-18s %12.0f %12.0f %7.1f%% %12.0f %12s %7.2fx %12.0f %10.1f\n",
-                std::string(name).c_str(), raw, one, 100.0 * one / raw, two, "", two / one, exp1,
-                1e6 / exp1);
+    std::printf("%-18s %11.0f %11.0f %11.0f %7.1f%% %7.1f%% %11.0f %7.2fx %11.0f %8.1f\n",
+                std::string(name).c_str(), raw, direct, one, 100.0 * one / raw,
+                100.0 * one / direct, two, two / one, exp1, 1e6 / exp1);
     std::fflush(stdout);
   }
   std::printf(
-      "\nraw: mj_step x substeps per control step on one mjData, servo targets held; runner:\n"
-      "BatchedEnvs (queues, noise, obs, time limit) with zero actions = the same physics;\n"
+      "\nraw: mj_step x substeps per control step on one mjData, servo targets held (for\n"
+      "multi_insertion this omits the operational-space controller it runs every substep);\n"
+      "direct: the task's Control() on one env, zero actions (controller + physics, no runner);\n"
+      "runner: BatchedEnvs (queues, noise, obs, time limit), zero actions, per-thread envs;\n"
       "expert 1T: the runner driven by the scripted expert (contacts, insertion), 1 thread;\n"
       "us/ctl: its cost per control step.\n");
   return absl::OkStatus();
