@@ -6,6 +6,8 @@ add_library(dehp_actor
   mujoco_util.cc
   task.cc
   rollout.cc
+  tasks/arm_util.cc
+  tasks/bimanual_insertion.cc
   tasks/multi_insertion.cc
   tasks/point_insert.cc
 )
@@ -18,3 +20,18 @@ install(TARGETS dehp_actor EXPORT dehpTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/actor
         FILES_MATCHING PATTERN "*.h")
+
+# The gRPC actor client (sync mode) and the dehp-actor executable.
+add_library(dehp_actor_client
+  client/iteration_collector.cc
+  client/learner_client.cc
+  client/sync_actor.cc
+)
+target_compile_options(dehp_actor_client PRIVATE ${DEHP_WARNINGS})
+target_link_libraries(dehp_actor_client PUBLIC dehp_actor dehp_service_proto
+                      PRIVATE absl::time)
+add_executable(dehp-actor dehp_actor_main.cc)
+target_compile_options(dehp-actor PRIVATE ${DEHP_WARNINGS})
+target_link_libraries(dehp-actor PRIVATE dehp_actor_client absl::flags absl::flags_parse
+                      absl::flags_usage absl::time)
+install(TARGETS dehp-actor RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -2,12 +2,13 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "actor/tasks/bimanual_insertion.h"
 #include "actor/tasks/multi_insertion.h"
 #include "actor/tasks/point_insert.h"
 
 namespace dehp::actor {
 
-const char* KnownTaskNames() { return "point_insert, multi_insertion"; }
+const char* KnownTaskNames() { return "point_insert, multi_insertion, bimanual_insertion"; }
 
 absl::StatusOr<std::unique_ptr<Task>> MakeTask(const v1::TaskConfig& config) {
   if (!(config.action_noise() >= 0.0 && config.action_noise() <= 1.0)) {
@@ -20,6 +21,7 @@ absl::StatusOr<std::unique_ptr<Task>> MakeTask(const v1::TaskConfig& config) {
   }
   if (config.name() == "point_insert") return MakePointInsert(config);
   if (config.name() == "multi_insertion") return MakeMultiInsertion(config);
+  if (config.name() == "bimanual_insertion") return MakeBimanualInsertion(config);
   return absl::InvalidArgumentError(
       absl::StrCat("task: unknown task '", config.name(), "' (known: ", KnownTaskNames(), ")"));
 }

@@ -15,3 +15,22 @@ install(TARGETS dehp_learner EXPORT dehpTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/learner
         FILES_MATCHING PATTERN "*.h")
+
+# The gRPC learner service (sync mode) and the dehp-learner executable.
+add_library(dehp_learner_service
+  service/checkpoint_dir.cc
+  service/iteration_buffer.cc
+  service/learner_service.cc
+  service/sync_training_loop.cc
+  service/transition_validator.cc
+  service/weights_publisher.cc
+)
+target_compile_options(dehp_learner_service PRIVATE ${DEHP_WARNINGS})
+target_link_libraries(dehp_learner_service PUBLIC dehp_learner dehp_service_proto
+                      PRIVATE absl::str_format absl::time)
+add_executable(dehp-learner dehp_learner_main.cc)
+target_compile_options(dehp-learner PRIVATE ${DEHP_WARNINGS})
+# dehp_actor only for MakeTask (the task's shapes and name).
+target_link_libraries(dehp-learner PRIVATE dehp_learner_service dehp_actor absl::flags
+                      absl::flags_parse absl::flags_usage absl::time)
+install(TARGETS dehp-learner RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -35,3 +35,18 @@ install(DIRECTORY ${DEHP_PROTO_OUT}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
         FILES_MATCHING PATTERN "*.pb.h")
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/dehp DESTINATION ${CMAKE_INSTALL_DATADIR}/dehp/proto
         FILES_MATCHING PATTERN "*.proto")
+
+# gRPC stubs for the actor-learner service (service.proto's messages are in
+# dehp_proto above). A separate library so that code that only reads configs
+# and checkpoints does not link gRPC.
+set(DEHP_SERVICE_GRPC_SRC ${DEHP_PROTO_OUT}/dehp/v1/service.grpc.pb.cc)
+set(DEHP_SERVICE_GRPC_HDR ${DEHP_PROTO_OUT}/dehp/v1/service.grpc.pb.h)
+add_custom_command(
+  OUTPUT ${DEHP_SERVICE_GRPC_SRC} ${DEHP_SERVICE_GRPC_HDR}
+  COMMAND protobuf::protoc --grpc_out=${DEHP_PROTO_OUT}
+          --plugin=protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>
+          -I${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/dehp/v1/service.proto
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dehp/v1/service.proto protobuf::protoc gRPC::grpc_cpp_plugin
+  COMMENT "grpc_cpp_plugin dehp/v1/service.proto")
+add_library(dehp_service_proto ${DEHP_SERVICE_GRPC_SRC})
+target_link_libraries(dehp_service_proto PUBLIC dehp_proto gRPC::grpc++)

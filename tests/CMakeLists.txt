@@ -74,3 +74,22 @@ target_link_libraries(expert_probe PRIVATE dehp_actor)
 
 dehp_test(actor_multi_insertion_test actor/multi_insertion_test.cc)
 target_link_libraries(actor_multi_insertion_test PRIVATE dehp_actor)
+
+# Two-process actor-learner test over gRPC on localhost.
+add_executable(service_probe learner/service_probe.cc)
+target_compile_options(service_probe PRIVATE ${DEHP_WARNINGS})
+target_link_libraries(service_probe PRIVATE dehp_actor_client)
+add_test(NAME service_two_process
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/service_test.sh $<TARGET_FILE:dehp>
+                 $<TARGET_FILE:dehp-learner> $<TARGET_FILE:dehp-actor>
+                 $<TARGET_FILE:service_probe>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(service_two_process PROPERTIES TIMEOUT 300)
+
+dehp_test(actor_bimanual_insertion_test actor/bimanual_insertion_test.cc)
+target_link_libraries(actor_bimanual_insertion_test PRIVATE dehp_actor)
+
+dehp_test(learner_service_test
+  learner/service/iteration_buffer_test.cc
+  learner/service/transition_validator_test.cc)
+target_link_libraries(learner_service_test PRIVATE dehp_learner_service)

@@ -29,6 +29,7 @@ extern const Command kPretrainCommand;
 extern const Command kEvalCommand;
 extern const Command kSweepCommand;
 extern const Command kTrainLocalCommand;
+extern const Command kStatusCommand;
 
 // `dehp bench` re-executes itself without OpenBLAS's AVX2-limiting
 // environment variables; call before parsing flags.

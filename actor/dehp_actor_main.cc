@@ -1,0 +1,113 @@
+// dehp-actor: one DEHP actor process. Loads the task and the frozen base
+// policy, registers with a dehp-learner, and in sync mode collects one
+// iteration per head version with the latest weights, streaming the chunk
+// transitions back. Exits 0 when the learner reports training done.
+#include <unistd.h>
+
+#include <cstdio>
+#include <random>
+#include <string>
+
+#include "absl/flags/flag.h"
+#include "absl/flags/parse.h"
+#include "absl/flags/usage.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+#include "actor/client/learner_client.h"
+#include "actor/client/sync_actor.h"
+#include "actor/task.h"
+#include "common/crc32c.h"
+#include "common/dehp/train_config.h"
+#include "common/diffusion/policy_checkpoint.h"
+#include "common/file_io.h"
+#include "common/text_config.h"
+#include "common/thread_pool.h"
+
+ABSL_FLAG(std::string, learner, "localhost:50051", "learner address, host:port");
+ABSL_FLAG(std::string, policy, "", "frozen base policy checkpoint (the learner's --policy)");
+ABSL_FLAG(std::string, task, "point_insert", "task name or a TaskConfig .textproto file");
+ABSL_FLAG(std::string, config, "",
+          "optional TrainConfig textproto; if given it must match the learner's run config");
+ABSL_FLAG(std::string, actor_id, "", "stable actor name (default: hostname-pid)");
+ABSL_FLAG(int, threads, 2, "env and sampler worker threads");
+ABSL_FLAG(int, batch_chunks, 256, "chunk transitions per streamed batch");
+ABSL_FLAG(int, max_message_mb, 64, "largest gRPC message, MiB");
+ABSL_FLAG(double, give_up_seconds, 300, "exit 1 after the learner is unreachable this long");
+
+namespace dehp {
+namespace {
+
+absl::Status Run() {
+  const std::string policy_path = absl::GetFlag(FLAGS_policy);
+  if (policy_path.empty()) return absl::InvalidArgumentError("--policy=FILE is required");
+  v1::TaskConfig task_config;
+  const std::string task_flag = absl::GetFlag(FLAGS_task);
+  if (absl::EndsWith(task_flag, ".textproto")) {
+    absl::Status s = LoadTextConfig(task_flag, &task_config);
+    if (!s.ok()) return s;
+  } else {
+    task_config.set_name(task_flag);
+  }
+  absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(task_config);
+  if (!task.ok()) return task.status();
+  const actor::TaskSpec& spec = (*task)->spec();
+  absl::StatusOr<std::string> bytes = ReadFile(policy_path);
+  if (!bytes.ok()) return bytes.status();
+  absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> policy =
+      diffusion::LoadPolicy(policy_path);
+  if (!policy.ok()) return policy.status();
+  if ((*policy)->obs_dim() != spec.obs_dim || (*policy)->action_dim() != spec.action_dim ||
+      (*policy)->horizon() != spec.horizon) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("policy '", policy_path, "' does not fit task ", spec.name));
+  }
+
+  actor::SyncActorOptions o;
+  o.actor_id = absl::GetFlag(FLAGS_actor_id);
+  if (o.actor_id.empty()) {
+    char host[256] = {0};
+    gethostname(host, sizeof(host) - 1);
+    o.actor_id = absl::StrCat(host, "-", getpid());
+  }
+  // A fresh incarnation per process start lets the learner drop what a
+  // crashed predecessor of the same actor id half-sent.
+  std::random_device rd;
+  o.incarnation = (static_cast<uint64_t>(rd()) << 32) ^ rd() ^
+                  static_cast<uint64_t>(absl::ToUnixNanos(absl::Now())) ^
+                  static_cast<uint64_t>(getpid());
+  o.base_policy_crc32c = Crc32c(*bytes);
+  o.batch_size = std::max(1, absl::GetFlag(FLAGS_batch_chunks));
+  o.give_up_after = absl::Seconds(absl::GetFlag(FLAGS_give_up_seconds));
+
+  std::shared_ptr<grpc::Channel> channel =
+      actor::MakeLearnerChannel(absl::GetFlag(FLAGS_learner), absl::GetFlag(FLAGS_max_message_mb));
+  if (!absl::GetFlag(FLAGS_config).empty()) {
+    // The learner owns the run's config; a differing local copy is a
+    // deployment mistake worth stopping for.
+    v1::TrainConfig mine;
+    absl::Status s = LoadTextConfig(absl::GetFlag(FLAGS_config), &mine);
+    if (!s.ok()) return s;
+    mine = ResolveTrainConfig(mine);
+    o.expected_config = mine;
+  }
+  ThreadPool pool(std::max(1, absl::GetFlag(FLAGS_threads)));
+  actor::SyncActor actor(o, task->get(), policy->get(), &pool, channel);
+  return actor.Run();
+}
+
+}  // namespace
+}  // namespace dehp
+
+int main(int argc, char** argv) {
+  absl::SetProgramUsageMessage(
+      "dehp-actor --learner=host:port --policy=policy.ckpt [--task=point_insert] [--actor_id=NAME]"
+      " [--threads=T]");
+  absl::ParseCommandLine(argc, argv);
+  const absl::Status s = dehp::Run();
+  if (!s.ok()) {
+    std::fprintf(stderr, "dehp-actor: %s\n", std::string(s.message()).c_str());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,63 @@
+#include "learner/service/checkpoint_dir.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <regex>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "common/checkpoint.h"
+
+namespace dehp::service {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Numbered checkpoint names in dir, oldest first (zero padding sorts them).
+std::vector<std::string> NumberedCheckpoints(const std::string& dir) {
+  static const std::regex kName("ckpt-[0-9]{6}\\.ckpt");
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    if (std::regex_match(n, kName)) names.push_back(n);
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+}  // namespace
+
+absl::Status CheckpointDir::Write(const v1::LearnerCheckpoint& ckpt) const {
+  const std::string name = absl::StrFormat("ckpt-%06d.ckpt", static_cast<int>(ckpt.iteration()));
+  absl::Status s = WriteCheckpoint((fs::path(dir_) / name).string(), ckpt);
+  if (!s.ok()) return s;
+  // head.ckpt is what `dehp eval --head` reads.
+  s = WriteCheckpoint((fs::path(dir_) / "head.ckpt").string(), ckpt);
+  if (!s.ok()) return s;
+  const std::vector<std::string> names = NumberedCheckpoints(dir_);
+  std::error_code ec;
+  for (size_t k = 0; k + keep_ < names.size(); ++k) fs::remove(fs::path(dir_) / names[k], ec);
+  return absl::OkStatus();
+}
+
+absl::StatusOr<v1::LearnerCheckpoint> CheckpointDir::Newest(std::string* path) const {
+  std::vector<std::string> names = NumberedCheckpoints(dir_);
+  std::reverse(names.begin(), names.end());
+  for (const std::string& n : names) {
+    const std::string p = (fs::path(dir_) / n).string();
+    v1::LearnerCheckpoint c;
+    const absl::Status s = ReadCheckpoint(p, &c);
+    if (s.ok()) {
+      *path = p;
+      return c;
+    }
+    std::fprintf(stderr, "dehp-learner: warning: skipping %s: %s\n", p.c_str(),
+                 std::string(s.message()).c_str());
+  }
+  return absl::NotFoundError(absl::StrCat("no readable checkpoint in '", dir_, "'"));
+}
+
+}  // namespace dehp::service

@@ -1,0 +1,198 @@
+#include "learner/service/learner_service.h"
+
+#include <cstdio>
+#include <utility>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/time/clock.h"
+#include "proto/grpc_status.h"
+
+namespace dehp::service {
+namespace {
+
+// The reactor of one StreamTransitions call. Exactly one operation (read or
+// write) is outstanding at a time, or none while the buffer is full and the
+// reactor waits for IterationBuffer's on_space; so every path to Finish is
+// taken by a single thread at a time.
+class TransitionsReactor : public grpc::ServerBidiReactor<v1::TransitionBatch, v1::TransitionAck> {
+ public:
+  TransitionsReactor(LearnerService* service, grpc::CallbackServerContext* ctx)
+      : service_(service), ctx_(ctx) {
+    StartRead(&batch_);
+  }
+
+  void OnReadDone(bool ok) override {
+    if (!ok) {  // the actor closed its side (or the call broke)
+      Finish(grpc::Status::OK);
+      return;
+    }
+    const absl::Status s =
+        ValidateBatch(batch_, service_->options().shape, service_->buffer()->version());
+    if (!s.ok()) {
+      service_->CountRejected();
+      std::fprintf(stderr, "dehp-learner: rejected a batch from '%s': %s\n",
+                   batch_.actor_id().c_str(), std::string(s.message()).c_str());
+      Finish(ToGrpcStatus(s));
+      return;
+    }
+    decoded_.clear();
+    decoded_.reserve(batch_.transitions_size());
+    for (const auto& t : batch_.transitions()) decoded_.push_back(FromProto(t));
+    Offer();
+  }
+
+  void OnWriteDone(bool ok) override {
+    if (!ok) {
+      Finish(grpc::Status(grpc::StatusCode::CANCELLED, "ack could not be written"));
+      return;
+    }
+    StartRead(&batch_);
+  }
+
+  void OnCancel() override {
+    // Waiting for buffer space means no operation would ever complete: end
+    // the call here, unless on_space already fired (then Offer finishes it).
+    if (service_->buffer()->CancelWait(this)) Finish(grpc::Status::CANCELLED);
+  }
+
+  void OnDone() override { delete this; }
+
+ private:
+  // Runs on a gRPC thread, or on the thread that freed buffer space.
+  void Offer() {
+    absl::StatusOr<IterationBuffer::OfferOutcome> r =
+        service_->buffer()->Offer(batch_, decoded_, this, [this] { Offer(); });
+    if (!r.ok()) {
+      if (absl::IsInvalidArgument(r.status())) service_->CountRejected();
+      Finish(ToGrpcStatus(r.status()));
+      return;
+    }
+    if (r->result == IterationBuffer::OfferResult::kFull) {
+      if (ctx_->IsCancelled() && service_->buffer()->CancelWait(this)) {
+        Finish(grpc::Status::CANCELLED);
+      }
+      return;  // backpressure: no read until on_space
+    }
+    ack_.set_sequence(batch_.sequence());
+    ack_.set_accepted(r->accepted);
+    ack_.set_stale(r->stale);
+    ack_.set_version(r->version);
+    StartWrite(&ack_);
+  }
+
+  LearnerService* service_;
+  grpc::CallbackServerContext* ctx_;
+  v1::TransitionBatch batch_;
+  std::vector<ChunkTransition> decoded_;
+  v1::TransitionAck ack_;
+};
+
+}  // namespace
+
+LearnerService::LearnerService(LearnerServiceOptions options, IterationBuffer* buffer,
+                               WeightsPublisher* publisher, const SyncTrainingLoop* loop)
+    : options_(std::move(options)),
+      buffer_(buffer),
+      publisher_(publisher),
+      loop_(loop),
+      start_(absl::Now()) {}
+
+void LearnerService::CountRejected() {
+  absl::MutexLock lock(&mu_);
+  ++rejected_;
+}
+
+grpc::ServerUnaryReactor* LearnerService::Register(grpc::CallbackServerContext* ctx,
+                                                   const v1::RegisterRequest* req,
+                                                   v1::RegisterResponse* resp) {
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  const TransitionShape& shape = options_.shape;
+  absl::Status s;
+  if (req->actor_id().empty()) {
+    s = absl::InvalidArgumentError("actor_id must not be empty");
+  } else if (req->task() != options_.task) {
+    s = absl::FailedPreconditionError(absl::StrCat("actor '", req->actor_id(), "' runs task '",
+                                                   req->task(), "', this learner trains '",
+                                                   options_.task, "'"));
+  } else if (req->obs_dim() != shape.obs_dim || req->action_dim() != shape.action_dim ||
+             req->horizon() != shape.horizon) {
+    s = absl::FailedPreconditionError(
+        absl::StrCat("actor '", req->actor_id(), "' has obs/action/H ", req->obs_dim(), "/",
+                     req->action_dim(), "/", req->horizon(), ", the learner has ", shape.obs_dim,
+                     "/", shape.action_dim, "/", shape.horizon));
+  } else if (req->base_policy_crc32c() != options_.base_policy_crc32c) {
+    s = absl::FailedPreconditionError(absl::StrFormat(
+        "actor '%s' loaded a different base policy (CRC32C %08x) than the learner (%08x): "
+        "start both with the same --policy file",
+        req->actor_id(), req->base_policy_crc32c(), options_.base_policy_crc32c));
+  }
+  if (s.ok()) {
+    buffer_->Register(req->actor_id(), req->incarnation_id());
+    *resp->mutable_train_config() = options_.train_config;
+    resp->set_version(buffer_->version());
+    resp->set_mode(options_.mode);
+    resp->set_gamma(options_.gamma);
+    v1::LearnerStatus st;
+    loop_->FillStatus(&st);
+    resp->set_training_done(st.training_done());
+    std::printf("dehp-learner: actor '%s' (incarnation %016llx) registered at version %lld\n",
+                req->actor_id().c_str(), static_cast<unsigned long long>(req->incarnation_id()),
+                static_cast<long long>(resp->version()));
+    std::fflush(stdout);
+  } else {
+    std::fprintf(stderr, "dehp-learner: refused registration: %s\n",
+                 std::string(s.message()).c_str());
+  }
+  reactor->Finish(ToGrpcStatus(s));
+  return reactor;
+}
+
+grpc::ServerBidiReactor<v1::TransitionBatch, v1::TransitionAck>* LearnerService::StreamTransitions(
+    grpc::CallbackServerContext* ctx) {
+  return new TransitionsReactor(this, ctx);
+}
+
+grpc::ServerWriteReactor<v1::HeadWeights>* LearnerService::StreamWeights(
+    grpc::CallbackServerContext*, const v1::WeightsRequest*) {
+  return new WeightsWriter(publisher_);
+}
+
+grpc::ServerUnaryReactor* LearnerService::GetStatus(grpc::CallbackServerContext* ctx,
+                                                    const v1::StatusRequest*,
+                                                    v1::LearnerStatus* resp) {
+  loop_->FillStatus(resp);
+  resp->set_mode(options_.mode);
+  const absl::Time now = absl::Now();
+  resp->set_uptime_seconds(absl::ToDoubleSeconds(now - start_));
+  resp->set_stale_chunks(buffer_->stale_chunks());
+  resp->set_buffered_chunks(buffer_->buffered_chunks());
+  {
+    absl::MutexLock lock(&mu_);
+    resp->set_rejected_batches(rejected_);
+  }
+  for (const ActorInfo& a : buffer_->actors()) {
+    v1::ActorStatus* s = resp->add_actors();
+    s->set_actor_id(a.id);
+    s->set_incarnation_id(a.incarnation);
+    s->set_seconds_since_seen(absl::ToDoubleSeconds(now - a.last_seen));
+    s->set_chunks(a.chunks);
+    s->set_last_version(a.last_version);
+    s->set_lag(a.last_version < 0 ? resp->version() : resp->version() - a.last_version);
+  }
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  reactor->Finish(grpc::Status::OK);
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* LearnerService::Shutdown(grpc::CallbackServerContext* ctx,
+                                                   const v1::ShutdownRequest* req,
+                                                   v1::ShutdownResponse*) {
+  options_.request_drain(req->reason().empty() ? "Shutdown RPC" : req->reason());
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  reactor->Finish(grpc::Status::OK);
+  return reactor;
+}
+
+}  // namespace dehp::service

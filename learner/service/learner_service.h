@@ -1,0 +1,66 @@
+// The dehp.v1.Learner gRPC service on the callback API. Reactions never
+// block: a batch is validated and handed to the IterationBuffer (a short
+// critical section); learning happens on the SyncTrainingLoop thread.
+#ifndef DEHP_LEARNER_SERVICE_LEARNER_SERVICE_H_
+#define DEHP_LEARNER_SERVICE_LEARNER_SERVICE_H_
+
+#include <functional>
+#include <string>
+
+#include "absl/time/time.h"
+#include "dehp/v1/service.grpc.pb.h"
+#include "learner/service/iteration_buffer.h"
+#include "learner/service/sync_training_loop.h"
+#include "learner/service/transition_validator.h"
+#include "learner/service/weights_publisher.h"
+
+namespace dehp::service {
+
+struct LearnerServiceOptions {
+  std::string task;
+  TransitionShape shape;
+  uint32_t base_policy_crc32c = 0;
+  v1::TrainConfig train_config;  // resolved; sent to actors on Register
+  double gamma = 0.0;            // resolved PPO discount
+  std::string mode = "sync";
+  // Called (once or more, from a gRPC thread) when a client asks to drain.
+  std::function<void(const std::string& reason)> request_drain;
+};
+
+class LearnerService final : public v1::Learner::CallbackService {
+ public:
+  // Pointers are borrowed and must outlive the server.
+  LearnerService(LearnerServiceOptions options, IterationBuffer* buffer,
+                 WeightsPublisher* publisher, const SyncTrainingLoop* loop);
+
+  grpc::ServerUnaryReactor* Register(grpc::CallbackServerContext* ctx,
+                                     const v1::RegisterRequest* request,
+                                     v1::RegisterResponse* response) override;
+  grpc::ServerBidiReactor<v1::TransitionBatch, v1::TransitionAck>* StreamTransitions(
+      grpc::CallbackServerContext* ctx) override;
+  grpc::ServerWriteReactor<v1::HeadWeights>* StreamWeights(
+      grpc::CallbackServerContext* ctx, const v1::WeightsRequest* request) override;
+  grpc::ServerUnaryReactor* GetStatus(grpc::CallbackServerContext* ctx,
+                                      const v1::StatusRequest* request,
+                                      v1::LearnerStatus* response) override;
+  grpc::ServerUnaryReactor* Shutdown(grpc::CallbackServerContext* ctx,
+                                     const v1::ShutdownRequest* request,
+                                     v1::ShutdownResponse* response) override;
+
+  const LearnerServiceOptions& options() const { return options_; }
+  IterationBuffer* buffer() const { return buffer_; }
+  void CountRejected();
+
+ private:
+  const LearnerServiceOptions options_;
+  IterationBuffer* buffer_;
+  WeightsPublisher* publisher_;
+  const SyncTrainingLoop* loop_;
+  const absl::Time start_;
+  absl::Mutex mu_;
+  int64_t rejected_ ABSL_GUARDED_BY(mu_) = 0;
+};
+
+}  // namespace dehp::service
+
+#endif  // DEHP_LEARNER_SERVICE_LEARNER_SERVICE_H_

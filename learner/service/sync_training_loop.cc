@@ -1,0 +1,182 @@
+#include "learner/service/sync_training_loop.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "common/diffusion/policy_checkpoint.h"
+
+namespace dehp::service {
+
+namespace {
+constexpr size_t kRollingIterations = 10;
+}  // namespace
+
+SyncTrainingLoop::SyncTrainingLoop(const SyncTrainingLoopOptions& options, DehpLearner* learner,
+                                   IterationBuffer* buffer, WeightsPublisher* publisher)
+    : options_(options),
+      learner_(learner),
+      buffer_(buffer),
+      publisher_(publisher),
+      checkpoints_(options.out_dir, options.train_config.keep_checkpoints()) {
+  {
+    absl::MutexLock lock(&mu_);
+    iteration_ = learner_->iteration();
+    env_steps_ = options.env_steps;
+    chunks_ = options.chunks;
+    hist_.assign(learner_->head().horizon(), 0);
+    done_ = iteration_ >= options_.train_config.iterations();
+  }
+  checkpointed_iteration_ = learner_->iteration();
+  publisher_->Publish(Weights());
+}
+
+SyncTrainingLoop::~SyncTrainingLoop() { Join(); }
+
+void SyncTrainingLoop::Start() {
+  if (learner_->iteration() >= options_.train_config.iterations()) {
+    finished_.Notify();
+    if (options_.on_finished) options_.on_finished();
+    return;
+  }
+  thread_ = std::thread([this] { Loop(); });
+}
+
+void SyncTrainingLoop::Join() {
+  if (thread_.joinable()) thread_.join();
+}
+
+std::shared_ptr<const v1::HeadWeights> SyncTrainingLoop::Weights() const {
+  auto w = std::make_shared<v1::HeadWeights>();
+  w->set_version(learner_->iteration());
+  diffusion::ExportTensors(learner_->head().parameters(), w->mutable_head());
+  w->set_training_done(learner_->iteration() >= options_.train_config.iterations());
+  return w;
+}
+
+void SyncTrainingLoop::Loop() {
+  const int horizon = learner_->head().horizon();
+  while (true) {
+    Iteration it;
+    // The timeout only bounds how long a closed buffer goes unnoticed.
+    if (!buffer_->TakeIteration(absl::Seconds(1), &it)) {
+      if (buffer_->closed()) return;
+      continue;
+    }
+    if (it.transitions.empty()) {
+      // Every actor ended its iteration without chunks (cannot happen with
+      // steps_per_env > 0); learning on nothing is meaningless.
+      buffer_->Advance(it.version);
+      continue;
+    }
+    const UpdateStats st = learner_->Learn(it.transitions);
+    const int64_t version = learner_->iteration();
+    buffer_->Advance(version);
+    publisher_->Publish(Weights());
+
+    std::vector<int64_t> hist(horizon, 0);
+    double sum_h = 0;
+    for (const ChunkTransition& c : it.transitions) {
+      ++hist[c.h - 1];
+      sum_h += c.h;
+    }
+    const double n = static_cast<double>(it.transitions.size());
+    const double episodes = static_cast<double>(std::max<int64_t>(1, it.summary.episodes()));
+    const double success = static_cast<double>(it.summary.successes()) / episodes;
+    const double stages = it.summary.stage_fraction_sum() / episodes;
+    int64_t env_steps = 0;
+    {
+      absl::MutexLock lock(&mu_);
+      iteration_ = version;
+      env_steps_ += it.summary.env_steps();
+      chunks_ += static_cast<int64_t>(it.transitions.size());
+      env_steps = env_steps_;
+      success_.push_back(success);
+      if (success_.size() > kRollingIterations) success_.pop_front();
+      hist_ = hist;
+      mean_h_ = sum_h / n;
+      last_ = st;
+      done_ = version >= options_.train_config.iterations();
+    }
+    {
+      std::ofstream jl(std::filesystem::path(options_.out_dir) / "metrics.jsonl", std::ios::app);
+      jl << absl::StrFormat(
+          "{\"iteration\": %lld, \"version\": %lld, \"env_steps\": %lld, \"chunks\": %zu, "
+          "\"episodes\": %lld, \"success\": %.4f, \"stage_success\": %.4f, \"mean_h\": %.3f, "
+          "\"horizon_hist\": [%s], \"actors\": [\"%s\"], \"policy_loss\": %.6f, "
+          "\"value_loss\": %.6f, \"entropy\": %.4f, \"approx_kl\": %.6f, "
+          "\"explained_variance\": %.4f, \"head_updated\": %s}\n",
+          static_cast<long long>(version - 1), static_cast<long long>(version),
+          static_cast<long long>(env_steps), it.transitions.size(),
+          static_cast<long long>(it.summary.episodes()), success, stages, sum_h / n,
+          absl::StrJoin(hist, ", "), absl::StrJoin(it.actors, "\", \""), st.policy_loss,
+          st.value_loss, st.entropy, st.approx_kl, st.explained_variance,
+          st.head_updated ? "true" : "false");
+    }
+    std::printf(
+        "dehp-learner: iteration %lld -> version %lld: %zu chunks from %zu actors, "
+        "success %.1f%%, mean h %.2f, v_loss %.4f\n",
+        static_cast<long long>(version - 1), static_cast<long long>(version), it.transitions.size(),
+        it.actors.size(), 100 * success, sum_h / n, st.value_loss);
+    std::fflush(stdout);
+    const bool last = version >= options_.train_config.iterations();
+    if (version % options_.train_config.checkpoint_every() == 0 || last) {
+      const absl::Status s = Checkpoint();
+      if (!s.ok()) {
+        std::fprintf(stderr, "dehp-learner: checkpoint failed: %s\n",
+                     std::string(s.message()).c_str());
+      }
+    }
+    if (last) {
+      finished_.Notify();
+      if (options_.on_finished) options_.on_finished();
+      return;
+    }
+  }
+}
+
+absl::Status SyncTrainingLoop::Checkpoint() {
+  v1::LearnerCheckpoint c;
+  learner_->Save(&c);
+  c.set_version(learner_->iteration());
+  {
+    absl::MutexLock lock(&mu_);
+    c.set_env_steps(env_steps_);
+    c.set_chunks(chunks_);
+  }
+  c.set_base_policy_crc32c(options_.base_policy_crc32c);
+  c.set_task(options_.task);
+  const absl::Status s = checkpoints_.Write(c);
+  if (s.ok()) checkpointed_iteration_ = learner_->iteration();
+  return s;
+}
+
+absl::Status SyncTrainingLoop::FinalCheckpoint() {
+  if (checkpointed_iteration_ == learner_->iteration()) return absl::OkStatus();
+  return Checkpoint();
+}
+
+void SyncTrainingLoop::FillStatus(v1::LearnerStatus* s) const {
+  absl::MutexLock lock(&mu_);
+  s->set_iteration(iteration_);
+  s->set_version(iteration_);
+  s->set_env_steps(env_steps_);
+  s->set_chunks(chunks_);
+  double sum = 0;
+  for (double x : success_) sum += x;
+  s->set_rolling_success(success_.empty() ? 0.0 : sum / static_cast<double>(success_.size()));
+  s->set_mean_h(mean_h_);
+  for (int64_t c : hist_) s->add_horizon_histogram(c);
+  s->set_policy_loss(last_.policy_loss);
+  s->set_value_loss(last_.value_loss);
+  s->set_entropy(last_.entropy);
+  s->set_approx_kl(last_.approx_kl);
+  s->set_explained_variance(last_.explained_variance);
+  s->set_training_done(done_);
+  s->set_target_iterations(options_.train_config.iterations());
+}
+
+}  // namespace dehp::service

@@ -1,0 +1,133 @@
+#include "learner/service/weights_publisher.h"
+
+#include <utility>
+#include <vector>
+
+namespace dehp::service {
+
+WeightsWriter::WeightsWriter(WeightsPublisher* publisher) : publisher_(publisher) {
+  publisher_->Attach(this);
+}
+
+void WeightsWriter::OnWriteDone(bool ok) { publisher_->WriteDone(this, ok); }
+void WeightsWriter::OnCancel() { publisher_->Cancelled(this); }
+void WeightsWriter::OnDone() {
+  publisher_->Detach(this);
+  delete this;
+}
+
+WeightsPublisher::Next WeightsPublisher::NextLocked(WeightsWriter* w) {
+  if (w->finished_ || w->sending_ != nullptr) return Next::kNothing;
+  if (latest_ != nullptr && latest_->version() > w->sent_version_) {
+    w->sending_ = latest_;
+    return Next::kWrite;
+  }
+  if (closed_) {
+    w->finished_ = true;
+    return Next::kFinishUnavailable;
+  }
+  return Next::kNothing;
+}
+
+void WeightsPublisher::Apply(WeightsWriter* w, Next next, const v1::HeadWeights* msg) {
+  switch (next) {
+    case Next::kWrite:
+      w->StartWrite(msg);
+      break;
+    case Next::kFinishOk:
+      w->Finish(grpc::Status::OK);
+      break;
+    case Next::kFinishUnavailable:
+      w->Finish(grpc::Status(grpc::StatusCode::UNAVAILABLE, "learner is draining"));
+      break;
+    case Next::kNothing:
+      break;
+  }
+}
+
+void WeightsPublisher::Attach(WeightsWriter* w) {
+  Next next;
+  const v1::HeadWeights* msg = nullptr;
+  {
+    absl::MutexLock lock(&mu_);
+    writers_.insert(w);
+    next = NextLocked(w);
+    if (next == Next::kWrite) msg = w->sending_.get();
+  }
+  Apply(w, next, msg);
+}
+
+void WeightsPublisher::WriteDone(WeightsWriter* w, bool ok) {
+  Next next;
+  const v1::HeadWeights* msg = nullptr;
+  {
+    absl::MutexLock lock(&mu_);
+    if (ok) w->sent_version_ = w->sending_->version();
+    w->sending_.reset();
+    if (!ok) {
+      // The client went away; nothing more can be written.
+      next = w->finished_ ? Next::kNothing : Next::kFinishOk;
+      w->finished_ = true;
+    } else {
+      next = NextLocked(w);
+      if (next == Next::kWrite) msg = w->sending_.get();
+    }
+  }
+  Apply(w, next, msg);
+}
+
+void WeightsPublisher::Cancelled(WeightsWriter* w) {
+  bool finish = false;
+  {
+    absl::MutexLock lock(&mu_);
+    // With a write in flight, its failed completion finishes the call.
+    if (!w->finished_ && w->sending_ == nullptr) {
+      w->finished_ = true;
+      finish = true;
+    }
+  }
+  if (finish) w->Finish(grpc::Status::CANCELLED);
+}
+
+void WeightsPublisher::Detach(WeightsWriter* w) {
+  absl::MutexLock lock(&mu_);
+  writers_.erase(w);
+}
+
+void WeightsPublisher::Publish(std::shared_ptr<const v1::HeadWeights> weights) {
+  std::vector<std::pair<WeightsWriter*, Next>> todo;
+  std::shared_ptr<const v1::HeadWeights> keep;
+  {
+    absl::MutexLock lock(&mu_);
+    latest_ = std::move(weights);
+    keep = latest_;
+    for (WeightsWriter* w : writers_) todo.emplace_back(w, NextLocked(w));
+  }
+  // A writer with kWrite keeps `sending_` alive until its OnWriteDone, and
+  // cannot reach OnDone before that, so the pointers stay valid here.
+  for (auto& [w, next] : todo) Apply(w, next, keep.get());
+}
+
+void WeightsPublisher::Close() {
+  std::vector<std::pair<WeightsWriter*, Next>> todo;
+  std::shared_ptr<const v1::HeadWeights> keep;
+  {
+    absl::MutexLock lock(&mu_);
+    closed_ = true;
+    keep = latest_;
+    for (WeightsWriter* w : writers_) todo.emplace_back(w, NextLocked(w));
+  }
+  for (auto& [w, next] : todo) Apply(w, next, keep.get());
+}
+
+bool WeightsPublisher::AwaitAllFinished(absl::Duration timeout) {
+  absl::MutexLock lock(&mu_);
+  return mu_.AwaitWithTimeout(absl::Condition(this, &WeightsPublisher::NoWritersLocked), timeout);
+}
+
+std::shared_ptr<const v1::HeadWeights> WeightsPublisher::latest() const {
+  absl::MutexLock lock(&mu_);
+  return latest_;
+}
+
+}  // namespace dehp::service

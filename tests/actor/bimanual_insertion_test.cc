@@ -1,0 +1,273 @@
+#include "actor/tasks/bimanual_insertion.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "actor/env.h"
+#include "actor/task.h"
+#include "common/rng.h"
+#include "common/text_config.h"
+
+namespace dehp::actor {
+namespace {
+
+// Observation layout as documented in bimanual_insertion.h.
+constexpr int kSyringeObs = 44;  // centre (3), quaternion (4)
+constexpr int kNeedleObs = 51;   // centre (3), quaternion (4)
+constexpr int kMouthObs = 58;
+constexpr int kTipObs = 61;
+constexpr double kLiftZ = 0.05;         // stage 1, m
+constexpr double kAlignTol = 0.003;     // stage 2 default, m
+constexpr double kInsertDepth = 0.010;  // stage 3 default, m
+constexpr double kOpening = 0.003, kTipRadius = 0.002, kChamfer = 0.0015;
+
+v1::TaskConfig Config(const std::string& text) {
+  v1::TaskConfig config;
+  EXPECT_TRUE(ParseTextConfig("name: 'bimanual_insertion' " + text, "test", &config).ok());
+  return config;
+}
+
+std::unique_ptr<Task> MustMake(const v1::TaskConfig& config) {
+  auto task = MakeTask(config);
+  EXPECT_TRUE(task.ok()) << task.status();
+  return std::move(*task);
+}
+
+// The needle tip relative to the bore, from the observation: axial > 0 in
+// front of the mouth, < 0 inside; radial distance from the bore's axis.
+struct TipInBore {
+  double axial, radial;
+};
+TipInBore Tip(const std::vector<float>& obs) {
+  const float* q = &obs[kSyringeObs + 3];
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  // First column of the rotation matrix: the syringe's axis in the world.
+  const double u[3] = {1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)};
+  double v[3], axial = 0;
+  for (int i = 0; i < 3; ++i) {
+    v[i] = obs[kTipObs + i] - obs[kMouthObs + i];
+    axial += v[i] * u[i];
+  }
+  double r2 = 0;
+  for (int i = 0; i < 3; ++i) r2 += (v[i] - axial * u[i]) * (v[i] - axial * u[i]);
+  return {axial, std::sqrt(r2)};
+}
+
+struct Episode {
+  bool success = false;
+  bool warning = false;
+  std::vector<int> stages;              // after each step
+  std::vector<std::vector<float>> obs;  // after each step
+};
+
+// shove: once aligned (stage 2), the needle arm's x action is -1 (full speed
+// toward the syringe), so the target runs 2 cm ahead of the hand: about 40 N.
+Episode RunExpert(const Task& task, double noise, uint64_t seed, int max_steps = 0,
+                  bool shove = false) {
+  Env env(&task, noise);
+  auto expert = task.NewExpert();
+  std::vector<float> obs(task.spec().obs_dim), act(task.spec().action_dim);
+  Rng rng(7, seed);
+  env.Reset(&rng, obs.data());
+  expert->Reset(env.task_env(), &rng);
+  Episode e;
+  for (;;) {
+    expert->Act(env.task_env(), act.data());
+    if (shove && env.task_env().StagesDone() >= 2) act[7] = -1.0f;
+    const StepResult r = env.Step(act.data(), &rng, obs.data());
+    e.stages.push_back(r.stages_done);
+    e.obs.push_back(obs);
+    if (r.done() || (max_steps > 0 && env.t() >= max_steps)) {
+      e.success = r.terminated;
+      e.warning = r.warning;
+      return e;
+    }
+  }
+}
+
+TEST(BimanualInsertionTest, SpecDescribesTheTask) {
+  auto task = MustMake(Config(""));
+  const TaskSpec& s = task->spec();
+  EXPECT_EQ(s.name, "bimanual_insertion");
+  EXPECT_EQ(s.obs_dim, 64);
+  EXPECT_EQ(s.action_dim, 14);
+  EXPECT_EQ(s.horizon, 16);
+  EXPECT_EQ(s.max_steps, 300);
+  EXPECT_EQ(s.num_stages, 3);
+  EXPECT_NEAR(s.control_dt, 0.04, 1e-12);
+  EXPECT_NEAR(s.substeps * task->model()->opt.timestep, s.control_dt, 1e-12);
+  // Friction grasps only: no welds or other equality constraints.
+  EXPECT_EQ(task->model()->neq, 0);
+}
+
+TEST(BimanualInsertionTest, ExpertSucceedsWithoutNoise) {
+  auto task = MustMake(Config(""));
+  int ok = 0;
+  for (int seed = 0; seed < 20; ++seed) {
+    const Episode e = RunExpert(*task, 0.0, seed);
+    EXPECT_FALSE(e.warning) << "seed " << seed;
+    ok += e.success;
+  }
+  EXPECT_GE(ok, 18);
+}
+
+TEST(BimanualInsertionTest, ExpertToleratesActionNoise) {
+  auto task = MustMake(Config("action_noise: 0.1"));
+  int ok = 0;
+  for (int seed = 100; seed < 110; ++seed) ok += RunExpert(*task, 0.1, seed).success;
+  EXPECT_GE(ok, 7);
+}
+
+TEST(BimanualInsertionTest, StagesSwitchOnInOrderAndStayLatched) {
+  auto task = MustMake(Config(""));
+  const Episode e = RunExpert(*task, 0.0, 3);
+  ASSERT_TRUE(e.success);
+  EXPECT_EQ(e.stages.back(), 3);
+  EXPECT_EQ(e.stages.front(), 0);
+  int prev = 0;
+  for (size_t t = 0; t < e.stages.size(); ++t) {
+    const int s = e.stages[t];
+    ASSERT_GE(s, prev) << "stages went back at step " << t;
+    ASSERT_LE(s, prev + 1) << "two stages at once at step " << t;
+    const TipInBore tip = Tip(e.obs[t]);
+    if (s == 1 && prev == 0) {
+      // Both objects up in the air, the needle still far from the bore.
+      EXPECT_GT(e.obs[t][kSyringeObs + 2], kLiftZ);
+      EXPECT_GT(e.obs[t][kNeedleObs + 2], kLiftZ);
+      EXPECT_GT(tip.radial, 0.02);
+    } else if (s == 2 && prev == 1) {
+      EXPECT_LE(tip.radial, kAlignTol);
+      EXPECT_GT(tip.axial, 0.0);  // aligned in front of the mouth
+    } else if (s == 3 && prev == 2) {
+      EXPECT_LE(tip.axial, -kInsertDepth);
+    }
+    prev = s;
+  }
+}
+
+TEST(BimanualInsertionTest, NeedleStaysInsideTheBoreWalls) {
+  // Past the chamfer the tip's axis can be at most the radial clearance (plus
+  // contact softness) off the bore's axis.
+  auto task = MustMake(Config(""));
+  for (int seed = 0; seed < 3; ++seed) {
+    const Episode e = RunExpert(*task, 0.0, seed);
+    ASSERT_TRUE(e.success) << "seed " << seed;
+    for (size_t t = 0; t < e.obs.size(); ++t) {
+      const TipInBore tip = Tip(e.obs[t]);
+      if (tip.axial < -(kChamfer + kTipRadius)) {
+        EXPECT_LT(tip.radial, kOpening - kTipRadius + 0.0003) << "seed " << seed << " step " << t;
+      }
+    }
+  }
+}
+
+TEST(BimanualInsertionTest, NeedleOneMillimetreTooWideNeverReachesDepth) {
+  auto task = MustMake(Config("bimanual_insertion { tip_radius_mm: 4 allow_interference: true }"));
+  for (int seed = 0; seed < 4; ++seed) {
+    const bool shove = seed >= 2;
+    const Episode e = RunExpert(*task, 0.0, seed, 300, shove);
+    EXPECT_FALSE(e.success);
+    double deepest = 1.0;
+    for (size_t t = 0; t < e.obs.size(); ++t) {
+      ASSERT_LT(e.stages[t], 3) << "seed " << seed << " step " << t;
+      const TipInBore tip = Tip(e.obs[t]);
+      if (tip.radial < 0.003) deepest = std::min(deepest, tip.axial);
+    }
+    // The expert did push the tip into the mouth (a 4 mm ball on a 45°
+    // chamfer around a 3 mm bore touches it 2.8 mm deep), but it stopped
+    // there, far from the 10 mm stage depth, even when shoved.
+    EXPECT_LT(deepest, -0.001) << "seed " << seed;
+    EXPECT_GT(deepest, -0.0035) << "seed " << seed << (shove ? " (shoved)" : "");
+  }
+}
+
+TEST(BimanualInsertionTest, SameSeedGivesBitIdenticalTrajectory) {
+  auto task = MustMake(Config("action_noise: 0.1"));
+  const Episode a = RunExpert(*task, 0.1, 11, 120);
+  const Episode b = RunExpert(*task, 0.1, 11, 120);
+  const Episode c = RunExpert(*task, 0.1, 12, 120);
+  ASSERT_EQ(a.obs.size(), b.obs.size());
+  for (size_t t = 0; t < a.obs.size(); ++t) {
+    ASSERT_EQ(std::memcmp(a.obs[t].data(), b.obs[t].data(), a.obs[t].size() * sizeof(float)), 0)
+        << "step " << t;
+  }
+  EXPECT_NE(a.obs.back(), c.obs.back());
+}
+
+TEST(BimanualInsertionTest, ObjectsAreJitteredWithinTheSquare) {
+  auto task = MustMake(Config(""));
+  auto env = task->NewEnv();
+  std::vector<float> obs(task->spec().obs_dim);
+  // Syringe xy, needle xy: min and max over resets.
+  std::array<double, 4> lo, hi;
+  lo.fill(1e9);
+  hi.fill(-1e9);
+  for (int seed = 0; seed < 60; ++seed) {
+    Rng rng(5, seed);
+    env->Reset(&rng);
+    env->Observe(obs.data());
+    const double v[4] = {obs[kSyringeObs], obs[kSyringeObs + 1], obs[kNeedleObs],
+                         obs[kNeedleObs + 1]};
+    for (int i = 0; i < 4; ++i) {
+      lo[i] = std::min(lo[i], v[i]);
+      hi[i] = std::max(hi[i], v[i]);
+    }
+  }
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_LE(hi[i] - lo[i], 0.050) << i;
+    EXPECT_GT(hi[i] - lo[i], 0.035) << i;
+  }
+}
+
+TEST(BimanualInsertionTest, ZeroActionHoldsBothHandsStill) {
+  auto task = MustMake(Config(""));
+  Env env(task.get(), 0.0);
+  std::vector<float> obs(task->spec().obs_dim), act(task->spec().action_dim, 0.0f);
+  act[6] = act[13] = -1.0f;  // grippers open, as at reset
+  Rng rng(1, 0);
+  env.Reset(&rng, obs.data());
+  const std::vector<float> start = obs;
+  for (int t = 0; t < 50; ++t) ASSERT_FALSE(env.Step(act.data(), &rng, obs.data()).done());
+  for (int arm = 0; arm < 2; ++arm) {
+    const int o = 22 * arm;
+    const double drift =
+        std::hypot(obs[o] - start[o], obs[o + 1] - start[o + 1], obs[o + 2] - start[o + 2]);
+    EXPECT_LT(drift, 0.001) << "arm " << arm;
+  }
+}
+
+TEST(BimanualInsertionTest, OutOfRangeConfigIsInvalidArgument) {
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"bimanual_insertion { opening_radius_mm: 0.5 }", "opening_radius_mm"},
+      {"bimanual_insertion { opening_radius_mm: 7 }", "opening_radius_mm"},
+      {"bimanual_insertion { tip_radius_mm: 3 }", "tip_radius_mm"},
+      {"bimanual_insertion { tip_radius_mm: 0.1 }", "tip_radius_mm"},
+      {"bimanual_insertion { tip_radius_mm: 9 allow_interference: true }", "tip_radius_mm"},
+      {"bimanual_insertion { chamfer_mm: -1 }", "chamfer_mm"},
+      {"bimanual_insertion { randomization_mm: 50 }", "randomization_mm"},
+      {"bimanual_insertion { object_yaw_deg: 40 }", "object_yaw_deg"},
+      {"bimanual_insertion { max_step_mm: 0 }", "max_step_mm"},
+      {"bimanual_insertion { max_rotation_deg: 30 }", "max_rotation_deg"},
+      {"bimanual_insertion { insert_depth_mm: 40 }", "insert_depth_mm"},
+      {"bimanual_insertion { align_tolerance_mm: 0 }", "align_tolerance_mm"},
+  };
+  for (const auto& [text, field] : bad) {
+    auto task = MakeTask(Config(text));
+    ASSERT_FALSE(task.ok()) << text;
+    EXPECT_EQ(task.status().code(), absl::StatusCode::kInvalidArgument) << text;
+    EXPECT_NE(std::string(task.status().message()).find(field), std::string::npos) << task.status();
+  }
+  // A needle wider than the bore is accepted only as a physics test.
+  EXPECT_TRUE(
+      MakeTask(Config("bimanual_insertion { tip_radius_mm: 4 allow_interference: true }")).ok());
+}
+
+}  // namespace
+}  // namespace dehp::actor

@@ -1,0 +1,115 @@
+#!/usr/bin/env bash
+# Two-process DEHP on localhost: dehp-learner (sync mode) and two dehp-actor
+# processes train a tiny head on point_insert. Checks: status shows the
+# version rising and both actors; malformed transitions get INVALID_ARGUMENT
+# while training continues; a wrong base-policy CRC gets FAILED_PRECONDITION;
+# a SIGKILLed learner restarts from its newest checkpoint and the actors
+# reconnect; SIGTERM drains with a final checkpoint and exit 0; the run ends
+# with learner and actors exiting 0.
+set -euo pipefail
+dehp=$1 learner=$2 actor=$3 probe=$4
+work=$(mktemp -d)
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill -9 "$p" 2> /dev/null || true; done
+  rm -rf "$work"
+}
+trap cleanup EXIT
+fail() {
+  echo "FAIL: $*"
+  for f in "$work"/*.log; do echo "== $f"; tail -n 20 "$f"; done
+  exit 1
+}
+# Polls `cmd` (every 0.2 s) until it succeeds or `secs` pass.
+wait_for() {
+  local secs=$1; shift
+  local end=$((SECONDS + secs))
+  until "$@" > /dev/null 2>&1; do
+    ((SECONDS < end)) || return 1
+    sleep 0.2
+  done
+}
+
+"$dehp" collect --task=point_insert --episodes=20 --out="$work/demos.h5" > /dev/null
+"$dehp" pretrain --task=point_insert --config=tests/data/point_insert_tiny_policy.textproto \
+    --demos="$work/demos.h5" --out="$work/policy.ckpt" --threads=1 > /dev/null
+sed 's/^iterations: .*/iterations: 14/' tests/data/point_insert_tiny_train.textproto \
+    > "$work/train.textproto"
+port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+addr=127.0.0.1:$port
+run=$work/run
+
+learner_pid=
+start_learner() {  # start_learner LOGNAME
+  "$learner" --host=127.0.0.1 --port="$port" --policy="$work/policy.ckpt" --task=point_insert \
+      --config="$work/train.textproto" --out="$run" --actors=2 > "$work/$1.log" 2>&1 &
+  learner_pid=$!
+  pids+=("$learner_pid")
+  wait_for 20 "$dehp" status --learner="$addr" || fail "learner did not come up"
+}
+status_field() { "$dehp" status --learner="$addr" | sed -n "s/^$1: //p"; }
+version_at_least() { local v; v=$(status_field version) && [[ -n $v && $v -ge $1 ]]; }
+
+start_learner learner1
+# a second learner on the same port must fail, not share it (SO_REUSEPORT off)
+if "$learner" --host=127.0.0.1 --port="$port" --policy="$work/policy.ckpt" \
+    --config="$work/train.textproto" --out="$work/other" > "$work/dup.log" 2>&1; then
+  fail "a second learner started on a busy port"
+fi
+grep -q "cannot listen" "$work/dup.log" || fail "no clear error for a busy port"
+
+"$probe" "$addr" "$work/policy.ckpt" bad_crc | tee "$work/probe_crc.txt"
+grep -q "different base policy" "$work/probe_crc.txt" || fail "CRC refusal message unclear"
+
+for a in a b; do
+  "$actor" --learner="$addr" --policy="$work/policy.ckpt" --task=point_insert --actor_id="$a" \
+      --config="$work/train.textproto" --threads=1 --give_up_seconds=60 > "$work/actor_$a.log" 2>&1 &
+  pids+=($!)
+  eval "actor_${a}_pid=$!"
+done
+wait_for 60 version_at_least 2 || fail "version did not reach 2"
+"$dehp" status --learner="$addr" | tee "$work/status1.txt"
+grep -q "^actor a: " "$work/status1.txt" || fail "actor a missing from status"
+grep -q "^actor b: " "$work/status1.txt" || fail "actor b missing from status"
+
+# malformed transitions are refused; the actors keep training
+v=$(status_field version)
+"$probe" "$addr" "$work/policy.ckpt" bad_transitions | tee "$work/probe_bad.txt"
+[[ $(grep -c INVALID_ARGUMENT "$work/probe_bad.txt") -eq 3 ]] || fail "expected 3 INVALID_ARGUMENT"
+[[ $(status_field rejected_batches) -ge 3 ]] || fail "rejections not counted"
+wait_for 40 version_at_least $((v + 1)) || fail "training stopped after the malformed batches"
+
+# SIGKILL: the restarted learner resumes from its newest checkpoint
+kill -9 "$learner_pid"
+wait "$learner_pid" 2> /dev/null || true
+newest=$(ls "$run" | grep '^ckpt-' | sort | tail -1)
+resumed=$((10#${newest:5:6}))
+start_learner learner2
+grep -q "resumed from .*$newest at version $resumed" "$work/learner2.log" || fail "no resume"
+wait_for 60 version_at_least $((resumed + 1)) || fail "actors did not reconnect"
+grep -q "reconnecting" "$work/actor_a.log" || fail "actor a did not report reconnecting"
+
+# SIGTERM drains: exit 0 with a checkpoint of the current version
+kill -TERM "$learner_pid"
+rc=0; wait "$learner_pid" || rc=$?
+[[ $rc -eq 0 ]] || fail "SIGTERM exit code $rc"
+grep -q "draining (SIGTERM)" "$work/learner2.log" || fail "no drain on SIGTERM"
+stopped=$(sed -n 's/^dehp-learner: stopped at version //p' "$work/learner2.log")
+[[ -e "$run/$(printf 'ckpt-%06d.ckpt' "$stopped")" ]] || fail "no final checkpoint for v$stopped"
+
+# the last restart runs to the end; everyone exits 0
+start_learner learner3
+grep -q "at version $stopped" "$work/learner3.log" || fail "did not resume at $stopped"
+rc=0; wait "$learner_pid" || rc=$?
+[[ $rc -eq 0 ]] || fail "learner exit code $rc"
+for p in "$actor_a_pid" "$actor_b_pid"; do
+  rc=0; wait "$p" || rc=$?
+  [[ $rc -eq 0 ]] || fail "actor exit code $rc"
+done
+grep -q "training done at version 14" "$work/actor_a.log" || fail "actor a did not finish"
+[[ -e "$run/ckpt-000014.ckpt" && -e "$run/head.ckpt" ]] || fail "no final checkpoint"
+[[ $(ls "$run" | grep -c '^ckpt-') -eq 2 ]] || fail "keep_checkpoints not honoured"
+# each iteration learned once (the resumed ones may repeat after the SIGKILL)
+[[ $(grep -c '"version": 14' "$run/metrics.jsonl") -eq 1 ]] || fail "metrics missing v14"
+grep -q '"actors": \["a", "b"\]' "$run/metrics.jsonl" || fail "iterations lack an actor"
+echo "service two-process test passed"
