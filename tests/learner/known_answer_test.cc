@@ -2,6 +2,7 @@
 // on a small semi-MDP whose best schedule is known by construction: far from
 // the goal every decision risks failure (replanning is costly, so long h is
 // right), close to it every open-loop step risks failure (h = 1 is right).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -63,12 +64,14 @@ struct Chain {
   }
 };
 
-double SuccessRate(const ExecutionHorizonHead<float>* head, uint64_t seed) {
+// head == nullptr: uniform h, unless fixed_h > 0.
+double SuccessRate(const ExecutionHorizonHead<float>* head, uint64_t seed, int fixed_h = 0) {
   Rng rng(seed, 1);
   int ok = 0;
   for (int e = 0; e < 2000; ++e) {
     auto choose = [&](const std::vector<float>& obs, const std::vector<float>& chunk,
                       double*) -> int {
+      if (fixed_h > 0) return fixed_h;
       if (head == nullptr) return 1 + static_cast<int>(rng.UniformInt(kH));
       nn::MatrixF o = Eigen::Map<const nn::MatrixF>(obs.data(), 1, kObs);
       nn::MatrixF a = Eigen::Map<const nn::MatrixF>(chunk.data(), 1, kH * kAct);
@@ -144,9 +147,16 @@ TEST(KnownAnswerTest, LearnsLongHorizonsFarAndShortNearAndBeatsUniform) {
     }
   }
   const double learned = SuccessRate(&(*learner)->head(), 77);
+  double best_fixed = 0.0;
+  for (int h = 1; h <= kH; ++h) best_fixed = std::max(best_fixed, SuccessRate(nullptr, 77, h));
+  std::printf("known answer: success uniform %.3f, best fixed h %.3f, learned %.3f; greedy h at "
+              "x=24 %d, x=3 %d\n", uniform, best_fixed, learned, GreedyH((*learner)->head(), kStart),
+              GreedyH((*learner)->head(), 3));
   // Uniform h succeeds rarely (about one episode in eight); the known-right
   // schedule (long far away, h = 1 near the goal) about 80% of the time.
-  EXPECT_GT(learned, uniform + 0.25) << "uniform " << uniform << " learned " << learned;
+  EXPECT_GT(learned, uniform + 0.25);
+  // No single h fits both regimes (best: h = 1, about 45%).
+  EXPECT_GT(learned, best_fixed + 0.15);
   EXPECT_GE(GreedyH((*learner)->head(), kStart), 5);
   EXPECT_LE(GreedyH((*learner)->head(), 2), 2);
   EXPECT_LE(GreedyH((*learner)->head(), 3), 2);
