@@ -41,6 +41,9 @@ StepResult Env::Step(const float* action, Rng* rng, float* obs) {
   if (r.stages_done >= spec.num_stages) {
     r.reward = 1.0f;
     r.terminated = true;
+    r.success = true;
+  } else if (env_->Failed()) {
+    r.terminated = true;
   } else if (t_ >= spec.max_steps) {
     r.truncated = true;
   }

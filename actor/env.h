@@ -16,7 +16,8 @@ namespace dehp::actor {
 
 struct StepResult {
   float reward = 0.0f;      // 1 on full success (which terminates), else 0
-  bool terminated = false;  // success
+  bool terminated = false;  // absorbing end: success, or a task failure (no bootstrap)
+  bool success = false;     // all stages done (reward 1)
   bool truncated = false;   // time limit or a MuJoCo warning
   bool warning = false;     // the truncation came from a MuJoCo warning
   int stages_done = 0;      // info: stages completed so far

@@ -117,7 +117,7 @@ void Rollout::Step(HorizonPolicy* horizon, std::vector<ChunkTransition>* transit
       EpisodeSummary e;
       e.env = i;
       e.episode = envs_->episodes_done(i) - 1;
-      e.success = r.terminated;
+      e.success = r.success;
       e.length = c.t_start + steps_in_chunk_[i];
       e.stages_done = r.stages_done;
       e.decisions = decisions_[i];

@@ -47,6 +47,9 @@ class TaskEnv {
   // Number of stages completed so far, in order (0..num_stages). Stages are
   // latched: once done they stay done for the episode.
   virtual int StagesDone() const = 0;
+  // An unrecoverable failure that ends the episode without reward (e.g. the
+  // peg struck the rim in a task configured to treat that as damage).
+  virtual bool Failed() const { return false; }
   virtual const mjData* data() const = 0;
 };
 

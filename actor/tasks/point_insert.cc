@@ -92,6 +92,7 @@ class PointInsertEnv : public TaskEnv {
   void Observe(float* obs) const override;
   void Control(const float* action) override;
   int StagesDone() const override { return inserted_ ? 1 : 0; }
+  bool Failed() const override { return struck_rim_; }
   const mjData* data() const override { return d_.get(); }
 
   // Privileged state for the expert and tests.
@@ -111,6 +112,7 @@ class PointInsertEnv : public TaskEnv {
   std::array<double, 2> hole_start_{};
   Rng drift_rng_{0};  // seeded from the env stream at every reset
   bool inserted_ = false;
+  bool struck_rim_ = false;
 };
 
 class PointInsertExpert : public Expert {
@@ -161,6 +163,8 @@ class PointInsertTask : public Task {
   int post_mocap() const { return post_body_ >= 0 ? model_->body_mocapid[post_body_] : -1; }
   double hole_range() const { return config_.point_insert().hole_range_mm() * 1e-3; }
   double hole_drift() const { return config_.point_insert().hole_drift_mm() * 1e-3; }
+  bool fail_on_rim_contact() const { return config_.point_insert().fail_on_rim_contact(); }
+  double peg_half() const { return config_.point_insert().peg_size_mm() * 0.5e-3; }
 
  private:
   v1::TaskConfig config_;
@@ -204,6 +208,7 @@ void PointInsertEnv::Reset(Rng* rng) {
     d_->ctrl[i] = start_[i];
   }
   inserted_ = false;
+  struck_rim_ = false;
   mj_forward(m, d_.get());
 }
 
@@ -237,6 +242,13 @@ void PointInsertEnv::Control(const float* action) {
   }
   for (int s = 0; s < kSubsteps; ++s) mj_step(m, d_.get());
   const double half = task_->hole_width() / 2;
+  if (task_->fail_on_rim_contact() && !inserted_) {
+    // The peg's bottom face at the plate's top while not fully inside the
+    // hole's footprint means it is resting on (or pushing into) the rim.
+    const double slack = half - task_->peg_half();
+    const double ex = std::abs(d_->qpos[0] - hole_[0]), ey = std::abs(d_->qpos[1] - hole_[1]);
+    if (d_->qpos[2] < 0.0005 && (ex > slack || ey > slack)) struck_rim_ = true;
+  }
   if (!inserted_ && d_->qpos[2] < -kInsertDepth && std::abs(d_->qpos[0] - hole_[0]) < half &&
       std::abs(d_->qpos[1] - hole_[1]) < half) {
     inserted_ = true;

@@ -38,10 +38,10 @@ int main(int argc, char** argv) {
       expert->Act(env.task_env(), act.data());
       auto r = env.Step(act.data(), &rng, obs.data());
       if (r.done()) {
-        ok += r.terminated;
+        ok += r.success;
         warn += r.warning;
         len += env.t();
-        if (!r.terminated && e < 1000)
+        if (!r.success && e < 1000)
           std::printf("fail seed %d: t=%d z=%.4f pos=(%.4f,%.4f) hole=(%.4f,%.4f)\n", e, env.t(),
                       obs[2], obs[0], obs[1], obs[9], obs[10]);
         break;

@@ -39,9 +39,9 @@ EpisodeLog RunExpert(const Task& task, double noise, uint64_t seed) {
     log.min_z = std::min<double>(log.min_z, obs[2]);
     if (r.stages_done > 0 && log.first_stage_step < 0) log.first_stage_step = env.t();
     if (r.done()) {
-      log.success = r.terminated;
+      log.success = r.success;
       log.length = env.t();
-      EXPECT_EQ(r.reward, r.terminated ? 1.0f : 0.0f);
+      EXPECT_EQ(r.reward, r.success ? 1.0f : 0.0f);
       return log;
     }
     EXPECT_EQ(r.reward, 0.0f);

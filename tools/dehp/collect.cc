@@ -42,7 +42,7 @@ Demo RunEpisode(const actor::Task& task, uint64_t base_seed, int64_t index) {
     demo.dones.push_back(r.done() ? 1 : 0);
     ++demo.length;
     if (r.done()) {
-      demo.success = r.terminated;
+      demo.success = r.success;
       return demo;
     }
   }
