@@ -93,3 +93,17 @@ dehp_test(learner_service_test
   learner/service/iteration_buffer_test.cc
   learner/service/transition_validator_test.cc)
 target_link_libraries(learner_service_test PRIVATE dehp_learner_service)
+
+# deploy/: the Slurm batch script on a one-node Slurm cluster the test starts
+# (needs root and slurm-wlm + munge; otherwise it prints SKIPPED and exits 0),
+# and an offline check of the Kubernetes manifests and the Containerfile.
+add_test(NAME deploy_slurm_requeue_resume
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/slurm_test.sh $<TARGET_FILE:dehp>
+                 $<TARGET_FILE:dehp-learner> $<TARGET_FILE:dehp-actor>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(deploy_slurm_requeue_resume PROPERTIES TIMEOUT 300
+                     SKIP_REGULAR_EXPRESSION "SKIPPED:")
+add_test(NAME deploy_k8s_manifests
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/k8s_manifests_test.py
+                 ${PROJECT_SOURCE_DIR}/deploy)
+set_tests_properties(deploy_k8s_manifests PROPERTIES TIMEOUT 60)

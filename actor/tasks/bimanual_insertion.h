@@ -46,9 +46,9 @@
 //     end), with the needle's axis within 10° of the bore's.
 //   3 inserted: the tip is at least insert_depth_mm (10) inside the mouth and
 //     within opening_radius_mm of the axis.
-// H = 16; 300 control steps at 25 Hz (20 physics steps of 2 ms each; sparse
-// constraint Jacobians, about 1.2 ms of CPU per control step on the build
-// machine).
+// H = 16; 300 control steps at 25 Hz (20 physics steps of 2 ms each). With
+// sparse constraint Jacobians a control step costs about 1.2-2 ms of CPU on
+// the 2-core build machine (1.5-2x multi_insertion measured side by side).
 //
 // Expert: one state machine per arm, steering each controller target through
 // normalised actions. Each arm approaches its object (random travel height),

@@ -86,7 +86,9 @@ SlurmdPort=$(free_port)
 SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
-AuthInfo=socket=$munge_sock
+# A requeued job is held back cred_expire + 1 s (default 120 s) so that its
+# old, revoked job credential has expired on the node; 10 s keeps the test short.
+AuthInfo=socket=$munge_sock,cred_expire=10
 CredType=cred/munge
 StateSaveLocation=$work/state
 SlurmdSpoolDir=$work/spool/%n
@@ -148,10 +150,6 @@ squeue -s -h -j "$job" -o '%i %j' | tee "$work/steps.txt"
 
 # requeue (what preemption with PreemptMode=REQUEUE does): same job id, restarts, resumes
 scontrol requeue "$job" || fail "scontrol requeue refused"
-# Slurm holds a requeued job back (Reason=BeginTime, about 2 min) before it
-# may start again; a test has no reason to wait that out.
-release() { [[ $(job_state "$job") == PENDING ]] && scontrol update jobid="$job" StartTime=now; }
-wait_for 30 release || fail "requeued job never pending ($(job_state "$job"))"
 restarted() { [[ $(restart_count "$job") -ge 1 && -s $run/learner.addr && $(job_state "$job") == RUNNING ]]; }
 wait_for 90 restarted || fail "job did not restart after requeue ($(job_state "$job"))"
 log1=$run/logs/learner-$job-r1.log
