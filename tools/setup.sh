@@ -3,8 +3,9 @@
 # Idempotent: when every package is already installed it only runs dpkg-query
 # (well under a second) and touches nothing.
 #
-#   tools/setup.sh            build + test + benchmark dependencies
-#   tools/setup.sh --check    list what is missing, install nothing (exit 1 if any)
+#   tools/setup.sh              build + test + benchmark + deploy-test dependencies
+#   tools/setup.sh --build-only only what building needs (deploy/Containerfile)
+#   tools/setup.sh --check      list what is missing, install nothing (exit 1 if any)
 set -euo pipefail
 
 # build: compilers come with the machine; libraries and code generators from Debian.
@@ -17,19 +18,29 @@ build_pkgs=(
 # tests and benchmarks: the independent PyTorch reference and OpenBLAS for it.
 test_pkgs=(
   python3 python3-torch python3-numpy python3-h5py python3-matplotlib libopenblas0-pthread
+  python3-yaml
+)
+# deploy tests: tests/tools/slurm_test.sh starts its own one-node Slurm cluster
+# (the packages' own services are not used; nothing is enabled by this script).
+deploy_pkgs=(
+  slurm-wlm munge
 )
 
 check_only=0
+build_only=0
 for arg in "$@"; do
   case "$arg" in
     --check) check_only=1 ;;
-    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
+    --build-only) build_only=1 ;;
+    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
     *) echo "setup.sh: unknown argument '$arg' (try --help)" >&2; exit 2 ;;
   esac
 done
 
+wanted=("${build_pkgs[@]}")
+((build_only)) || wanted+=("${test_pkgs[@]}" "${deploy_pkgs[@]}")
 missing=()
-for p in "${build_pkgs[@]}" "${test_pkgs[@]}"; do
+for p in "${wanted[@]}"; do
   status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
   [[ "$status" == "install ok installed" ]] || missing+=("$p")
 done

@@ -15,7 +15,7 @@
 #include "common/thread_pool.h"
 #include "tools/dehp/flags.h"
 
-ABSL_FLAG(std::string, tasks, "point_insert,multi_insertion", "bench envs: tasks to measure");
+ABSL_FLAG(std::string, tasks, "point_insert,multi_insertion,bimanual_insertion", "bench envs: tasks to measure");
 
 namespace dehp::cli {
 namespace {
