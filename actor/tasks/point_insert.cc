@@ -165,6 +165,7 @@ class PointInsertTask : public Task {
   double hole_drift() const { return config_.point_insert().hole_drift_mm() * 1e-3; }
   bool fail_on_rim_contact() const { return config_.point_insert().fail_on_rim_contact(); }
   double peg_half() const { return config_.point_insert().peg_size_mm() * 0.5e-3; }
+  double rim_tolerance() const { return config_.point_insert().rim_tolerance_mm() * 1e-3; }
 
  private:
   v1::TaskConfig config_;
@@ -245,7 +246,7 @@ void PointInsertEnv::Control(const float* action) {
   if (task_->fail_on_rim_contact() && !inserted_) {
     // The peg's bottom face at the plate's top while not fully inside the
     // hole's footprint means it is resting on (or pushing into) the rim.
-    const double slack = half - task_->peg_half();
+    const double slack = half - task_->peg_half() + task_->rim_tolerance();
     const double ex = std::abs(d_->qpos[0] - hole_[0]), ey = std::abs(d_->qpos[1] - hole_[1]);
     if (d_->qpos[2] < 0.0005 && (ex > slack || ey > slack)) struck_rim_ = true;
   }
@@ -332,6 +333,9 @@ absl::StatusOr<std::unique_ptr<Task>> MakePointInsert(const v1::TaskConfig& conf
   }
   if (!(c.max_step_mm() > 0.0 && c.max_step_mm() <= 12.0)) {
     return bad(absl::StrCat("max_step_mm must be in (0, 12], got ", c.max_step_mm()));
+  }
+  if (!(c.rim_tolerance_mm() >= 0.0 && c.rim_tolerance_mm() <= 20.0)) {
+    return bad(absl::StrCat("rim_tolerance_mm must be in [0, 20], got ", c.rim_tolerance_mm()));
   }
   if (!(c.hole_drift_mm() >= 0.0 && c.hole_drift_mm() <= 3.0)) {
     return bad(absl::StrCat("hole_drift_mm must be in [0, 3], got ", c.hole_drift_mm()));
