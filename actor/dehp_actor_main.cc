@@ -16,6 +16,7 @@
 #include "absl/time/clock.h"
 #include "actor/client/learner_client.h"
 #include "actor/client/sync_actor.h"
+#include "actor/run_setup.h"
 #include "actor/task.h"
 #include "common/crc32c.h"
 #include "common/dehp/train_config.h"
@@ -40,28 +41,12 @@ namespace {
 
 absl::Status Run() {
   const std::string policy_path = absl::GetFlag(FLAGS_policy);
-  if (policy_path.empty()) return absl::InvalidArgumentError("--policy=FILE is required");
-  v1::TaskConfig task_config;
-  const std::string task_flag = absl::GetFlag(FLAGS_task);
-  if (absl::EndsWith(task_flag, ".textproto")) {
-    absl::Status s = LoadTextConfig(task_flag, &task_config);
-    if (!s.ok()) return s;
-  } else {
-    task_config.set_name(task_flag);
-  }
-  absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(task_config);
-  if (!task.ok()) return task.status();
-  const actor::TaskSpec& spec = (*task)->spec();
-  absl::StatusOr<std::string> bytes = ReadFile(policy_path);
-  if (!bytes.ok()) return bytes.status();
-  absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> policy =
-      diffusion::LoadPolicy(policy_path);
-  if (!policy.ok()) return policy.status();
-  if ((*policy)->obs_dim() != spec.obs_dim || (*policy)->action_dim() != spec.action_dim ||
-      (*policy)->horizon() != spec.horizon) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("policy '", policy_path, "' does not fit task ", spec.name));
-  }
+  absl::StatusOr<v1::TaskConfig> task_config = actor::ParseTaskArgument(absl::GetFlag(FLAGS_task));
+  if (!task_config.ok()) return task_config.status();
+  absl::StatusOr<actor::TaskAndPolicy> loaded = actor::LoadTaskAndPolicy(*task_config, policy_path);
+  if (!loaded.ok()) return loaded.status();
+  std::unique_ptr<actor::Task>* task = &loaded->task;
+  std::unique_ptr<diffusion::DiffusionPolicy>* policy = &loaded->policy;
 
   actor::SyncActorOptions o;
   o.actor_id = absl::GetFlag(FLAGS_actor_id);
@@ -76,7 +61,7 @@ absl::Status Run() {
   o.incarnation = (static_cast<uint64_t>(rd()) << 32) ^ rd() ^
                   static_cast<uint64_t>(absl::ToUnixNanos(absl::Now())) ^
                   static_cast<uint64_t>(getpid());
-  o.base_policy_crc32c = Crc32c(*bytes);
+  o.base_policy_crc32c = loaded->policy_crc32c;
   o.batch_size = std::max(1, absl::GetFlag(FLAGS_batch_chunks));
   o.give_up_after = absl::Seconds(absl::GetFlag(FLAGS_give_up_seconds));
 

@@ -19,6 +19,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/clock.h"
+#include "actor/run_setup.h"
 #include "actor/task.h"
 #include "common/crc32c.h"
 #include "common/dehp/train_config.h"
@@ -111,28 +112,14 @@ absl::Status Run() {
   }
   tc = ResolveTrainConfig(tc);
 
-  v1::TaskConfig task_config;
-  const std::string task_flag = absl::GetFlag(FLAGS_task);
-  if (absl::EndsWith(task_flag, ".textproto")) {
-    absl::Status s = LoadTextConfig(task_flag, &task_config);
-    if (!s.ok()) return s;
-  } else {
-    task_config.set_name(task_flag);
-  }
-  absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(task_config);
-  if (!task.ok()) return task.status();
+  absl::StatusOr<v1::TaskConfig> task_config = actor::ParseTaskArgument(absl::GetFlag(FLAGS_task));
+  if (!task_config.ok()) return task_config.status();
+  absl::StatusOr<actor::TaskAndPolicy> loaded = actor::LoadTaskAndPolicy(*task_config, policy_path);
+  if (!loaded.ok()) return loaded.status();
+  std::unique_ptr<actor::Task>* task = &loaded->task;
+  std::unique_ptr<diffusion::DiffusionPolicy>* policy = &loaded->policy;
   const actor::TaskSpec& spec = (*task)->spec();
-  absl::StatusOr<std::string> policy_bytes = ReadFile(policy_path);
-  if (!policy_bytes.ok()) return policy_bytes.status();
-  const uint32_t policy_crc = Crc32c(*policy_bytes);
-  absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> policy =
-      diffusion::LoadPolicy(policy_path);
-  if (!policy.ok()) return policy.status();
-  if ((*policy)->obs_dim() != spec.obs_dim || (*policy)->action_dim() != spec.action_dim ||
-      (*policy)->horizon() != spec.horizon) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("policy '", policy_path, "' does not fit task ", spec.name));
-  }
+  const uint32_t policy_crc = loaded->policy_crc32c;
 
   LearnerSpec ls;
   ls.obs_dim = spec.obs_dim;

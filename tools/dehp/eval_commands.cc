@@ -11,6 +11,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
+#include "actor/run_setup.h"
 #include "actor/task.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/file_io.h"
@@ -29,27 +30,14 @@ struct Loaded {
 };
 
 absl::StatusOr<Loaded> LoadTaskAndPolicy() {
-  if (absl::GetFlag(FLAGS_policy).empty()) {
-    return absl::InvalidArgumentError("--policy=FILE (a checkpoint from dehp pretrain) is required");
-  }
   absl::StatusOr<v1::TaskConfig> config = TaskConfigFromFlags();
   if (!config.ok()) return config.status();
+  absl::StatusOr<actor::TaskAndPolicy> tp =
+      actor::LoadTaskAndPolicy(*config, absl::GetFlag(FLAGS_policy));
+  if (!tp.ok()) return tp.status();
   Loaded l;
-  absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(*config);
-  if (!task.ok()) return task.status();
-  l.task = std::move(*task);
-  absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> policy =
-      diffusion::LoadPolicy(absl::GetFlag(FLAGS_policy));
-  if (!policy.ok()) return policy.status();
-  l.policy = std::move(*policy);
-  const actor::TaskSpec& s = l.task->spec();
-  if (l.policy->obs_dim() != s.obs_dim || l.policy->action_dim() != s.action_dim ||
-      l.policy->horizon() != s.horizon) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "policy '%s' has obs/action/H %d/%d/%d but task %s needs %d/%d/%d",
-        absl::GetFlag(FLAGS_policy), l.policy->obs_dim(), l.policy->action_dim(),
-        l.policy->horizon(), s.name, s.obs_dim, s.action_dim, s.horizon));
-  }
+  l.task = std::move(tp->task);
+  l.policy = std::move(tp->policy);
   return l;
 }
 
@@ -151,8 +139,7 @@ absl::Status RunSweep(const std::vector<std::string>&) {
           absl::StrCat("--hs: ", h, " is not an integer in 1..", spec.horizon));
     }
   }
-  const std::string out =
-      absl::GetFlag(FLAGS_out).empty() ? "sweep.csv" : absl::GetFlag(FLAGS_out);
+  const std::string out = absl::GetFlag(FLAGS_out).empty() ? "sweep.csv" : absl::GetFlag(FLAGS_out);
   const EvalOptions o = OptionsFromFlags();
 
   // Resumable: rows already in the CSV (same h and noise) are not rerun.
@@ -197,10 +184,10 @@ absl::Status RunSweep(const std::vector<std::string>&) {
         std::printf("  %6s %4d   (already in %s)\n", noise_text.c_str(), h, out.c_str());
         continue;
       }
-      const EvalResult r =
-          Evaluate(**task, *l->policy, [h] { return std::make_unique<actor::FixedHorizon>(h); }, o);
-      std::string row = absl::StrFormat("%d,%s,%d,%d,%.4f,%.4f", h, noise_text, o.episodes,
-                                        o.seeds, r.success_mean, r.success_std);
+      const EvalResult r = Evaluate(
+          **task, *l->policy, [h] { return std::make_unique<actor::FixedHorizon>(h); }, o);
+      std::string row = absl::StrFormat("%d,%s,%d,%d,%.4f,%.4f", h, noise_text, o.episodes, o.seeds,
+                                        r.success_mean, r.success_std);
       for (double m : r.stage_mean) absl::StrAppendFormat(&row, ",%.4f", m);
       for (double m : r.stage_std) absl::StrAppendFormat(&row, ",%.4f", m);
       absl::StrAppendFormat(&row, ",%.2f,%.3f,%.2f\n", r.length_mean, r.executed_h_mean,

@@ -3,20 +3,16 @@
 #include "absl/flags/flag.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "actor/run_setup.h"
 #include "common/text_config.h"
 #include "tools/dehp/flags.h"
 
 namespace dehp::cli {
 
 absl::StatusOr<v1::TaskConfig> TaskConfigFromFlags() {
-  v1::TaskConfig config;
-  const std::string task = absl::GetFlag(FLAGS_task);
-  if (absl::EndsWith(task, ".textproto")) {
-    absl::Status s = LoadTextConfig(task, &config);
-    if (!s.ok()) return s;
-  } else {
-    config.set_name(task);
-  }
+  absl::StatusOr<v1::TaskConfig> parsed = actor::ParseTaskArgument(absl::GetFlag(FLAGS_task));
+  if (!parsed.ok()) return parsed.status();
+  v1::TaskConfig config = *parsed;
   const double noise = absl::GetFlag(FLAGS_noise);
   if (noise >= 0.0) config.set_action_noise(noise);
   if (noise < 0.0 && noise != -1.0) {

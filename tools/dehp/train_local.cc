@@ -15,9 +15,11 @@
 #include "absl/strings/str_join.h"
 #include "absl/time/clock.h"
 #include "actor/rollout.h"
+#include "actor/run_setup.h"
 #include "actor/task.h"
 #include "common/checkpoint.h"
 #include "common/crc32c.h"
+#include "common/dehp/train_config.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/file_io.h"
 #include "common/text_config.h"
@@ -31,18 +33,6 @@ namespace dehp::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-v1::TrainConfig ResolveTrainConfig(v1::TrainConfig c) {
-  if (c.envs() <= 0) c.set_envs(32);
-  if (c.steps_per_env() <= 0) c.set_steps_per_env(64);
-  if (c.iterations() <= 0) c.set_iterations(50);
-  if (c.eval_every() == 0) c.set_eval_every(10);
-  if (c.eval_episodes() <= 0) c.set_eval_episodes(100);
-  if (c.checkpoint_every() <= 0) c.set_checkpoint_every(5);
-  if (c.keep_checkpoints() <= 0) c.set_keep_checkpoints(3);
-  if (c.seed() == 0) c.set_seed(1);
-  return c;
-}
 
 std::string CheckpointName(int64_t iteration) {
   return absl::StrFormat("ckpt-%06d.ckpt", static_cast<int>(iteration));
@@ -115,20 +105,12 @@ absl::Status Run(const std::vector<std::string>&) {
 
   absl::StatusOr<v1::TaskConfig> task_config = TaskConfigFromFlags();
   if (!task_config.ok()) return task_config.status();
-  absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(*task_config);
-  if (!task.ok()) return task.status();
+  absl::StatusOr<actor::TaskAndPolicy> loaded = actor::LoadTaskAndPolicy(*task_config, policy_path);
+  if (!loaded.ok()) return loaded.status();
+  std::unique_ptr<actor::Task>* task = &loaded->task;
+  std::unique_ptr<diffusion::DiffusionPolicy>* policy = &loaded->policy;
   const actor::TaskSpec& spec = (*task)->spec();
-  absl::StatusOr<std::string> policy_bytes = ReadFile(policy_path);
-  if (!policy_bytes.ok()) return policy_bytes.status();
-  const uint32_t policy_crc = Crc32c(*policy_bytes);
-  absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> policy =
-      diffusion::LoadPolicy(policy_path);
-  if (!policy.ok()) return policy.status();
-  if ((*policy)->obs_dim() != spec.obs_dim || (*policy)->action_dim() != spec.action_dim ||
-      (*policy)->horizon() != spec.horizon) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("policy '", policy_path, "' does not fit task ", spec.name));
-  }
+  const uint32_t policy_crc = loaded->policy_crc32c;
 
   LearnerSpec ls;
   ls.obs_dim = spec.obs_dim;
@@ -154,8 +136,8 @@ absl::Status Run(const std::vector<std::string>&) {
     absl::StatusOr<v1::LearnerCheckpoint> c = NewestCheckpoint(out, &from);
     if (!c.ok()) return c.status();
     if (c->base_policy_crc32c() != policy_crc) {
-      return absl::FailedPreconditionError(absl::StrCat(
-          from, " was trained on a different base policy than '", policy_path, "'"));
+      return absl::FailedPreconditionError(
+          absl::StrCat(from, " was trained on a different base policy than '", policy_path, "'"));
     }
     absl::Status s = (*learner)->Restore(*c, from);
     if (!s.ok()) return s;
@@ -190,10 +172,9 @@ absl::Status Run(const std::vector<std::string>&) {
   ThreadPool pool(threads);
   const double gamma = (*learner)->ppo().gamma();
   const DecisionFeature feature = DistanceToHoleFeature(**task);
-  std::printf(
-      "train-local: %s, %d envs x %d steps/iteration, %d iterations, noise %g, gamma %g\n",
-      spec.name.c_str(), tc.envs(), tc.steps_per_env(), tc.iterations(),
-      (*task)->config().action_noise(), gamma);
+  std::printf("train-local: %s, %d envs x %d steps/iteration, %d iterations, noise %g, gamma %g\n",
+              spec.name.c_str(), tc.envs(), tc.steps_per_env(), tc.iterations(),
+              (*task)->config().action_noise(), gamma);
   std::printf("  %5s %9s %7s %8s %6s %8s %8s %7s %6s %7s\n", "iter", "env_steps", "chunks",
               "success", "mean_h", "pi_loss", "v_loss", "kl", "clip", "ev");
   const absl::Time start = absl::Now();
@@ -227,8 +208,7 @@ absl::Status Run(const std::vector<std::string>&) {
     // so a resumed run sees exactly the episodes an uninterrupted one would.
     const uint64_t seed =
         DomainSeed(tc.seed() * 0x100000001b3ull + static_cast<uint64_t>(it), SeedDomain::kTrain);
-    actor::BatchedEnvs envs(task->get(), tc.envs(), seed, (*task)->config().action_noise(),
-                            &pool);
+    actor::BatchedEnvs envs(task->get(), tc.envs(), seed, (*task)->config().action_noise(), &pool);
     actor::Rollout rollout(&envs, policy->get(), &pool, seed, gamma);
     rollout.Reset();
     actor::HeadHorizon horizon(&(*learner)->head(), /*greedy=*/false);
@@ -267,12 +247,11 @@ absl::Status Run(const std::vector<std::string>&) {
     const double secs = absl::ToDoubleSeconds(absl::Now() - start);
     {
       std::ofstream csv(csv_path, std::ios::app);
-      csv << absl::StrFormat("%lld,%lld,%zu,%zu,%.4f,%.4f,%.3f,%.6f,%.6f,%.4f,%.6f,%.4f,%.4f,%d,%.1f",
-                             static_cast<long long>(it), static_cast<long long>(env_steps),
-                             transitions.size(), episodes.size(), success, stages, mean_h,
-                             st.policy_loss, st.value_loss, st.entropy, st.approx_kl,
-                             st.clip_fraction, st.explained_variance, st.head_updated ? 1 : 0,
-                             secs);
+      csv << absl::StrFormat(
+          "%lld,%lld,%zu,%zu,%.4f,%.4f,%.3f,%.6f,%.6f,%.4f,%.6f,%.4f,%.4f,%d,%.1f",
+          static_cast<long long>(it), static_cast<long long>(env_steps), transitions.size(),
+          episodes.size(), success, stages, mean_h, st.policy_loss, st.value_loss, st.entropy,
+          st.approx_kl, st.clip_fraction, st.explained_variance, st.head_updated ? 1 : 0, secs);
       for (int c : hist) csv << "," << c;
       csv << "\n";
       std::ofstream jl(jsonl_path, std::ios::app);
@@ -321,8 +300,7 @@ absl::Status Run(const std::vector<std::string>&) {
       }
     }
     if (last_now && done < tc.iterations()) {
-      std::printf("train-local: stopped after %d iterations; continue with --resume\n",
-                  stop_after);
+      std::printf("train-local: stopped after %d iterations; continue with --resume\n", stop_after);
       return absl::OkStatus();
     }
   }

@@ -1,0 +1,34 @@
+// What every program that runs a task with a frozen base policy does first:
+// parse the task argument, build the task, load the policy and check that
+// the two fit. Shared by dehp-actor, dehp-learner and the dehp CLI.
+#ifndef DEHP_ACTOR_RUN_SETUP_H_
+#define DEHP_ACTOR_RUN_SETUP_H_
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "actor/task.h"
+#include "common/diffusion/policy.h"
+#include "dehp/v1/task.pb.h"
+
+namespace dehp::actor {
+
+// A task name ("point_insert") or a path ending in .textproto (a TaskConfig).
+absl::StatusOr<v1::TaskConfig> ParseTaskArgument(const std::string& task);
+
+struct TaskAndPolicy {
+  std::unique_ptr<Task> task;
+  std::unique_ptr<diffusion::DiffusionPolicy> policy;
+  uint32_t policy_crc32c = 0;  // of the checkpoint file's bytes
+};
+
+// Builds the task, loads the policy checkpoint at policy_path and checks its
+// obs/action widths and H against the task; errors name the file and task.
+absl::StatusOr<TaskAndPolicy> LoadTaskAndPolicy(const v1::TaskConfig& config,
+                                                const std::string& policy_path);
+
+}  // namespace dehp::actor
+
+#endif  // DEHP_ACTOR_RUN_SETUP_H_
