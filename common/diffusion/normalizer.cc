@@ -75,4 +75,19 @@ void MinMaxNormalizer::UnnormalizeChunks(const nn::MatrixF& y, nn::MatrixF* x) c
   }
 }
 
+absl::StatusOr<v1::NormStats> NormStatsFromData(const nn::MatrixF& obs, const nn::MatrixF& chunks,
+                                                int action_dim) {
+  absl::StatusOr<MinMaxNormalizer> obs_norm = MinMaxNormalizer::FromData(obs);
+  if (!obs_norm.ok()) return obs_norm.status();
+  const Eigen::Map<const nn::MatrixF> flat(chunks.data(), chunks.size() / action_dim, action_dim);
+  absl::StatusOr<MinMaxNormalizer> act_norm = MinMaxNormalizer::FromData(nn::MatrixF(flat));
+  if (!act_norm.ok()) return act_norm.status();
+  v1::NormStats stats;
+  stats.mutable_obs_min()->Add(obs_norm->min().begin(), obs_norm->min().end());
+  stats.mutable_obs_max()->Add(obs_norm->max().begin(), obs_norm->max().end());
+  stats.mutable_action_min()->Add(act_norm->min().begin(), act_norm->min().end());
+  stats.mutable_action_max()->Add(act_norm->max().begin(), act_norm->max().end());
+  return stats;
+}
+
 }  // namespace dehp::diffusion

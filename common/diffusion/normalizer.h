@@ -9,6 +9,7 @@
 
 #include "absl/status/statusor.h"
 #include "common/nn/tensor.h"
+#include "dehp/v1/policy.pb.h"
 
 namespace dehp::diffusion {
 
@@ -37,6 +38,11 @@ class MinMaxNormalizer {
   std::vector<float> min_, max_;
   Eigen::RowVectorXf lo_, scale_;  // y = (x - lo) * scale - 1
 };
+
+// Stats of a chunk dataset: obs (N, obs_dim) and chunks (N, H * action_dim),
+// action columns pooled over the H positions of every chunk.
+absl::StatusOr<v1::NormStats> NormStatsFromData(const nn::MatrixF& obs, const nn::MatrixF& chunks,
+                                                int action_dim);
 
 }  // namespace dehp::diffusion
 

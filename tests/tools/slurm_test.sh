@@ -4,8 +4,9 @@
 # ports and munge socket, so a system Slurm or munge is left alone).
 # Checks: the job runs a learner step and two actor steps and trains
 # (`dehp status` shows the version rising and both actors); `scontrol
-# requeue` restarts the job, which resumes from the newest checkpoint;
-# scancel drains the learner (final checkpoint); a resubmission with the same
+# requeue` restarts the job, which resumes from the newest checkpoint; the
+# time-limit warning (USR1 to the batch shell) makes the job drain and
+# requeue itself; scancel drains the learner (final checkpoint); a resubmission with the same
 # run dir resumes at that version and trains to the end, exiting 0.
 # Skips (exit 0, "SKIPPED: ...") without root or without slurm/munge.
 #
@@ -121,7 +122,7 @@ wait_for 30 node_idle || fail "node never became idle: $(sinfo -N 2>&1)"
 "$dehp" collect --task=point_insert --episodes=20 --out="$work/demos.h5" > /dev/null
 "$dehp" pretrain --task=point_insert --config=tests/data/point_insert_tiny_policy.textproto \
     --demos="$work/demos.h5" --out="$work/policy.ckpt" --threads=1 > /dev/null
-iterations=40
+iterations=30
 sed "s/^iterations: .*/iterations: $iterations/" tests/data/point_insert_tiny_train.textproto \
     > "$work/train.textproto"
 run=$work/run
@@ -160,12 +161,26 @@ resumed=$(sed -n 's/^dehp-learner: resumed from .* at version \([0-9]*\)$/\1/p' 
 echo "requeued job $job resumed at version $resumed"
 wait_for 60 version_at_least $((resumed + 1)) || fail "no training after the requeue"
 
+# the time-limit warning (--signal=B:USR1@120), sent now: the batch script
+# drains the learner and requeues its own job
+scancel --batch --signal=USR1 "$job" || fail "could not signal the batch shell"
+restarted_twice() { [[ $(restart_count "$job") -ge 2 && $(job_state "$job") == RUNNING ]]; }
+wait_for 90 restarted_twice || fail "job did not requeue itself on USR1 ($(job_state "$job"))"
+grep -q "time limit: draining the learner" "$work/dehp-$job.out" || fail "USR1 trap did not run"
+grep -q "draining (SIGTERM)" "$log1" || fail "USR1 did not drain the learner"
+log2=$run/logs/learner-$job-r2.log
+wait_for 30 grep -q "listening on port" "$log2" || fail "self-requeued learner did not start"
+resumed2=$(sed -n 's/^dehp-learner: resumed from .* at version \([0-9]*\)$/\1/p' "$log2")
+[[ -n $resumed2 && $resumed2 -gt $resumed ]] || fail "self-requeued learner did not resume"
+echo "self-requeued job $job (time-limit signal) resumed at version $resumed2"
+wait_for 60 version_at_least $((resumed2 + 1)) || fail "no training after the self-requeue"
+
 # scancel: the learner drains and checkpoints before Slurm kills the job
 scancel "$job"
 wait_for 60 job_gone "$job" || fail "job $job did not end after scancel"
-grep -q "draining (SIGTERM)" "$log1" || fail "scancel did not drain the learner"
-stopped=$(sed -n 's/^dehp-learner: stopped at version //p' "$log1")
-[[ -n $stopped && $stopped -gt $resumed ]] || fail "no clean stop after scancel"
+grep -q "draining (SIGTERM)" "$log2" || fail "scancel did not drain the learner"
+stopped=$(sed -n 's/^dehp-learner: stopped at version //p' "$log2")
+[[ -n $stopped && $stopped -gt $resumed2 ]] || fail "no clean stop after scancel"
 [[ -e $run/$(printf 'ckpt-%06d.ckpt' "$stopped") ]] || fail "no checkpoint for v$stopped"
 echo "scancel drained job $job at version $stopped"
 
@@ -173,15 +188,15 @@ echo "scancel drained job $job at version $stopped"
 job2=$(submit) || fail "second sbatch failed"
 echo "resubmitted as job $job2"
 wait_for 90 job_gone "$job2" || fail "job $job2 did not finish"
-log2=$run/logs/learner-$job2-r0.log
-grep -q "resumed from .*ckpt-$(printf %06d "$stopped").ckpt at version $stopped" "$log2" ||
+log3=$run/logs/learner-$job2-r0.log
+grep -q "resumed from .*ckpt-$(printf %06d "$stopped").ckpt at version $stopped" "$log3" ||
   fail "job $job2 did not resume at version $stopped"
-grep -q "^dehp-learner: stopped at version $iterations$" "$log2" || fail "job $job2 did not finish"
+grep -q "^dehp-learner: stopped at version $iterations$" "$log3" || fail "job $job2 did not finish"
 grep -q "learner exited with 0" "$work/dehp-$job2.out" || fail "job $job2 learner exit code"
 for i in 0 1; do
   grep -q "training done at version $iterations" "$run/logs/actor-$i-$job2-r0.log" ||
     fail "actor $i of job $job2 did not finish"
 done
 [[ $(grep -c "\"version\": $iterations," "$run/metrics.jsonl") -eq 1 ]] || fail "metrics lack v$iterations"
-tail -n 2 "$log2"
+tail -n 2 "$log3"
 echo "slurm test passed"

@@ -120,21 +120,11 @@ absl::Status Run(const std::vector<std::string>&) {
       return absl::AlreadyExistsError(absl::StrCat(
           "'", out, "' exists; pass --resume to continue it or --force to start over"));
     }
-    absl::StatusOr<diffusion::MinMaxNormalizer> obs_norm =
-        diffusion::MinMaxNormalizer::FromData(data.obs);
-    if (!obs_norm.ok()) return obs_norm.status();
-    const Eigen::Map<const MatrixF> flat(data.chunks.data(), data.chunks.rows() * ts.horizon,
-                                         ts.action_dim);
-    absl::StatusOr<diffusion::MinMaxNormalizer> act_norm =
-        diffusion::MinMaxNormalizer::FromData(MatrixF(flat));
-    if (!act_norm.ok()) return act_norm.status();
-    v1::NormStats stats;
-    stats.mutable_obs_min()->Add(obs_norm->min().begin(), obs_norm->min().end());
-    stats.mutable_obs_max()->Add(obs_norm->max().begin(), obs_norm->max().end());
-    stats.mutable_action_min()->Add(act_norm->min().begin(), act_norm->min().end());
-    stats.mutable_action_max()->Add(act_norm->max().begin(), act_norm->max().end());
+    absl::StatusOr<v1::NormStats> stats =
+        diffusion::NormStatsFromData(data.obs, data.chunks, ts.action_dim);
+    if (!stats.ok()) return stats.status();
     absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> made =
-        diffusion::DiffusionPolicy::Create(spec.model(), spec.sampler(), stats);
+        diffusion::DiffusionPolicy::Create(spec.model(), spec.sampler(), *stats);
     if (!made.ok()) return made.status();
     policy = std::move(*made);
     Rng init_rng(seed, 2);
