@@ -42,6 +42,18 @@ absl::Status ImportMoments(const google::protobuf::RepeatedPtrField<v1::Tensor>&
 
 }  // namespace
 
+LearnerSpec LearnerSpecFor(int obs_dim, int action_dim, int horizon, const v1::TrainConfig& tc) {
+  LearnerSpec ls;
+  ls.obs_dim = obs_dim;
+  ls.action_dim = action_dim;
+  ls.horizon = horizon;
+  ls.head = tc.head();
+  ls.critic = tc.critic();
+  ls.ppo = tc.ppo();
+  ls.seed = tc.seed();
+  return ls;
+}
+
 absl::StatusOr<std::unique_ptr<DehpLearner>> DehpLearner::Create(
     const LearnerSpec& spec, const diffusion::MinMaxNormalizer& obs_norm) {
   if (obs_norm.dim() != spec.obs_dim) {

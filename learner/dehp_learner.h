@@ -30,6 +30,9 @@ struct LearnerSpec {
   uint64_t seed = 1;
 };
 
+// The learner part of a run config for a task of the given shape.
+LearnerSpec LearnerSpecFor(int obs_dim, int action_dim, int horizon, const v1::TrainConfig& config);
+
 class DehpLearner {
  public:
   // obs_norm (the base policy's) normalises observations for head and critic;

@@ -121,16 +121,9 @@ absl::Status Run() {
   const actor::TaskSpec& spec = (*task)->spec();
   const uint32_t policy_crc = loaded->policy_crc32c;
 
-  LearnerSpec ls;
-  ls.obs_dim = spec.obs_dim;
-  ls.action_dim = spec.action_dim;
-  ls.horizon = spec.horizon;
-  ls.head = tc.head();
-  ls.critic = tc.critic();
-  ls.ppo = tc.ppo();
-  ls.seed = tc.seed();
-  absl::StatusOr<std::unique_ptr<DehpLearner>> learner =
-      DehpLearner::Create(ls, (*policy)->obs_normalizer());
+  absl::StatusOr<std::unique_ptr<DehpLearner>> learner = DehpLearner::Create(
+      LearnerSpecFor(spec.obs_dim, spec.action_dim, spec.horizon, tc),
+      (*policy)->obs_normalizer());
   if (!learner.ok()) return learner.status();
 
   std::error_code ec;
