@@ -1,5 +1,6 @@
 #include "actor/mujoco_util.h"
 
+#include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -9,7 +10,28 @@
 
 namespace dehp::actor {
 
+namespace {
+std::atomic<int> warnings_printed{0};
+void PrintWarning(const char* message) {
+  constexpr int kMaxPrinted = 10;
+  const int n = warnings_printed.fetch_add(1);
+  if (n < kMaxPrinted) {
+    std::fprintf(stderr, "dehp: MuJoCo warning: %s%s\n", message,
+                 n + 1 == kMaxPrinted ? " (further warnings are only counted)" : "");
+  }
+}
+}  // namespace
+
+void InstallMujocoWarningHandler() {
+  static const bool installed = [] {
+    mju_user_warning = PrintWarning;
+    return true;
+  }();
+  (void)installed;
+}
+
 absl::StatusOr<MjModelPtr> LoadModelFromXml(const std::string& task, const std::string& xml) {
+  InstallMujocoWarningHandler();
   // mjVFS holds fixed-size name tables (about 2 MB): keep it off the stack.
   auto vfs = std::make_unique<mjVFS>();
   mj_defaultVFS(vfs.get());
@@ -30,8 +52,8 @@ absl::StatusOr<MjModelPtr> LoadModelFromXml(const std::string& task, const std::
 
 int FatalWarningCount(const mjData* d) {
   return d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number +
-         d->warning[mjWARN_BADQACC].number + d->warning[mjWARN_CONTACTFULL].number +
-         d->warning[mjWARN_CNSTRFULL].number;
+         d->warning[mjWARN_BADQACC].number + d->warning[mjWARN_BADCTRL].number +
+         d->warning[mjWARN_CONTACTFULL].number + d->warning[mjWARN_CNSTRFULL].number;
 }
 
 int RequireId(const mjModel* m, int type, const char* name) {

@@ -20,12 +20,17 @@ struct MjDataDeleter {
 using MjModelPtr = std::unique_ptr<mjModel, MjModelDeleter>;
 using MjDataPtr = std::unique_ptr<mjData, MjDataDeleter>;
 
+// Routes MuJoCo's warnings to stderr (the first few per process) instead of
+// its default MUJOCO_LOG.TXT in the working directory; episodes still see
+// them through mjData's warning counters. Called by LoadModelFromXml.
+void InstallMujocoWarningHandler();
+
 // Compiles an MJCF document held in memory. The error names the task so a
 // user who edits a generated model can tell which one failed.
 absl::StatusOr<MjModelPtr> LoadModelFromXml(const std::string& task, const std::string& xml);
 
-// Sum of the warning counters that end an episode: bad qpos/qvel/qacc and a
-// full contact or constraint buffer.
+// Sum of the warning counters that end an episode: bad qpos/qvel/qacc/ctrl
+// and a full contact or constraint buffer.
 int FatalWarningCount(const mjData* d);
 
 // Id of a named object; aborts with a message if the generated model lacks it

@@ -1,6 +1,8 @@
 #include "actor/tasks/point_insert.h"
 
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <vector>
 
 #include "actor/batched_envs.h"
@@ -82,6 +84,21 @@ TEST(PointInsertTest, StageFlagSwitchesAtInsertionAndEndsTheEpisode) {
   // The stage completes on the very step that ends the episode with reward 1.
   EXPECT_EQ(log.first_stage_step, log.length);
   EXPECT_LT(log.min_z, -0.015);
+}
+
+TEST(PointInsertTest, NonFiniteActionTruncatesTheEpisodeAsAWarning) {
+  v1::TaskConfig config;
+  auto task = Make(config);
+  Env env(task.get(), 0.0);
+  std::vector<float> obs(task->spec().obs_dim);
+  std::vector<float> bad(task->spec().action_dim, std::numeric_limits<float>::quiet_NaN());
+  Rng rng(1, 0);
+  env.Reset(&rng, obs.data());
+  const StepResult r = env.Step(bad.data(), &rng, obs.data());
+  EXPECT_TRUE(r.truncated);
+  EXPECT_TRUE(r.warning);
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(env.warning_episodes(), 1);
 }
 
 TEST(PointInsertTest, BadConfigsGiveClearErrors) {
