@@ -25,6 +25,7 @@
 #include "common/dehp/train_config.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/file_io.h"
+#include "common/metrics_file.h"
 #include "common/text_config.h"
 #include "grpcpp/grpcpp.h"
 #include "grpcpp/health_check_service_interface.h"
@@ -122,8 +123,7 @@ absl::Status Run() {
   const uint32_t policy_crc = loaded->policy_crc32c;
 
   absl::StatusOr<std::unique_ptr<DehpLearner>> learner = DehpLearner::Create(
-      LearnerSpecFor(spec.obs_dim, spec.action_dim, spec.horizon, tc),
-      (*policy)->obs_normalizer());
+      LearnerSpecFor(spec.obs_dim, spec.action_dim, spec.horizon, tc), (*policy)->obs_normalizer());
   if (!learner.ok()) return learner.status();
 
   std::error_code ec;
@@ -148,6 +148,10 @@ absl::Status Run() {
       if (!s.ok()) return s;
       lo.env_steps = c->env_steps();
       lo.chunks = c->chunks();
+      // Iterations logged after this checkpoint are learned again: drop them.
+      s = TruncateMetricsFile((fs::path(out) / "metrics.jsonl").string(), c->iteration() - 1,
+                              /*csv=*/false);
+      if (!s.ok()) return s;
       std::printf("dehp-learner: resumed from %s at version %lld\n", from.c_str(),
                   static_cast<long long>(c->iteration()));
     } else if (!absl::IsNotFound(c.status())) {

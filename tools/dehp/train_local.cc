@@ -22,6 +22,7 @@
 #include "common/dehp/train_config.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/file_io.h"
+#include "common/metrics_file.h"
 #include "common/text_config.h"
 #include "learner/dehp_learner.h"
 #include "tools/dehp/command.h"
@@ -62,31 +63,6 @@ absl::StatusOr<v1::LearnerCheckpoint> NewestCheckpoint(const std::string& dir, s
   return absl::NotFoundError(absl::StrCat("no readable checkpoint in '", dir, "'"));
 }
 
-// Keeps the lines of a metrics file whose "iteration" is <= last.
-void TruncateMetrics(const std::string& path, int64_t last, bool csv) {
-  std::ifstream in(path);
-  if (!in) return;
-  std::string line, kept;
-  bool header = csv;
-  while (std::getline(in, line)) {
-    if (header) {
-      kept += line + "\n";
-      header = false;
-      continue;
-    }
-    long long it = -1;
-    if (csv) {
-      it = std::atoll(line.c_str());
-    } else {
-      const size_t p = line.find("\"iteration\": ");
-      if (p != std::string::npos) it = std::atoll(line.c_str() + p + 13);
-    }
-    if (it >= 0 && it <= last) kept += line + "\n";
-  }
-  in.close();
-  (void)WriteFileAtomic(path, kept);
-}
-
 absl::Status Run(const std::vector<std::string>&) {
   const std::string out = absl::GetFlag(FLAGS_out);
   const std::string policy_path = absl::GetFlag(FLAGS_policy);
@@ -113,8 +89,7 @@ absl::Status Run(const std::vector<std::string>&) {
   const uint32_t policy_crc = loaded->policy_crc32c;
 
   absl::StatusOr<std::unique_ptr<DehpLearner>> learner = DehpLearner::Create(
-      LearnerSpecFor(spec.obs_dim, spec.action_dim, spec.horizon, tc),
-      (*policy)->obs_normalizer());
+      LearnerSpecFor(spec.obs_dim, spec.action_dim, spec.horizon, tc), (*policy)->obs_normalizer());
   if (!learner.ok()) return learner.status();
 
   std::error_code ec;
@@ -136,9 +111,11 @@ absl::Status Run(const std::vector<std::string>&) {
     if (!s.ok()) return s;
     env_steps = c->env_steps();
     chunks_total = c->chunks();
-    TruncateMetrics(csv_path, c->iteration() - 1, true);
-    TruncateMetrics(jsonl_path, c->iteration() - 1, false);
-    TruncateMetrics(eval_path, c->iteration() - 1, false);
+    for (const auto& [path, csv] :
+         {std::pair{csv_path, true}, std::pair{jsonl_path, false}, std::pair{eval_path, false}}) {
+      absl::Status t = TruncateMetricsFile(path, c->iteration() - 1, csv);
+      if (!t.ok()) return t;
+    }
     std::printf("train-local: resumed from %s at iteration %lld\n", from.c_str(),
                 static_cast<long long>(c->iteration()));
   } else {

@@ -1,0 +1,35 @@
+#include "common/metrics_file.h"
+
+#include <cstdlib>
+#include <fstream>
+
+#include "common/file_io.h"
+
+namespace dehp {
+
+absl::Status TruncateMetricsFile(const std::string& path, int64_t last, bool csv) {
+  std::ifstream in(path);
+  if (!in) return absl::OkStatus();
+  std::string line, kept;
+  bool header = csv;
+  while (std::getline(in, line)) {
+    if (header) {
+      kept += line + "\n";
+      header = false;
+      continue;
+    }
+    long long it = -1;
+    if (csv) {
+      it = std::atoll(line.c_str());
+    } else {
+      constexpr char kKey[] = "\"iteration\": ";
+      const size_t p = line.find(kKey);
+      if (p != std::string::npos) it = std::atoll(line.c_str() + p + sizeof(kKey) - 1);
+    }
+    if (it >= 0 && it <= last) kept += line + "\n";
+  }
+  in.close();
+  return WriteFileAtomic(path, kept);
+}
+
+}  // namespace dehp
