@@ -226,7 +226,9 @@ usage: dehp eval --task=point_insert --policy=policy.ckpt --h=4 [--head=head.ckp
   --out=FILE        also write the result as JSON
 
 Reports success and per-stage success (mean ± std over seeds), mean episode length,
-mean executed horizon and base-policy calls per episode.
+mean executed horizon and base-policy calls per episode; with --head also the mean chosen
+h by distance to the hole (point_insert). DEHP_EVAL_DEBUG=1 prints the final observation
+of every truncated episode to stderr.
 )",
     RunEval,
 };

@@ -31,6 +31,8 @@ EvalResult Evaluate(const actor::Task& task, const diffusion::DiffusionPolicy& p
   const actor::TaskSpec& spec = task.spec();
   ThreadPool pool(o.threads);
   EvalResult result;
+  result.episodes_per_seed = o.episodes;
+  result.action_noise = task.config().action_noise();
   for (int s = 0; s < o.seeds; ++s) {
     const uint64_t seed = DomainSeed(o.seed + s, SeedDomain::kEval);
     const int b = std::min(o.envs, o.episodes);
@@ -117,10 +119,12 @@ std::string EvalResult::Json() const {
         r.calls_per_episode, r.warning_rate));
   }
   return absl::StrFormat(
-      "{\"success_mean\": %.4f, \"success_std\": %.4f, \"stage_mean\": [%s], \"stage_std\": "
+      "{\"episodes_per_seed\": %d, \"num_seeds\": %zu, \"action_noise\": %g, "
+      "\"success_mean\": %.4f, \"success_std\": %.4f, \"stage_mean\": [%s], \"stage_std\": "
       "[%s], \"mean_length\": %.2f, \"mean_executed_h\": %.3f, \"calls_per_episode\": %.2f, "
       "\"seeds\": [%s]}",
-      success_mean, success_std, absl::StrJoin(stage_mean, ", "), absl::StrJoin(stage_std, ", "),
+      episodes_per_seed, seeds.size(), action_noise, success_mean, success_std,
+      absl::StrJoin(stage_mean, ", "), absl::StrJoin(stage_std, ", "),
       length_mean, executed_h_mean, calls_mean, absl::StrJoin(seeds_json, ", "));
 }
 

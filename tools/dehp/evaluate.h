@@ -34,6 +34,8 @@ struct SeedResult {
 
 struct EvalResult {
   std::vector<SeedResult> seeds;
+  int episodes_per_seed = 0;
+  double action_noise = 0.0;
   // Mean and std over seeds.
   double success_mean = 0, success_std = 0;
   std::vector<double> stage_mean, stage_std;
