@@ -22,7 +22,8 @@ void HeadHorizon::Choose(const nn::MatrixF& obs_n, const nn::MatrixF& chunk_n,
   h->resize(n);
   logp->resize(n);
   for (Eigen::Index b = 0; b < n; ++b) {
-    const int k = greedy_ ? ModeCategorical(logp_all_, b) : SampleCategorical(logp_all_, b, rngs[b]);
+    const int k =
+        greedy_ ? ModeCategorical(logp_all_, b) : SampleCategorical(logp_all_, b, rngs[b]);
     (*h)[b] = k + 1;
     (*logp)[b] = logp_all_(b, k);
   }

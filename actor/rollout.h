@@ -48,7 +48,8 @@ class FixedHorizon : public HorizonPolicy {
 // pi_len from a head: sampled (training) or its mode (greedy evaluation).
 class HeadHorizon : public HorizonPolicy {
  public:
-  HeadHorizon(const ExecutionHorizonHead<float>* head, bool greedy) : head_(head), greedy_(greedy) {}
+  HeadHorizon(const ExecutionHorizonHead<float>* head, bool greedy)
+      : head_(head), greedy_(greedy) {}
   void Choose(const nn::MatrixF& obs_n, const nn::MatrixF& chunk_n, const std::vector<Rng*>& rngs,
               std::vector<int>* h, std::vector<double>* logp) override;
 

@@ -31,9 +31,8 @@ absl::Status ImportMoments(const google::protobuf::RepeatedPtrField<v1::Tensor>&
     const v1::Tensor& t = tensors[static_cast<int>(i)];
     const nn::MatrixF& v = params[i]->value;
     if (t.name() != params[i]->name || t.data_size() != v.size()) {
-      return absl::DataLossError(
-          absl::StrCat(what, ": optimiser tensor '", t.name(), "' does not match '",
-                       params[i]->name, "'"));
+      return absl::DataLossError(absl::StrCat(what, ": optimiser tensor '", t.name(),
+                                              "' does not match '", params[i]->name, "'"));
     }
     (*out)[i] = Eigen::Map<const nn::MatrixF>(t.data().data(), v.rows(), v.cols());
   }

@@ -50,7 +50,9 @@ class DehpLearner {
   const v1::PpoConfig& ppo() const { return updater_->config(); }
 
   // Normalised obs (B, obs_dim) of raw rows.
-  void NormalizeObs(const nn::MatrixF& raw, nn::MatrixF* out) const { obs_norm_.Normalize(raw, out); }
+  void NormalizeObs(const nn::MatrixF& raw, nn::MatrixF* out) const {
+    obs_norm_.Normalize(raw, out);
+  }
 
   void Save(v1::LearnerCheckpoint* ckpt) const;
   // Fails (changing nothing) if shapes or configs disagree with this learner.

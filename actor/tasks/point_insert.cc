@@ -21,8 +21,8 @@ constexpr double kPostHalf = 0.012;
 constexpr double kPostHalfHeight = 0.125;
 constexpr double kStartHalf = 0.12;         // start xy drawn from this square
 constexpr double kMinStartHoleDist = 0.10;  // with an obstacle
-constexpr double kLead = 0.012;  // servo target stays this close to the peg
-constexpr double kDescentFraction = 0.25;  // of max_step during insertion
+constexpr double kLead = 0.012;             // servo target stays this close to the peg
+constexpr double kDescentFraction = 0.25;   // of max_step during insertion
 constexpr double kKpLateral = 20000.0, kKpVertical = 3000.0, kMass = 1.0;
 constexpr int kSubsteps = 10;
 constexpr double kTimestep = 0.002;

@@ -24,7 +24,9 @@ struct Chain {
   // x = 0 is success (reward 1). A chunk of h steps fails with probability
   // 0.04 per decision in free space plus 0.25 per open-loop step after the
   // first one taken at x <= kNear.
-  static std::vector<float> Obs(int x) { return {x / static_cast<float>(kStart), x <= kNear ? 1.0f : 0.0f}; }
+  static std::vector<float> Obs(int x) {
+    return {x / static_cast<float>(kStart), x <= kNear ? 1.0f : 0.0f};
+  }
   template <typename Choose>
   static bool Run(Choose choose, Rng* rng, int env, std::vector<ChunkTransition>* out,
                   double gamma) {
@@ -142,16 +144,20 @@ TEST(KnownAnswerTest, LearnsLongHorizonsFarAndShortNearAndBeatsUniform) {
       int ok = 0;
       for (const auto& c : batch) ok += c.terminated && c.reward > 0;
       std::string g;
-      for (int x : {24, 20, 16, 12, 8, 6, 5, 4, 3, 2, 1}) g += " " + std::to_string(GreedyH((*learner)->head(), x));
-      std::printf("it %d ok %d/64 ev %.3f kl %.4f greedy:%s\n", it, ok, st.explained_variance, st.approx_kl, g.c_str());
+      for (int x : {24, 20, 16, 12, 8, 6, 5, 4, 3, 2, 1})
+        g += " " + std::to_string(GreedyH((*learner)->head(), x));
+      std::printf("it %d ok %d/64 ev %.3f kl %.4f greedy:%s\n", it, ok, st.explained_variance,
+                  st.approx_kl, g.c_str());
     }
   }
   const double learned = SuccessRate(&(*learner)->head(), 77);
   double best_fixed = 0.0;
   for (int h = 1; h <= kH; ++h) best_fixed = std::max(best_fixed, SuccessRate(nullptr, 77, h));
-  std::printf("known answer: success uniform %.3f, best fixed h %.3f, learned %.3f; greedy h at "
-              "x=24 %d, x=3 %d\n", uniform, best_fixed, learned, GreedyH((*learner)->head(), kStart),
-              GreedyH((*learner)->head(), 3));
+  std::printf(
+      "known answer: success uniform %.3f, best fixed h %.3f, learned %.3f; greedy h at "
+      "x=24 %d, x=3 %d\n",
+      uniform, best_fixed, learned, GreedyH((*learner)->head(), kStart),
+      GreedyH((*learner)->head(), 3));
   // Uniform h succeeds rarely (about one episode in eight); the known-right
   // schedule (long far away, h = 1 near the goal) about 80% of the time.
   EXPECT_GT(learned, uniform + 0.25);

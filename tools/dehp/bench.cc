@@ -271,7 +271,8 @@ absl::Status Run(const std::vector<std::string>& args) {
 
 const Command kBenchCommand = {
     "bench", "benchmarks: `dehp bench policy` (sampling + training vs PyTorch)",
-    "dehp bench envs [--tasks=point_insert,multi_insertion,bimanual_insertion] [--envs=8] [--seconds=2]\n"
+    "dehp bench envs [--tasks=point_insert,multi_insertion,bimanual_insertion] [--envs=8] "
+    "[--seconds=2]\n"
     "  env control steps/s through the batched runner vs a raw mj_step loop on the same\n"
     "  model (same run), 1 -> 2 thread scaling, and the expert-driven cost per step.\n\n"
     "dehp bench policy [--configs=a.textproto,b.textproto] [--batches=1,16,64,256]\n"

@@ -15,7 +15,8 @@
 #include "common/thread_pool.h"
 #include "tools/dehp/flags.h"
 
-ABSL_FLAG(std::string, tasks, "point_insert,multi_insertion,bimanual_insertion", "bench envs: tasks to measure");
+ABSL_FLAG(std::string, tasks, "point_insert,multi_insertion,bimanual_insertion",
+          "bench envs: tasks to measure");
 
 namespace dehp::cli {
 namespace {
@@ -64,8 +65,8 @@ double DirectControlStepsPerSecond(const actor::Task& task, double seconds) {
 // The batched runner with B envs per thread holding still (zero actions:
 // the same physics as the raw loop) or driven by the expert. Returns env
 // control steps/s over all envs.
-double RunnerStepsPerSecond(const actor::Task& task, int threads, int envs_per_thread,
-                            bool expert, double seconds) {
+double RunnerStepsPerSecond(const actor::Task& task, int threads, int envs_per_thread, bool expert,
+                            double seconds) {
   ThreadPool pool(threads);
   actor::BatchedEnvs envs(&task, threads * envs_per_thread, 3, 0.0, &pool);
   envs.ResetAll();
@@ -105,10 +106,10 @@ absl::Status RunEnvBench() {
   const double seconds = absl::GetFlag(FLAGS_seconds) > 0 ? absl::GetFlag(FLAGS_seconds) : 2.0;
   const int per_thread = absl::GetFlag(FLAGS_envs) > 0 ? absl::GetFlag(FLAGS_envs) : 8;
   std::printf("bench envs: %d envs per thread, %.1f s per measurement\n\n", per_thread, seconds);
-  std::printf("%-18s %11s %11s %11s %8s %8s %11s %8s %11s %8s\n", "task", "raw ctl/s",
-              "direct", "runner 1T", "of raw", "of dir", "runner 2T", "scaling", "expert 1T",
-              "us/ctl");
-  for (absl::string_view name : absl::StrSplit(absl::GetFlag(FLAGS_tasks), ',', absl::SkipEmpty())) {
+  std::printf("%-18s %11s %11s %11s %8s %8s %11s %8s %11s %8s\n", "task", "raw ctl/s", "direct",
+              "runner 1T", "of raw", "of dir", "runner 2T", "scaling", "expert 1T", "us/ctl");
+  for (absl::string_view name :
+       absl::StrSplit(absl::GetFlag(FLAGS_tasks), ',', absl::SkipEmpty())) {
     v1::TaskConfig config;
     config.set_name(std::string(name));
     absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(config);

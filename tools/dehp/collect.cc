@@ -67,14 +67,14 @@ absl::Status Run(const std::vector<std::string>&) {
       {"env_args", config_text},
       {"seed", absl::StrCat(seed)},
       {"action_noise", absl::StrCat(config->action_noise())},
-      {"controller", absl::StrFormat("%d substeps per control step, control dt %g s",
-                                     spec.substeps, spec.control_dt)},
+      {"controller", absl::StrFormat("%d substeps per control step, control dt %g s", spec.substeps,
+                                     spec.control_dt)},
       {"horizon", absl::StrCat(spec.horizon)},
       {"actions", "normalised to [-1, 1]; expert's noise-free action"},
       {"kept", keep_failed ? "all episodes" : "successful episodes only"},
   };
-  auto writer = DemoWriter::Create(out, spec.obs_dim, spec.action_dim, attrs,
-                                   absl::GetFlag(FLAGS_force));
+  auto writer =
+      DemoWriter::Create(out, spec.obs_dim, spec.action_dim, attrs, absl::GetFlag(FLAGS_force));
   if (!writer.ok()) return writer.status();
 
   const uint64_t base = DomainSeed(seed, SeedDomain::kDemo);
@@ -97,17 +97,16 @@ absl::Status Run(const std::vector<std::string>&) {
         if (!s.ok()) return s;
       }
     }
-    progress.Update(start + n,
-                    absl::StrFormat("success %.1f%%", 100.0 * succeeded / (start + n)));
+    progress.Update(start + n, absl::StrFormat("success %.1f%%", 100.0 * succeeded / (start + n)));
   }
   absl::Status s = (*writer)->Finish();
   if (!s.ok()) return s;
-  progress.Finish(absl::StrFormat("%lld/%d successful", static_cast<long long>(succeeded),
-                                  episodes));
+  progress.Finish(
+      absl::StrFormat("%lld/%d successful", static_cast<long long>(succeeded), episodes));
   std::printf("wrote %s: %d demos, %lld steps; %lld unsuccessful episodes %s; action noise %g\n",
               out.c_str(), (*writer)->num_demos(), static_cast<long long>(steps),
-              static_cast<long long>(episodes - succeeded),
-              keep_failed ? "kept" : "discarded", config->action_noise());
+              static_cast<long long>(episodes - succeeded), keep_failed ? "kept" : "discarded",
+              config->action_noise());
   return absl::OkStatus();
 }
 
