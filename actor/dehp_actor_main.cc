@@ -45,8 +45,8 @@ absl::Status Run() {
   if (!task_config.ok()) return task_config.status();
   absl::StatusOr<actor::TaskAndPolicy> loaded = actor::LoadTaskAndPolicy(*task_config, policy_path);
   if (!loaded.ok()) return loaded.status();
-  std::unique_ptr<actor::Task>* task = &loaded->task;
-  std::unique_ptr<diffusion::DiffusionPolicy>* policy = &loaded->policy;
+  const actor::Task& task = *loaded->task;
+  const diffusion::DiffusionPolicy& policy = *loaded->policy;
 
   actor::SyncActorOptions o;
   o.actor_id = absl::GetFlag(FLAGS_actor_id);
@@ -77,7 +77,7 @@ absl::Status Run() {
     o.expected_config = mine;
   }
   ThreadPool pool(std::max(1, absl::GetFlag(FLAGS_threads)));
-  actor::SyncActor actor(o, task->get(), policy->get(), &pool, channel);
+  actor::SyncActor actor(o, &task, &policy, &pool, channel);
   return actor.Run();
 }
 

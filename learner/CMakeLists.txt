@@ -1,6 +1,7 @@
 # The DEHP learner: chunk-level GAE, the PPO loss and updater (transport-
 # independent, shared by the single-process trainer and the gRPC service).
 add_library(dehp_learner
+  service/checkpoint_dir.cc
   dehp_learner.cc
   ppo_loss.cc
   ppo_updater.cc
@@ -18,7 +19,6 @@ install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLU
 
 # The gRPC learner service (sync mode) and the dehp-learner executable.
 add_library(dehp_learner_service
-  service/checkpoint_dir.cc
   service/iteration_buffer.cc
   service/learner_service.cc
   service/sync_training_loop.cc

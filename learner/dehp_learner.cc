@@ -9,16 +9,6 @@
 namespace dehp {
 namespace {
 
-void ExportMoments(const nn::ParameterList<float>& params, const std::vector<nn::MatrixF>& values,
-                   google::protobuf::RepeatedPtrField<v1::Tensor>* out) {
-  for (size_t i = 0; i < params.size(); ++i) {
-    v1::Tensor* t = out->Add();
-    t->set_name(params[i]->name);
-    for (int64_t d : params[i]->shape) t->add_shape(d);
-    t->mutable_data()->Add(values[i].data(), values[i].data() + values[i].size());
-  }
-}
-
 absl::Status ImportMoments(const google::protobuf::RepeatedPtrField<v1::Tensor>& tensors,
                            const nn::ParameterList<float>& params, const std::string& what,
                            std::vector<nn::MatrixF>* out) {
@@ -148,15 +138,15 @@ void DehpLearner::Save(v1::LearnerCheckpoint* c) const {
   *c->mutable_ppo() = updater_->config();
   diffusion::ExportTensors(head_->parameters(), c->mutable_head());
   diffusion::ExportTensors(critic_->parameters(), c->mutable_critic());
-  ExportMoments(head_->parameters(), updater_->head_optimizer().first_moments(),
-                c->mutable_head_adam_m());
-  ExportMoments(head_->parameters(), updater_->head_optimizer().second_moments(),
-                c->mutable_head_adam_v());
+  diffusion::ExportMatrices(head_->parameters(), updater_->head_optimizer().first_moments(),
+                            c->mutable_head_adam_m());
+  diffusion::ExportMatrices(head_->parameters(), updater_->head_optimizer().second_moments(),
+                            c->mutable_head_adam_v());
   c->set_head_adam_step(updater_->head_optimizer().step_count());
-  ExportMoments(critic_->parameters(), updater_->critic_optimizer().first_moments(),
-                c->mutable_critic_adam_m());
-  ExportMoments(critic_->parameters(), updater_->critic_optimizer().second_moments(),
-                c->mutable_critic_adam_v());
+  diffusion::ExportMatrices(critic_->parameters(), updater_->critic_optimizer().first_moments(),
+                            c->mutable_critic_adam_m());
+  diffusion::ExportMatrices(critic_->parameters(), updater_->critic_optimizer().second_moments(),
+                            c->mutable_critic_adam_v());
   c->set_critic_adam_step(updater_->critic_optimizer().step_count());
   c->set_iteration(iteration_);
   c->clear_learner_rng();

@@ -117,13 +117,13 @@ absl::Status Run() {
   if (!task_config.ok()) return task_config.status();
   absl::StatusOr<actor::TaskAndPolicy> loaded = actor::LoadTaskAndPolicy(*task_config, policy_path);
   if (!loaded.ok()) return loaded.status();
-  std::unique_ptr<actor::Task>* task = &loaded->task;
-  std::unique_ptr<diffusion::DiffusionPolicy>* policy = &loaded->policy;
-  const actor::TaskSpec& spec = (*task)->spec();
+  const actor::Task& task = *loaded->task;
+  const diffusion::DiffusionPolicy& policy = *loaded->policy;
+  const actor::TaskSpec& spec = task.spec();
   const uint32_t policy_crc = loaded->policy_crc32c;
 
   absl::StatusOr<std::unique_ptr<DehpLearner>> learner = DehpLearner::Create(
-      LearnerSpecFor(spec.obs_dim, spec.action_dim, spec.horizon, tc), (*policy)->obs_normalizer());
+      LearnerSpecFor(spec.obs_dim, spec.action_dim, spec.horizon, tc), policy.obs_normalizer());
   if (!learner.ok()) return learner.status();
 
   std::error_code ec;

@@ -107,20 +107,6 @@ double DiffusionTrainer::Step(const nn::MatrixF& obs, const nn::MatrixF& x0, Rng
 
 void DiffusionTrainer::PublishEma() { ema_->CopyTo(policy_->model().parameters()); }
 
-namespace {
-
-void ExportMatrices(const nn::ParameterList<float>& params, const std::vector<nn::MatrixF>& values,
-                    google::protobuf::RepeatedPtrField<v1::Tensor>* out) {
-  for (size_t i = 0; i < params.size(); ++i) {
-    v1::Tensor* t = out->Add();
-    t->set_name(params[i]->name);
-    for (int64_t d : params[i]->shape) t->add_shape(d);
-    t->mutable_data()->Add(values[i].data(), values[i].data() + values[i].size());
-  }
-}
-
-}  // namespace
-
 void DiffusionTrainer::SaveState(v1::TrainingState* state) const {
   state->Clear();
   ExportTensors(model_->parameters(), state->mutable_params());

@@ -9,6 +9,16 @@
 
 namespace dehp::diffusion {
 
+void ExportMatrices(const nn::ParameterList<float>& params, const std::vector<nn::MatrixF>& values,
+                    google::protobuf::RepeatedPtrField<v1::Tensor>* out) {
+  for (size_t i = 0; i < params.size(); ++i) {
+    v1::Tensor* t = out->Add();
+    t->set_name(params[i]->name);
+    for (int64_t d : params[i]->shape) t->add_shape(d);
+    t->mutable_data()->Add(values[i].data(), values[i].data() + values[i].size());
+  }
+}
+
 void ExportTensors(const nn::ParameterList<float>& params,
                    google::protobuf::RepeatedPtrField<v1::Tensor>* out) {
   out->Clear();

@@ -16,6 +16,11 @@ namespace dehp::diffusion {
 // Copies the named parameters into proto tensors (names and exported shapes).
 void ExportTensors(const nn::ParameterList<float>& params,
                    google::protobuf::RepeatedPtrField<v1::Tensor>* out);
+// Per-parameter state with the parameters' names and shapes (e.g. Adam
+// moments), values[i] belonging to params[i].
+void ExportMatrices(const nn::ParameterList<float>& params, const std::vector<nn::MatrixF>& values,
+                    google::protobuf::RepeatedPtrField<v1::Tensor>* out);
+
 // Fills params from tensors by name. Every parameter must be present with its
 // exact shape and finite values; extra names are an error. On error params
 // are untouched. `what` prefixes messages (e.g. the file name).

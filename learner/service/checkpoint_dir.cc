@@ -54,7 +54,7 @@ absl::StatusOr<v1::LearnerCheckpoint> CheckpointDir::Newest(std::string* path) c
       *path = p;
       return c;
     }
-    std::fprintf(stderr, "dehp-learner: warning: skipping %s: %s\n", p.c_str(),
+    std::fprintf(stderr, "dehp: warning: skipping %s: %s\n", p.c_str(),
                  std::string(s.message()).c_str());
   }
   return absl::NotFoundError(absl::StrCat("no readable checkpoint in '", dir_, "'"));

@@ -40,9 +40,10 @@ std::vector<ChunkTransition> MakeBatch(Rng* rng) {
       c.env = env;
       c.chunk_index = k;
       c.obs = {env == 0 ? 0.5f : -0.5f, static_cast<float>(k) / 3, 0.0f};
-      // Env 1 loops: its truncated last chunk leads back to its first state,
-      // so the bootstrapped values can only be consistent at 0.
-      c.next_obs = {c.obs[0], env == 1 && k == 2 ? 0.0f : static_cast<float>(k + 1) / 3, 0.0f};
+      c.next_obs = {c.obs[0], static_cast<float>(k + 1) / 3, 0.0f};
+      // Env 1 is cut by the time limit right where env 0's successful last
+      // decision starts: only a bootstrap from V(next_obs) gives it value.
+      if (env == 1 && k == 2) c.next_obs = {0.5f, 2.0f / 3, 0.0f};
       for (int i = 0; i < kH * kAct; ++i) c.chunk_n.push_back(static_cast<float>(rng->Normal()));
       c.h = 1 + static_cast<int>(rng->UniformInt(kH));
       c.executed = c.h;
@@ -60,16 +61,18 @@ TEST(DehpLearnerTest, CriticLearnsSuccessAndFailureValues) {
   auto learner = MakeLearner(3);
   Rng rng(1, 0);
   for (int it = 0; it < 300; ++it) learner->Learn(MakeBatch(&rng));
-  // V(s) at the successful env's last decision approaches gamma^h-weighted 1;
-  // the looping, never-rewarded env's states approach 0 through bootstrapping
-  // (a truncation is not treated as a terminal).
-  nn::MatrixF obs(2, kObs), n, logits;
-  obs << 0.5f, 2.0f / 3, 0.0f, -0.5f, 2.0f / 3, 0.0f;
+  // V at env 0's last decision approaches 1 (terminal success, no
+  // bootstrap); env 1 earns no reward, so its last state has value only
+  // through the truncation bootstrap (were truncation treated as terminal it
+  // would go to 0), and its first state one discount further away.
+  nn::MatrixF obs(3, kObs), n, logits;
+  obs << 0.5f, 2.0f / 3, 0.0f, -0.5f, 2.0f / 3, 0.0f, -0.5f, 0.0f, 0.0f;
   learner->NormalizeObs(obs, &n);
   learner->critic().Forward(n, &logits, nullptr);
   const std::vector<double> v = learner->critic().Values(logits);
   EXPECT_GT(v[0], 0.65);
-  EXPECT_LT(v[1], 0.2);
+  EXPECT_GT(v[1], 0.3);
+  EXPECT_LT(v[2], v[1]);
 }
 
 TEST(DehpLearnerTest, SaveRestoreContinuesIdentically) {

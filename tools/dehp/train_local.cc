@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <regex>
 
 #include "absl/flags/flag.h"
 #include "absl/strings/str_cat.h"
@@ -25,6 +24,7 @@
 #include "common/metrics_file.h"
 #include "common/text_config.h"
 #include "learner/dehp_learner.h"
+#include "learner/service/checkpoint_dir.h"
 #include "tools/dehp/command.h"
 #include "tools/dehp/evaluate.h"
 #include "tools/dehp/flags.h"
@@ -34,34 +34,6 @@ namespace dehp::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string CheckpointName(int64_t iteration) {
-  return absl::StrFormat("ckpt-%06d.ckpt", static_cast<int>(iteration));
-}
-
-// Newest checkpoint in dir that reads back cleanly; corrupt ones are skipped
-// with a warning.
-absl::StatusOr<v1::LearnerCheckpoint> NewestCheckpoint(const std::string& dir, std::string* path) {
-  std::vector<std::string> names;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(dir, ec)) {
-    const std::string n = e.path().filename().string();
-    if (std::regex_match(n, std::regex("ckpt-[0-9]{6}\\.ckpt"))) names.push_back(n);
-  }
-  std::sort(names.rbegin(), names.rend());
-  for (const std::string& n : names) {
-    v1::LearnerCheckpoint c;
-    const std::string p = (fs::path(dir) / n).string();
-    absl::Status s = ReadCheckpoint(p, &c);
-    if (s.ok()) {
-      *path = p;
-      return c;
-    }
-    std::fprintf(stderr, "train-local: warning: skipping %s: %s\n", p.c_str(),
-                 std::string(s.message()).c_str());
-  }
-  return absl::NotFoundError(absl::StrCat("no readable checkpoint in '", dir, "'"));
-}
 
 absl::Status Run(const std::vector<std::string>&) {
   const std::string out = absl::GetFlag(FLAGS_out);
@@ -83,25 +55,26 @@ absl::Status Run(const std::vector<std::string>&) {
   if (!task_config.ok()) return task_config.status();
   absl::StatusOr<actor::TaskAndPolicy> loaded = actor::LoadTaskAndPolicy(*task_config, policy_path);
   if (!loaded.ok()) return loaded.status();
-  std::unique_ptr<actor::Task>* task = &loaded->task;
-  std::unique_ptr<diffusion::DiffusionPolicy>* policy = &loaded->policy;
-  const actor::TaskSpec& spec = (*task)->spec();
+  const actor::Task& task = *loaded->task;
+  const diffusion::DiffusionPolicy& policy = *loaded->policy;
+  const actor::TaskSpec& spec = task.spec();
   const uint32_t policy_crc = loaded->policy_crc32c;
 
   absl::StatusOr<std::unique_ptr<DehpLearner>> learner = DehpLearner::Create(
-      LearnerSpecFor(spec.obs_dim, spec.action_dim, spec.horizon, tc), (*policy)->obs_normalizer());
+      LearnerSpecFor(spec.obs_dim, spec.action_dim, spec.horizon, tc), policy.obs_normalizer());
   if (!learner.ok()) return learner.status();
 
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) return absl::PermissionDeniedError(absl::StrCat("cannot create '", out, "'"));
+  const service::CheckpointDir checkpoints(out, tc.keep_checkpoints());
   const std::string csv_path = (fs::path(out) / "metrics.csv").string();
   const std::string jsonl_path = (fs::path(out) / "metrics.jsonl").string();
   const std::string eval_path = (fs::path(out) / "eval.jsonl").string();
   int64_t env_steps = 0, chunks_total = 0;
   if (absl::GetFlag(FLAGS_resume)) {
     std::string from;
-    absl::StatusOr<v1::LearnerCheckpoint> c = NewestCheckpoint(out, &from);
+    absl::StatusOr<v1::LearnerCheckpoint> c = checkpoints.Newest(&from);
     if (!c.ok()) return c.status();
     if (c->base_policy_crc32c() != policy_crc) {
       return absl::FailedPreconditionError(
@@ -141,10 +114,10 @@ absl::Status Run(const std::vector<std::string>&) {
   const int threads = std::max(1, absl::GetFlag(FLAGS_threads));
   ThreadPool pool(threads);
   const double gamma = (*learner)->ppo().gamma();
-  const DecisionFeature feature = DistanceToHoleFeature(**task);
+  const DecisionFeature feature = DistanceToHoleFeature(task);
   std::printf("train-local: %s, %d envs x %d steps/iteration, %d iterations, noise %g, gamma %g\n",
               spec.name.c_str(), tc.envs(), tc.steps_per_env(), tc.iterations(),
-              (*task)->config().action_noise(), gamma);
+              task.config().action_noise(), gamma);
   std::printf("  %5s %9s %7s %8s %6s %8s %8s %7s %6s %7s\n", "iter", "env_steps", "chunks",
               "success", "mean_h", "pi_loss", "v_loss", "kl", "clip", "ev");
   const absl::Time start = absl::Now();
@@ -158,7 +131,7 @@ absl::Status Run(const std::vector<std::string>&) {
     o.threads = threads;
     const ExecutionHorizonHead<float>* head = &(*learner)->head();
     const EvalResult r = Evaluate(
-        **task, **policy, [head] { return std::make_unique<actor::HeadHorizon>(head, false); }, o,
+        task, policy, [head] { return std::make_unique<actor::HeadHorizon>(head, false); }, o,
         feature);
     DistanceProfile prof;
     prof.Add(r.decisions);
@@ -178,8 +151,8 @@ absl::Status Run(const std::vector<std::string>&) {
     // so a resumed run sees exactly the episodes an uninterrupted one would.
     const uint64_t seed =
         DomainSeed(tc.seed() * 0x100000001b3ull + static_cast<uint64_t>(it), SeedDomain::kTrain);
-    actor::BatchedEnvs envs(task->get(), tc.envs(), seed, (*task)->config().action_noise(), &pool);
-    actor::Rollout rollout(&envs, policy->get(), &pool, seed, gamma);
+    actor::BatchedEnvs envs(&task, tc.envs(), seed, task.config().action_noise(), &pool);
+    actor::Rollout rollout(&envs, &policy, &pool, seed, gamma);
     rollout.Reset();
     actor::HeadHorizon horizon(&(*learner)->head(), /*greedy=*/false);
     std::vector<ChunkTransition> transitions;
@@ -254,20 +227,8 @@ absl::Status Run(const std::vector<std::string>&) {
       c.set_chunks(chunks_total);
       c.set_base_policy_crc32c(policy_crc);
       c.set_task(spec.name);
-      absl::Status s = WriteCheckpoint((fs::path(out) / CheckpointName(done)).string(), c);
+      absl::Status s = checkpoints.Write(c);
       if (!s.ok()) return s;
-      s = WriteCheckpoint((fs::path(out) / "head.ckpt").string(), c);
-      if (!s.ok()) return s;
-      // Keep only the newest keep_checkpoints numbered checkpoints.
-      std::vector<std::string> names;
-      for (const auto& e : fs::directory_iterator(out, ec)) {
-        const std::string n = e.path().filename().string();
-        if (std::regex_match(n, std::regex("ckpt-[0-9]{6}\\.ckpt"))) names.push_back(n);
-      }
-      std::sort(names.begin(), names.end());
-      for (size_t k = 0; k + tc.keep_checkpoints() < names.size(); ++k) {
-        fs::remove(fs::path(out) / names[k], ec);
-      }
     }
     if (last_now && done < tc.iterations()) {
       std::printf("train-local: stopped after %d iterations; continue with --resume\n", stop_after);
