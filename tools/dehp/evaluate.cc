@@ -124,8 +124,8 @@ std::string EvalResult::Json() const {
       "[%s], \"mean_length\": %.2f, \"mean_executed_h\": %.3f, \"calls_per_episode\": %.2f, "
       "\"seeds\": [%s]}",
       episodes_per_seed, seeds.size(), action_noise, success_mean, success_std,
-      absl::StrJoin(stage_mean, ", "), absl::StrJoin(stage_std, ", "),
-      length_mean, executed_h_mean, calls_mean, absl::StrJoin(seeds_json, ", "));
+      absl::StrJoin(stage_mean, ", "), absl::StrJoin(stage_std, ", "), length_mean, executed_h_mean,
+      calls_mean, absl::StrJoin(seeds_json, ", "));
 }
 
 DecisionFeature DistanceToHoleFeature(const actor::Task& task) {

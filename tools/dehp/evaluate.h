@@ -17,7 +17,7 @@ namespace dehp::cli {
 struct EvalOptions {
   int episodes = 100;  // per seed
   int seeds = 3;
-  uint64_t seed = 1;   // seed s uses DomainSeed(seed + s, kEval)
+  uint64_t seed = 1;  // seed s uses DomainSeed(seed + s, kEval)
   int envs = 32;
   int threads = 2;
   double gamma = 0.99;

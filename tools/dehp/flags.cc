@@ -24,7 +24,9 @@ ABSL_FLAG(int, envs, 0, "parallel environments (0 = the command's default)");
 ABSL_FLAG(int, h, 0, "fixed execution horizon 1..H (eval without --head)");
 ABSL_FLAG(int, seeds, 3, "evaluation seeds");
 ABSL_FLAG(std::string, head, "", "trained head checkpoint (from dehp train-local)");
-ABSL_FLAG(std::string, hs, "", "comma-separated fixed horizons (sweep; default 1,2,4,6,8,12,16 up to H)");
+ABSL_FLAG(std::string, hs, "",
+          "comma-separated fixed horizons (sweep; default 1,2,4,6,8,12,16 up to H)");
 ABSL_FLAG(std::string, noises, "0,0.05,0.1,0.15", "comma-separated action-noise levels (sweep)");
 ABSL_FLAG(int, stop_after, 0,
-          "stop after this many steps/iterations in this invocation, checkpoint, and exit (time-sliced jobs; continue with --resume)");
+          "stop after this many steps/iterations in this invocation, checkpoint, and exit "
+          "(time-sliced jobs; continue with --resume)");

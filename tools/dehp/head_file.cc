@@ -14,10 +14,10 @@ absl::StatusOr<std::unique_ptr<HeadFile>> LoadHeadFile(const std::string& path,
   const v1::LearnerCheckpoint& c = f->checkpoint;
   if (c.obs_dim() != spec.obs_dim || c.action_dim() != spec.action_dim ||
       c.horizon() != spec.horizon) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "head '", path, "' is for obs/action/H ", c.obs_dim(), "/", c.action_dim(), "/",
-        c.horizon(), " but task ", spec.name, " has ", spec.obs_dim, "/", spec.action_dim, "/",
-        spec.horizon));
+    return absl::FailedPreconditionError(
+        absl::StrCat("head '", path, "' is for obs/action/H ", c.obs_dim(), "/", c.action_dim(),
+                     "/", c.horizon(), " but task ", spec.name, " has ", spec.obs_dim, "/",
+                     spec.action_dim, "/", spec.horizon));
   }
   auto head = ExecutionHorizonHead<float>::Create(c.obs_dim(), c.horizon() * c.action_dim(),
                                                   c.horizon(), c.head_config());

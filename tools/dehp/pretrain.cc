@@ -146,8 +146,8 @@ absl::Status Run(const std::vector<std::string>&) {
   std::printf(
       "pretrain: %s, %zu demos -> %lld chunks (H=%d), %lld-parameter DiffusionMLP, batch %d, "
       "%lld steps%s, %d BLAS threads\n",
-      demos_path.c_str(), set->demos.size(), static_cast<long long>(data.obs.rows()),
-      ts.horizon, static_cast<long long>(policy->model().num_parameters()), pc.batch_size(),
+      demos_path.c_str(), set->demos.size(), static_cast<long long>(data.obs.rows()), ts.horizon,
+      static_cast<long long>(policy->model().num_parameters()), pc.batch_size(),
       static_cast<long long>(pc.total_steps()),
       resume ? absl::StrCat(" (resuming at ", (*trainer)->step(), ")").c_str() : "", threads);
   std::fflush(stdout);
@@ -204,8 +204,8 @@ absl::Status Run(const std::vector<std::string>&) {
     }
     const double loss = (*trainer)->Step(bo, bx, &batch_rng);
     if (!std::isfinite(loss)) {
-      return absl::InternalError(absl::StrCat("loss became non-finite at step ", step,
-                                              "; lower the learning rate"));
+      return absl::InternalError(
+          absl::StrCat("loss became non-finite at step ", step, "; lower the learning rate"));
     }
     recent = window_n == 0 && step == 0 ? loss : 0.98 * recent + 0.02 * loss;
     window += loss;
