@@ -22,15 +22,16 @@ install(TARGETS dehp_actor EXPORT dehpTargets
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/actor
         FILES_MATCHING PATTERN "*.h")
 
-# The gRPC actor client (sync mode) and the dehp-actor executable.
+# The gRPC actor client (sync and async mode) and the dehp-actor executable.
 add_library(dehp_actor_client
   client/iteration_collector.cc
   client/learner_client.cc
-  client/sync_actor.cc
+  client/dehp_actor.cc
+  client/security_flags.cc
 )
 target_compile_options(dehp_actor_client PRIVATE ${DEHP_WARNINGS})
 target_link_libraries(dehp_actor_client PUBLIC dehp_actor dehp_service_proto
-                      PRIVATE absl::time)
+                      PRIVATE absl::flags absl::time)
 add_executable(dehp-actor dehp_actor_main.cc)
 target_compile_options(dehp-actor PRIVATE ${DEHP_WARNINGS})
 target_link_libraries(dehp-actor PRIVATE dehp_actor_client absl::flags absl::flags_parse

@@ -1,7 +1,8 @@
 // dehp-actor: one DEHP actor process. Loads the task and the frozen base
-// policy, registers with a dehp-learner, and in sync mode collects one
-// iteration per head version with the latest weights, streaming the chunk
-// transitions back. Exits 0 when the learner reports training done.
+// policy, registers with a dehp-learner, and collects chunk transitions with
+// the learner's newest head weights in the learner's mode (sync: one
+// iteration per head version; async: continuously), streaming them back.
+// Exits 0 when the learner reports training done.
 #include <unistd.h>
 
 #include <cstdio>
@@ -15,7 +16,8 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "actor/client/learner_client.h"
-#include "actor/client/sync_actor.h"
+#include "actor/client/dehp_actor.h"
+#include "actor/client/security_flags.h"
 #include "actor/run_setup.h"
 #include "actor/task.h"
 #include "common/crc32c.h"
@@ -48,7 +50,7 @@ absl::Status Run() {
   const actor::Task& task = *loaded->task;
   const diffusion::DiffusionPolicy& policy = *loaded->policy;
 
-  actor::SyncActorOptions o;
+  actor::DehpActorOptions o;
   o.actor_id = absl::GetFlag(FLAGS_actor_id);
   if (o.actor_id.empty()) {
     char host[256] = {0};
@@ -65,8 +67,11 @@ absl::Status Run() {
   o.batch_size = std::max(1, absl::GetFlag(FLAGS_batch_chunks));
   o.give_up_after = absl::Seconds(absl::GetFlag(FLAGS_give_up_seconds));
 
-  std::shared_ptr<grpc::Channel> channel =
-      actor::MakeLearnerChannel(absl::GetFlag(FLAGS_learner), absl::GetFlag(FLAGS_max_message_mb));
+  absl::StatusOr<actor::LearnerConnection> connection =
+      actor::ConnectLearner(absl::GetFlag(FLAGS_learner), absl::GetFlag(FLAGS_max_message_mb),
+                            actor::ClientSecurityFromFlags());
+  if (!connection.ok()) return connection.status();
+  o.token = connection->token;
   if (!absl::GetFlag(FLAGS_config).empty()) {
     // The learner owns the run's config; a differing local copy is a
     // deployment mistake worth stopping for.
@@ -77,7 +82,7 @@ absl::Status Run() {
     o.expected_config = mine;
   }
   ThreadPool pool(std::max(1, absl::GetFlag(FLAGS_threads)));
-  actor::SyncActor actor(o, &task, &policy, &pool, channel);
+  actor::DehpActor actor(o, &task, &policy, &pool, connection->channel);
   return actor.Run();
 }
 
@@ -87,7 +92,10 @@ absl::Status Run() {
 int main(int argc, char** argv) {
   absl::SetProgramUsageMessage(
       "dehp-actor --learner=host:port --policy=policy.ckpt [--task=point_insert] [--actor_id=NAME]"
-      " [--threads=T]");
+      " [--threads=T]\n  [--token_file=F] [--tls_ca=CA [--tls_cert=C --tls_key=K]]\n\n"
+      "Runs the envs of one DEHP actor with the frozen base policy and the learner's head,\n"
+      "streaming chunk transitions to dehp-learner. Reconnects with backoff when the learner\n"
+      "is away and re-sends what it had not acknowledged.");
   absl::ParseCommandLine(argc, argv);
   const absl::Status s = dehp::Run();
   if (!s.ok()) {

@@ -100,6 +100,7 @@ void Rollout::Step(HorizonPolicy* horizon, std::vector<ChunkTransition>* transit
       c.chunk_n.assign(chunks_n_.row(k).data(), chunks_n_.row(k).data() + H * ad);
       c.h = hk;
       c.logp = logp[k];
+      c.policy_version = horizon->version();
       c.reward = 0.0;
       ++decisions_[i];
     }

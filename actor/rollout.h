@@ -32,6 +32,8 @@ class HorizonPolicy {
   virtual void Choose(const nn::MatrixF& obs_n, const nn::MatrixF& chunk_n,
                       const std::vector<Rng*>& rngs, std::vector<int>* h,
                       std::vector<double>* logp) = 0;
+  // Recorded in each transition as the version that chose its h.
+  virtual int64_t version() const { return 0; }
 };
 
 // Always the same h (the fixed-horizon baseline); logp = 0.
@@ -52,10 +54,14 @@ class HeadHorizon : public HorizonPolicy {
       : head_(head), greedy_(greedy) {}
   void Choose(const nn::MatrixF& obs_n, const nn::MatrixF& chunk_n, const std::vector<Rng*>& rngs,
               std::vector<int>* h, std::vector<double>* logp) override;
+  int64_t version() const override { return version_; }
+  // The head's weights generation (set when an actor loads new weights).
+  void set_version(int64_t v) { version_ = v; }
 
  private:
   const ExecutionHorizonHead<float>* head_;
   bool greedy_;
+  int64_t version_ = 0;
   nn::MatrixF input_, logits_, logp_all_;
 };
 

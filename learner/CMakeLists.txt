@@ -20,8 +20,9 @@ install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLU
 # The gRPC learner service (sync mode) and the dehp-learner executable.
 add_library(dehp_learner_service
   service/iteration_buffer.cc
+  service/server_security.cc
   service/learner_service.cc
-  service/sync_training_loop.cc
+  service/training_loop.cc
   service/transition_validator.cc
   service/weights_publisher.cc
 )
@@ -31,6 +32,6 @@ target_link_libraries(dehp_learner_service PUBLIC dehp_learner dehp_service_prot
 add_executable(dehp-learner dehp_learner_main.cc)
 target_compile_options(dehp-learner PRIVATE ${DEHP_WARNINGS})
 # dehp_actor only for MakeTask (the task's shapes and name).
-target_link_libraries(dehp-learner PRIVATE dehp_learner_service dehp_actor absl::flags
+target_link_libraries(dehp-learner PRIVATE dehp_learner_service dehp_actor gRPC::grpc++_reflection absl::flags
                       absl::flags_parse absl::flags_usage absl::time)
 install(TARGETS dehp-learner RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,14 +1,17 @@
 // dehp-learner: the distributed DEHP learner. Serves dehp.v1.Learner over
 // gRPC; actors (dehp-actor) register, stream chunk transitions and receive
 // head weights. In sync mode every iteration learns only from chunks of the
-// current head version. SIGTERM / SIGINT / the Shutdown RPC drain: stop
-// ingesting, finish the iteration being learned, checkpoint, exit 0.
+// current head version; in async mode from chunks at most max_policy_lag
+// versions old, with their recorded behaviour log-probabilities. SIGTERM /
+// SIGINT / the Shutdown RPC drain: stop ingesting, finish the iteration
+// being learned, checkpoint, exit 0.
 #include <signal.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <random>
 #include <string>
 #include <thread>
 
@@ -27,16 +30,19 @@
 #include "common/file_io.h"
 #include "common/metrics_file.h"
 #include "common/text_config.h"
+#include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/grpcpp.h"
 #include "grpcpp/health_check_service_interface.h"
 #include "learner/dehp_learner.h"
 #include "learner/service/checkpoint_dir.h"
 #include "learner/service/iteration_buffer.h"
 #include "learner/service/learner_service.h"
-#include "learner/service/sync_training_loop.h"
+#include "learner/service/server_security.h"
+#include "learner/service/training_loop.h"
 #include "learner/service/weights_publisher.h"
 
-ABSL_FLAG(std::string, host, "0.0.0.0", "address to listen on");
+ABSL_FLAG(std::string, host, "127.0.0.1",
+          "address to listen on (0.0.0.0 = every interface; needs credentials or --insecure)");
 ABSL_FLAG(int, port, 50051, "port to listen on (0 = any free port, written to <out>/learner.port)");
 ABSL_FLAG(std::string, policy, "", "frozen base policy checkpoint (dehp pretrain)");
 ABSL_FLAG(std::string, task, "point_insert", "task name or a TaskConfig .textproto file");
@@ -44,9 +50,28 @@ ABSL_FLAG(std::string, config, "", "TrainConfig textproto (every field has a def
 ABSL_FLAG(std::string, out, "", "run directory: metrics.jsonl, ckpt-NNNNNN.ckpt, head.ckpt");
 ABSL_FLAG(int, actors, 0,
           "actors whose complete iteration an iteration waits for (0 = every registered actor)");
-ABSL_FLAG(std::string, mode, "sync", "sync (strictly on-policy); async is not implemented yet");
+ABSL_FLAG(std::string, mode, "sync",
+          "sync: each iteration learns only from chunks of the current head version, actors "
+          "wait for new weights; async: actors never wait, chunks up to --max_policy_lag "
+          "versions old are learned from");
+ABSL_FLAG(int, max_policy_lag, 2, "async: oldest usable chunk, in versions behind the learner");
 ABSL_FLAG(int64_t, chunks_per_iteration, 0,
-          "learn once this many current-version chunks are buffered (0 = whole iterations)");
+          "learn once this many usable chunks are buffered (sync: 0 = whole actor iterations; "
+          "async: 0 = about one sync iteration, envs * steps_per_env / 4 per actor)");
+ABSL_FLAG(double, actor_timeout_s, 60,
+          "evict an actor with no open stream after this many silent seconds (its partial "
+          "data is dropped); it may register again");
+ABSL_FLAG(std::string, tls_cert, "", "PEM server certificate chain (enables TLS)");
+ABSL_FLAG(std::string, tls_key, "", "PEM private key of --tls_cert");
+ABSL_FLAG(std::string, tls_client_ca, "",
+          "PEM CA; clients must present a certificate it signed (mTLS)");
+ABSL_FLAG(std::string, token_file, "",
+          "file holding a shared bearer token every call must carry (authorization metadata)");
+ABSL_FLAG(bool, status_open, false, "answer GetStatus without the token");
+ABSL_FLAG(bool, insecure, false,
+          "allow listening on a non-loopback address without TLS or a token");
+ABSL_FLAG(int, keepalive_s, 20,
+          "expect client keepalive pings no more often than this (dehp-actor pings every 30 s)");
 ABSL_FLAG(int64_t, max_buffered_chunks, 1 << 20, "buffer bound; reading stops while full");
 ABSL_FLAG(int, max_message_mb, 64, "largest gRPC message, MiB");
 
@@ -102,10 +127,27 @@ absl::Status Run() {
   if (out.empty() || policy_path.empty()) {
     return absl::InvalidArgumentError("--policy=FILE and --out=DIR are required");
   }
-  if (absl::GetFlag(FLAGS_mode) != "sync") {
-    return absl::UnimplementedError(
-        absl::StrCat("--mode=", absl::GetFlag(FLAGS_mode), ": only sync is implemented"));
+  const std::string mode = absl::GetFlag(FLAGS_mode);
+  if (mode != "sync" && mode != "async") {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--mode=", mode, ": use sync or async"));
   }
+  const bool async = mode == "async";
+  const int max_lag = async ? absl::GetFlag(FLAGS_max_policy_lag) : 0;
+  if (max_lag < 0) return absl::InvalidArgumentError("--max_policy_lag must be >= 0");
+  if (absl::GetFlag(FLAGS_actor_timeout_s) <= 0) {
+    return absl::InvalidArgumentError("--actor_timeout_s must be > 0");
+  }
+  service::ServerSecurityOptions sec;
+  sec.tls_cert_file = absl::GetFlag(FLAGS_tls_cert);
+  sec.tls_key_file = absl::GetFlag(FLAGS_tls_key);
+  sec.tls_client_ca_file = absl::GetFlag(FLAGS_tls_client_ca);
+  sec.token_file = absl::GetFlag(FLAGS_token_file);
+  sec.status_open = absl::GetFlag(FLAGS_status_open);
+  sec.insecure = absl::GetFlag(FLAGS_insecure);
+  absl::StatusOr<service::ServerSecurity> security =
+      service::MakeServerSecurity(sec, absl::GetFlag(FLAGS_host));
+  if (!security.ok()) return security.status();
   v1::TrainConfig tc;
   if (!absl::GetFlag(FLAGS_config).empty()) {
     absl::Status s = LoadTextConfig(absl::GetFlag(FLAGS_config), &tc);
@@ -129,11 +171,13 @@ absl::Status Run() {
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) return absl::PermissionDeniedError(absl::StrCat("cannot create '", out, "'"));
-  service::SyncTrainingLoopOptions lo;
+  service::TrainingLoopOptions lo;
   lo.train_config = tc;
   lo.out_dir = out;
   lo.base_policy_crc32c = policy_crc;
   lo.task = spec.name;
+  lo.max_policy_lag = max_lag;
+  lo.num_stages = spec.num_stages;
   // A restarted learner continues from the newest readable checkpoint.
   {
     service::CheckpointDir dir(out, tc.keep_checkpoints());
@@ -162,13 +206,20 @@ absl::Status Run() {
   DrainRequest drain;
   lo.on_finished = [&drain] { drain.Request("training done"); };
   service::IterationBufferOptions bo;
+  bo.async = async;
+  bo.max_policy_lag = max_lag;
+  bo.actor_timeout = absl::Seconds(absl::GetFlag(FLAGS_actor_timeout_s));
   bo.expected_actors = absl::GetFlag(FLAGS_actors);
   bo.chunks_per_iteration = absl::GetFlag(FLAGS_chunks_per_iteration);
+  if (async && bo.chunks_per_iteration <= 0) {
+    bo.chunks_per_iteration = static_cast<int64_t>(std::max(1, bo.expected_actors)) * tc.envs() *
+                              std::max(1, tc.steps_per_env() / 4);
+  }
   bo.max_chunks = absl::GetFlag(FLAGS_max_buffered_chunks);
   bo.envs_per_actor = tc.envs();
   service::IterationBuffer buffer(bo, (*learner)->iteration());
   service::WeightsPublisher publisher;
-  service::SyncTrainingLoop loop(lo, learner->get(), &buffer, &publisher);
+  service::TrainingLoop loop(lo, learner->get(), &buffer, &publisher);
 
   service::LearnerServiceOptions so;
   so.task = spec.name;
@@ -176,18 +227,36 @@ absl::Status Run() {
   so.base_policy_crc32c = policy_crc;
   so.train_config = tc;
   so.gamma = (*learner)->ppo().gamma();
-  so.mode = "sync";
+  so.mode = mode;
+  so.max_policy_lag = max_lag;
+  std::random_device rd;
+  so.learner_incarnation = (static_cast<uint64_t>(rd()) << 32) ^ rd() ^
+                           static_cast<uint64_t>(absl::ToUnixNanos(absl::Now()));
+  so.token = security->token;
+  so.status_open = security->status_open;
   so.request_drain = [&drain](const std::string& reason) { drain.Request(reason); };
   service::LearnerService service(so, &buffer, &publisher, &loop);
 
   grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
-  const std::string address =
-      absl::StrCat(absl::GetFlag(FLAGS_host), ":", absl::GetFlag(FLAGS_port));
-  builder.AddListeningPort(address, grpc::InsecureServerCredentials(), &port);
+  const std::string host = absl::GetFlag(FLAGS_host);
+  const std::string address = absl::StrCat(
+      absl::StrContains(host, ':') && host.front() != '[' ? absl::StrCat("[", host, "]") : host,
+      ":", absl::GetFlag(FLAGS_port));
+  builder.AddListeningPort(address, security->credentials, &port);
   // Without this a second learner on a busy port would start silently.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+  // Keepalive, agreed with dehp-actor (which pings every 30 s, also without
+  // calls): pings closer than --keepalive_s are abuse and end the
+  // connection; a peer that stops answering the server's own pings (every
+  // 60 s, 20 s timeout) is dropped, which ends its streams.
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS,
+                             absl::GetFlag(FLAGS_keepalive_s) * 1000);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, 60 * 1000);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 20 * 1000);
   const int max_bytes = absl::GetFlag(FLAGS_max_message_mb) << 20;
   builder.SetMaxReceiveMessageSize(max_bytes);
   builder.SetMaxSendMessageSize(max_bytes);
@@ -199,9 +268,14 @@ absl::Status Run() {
   absl::Status s =
       WriteFileAtomic((fs::path(out) / "learner.port").string(), absl::StrCat(port, "\n"));
   if (!s.ok()) return s;
-  std::printf("dehp-learner: %s, sync mode, listening on port %d, version %lld of %d\n",
-              spec.name.c_str(), port, static_cast<long long>((*learner)->iteration()),
-              tc.iterations());
+  std::printf("dehp-learner: %s, %s mode%s, %s, listening on %s port %d, version %lld of %d\n",
+              spec.name.c_str(), mode.c_str(),
+              async ? absl::StrCat(" (max lag ", max_lag, ", ", bo.chunks_per_iteration,
+                                   " chunks per iteration)")
+                          .c_str()
+                    : "",
+              security->description.c_str(), host.c_str(), port,
+              static_cast<long long>((*learner)->iteration()), tc.iterations());
   std::fflush(stdout);
 
   // Detached: it may still be blocked in read() when main returns.
@@ -235,8 +309,12 @@ absl::Status Run() {
 int main(int argc, char** argv) {
   absl::SetProgramUsageMessage(
       "dehp-learner --policy=policy.ckpt --out=run/ [--task=point_insert] "
-      "[--config=train.textproto]"
-      " [--port=50051] [--actors=N]");
+      "[--config=train.textproto] [--port=50051] [--actors=N] [--mode=sync|async]\n"
+      "  [--host=0.0.0.0 --token_file=F [--tls_cert=C --tls_key=K [--tls_client_ca=CA]]]\n\n"
+      "Trains the DEHP head and critic from the chunk transitions dehp-actor processes stream\n"
+      "to it, and pushes new head weights back. Restarted with the same --out it resumes from\n"
+      "the newest valid checkpoint. `dehp status --learner=HOST:PORT` shows a running job.\n"
+      "Without credentials it listens on loopback only (deploy/README.md, Security).");
   absl::ParseCommandLine(argc, argv);
   absl::Status s = dehp::InstallSignalHandlers();
   if (s.ok()) s = dehp::Run();

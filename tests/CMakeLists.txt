@@ -86,6 +86,19 @@ add_test(NAME service_two_process
                  $<TARGET_FILE:service_probe>
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(service_two_process PROPERTIES TIMEOUT 300)
+# tools/python/dehp_status.py against a real learner and actor (skips, printing
+# SKIPPED, when python3 lacks grpc), and a learner and two actors in separate
+# network namespaces joined by veths (needs root; otherwise SKIPPED).
+add_test(NAME python_status_client
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/python_status_test.sh $<TARGET_FILE:dehp>
+                 $<TARGET_FILE:dehp-learner> $<TARGET_FILE:dehp-actor>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME service_netns
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/netns_test.sh $<TARGET_FILE:dehp>
+                 $<TARGET_FILE:dehp-learner> $<TARGET_FILE:dehp-actor>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(python_status_client service_netns PROPERTIES TIMEOUT 300
+                     SKIP_REGULAR_EXPRESSION "SKIPPED:")
 
 dehp_test(actor_bimanual_insertion_test actor/bimanual_insertion_test.cc)
 target_link_libraries(actor_bimanual_insertion_test PRIVATE dehp_actor)

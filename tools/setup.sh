@@ -15,15 +15,19 @@ build_pkgs=(
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
   libabsl-dev libgtest-dev libgmock-dev libbenchmark-dev libopenblas-dev libhdf5-dev
 )
-# tests and benchmarks: the independent PyTorch reference and OpenBLAS for it.
+# tests and benchmarks: the independent PyTorch reference and OpenBLAS for it;
+# gRPC for tools/python/dehp_status.py (its stubs come from protoc and
+# grpc_python_plugin above: Debian's python3-grpc-tools bundles a protoc too
+# old for proto3 `optional`).
 test_pkgs=(
   python3 python3-torch python3-numpy python3-h5py python3-matplotlib libopenblas0-pthread
-  python3-yaml
+  python3-yaml python3-grpcio python3-protobuf
 )
 # deploy tests: tests/tools/slurm_test.sh starts its own one-node Slurm cluster
-# (the packages' own services are not used; nothing is enabled by this script).
+# (the packages' own services are not used; nothing is enabled by this script);
+# tests/tools/netns_test.sh puts learner and actors in network namespaces (`ip netns`).
 deploy_pkgs=(
-  slurm-wlm munge
+  slurm-wlm munge iproute2
 )
 
 check_only=0

@@ -27,9 +27,11 @@ CollectedIteration CollectIteration(const Task& task, const diffusion::Diffusion
   }
   out.env_steps = envs.total_steps();
   out.episodes = static_cast<int64_t>(episodes.size());
+  out.stage_episodes.assign(task.spec().num_stages, 0);
   for (const EpisodeSummary& e : episodes) {
     out.successes += e.success;
     out.stage_fraction_sum += static_cast<double>(e.stages_done) / task.spec().num_stages;
+    for (int k = 0; k < e.stages_done && k < task.spec().num_stages; ++k) ++out.stage_episodes[k];
   }
   return out;
 }

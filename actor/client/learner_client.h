@@ -20,9 +20,31 @@
 
 namespace dehp::actor {
 
-// A channel to target ("host:port") with short reconnect backoff (the
-// actor's own backoff decides how often to retry) and message limits.
+// A plaintext channel to target ("host:port") with short reconnect backoff
+// (the actor's own backoff decides how often to retry), message limits and
+// keepalive pings every 30 s (the learner accepts them every 20 s or more).
 std::shared_ptr<grpc::Channel> MakeLearnerChannel(const std::string& target, int max_message_mb);
+
+// How to reach a learner that wants TLS and/or a token.
+struct ClientSecurityOptions {
+  std::string tls_ca_file;      // PEM CA that signed the learner's certificate (enables TLS)
+  std::string tls_cert_file;    // PEM client certificate (mTLS)
+  std::string tls_key_file;     // its private key
+  std::string tls_server_name;  // expected name in the learner's certificate (default: host)
+  std::string token_file;       // shared bearer token
+};
+
+// A channel plus the token every call adds (see AddToken).
+struct LearnerConnection {
+  std::shared_ptr<grpc::Channel> channel;
+  std::string token;
+};
+
+absl::StatusOr<LearnerConnection> ConnectLearner(const std::string& target, int max_message_mb,
+                                                 const ClientSecurityOptions& security);
+
+// Adds "authorization: Bearer <token>" unless token is empty.
+void AddToken(grpc::ClientContext* ctx, const std::string& token);
 
 // The wire form of a transition.
 v1::ChunkTransitionProto ToProto(const ChunkTransition& c, int64_t policy_version);
@@ -30,13 +52,18 @@ v1::ChunkTransitionProto ToProto(const ChunkTransition& c, int64_t policy_versio
 // Fail-fast unary calls: a learner that is down gives UNAVAILABLE at once.
 absl::StatusOr<v1::RegisterResponse> Register(v1::Learner::Stub* stub,
                                               const v1::RegisterRequest& request,
-                                              absl::Duration timeout);
-absl::StatusOr<v1::LearnerStatus> GetStatus(v1::Learner::Stub* stub, absl::Duration timeout);
+                                              absl::Duration timeout,
+                                              const std::string& token = "");
+absl::StatusOr<v1::LearnerStatus> GetStatus(v1::Learner::Stub* stub, absl::Duration timeout,
+                                            const std::string& token = "");
+absl::Status Shutdown(v1::Learner::Stub* stub, const std::string& reason, absl::Duration timeout,
+                      const std::string& token = "");
 
 // A StreamWeights call read by its own thread; the newest weights are kept.
 class WeightsSubscription {
  public:
-  WeightsSubscription(v1::Learner::Stub* stub, const std::string& actor_id);
+  WeightsSubscription(v1::Learner::Stub* stub, const std::string& actor_id,
+                      const std::string& token = "");
   // Cancels the call and joins the reader.
   ~WeightsSubscription();
 
@@ -45,6 +72,9 @@ class WeightsSubscription {
   // timeout (DEADLINE_EXCEEDED).
   absl::StatusOr<std::shared_ptr<const v1::HeadWeights>> Await(int64_t min_version,
                                                                absl::Duration timeout);
+  // The newest weights so far (nullptr: none yet), without waiting; the
+  // call's final status once it has ended.
+  absl::StatusOr<std::shared_ptr<const v1::HeadWeights>> Latest();
 
  private:
   bool ReadyLocked() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
@@ -61,26 +91,59 @@ class WeightsSubscription {
 // One long-lived StreamTransitions call. Not thread-safe; one per session.
 class TransitionStream {
  public:
-  TransitionStream(v1::Learner::Stub* stub, std::string actor_id, uint64_t incarnation);
+  TransitionStream(v1::Learner::Stub* stub, const std::string& token = "");
   ~TransitionStream();
 
-  // Sends transitions (all sampled by head `version`) in batches of at most
-  // batch_size, the last one marked iteration_end with the summary, and
-  // waits for every ack. On failure returns the call's final status.
-  absl::Status SendIteration(const std::vector<ChunkTransition>& transitions, int64_t version,
-                             const v1::IterationSummary& summary, int batch_size);
-  // Sends one batch as is and waits for its ack (tests send malformed ones).
-  absl::StatusOr<v1::TransitionAck> SendBatch(v1::TransitionBatch batch);
+  // Sends one batch as is (its sequence included) and waits for its ack.
+  // On failure returns the call's final status.
+  absl::StatusOr<v1::TransitionAck> SendBatch(const v1::TransitionBatch& batch);
 
  private:
   absl::Status FinishWithError();
 
   grpc::ClientContext ctx_;
   std::unique_ptr<grpc::ClientReaderWriter<v1::TransitionBatch, v1::TransitionAck>> stream_;
+  bool broken_ = false;
+};
+
+// An actor incarnation's unacknowledged batches, kept across reconnects.
+// Each batch gets the next sequence number of the incarnation when it is
+// added; Flush sends every pending batch in order and forgets each once
+// acked, so a batch cut off by a broken connection is sent again on the
+// next one (the learner recognises the ones it already has by sequence).
+class Outbox {
+ public:
+  Outbox(std::string actor_id, uint64_t incarnation);
+
+  // Queues transitions (each carrying its policy_version) in batches of at
+  // most batch_size; if iteration_end, the last batch (possibly empty) ends
+  // the actor's iteration of `version` with `summary`.
+  void Add(const std::vector<ChunkTransition>& transitions, int batch_size, bool iteration_end,
+           int64_t version, const v1::IterationSummary& summary);
+  // Sends every pending batch on stream, in order; stops at the first error.
+  absl::Status Flush(TransitionStream* stream);
+  // Drops every pending batch (the learner restarted and lost them anyway).
+  void Clear() { pending_.clear(); }
+
+  size_t pending() const { return pending_.size(); }
+  int64_t resent() const { return resent_; }
+  // Totals from the acks.
+  int64_t accepted() const { return accepted_; }
+  int64_t stale() const { return stale_; }
+  int64_t duplicate() const { return duplicate_; }
+  int64_t last_ack_version() const { return last_ack_version_; }
+
+ private:
+  struct Pending {
+    v1::TransitionBatch batch;
+    bool sent = false;  // written at least once (a later Flush is a re-send)
+  };
   std::string actor_id_;
   uint64_t incarnation_;
   uint64_t sequence_ = 0;
-  bool broken_ = false;
+  std::vector<Pending> pending_;
+  int64_t resent_ = 0, accepted_ = 0, stale_ = 0, duplicate_ = 0;
+  int64_t last_ack_version_ = -1;
 };
 
 }  // namespace dehp::actor

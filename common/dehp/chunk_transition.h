@@ -23,6 +23,7 @@ struct ChunkTransition {
   bool truncated = false;   // time limit / MuJoCo warning: bootstrap from next_obs
   int stages_done = 0;      // at the chunk's end
   std::vector<float> next_obs;  // raw obs after the chunk (bootstrap state)
+  int64_t policy_version = 0;   // head version that chose h (the distributed service)
   bool episode_end() const { return terminated || truncated; }
 };
 

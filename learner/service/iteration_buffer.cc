@@ -1,27 +1,123 @@
 #include "learner/service/iteration_buffer.h"
 
+#include <algorithm>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 
 namespace dehp::service {
+namespace {
+
+constexpr absl::Duration kRateWindow = absl::Seconds(10);
+
+void AddSummary(const v1::IterationSummary& s, v1::IterationSummary* sum) {
+  sum->set_episodes(sum->episodes() + s.episodes());
+  sum->set_successes(sum->successes() + s.successes());
+  sum->set_stage_fraction_sum(sum->stage_fraction_sum() + s.stage_fraction_sum());
+  sum->set_env_steps(sum->env_steps() + s.env_steps());
+  while (sum->stage_episodes_size() < s.stage_episodes_size()) sum->add_stage_episodes(0);
+  for (int k = 0; k < s.stage_episodes_size(); ++k) {
+    sum->set_stage_episodes(k, sum->stage_episodes(k) + s.stage_episodes(k));
+  }
+}
+
+// Chunks per second over a window that restarts every kRateWindow; `rate`
+// keeps the last full window's figure, the running window is used until
+// the first one completes.
+void UpdateRate(absl::Time now, int64_t added, absl::Time* start, int64_t* count, double* rate,
+                bool* have_rate) {
+  *count += added;
+  const double dt = absl::ToDoubleSeconds(now - *start);
+  if (now - *start >= kRateWindow) {
+    *rate = static_cast<double>(*count) / dt;
+    *have_rate = true;
+    *start = now;
+    *count = 0;
+  } else if (!*have_rate && dt > 0.5) {
+    *rate = static_cast<double>(*count) / dt;
+  }
+}
+
+}  // namespace
 
 IterationBuffer::IterationBuffer(const IterationBufferOptions& options, int64_t version)
-    : options_(options), version_(version) {}
+    : options_(options), version_(version), window_start_(absl::Now()) {}
 
-void IterationBuffer::Register(const std::string& actor_id, uint64_t incarnation) {
+void IterationBuffer::Register(const std::string& actor_id, uint64_t incarnation,
+                               const std::string& address) {
   absl::MutexLock lock(&mu_);
+  evicted_.erase(actor_id);
+  const bool known = actors_.count(actor_id) > 0;
   PerActor& a = actors_[actor_id];
-  if (a.info.incarnation != incarnation) {
-    buffered_ -= static_cast<int64_t>(a.chunks.size());
-    a.chunks.clear();
+  if (!known) {
+    a.window_start = absl::Now();
+  } else if (a.info.incarnation != incarnation) {
+    DropActorChunksLocked(&a);
     a.iteration_ended = false;
     a.summary.Clear();
+    a.last_sequence = 0;
   }
   a.info.id = actor_id;
   a.info.incarnation = incarnation;
+  if (!address.empty()) a.info.address = address;
   a.info.last_seen = absl::Now();
+  a.info.alive = true;
+}
+
+void IterationBuffer::StreamOpened(const std::string& actor_id) {
+  absl::MutexLock lock(&mu_);
+  auto it = actors_.find(actor_id);
+  if (it == actors_.end()) return;
+  ++it->second.info.open_streams;
+  it->second.info.last_seen = absl::Now();
+}
+
+void IterationBuffer::StreamClosed(const std::string& actor_id) {
+  absl::MutexLock lock(&mu_);
+  auto it = actors_.find(actor_id);
+  if (it == actors_.end()) return;
+  it->second.info.open_streams = std::max(0, it->second.info.open_streams - 1);
+  it->second.info.last_seen = absl::Now();
+}
+
+void IterationBuffer::DropActorChunksLocked(PerActor* a) {
+  const auto n = static_cast<int64_t>(a->chunks.size());
+  buffered_ -= n;
+  counters_.dropped_incarnation_chunks += n;
+  a->info.dropped_chunks += n;
+  a->chunks.clear();
+}
+
+int IterationBuffer::EvictSilent() {
+  std::vector<std::function<void()>> wake;
+  int evicted = 0;
+  {
+    absl::MutexLock lock(&mu_);
+    const absl::Time now = absl::Now();
+    for (auto it = actors_.begin(); it != actors_.end();) {
+      PerActor& a = it->second;
+      if (a.info.open_streams > 0 || now - a.info.last_seen <= options_.actor_timeout) {
+        ++it;
+        continue;
+      }
+      DropActorChunksLocked(&a);
+      evicted_[it->first] = a.info.incarnation;
+      ++counters_.evicted_actors;
+      ++evicted;
+      it = actors_.erase(it);
+    }
+    if (evicted > 0) wake = TakeWaitersLocked();
+  }
+  for (auto& f : wake) f();
+  return evicted;
+}
+
+bool IterationBuffer::KeepLocked(int64_t policy_version) const {
+  if (options_.async) {
+    return policy_version <= version_ && policy_version >= version_ - options_.max_policy_lag;
+  }
+  return policy_version == version_ && !taken_;
 }
 
 absl::StatusOr<IterationBuffer::OfferOutcome> IterationBuffer::Offer(
@@ -31,16 +127,29 @@ absl::StatusOr<IterationBuffer::OfferOutcome> IterationBuffer::Offer(
   if (closed_) return absl::UnavailableError("learner is draining");
   auto it = actors_.find(batch.actor_id());
   if (it == actors_.end() || it->second.info.incarnation != batch.incarnation_id()) {
+    auto ev = evicted_.find(batch.actor_id());
+    if (ev != evicted_.end() && ev->second == batch.incarnation_id()) {
+      return absl::UnavailableError(absl::StrCat(
+          "actor '", batch.actor_id(), "' was evicted after ",
+          absl::FormatDuration(options_.actor_timeout), " of silence: register again"));
+    }
     return absl::InvalidArgumentError(absl::StrCat("unknown actor '", batch.actor_id(),
                                                    "' incarnation ", batch.incarnation_id(),
                                                    ": register first"));
   }
   PerActor& a = it->second;
-  a.info.last_seen = absl::Now();
+  const absl::Time now = absl::Now();
+  a.info.last_seen = now;
   OfferOutcome out;
   out.version = version_;
+  // Sequence 0 means "not sequenced" (no re-send detection).
+  if (batch.sequence() != 0 && batch.sequence() <= a.last_sequence) {
+    out.duplicate = batch.transitions_size();
+    counters_.duplicate_chunks += out.duplicate;
+    return out;
+  }
   int fresh = 0;
-  for (const auto& t : batch.transitions()) fresh += (t.policy_version() == version_ && !taken_);
+  for (const auto& t : batch.transitions()) fresh += KeepLocked(t.policy_version());
   // An empty buffer takes any batch, so one batch larger than the bound
   // cannot stall an actor forever.
   if (fresh > 0 && buffered_ > 0 && buffered_ + fresh > options_.max_chunks) {
@@ -49,18 +158,30 @@ absl::StatusOr<IterationBuffer::OfferOutcome> IterationBuffer::Offer(
     return out;
   }
   for (int k = 0; k < batch.transitions_size(); ++k) {
-    if (batch.transitions(k).policy_version() == version_ && !taken_) {
+    const int64_t v = batch.transitions(k).policy_version();
+    if (KeepLocked(v)) {
+      decoded[k].policy_version = v;
       a.chunks.push_back(std::move(decoded[k]));
       ++out.accepted;
+      a.info.last_version = std::max(a.info.last_version, v);
     } else {
       ++out.stale;
     }
   }
+  if (batch.sequence() != 0) a.last_sequence = batch.sequence();
   buffered_ += out.accepted;
-  stale_ += out.stale;
+  counters_.stale_chunks += out.stale;
+  counters_.accepted_chunks += out.accepted;
   a.info.chunks += out.accepted;
-  if (out.accepted > 0) a.info.last_version = version_;
-  if (batch.iteration_end() && batch.iteration_version() == version_ && !taken_) {
+  bool have = a.info.chunks_per_second > 0;
+  UpdateRate(now, out.accepted, &a.window_start, &a.window_chunks, &a.info.chunks_per_second,
+             &have);
+  bool have_total = counters_.chunks_per_second > 0;
+  UpdateRate(now, out.accepted, &window_start_, &window_chunks_, &counters_.chunks_per_second,
+             &have_total);
+  if (options_.async) {
+    AddSummary(batch.summary(), &a.summary);
+  } else if (batch.iteration_end() && batch.iteration_version() == version_ && !taken_) {
     a.iteration_ended = true;
     a.summary = batch.summary();
     a.info.last_version = version_;
@@ -78,6 +199,7 @@ bool IterationBuffer::ReadyLocked() const {
   if (taken_) return false;
   if (options_.chunks_per_iteration > 0 && buffered_ >= options_.chunks_per_iteration) return true;
   if (buffered_ >= options_.max_chunks) return true;
+  if (options_.async) return false;
   int ended = 0;
   for (const auto& [id, a] : actors_) ended += a.iteration_ended;
   const int need =
@@ -115,21 +237,19 @@ bool IterationBuffer::TakeIteration(absl::Duration timeout, Iteration* out) {
     out->actors.clear();
     int rank = 0;
     for (auto& [id, a] : actors_) {
-      if (a.chunks.empty() && !a.iteration_ended) continue;
+      if (a.chunks.empty() && !a.iteration_ended && a.summary.episodes() == 0) continue;
       for (ChunkTransition& c : a.chunks) {
         c.env += rank * options_.envs_per_actor;
         out->transitions.push_back(std::move(c));
       }
-      out->summary.set_episodes(out->summary.episodes() + a.summary.episodes());
-      out->summary.set_successes(out->summary.successes() + a.summary.successes());
-      out->summary.set_stage_fraction_sum(out->summary.stage_fraction_sum() +
-                                          a.summary.stage_fraction_sum());
-      out->summary.set_env_steps(out->summary.env_steps() + a.summary.env_steps());
+      AddSummary(a.summary, &out->summary);
       out->actors.push_back(id);
       ++rank;
     }
     ResetCurrentLocked();
-    taken_ = true;
+    // Async mode keeps accepting chunks of the current version while it is
+    // being learned from.
+    taken_ = !options_.async;
     wake = TakeWaitersLocked();
   }
   for (auto& f : wake) f();
@@ -140,7 +260,22 @@ void IterationBuffer::Advance(int64_t version) {
   absl::MutexLock lock(&mu_);
   version_ = version;
   taken_ = false;
-  ResetCurrentLocked();
+  if (!options_.async) {
+    ResetCurrentLocked();
+    return;
+  }
+  const int64_t oldest = version - options_.max_policy_lag;
+  for (auto& [id, a] : actors_) {
+    const auto before = static_cast<int64_t>(a.chunks.size());
+    a.chunks.erase(std::remove_if(a.chunks.begin(), a.chunks.end(),
+                                  [oldest](const ChunkTransition& c) {
+                                    return c.policy_version < oldest;
+                                  }),
+                   a.chunks.end());
+    const int64_t dropped = before - static_cast<int64_t>(a.chunks.size());
+    buffered_ -= dropped;
+    counters_.stale_chunks += dropped;
+  }
 }
 
 void IterationBuffer::Close() {
@@ -165,7 +300,7 @@ bool IterationBuffer::closed() const {
 
 int64_t IterationBuffer::stale_chunks() const {
   absl::MutexLock lock(&mu_);
-  return stale_;
+  return counters_.stale_chunks;
 }
 
 int64_t IterationBuffer::buffered_chunks() const {
@@ -173,10 +308,24 @@ int64_t IterationBuffer::buffered_chunks() const {
   return buffered_;
 }
 
+BufferCounters IterationBuffer::counters() const {
+  absl::MutexLock lock(&mu_);
+  BufferCounters c = counters_;
+  // A figure from a window that ended long ago says nothing about now.
+  if (absl::Now() - window_start_ > 2 * kRateWindow) c.chunks_per_second = 0.0;
+  return c;
+}
+
 std::vector<ActorInfo> IterationBuffer::actors() const {
   absl::MutexLock lock(&mu_);
   std::vector<ActorInfo> out;
-  for (const auto& [id, a] : actors_) out.push_back(a.info);
+  const absl::Time now = absl::Now();
+  for (const auto& [id, a] : actors_) {
+    ActorInfo info = a.info;
+    if (now - a.window_start > 2 * kRateWindow) info.chunks_per_second = 0.0;
+    info.alive = a.info.open_streams > 0 || now - a.info.last_seen <= options_.actor_timeout;
+    out.push_back(info);
+  }
   return out;
 }
 

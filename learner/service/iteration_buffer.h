@@ -1,12 +1,23 @@
-// The sync-mode ingest buffer: which actors are registered (one incarnation
-// each), and the chunks they sent for the current head version, until the
-// training loop takes them as one iteration.
+// The learner's ingest buffer: which actors are registered (one incarnation
+// each, with its last accepted batch sequence) and the chunks they sent,
+// until the training loop takes them as one iteration.
 //
-// An iteration is ready when `expected_actors` actors (all registered ones
-// if 0) have ended their iteration for the current version, or when
+// Sync mode: only chunks of the current head version are kept; an
+// iteration is ready when `expected_actors` actors (all live registered
+// ones if 0) have ended their iteration for the current version, or when
 // `chunks_per_iteration` (if > 0) or `max_chunks` chunks are buffered.
 // Chunks of an older version, or of the current one after its iteration was
-// taken, are stale: counted and dropped (strictly on-policy). Thread-safe.
+// taken, are stale: counted and dropped (strictly on-policy).
+//
+// Async mode: chunks sampled by versions v - max_policy_lag .. v are kept
+// (also across Advance, which drops those that fall out of the window); an
+// iteration is ready at `chunks_per_iteration` chunks.
+//
+// A batch whose sequence is not above the incarnation's last accepted one is
+// a re-send: acked as duplicate, not buffered again. A new incarnation of an
+// actor drops (and counts) what the old one buffered. An actor without an
+// open stream that has not been heard from for `actor_timeout` is evicted
+// the same way. Thread-safe.
 #ifndef DEHP_LEARNER_SERVICE_ITERATION_BUFFER_H_
 #define DEHP_LEARNER_SERVICE_ITERATION_BUFFER_H_
 
@@ -26,6 +37,9 @@
 namespace dehp::service {
 
 struct IterationBufferOptions {
+  bool async = false;
+  int max_policy_lag = 0;  // async only
+  absl::Duration actor_timeout = absl::Seconds(60);
   int expected_actors = 0;
   int64_t chunks_per_iteration = 0;
   int64_t max_chunks = 1 << 20;
@@ -44,9 +58,24 @@ struct Iteration {
 struct ActorInfo {
   std::string id;
   uint64_t incarnation = 0;
+  std::string address;  // peer of its latest Register
   absl::Time last_seen;
   int64_t chunks = 0;
   int64_t last_version = -1;
+  int64_t dropped_chunks = 0;  // buffered by incarnations that died
+  double chunks_per_second = 0.0;
+  int open_streams = 0;
+  bool alive = true;
+};
+
+// Counters over the buffer's lifetime.
+struct BufferCounters {
+  int64_t stale_chunks = 0;
+  int64_t duplicate_chunks = 0;
+  int64_t dropped_incarnation_chunks = 0;
+  int64_t evicted_actors = 0;
+  int64_t accepted_chunks = 0;
+  double chunks_per_second = 0.0;  // accepted, over the last ~10 s
 };
 
 class IterationBuffer {
@@ -54,21 +83,30 @@ class IterationBuffer {
   IterationBuffer(const IterationBufferOptions& options, int64_t version);
 
   // Registers actor_id; a new incarnation replaces the old one and drops
-  // what the old one sent for the current version (the new process collects
-  // that iteration again).
-  void Register(const std::string& actor_id, uint64_t incarnation);
+  // what the old one buffered (the new process collects that data again).
+  void Register(const std::string& actor_id, uint64_t incarnation,
+                const std::string& address = "");
+  // An actor's stream opened or closed: an actor with an open stream is
+  // alive however long it stays silent (sync actors wait for weights).
+  void StreamOpened(const std::string& actor_id);
+  void StreamClosed(const std::string& actor_id);
+  // Evicts actors without open streams unseen for actor_timeout; returns
+  // how many. Their buffered chunks are dropped and counted.
+  int EvictSilent();
 
   enum class OfferResult { kAccepted, kFull };
   struct OfferOutcome {
     OfferResult result = OfferResult::kAccepted;
     int accepted = 0;
     int stale = 0;
+    int duplicate = 0;
     int64_t version = 0;
   };
-  // Buffers a validated batch. INVALID_ARGUMENT for an unknown actor or
-  // incarnation; UNAVAILABLE after Close. kFull takes nothing and keeps
-  // `on_space` (keyed by `waiter`) to be run once, outside any lock, when
-  // space frees or the buffer closes; the caller then offers again.
+  // Buffers a validated batch. INVALID_ARGUMENT for an actor or incarnation
+  // that never registered; UNAVAILABLE after Close, or for an evicted actor
+  // (it should register again). kFull takes nothing and keeps `on_space`
+  // (keyed by `waiter`) to be run once, outside any lock, when space frees
+  // or the buffer closes; the caller then offers again.
   absl::StatusOr<OfferOutcome> Offer(const v1::TransitionBatch& batch,
                                      std::vector<ChunkTransition> decoded, const void* waiter,
                                      std::function<void()> on_space);
@@ -79,7 +117,8 @@ class IterationBuffer {
   // Blocks until an iteration is ready (true, *out filled), the buffer is
   // closed (false) or timeout passes (false).
   bool TakeIteration(absl::Duration timeout, Iteration* out);
-  // The learner produced `version`: chunks of it are accepted from now on.
+  // The learner produced `version`: sync mode accepts chunks of it from now
+  // on; async mode drops buffered chunks older than version - max_policy_lag.
   void Advance(int64_t version);
   // Stops accepting chunks and wakes every waiter and TakeIteration.
   void Close();
@@ -88,16 +127,22 @@ class IterationBuffer {
   bool closed() const;
   int64_t stale_chunks() const;
   int64_t buffered_chunks() const;
+  BufferCounters counters() const;
   std::vector<ActorInfo> actors() const;
 
  private:
   struct PerActor {
     ActorInfo info;
-    std::vector<ChunkTransition> chunks;  // current version, in arrival order
+    uint64_t last_sequence = 0;           // of this incarnation
+    std::vector<ChunkTransition> chunks;  // in arrival order
     bool iteration_ended = false;
     v1::IterationSummary summary;
+    absl::Time window_start;  // chunks/s window
+    int64_t window_chunks = 0;
   };
 
+  bool KeepLocked(int64_t policy_version) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void DropActorChunksLocked(PerActor* a) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   bool ReadyLocked() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   std::vector<std::function<void()>> TakeWaitersLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void ResetCurrentLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
@@ -105,11 +150,15 @@ class IterationBuffer {
   const IterationBufferOptions options_;
   mutable absl::Mutex mu_;
   int64_t version_ ABSL_GUARDED_BY(mu_);
-  bool taken_ ABSL_GUARDED_BY(mu_) = false;  // the current version's iteration was taken
+  bool taken_ ABSL_GUARDED_BY(mu_) = false;  // sync: the current version's iteration was taken
   bool closed_ ABSL_GUARDED_BY(mu_) = false;
   int64_t buffered_ ABSL_GUARDED_BY(mu_) = 0;
-  int64_t stale_ ABSL_GUARDED_BY(mu_) = 0;
+  BufferCounters counters_ ABSL_GUARDED_BY(mu_);
+  absl::Time window_start_ ABSL_GUARDED_BY(mu_);
+  int64_t window_chunks_ ABSL_GUARDED_BY(mu_) = 0;
   std::map<std::string, PerActor> actors_ ABSL_GUARDED_BY(mu_);
+  // Evicted actors by id -> incarnation: their batches get UNAVAILABLE.
+  std::map<std::string, uint64_t> evicted_ ABSL_GUARDED_BY(mu_);
   std::map<const void*, std::function<void()>> waiters_ ABSL_GUARDED_BY(mu_);
 };
 

@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
+#include "learner/service/server_security.h"
 #include "proto/grpc_status.h"
 
 namespace dehp::service {
@@ -20,12 +21,27 @@ class TransitionsReactor : public grpc::ServerBidiReactor<v1::TransitionBatch, v
  public:
   TransitionsReactor(LearnerService* service, grpc::CallbackServerContext* ctx)
       : service_(service), ctx_(ctx) {
+    const absl::Status auth = CheckToken(*ctx, service->options().token);
+    if (!auth.ok()) {
+      Finish(ToGrpcStatus(auth));
+      return;
+    }
     StartRead(&batch_);
   }
 
   void OnReadDone(bool ok) override {
     if (!ok) {  // the actor closed its side (or the call broke)
       Finish(grpc::Status::OK);
+      return;
+    }
+    if (actor_id_.empty()) {
+      // The stream keeps its actor alive (IterationBuffer::EvictSilent).
+      actor_id_ = batch_.actor_id();
+      service_->buffer()->StreamOpened(actor_id_);
+    } else if (batch_.actor_id() != actor_id_) {
+      service_->CountRejected();
+      Finish(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                          "one StreamTransitions call carries one actor's batches"));
       return;
     }
     const absl::Status s =
@@ -57,7 +73,10 @@ class TransitionsReactor : public grpc::ServerBidiReactor<v1::TransitionBatch, v
     if (service_->buffer()->CancelWait(this)) Finish(grpc::Status::CANCELLED);
   }
 
-  void OnDone() override { delete this; }
+  void OnDone() override {
+    if (!actor_id_.empty()) service_->buffer()->StreamClosed(actor_id_);
+    delete this;
+  }
 
  private:
   // Runs on a gRPC thread, or on the thread that freed buffer space.
@@ -78,21 +97,30 @@ class TransitionsReactor : public grpc::ServerBidiReactor<v1::TransitionBatch, v
     ack_.set_sequence(batch_.sequence());
     ack_.set_accepted(r->accepted);
     ack_.set_stale(r->stale);
+    ack_.set_duplicate(r->duplicate);
     ack_.set_version(r->version);
     StartWrite(&ack_);
   }
 
   LearnerService* service_;
   grpc::CallbackServerContext* ctx_;
+  std::string actor_id_;
   v1::TransitionBatch batch_;
   std::vector<ChunkTransition> decoded_;
   v1::TransitionAck ack_;
 };
 
+// A StreamWeights call refused before it starts (bad token).
+class RefusedWeightsWriter : public grpc::ServerWriteReactor<v1::HeadWeights> {
+ public:
+  explicit RefusedWeightsWriter(const absl::Status& s) { Finish(ToGrpcStatus(s)); }
+  void OnDone() override { delete this; }
+};
+
 }  // namespace
 
 LearnerService::LearnerService(LearnerServiceOptions options, IterationBuffer* buffer,
-                               WeightsPublisher* publisher, const SyncTrainingLoop* loop)
+                               WeightsPublisher* publisher, const TrainingLoop* loop)
     : options_(std::move(options)),
       buffer_(buffer),
       publisher_(publisher),
@@ -109,7 +137,13 @@ grpc::ServerUnaryReactor* LearnerService::Register(grpc::CallbackServerContext* 
                                                    v1::RegisterResponse* resp) {
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
   const TransitionShape& shape = options_.shape;
-  absl::Status s;
+  absl::Status s = CheckToken(*ctx, options_.token);
+  if (!s.ok()) {
+    std::fprintf(stderr, "dehp-learner: refused a Register from %s: %s\n", ctx->peer().c_str(),
+                 std::string(s.message()).c_str());
+    reactor->Finish(ToGrpcStatus(s));
+    return reactor;
+  }
   if (req->actor_id().empty()) {
     s = absl::InvalidArgumentError("actor_id must not be empty");
   } else if (req->task() != options_.task) {
@@ -129,11 +163,13 @@ grpc::ServerUnaryReactor* LearnerService::Register(grpc::CallbackServerContext* 
         req->actor_id(), req->base_policy_crc32c(), options_.base_policy_crc32c));
   }
   if (s.ok()) {
-    buffer_->Register(req->actor_id(), req->incarnation_id());
+    buffer_->Register(req->actor_id(), req->incarnation_id(), ctx->peer());
     *resp->mutable_train_config() = options_.train_config;
     resp->set_version(buffer_->version());
     resp->set_mode(options_.mode);
     resp->set_gamma(options_.gamma);
+    resp->set_learner_incarnation(options_.learner_incarnation);
+    resp->set_max_policy_lag(options_.max_policy_lag);
     v1::LearnerStatus st;
     loop_->FillStatus(&st);
     resp->set_training_done(st.training_done());
@@ -155,18 +191,39 @@ grpc::ServerBidiReactor<v1::TransitionBatch, v1::TransitionAck>* LearnerService:
 }
 
 grpc::ServerWriteReactor<v1::HeadWeights>* LearnerService::StreamWeights(
-    grpc::CallbackServerContext*, const v1::WeightsRequest*) {
-  return new WeightsWriter(publisher_);
+    grpc::CallbackServerContext* ctx, const v1::WeightsRequest* request) {
+  const absl::Status s = CheckToken(*ctx, options_.token);
+  if (!s.ok()) return new RefusedWeightsWriter(s);
+  std::function<void()> on_done;
+  if (!request->actor_id().empty()) {
+    const std::string id = request->actor_id();
+    buffer_->StreamOpened(id);
+    on_done = [buffer = buffer_, id] { buffer->StreamClosed(id); };
+  }
+  return new WeightsWriter(publisher_, std::move(on_done));
 }
 
 grpc::ServerUnaryReactor* LearnerService::GetStatus(grpc::CallbackServerContext* ctx,
                                                     const v1::StatusRequest*,
                                                     v1::LearnerStatus* resp) {
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  if (!options_.status_open) {
+    const absl::Status s = CheckToken(*ctx, options_.token);
+    if (!s.ok()) {
+      reactor->Finish(ToGrpcStatus(s));
+      return reactor;
+    }
+  }
   loop_->FillStatus(resp);
   resp->set_mode(options_.mode);
   const absl::Time now = absl::Now();
   resp->set_uptime_seconds(absl::ToDoubleSeconds(now - start_));
-  resp->set_stale_chunks(buffer_->stale_chunks());
+  const BufferCounters counters = buffer_->counters();
+  resp->set_stale_chunks(counters.stale_chunks);
+  resp->set_duplicate_chunks(counters.duplicate_chunks);
+  resp->set_dropped_incarnation_chunks(counters.dropped_incarnation_chunks);
+  resp->set_evicted_actors(counters.evicted_actors);
+  resp->set_chunks_per_second(counters.chunks_per_second);
   resp->set_buffered_chunks(buffer_->buffered_chunks());
   {
     absl::MutexLock lock(&mu_);
@@ -180,8 +237,11 @@ grpc::ServerUnaryReactor* LearnerService::GetStatus(grpc::CallbackServerContext*
     s->set_chunks(a.chunks);
     s->set_last_version(a.last_version);
     s->set_lag(a.last_version < 0 ? resp->version() : resp->version() - a.last_version);
+    s->set_address(a.address);
+    s->set_chunks_per_second(a.chunks_per_second);
+    s->set_alive(a.alive);
+    s->set_dropped_chunks(a.dropped_chunks);
   }
-  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
   reactor->Finish(grpc::Status::OK);
   return reactor;
 }
@@ -189,8 +249,15 @@ grpc::ServerUnaryReactor* LearnerService::GetStatus(grpc::CallbackServerContext*
 grpc::ServerUnaryReactor* LearnerService::Shutdown(grpc::CallbackServerContext* ctx,
                                                    const v1::ShutdownRequest* req,
                                                    v1::ShutdownResponse*) {
-  options_.request_drain(req->reason().empty() ? "Shutdown RPC" : req->reason());
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  const absl::Status s = CheckToken(*ctx, options_.token);
+  if (!s.ok()) {
+    reactor->Finish(ToGrpcStatus(s));
+    return reactor;
+  }
+  std::printf("dehp-learner: Shutdown requested by %s\n", ctx->peer().c_str());
+  std::fflush(stdout);
+  options_.request_drain(req->reason().empty() ? "Shutdown RPC" : req->reason());
   reactor->Finish(grpc::Status::OK);
   return reactor;
 }

@@ -1,6 +1,7 @@
 // The dehp.v1.Learner gRPC service on the callback API. Reactions never
 // block: a batch is validated and handed to the IterationBuffer (a short
-// critical section); learning happens on the SyncTrainingLoop thread.
+// critical section); learning happens on the TrainingLoop thread. Every call
+// is checked for the bearer token first (server_security.h).
 #ifndef DEHP_LEARNER_SERVICE_LEARNER_SERVICE_H_
 #define DEHP_LEARNER_SERVICE_LEARNER_SERVICE_H_
 
@@ -10,7 +11,7 @@
 #include "absl/time/time.h"
 #include "dehp/v1/service.grpc.pb.h"
 #include "learner/service/iteration_buffer.h"
-#include "learner/service/sync_training_loop.h"
+#include "learner/service/training_loop.h"
 #include "learner/service/transition_validator.h"
 #include "learner/service/weights_publisher.h"
 
@@ -23,6 +24,10 @@ struct LearnerServiceOptions {
   v1::TrainConfig train_config;  // resolved; sent to actors on Register
   double gamma = 0.0;            // resolved PPO discount
   std::string mode = "sync";
+  int max_policy_lag = 0;
+  uint64_t learner_incarnation = 0;  // random per process start
+  std::string token;                 // required on every call if not empty
+  bool status_open = false;          // GetStatus without the token
   // Called (once or more, from a gRPC thread) when a client asks to drain.
   std::function<void(const std::string& reason)> request_drain;
 };
@@ -31,7 +36,7 @@ class LearnerService final : public v1::Learner::CallbackService {
  public:
   // Pointers are borrowed and must outlive the server.
   LearnerService(LearnerServiceOptions options, IterationBuffer* buffer,
-                 WeightsPublisher* publisher, const SyncTrainingLoop* loop);
+                 WeightsPublisher* publisher, const TrainingLoop* loop);
 
   grpc::ServerUnaryReactor* Register(grpc::CallbackServerContext* ctx,
                                      const v1::RegisterRequest* request,
@@ -55,7 +60,7 @@ class LearnerService final : public v1::Learner::CallbackService {
   const LearnerServiceOptions options_;
   IterationBuffer* buffer_;
   WeightsPublisher* publisher_;
-  const SyncTrainingLoop* loop_;
+  const TrainingLoop* loop_;
   const absl::Time start_;
   absl::Mutex mu_;
   int64_t rejected_ ABSL_GUARDED_BY(mu_) = 0;

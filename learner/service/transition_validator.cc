@@ -94,6 +94,7 @@ ChunkTransition FromProto(const v1::ChunkTransitionProto& p) {
   c.truncated = p.truncated();
   c.stages_done = p.stages_done();
   c.next_obs.assign(p.next_obs().begin(), p.next_obs().end());
+  c.policy_version = p.policy_version();
   return c;
 }
 

@@ -5,13 +5,15 @@
 
 namespace dehp::service {
 
-WeightsWriter::WeightsWriter(WeightsPublisher* publisher) : publisher_(publisher) {
+WeightsWriter::WeightsWriter(WeightsPublisher* publisher, std::function<void()> on_done)
+    : publisher_(publisher), on_done_(std::move(on_done)) {
   publisher_->Attach(this);
 }
 
 void WeightsWriter::OnWriteDone(bool ok) { publisher_->WriteDone(this, ok); }
 void WeightsWriter::OnCancel() { publisher_->Cancelled(this); }
 void WeightsWriter::OnDone() {
+  if (on_done_) on_done_();
   publisher_->Detach(this);
   delete this;
 }

@@ -6,6 +6,7 @@
 #ifndef DEHP_LEARNER_SERVICE_WEIGHTS_PUBLISHER_H_
 #define DEHP_LEARNER_SERVICE_WEIGHTS_PUBLISHER_H_
 
+#include <functional>
 #include <memory>
 #include <set>
 
@@ -20,7 +21,8 @@ class WeightsPublisher;
 // The reactor of one StreamWeights call; deletes itself in OnDone.
 class WeightsWriter : public grpc::ServerWriteReactor<v1::HeadWeights> {
  public:
-  explicit WeightsWriter(WeightsPublisher* publisher);
+  // on_done (optional) runs when the call has ended.
+  explicit WeightsWriter(WeightsPublisher* publisher, std::function<void()> on_done = nullptr);
 
   void OnWriteDone(bool ok) override;
   void OnCancel() override;
@@ -29,6 +31,7 @@ class WeightsWriter : public grpc::ServerWriteReactor<v1::HeadWeights> {
  private:
   friend class WeightsPublisher;
   WeightsPublisher* publisher_;
+  std::function<void()> on_done_;
   // Guarded by publisher_->mu_ (not expressible as an annotation here).
   std::shared_ptr<const v1::HeadWeights> sending_;
   int64_t sent_version_ = -1;

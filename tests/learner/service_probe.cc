@@ -2,7 +2,15 @@
 // a correct actor never does and checks the learner's answer.
 //
 //   service_probe ADDR POLICY bad_crc          registration with a wrong CRC
-//   service_probe ADDR POLICY bad_transitions  wrong obs width, h = 0, NaN
+//                                              or wrong dims
+//   service_probe ADDR POLICY bad_transitions  wrong obs width, h = 0, NaN,
+//                                              unknown actor, a message over
+//                                              the learner's 1 MiB limit
+//   service_probe ADDR POLICY resend           the same batch twice: the
+//                                              second is acked as duplicate
+//   service_probe ADDR POLICY auth TOKEN       no token / wrong token are
+//                                              UNAUTHENTICATED, TOKEN works
+//   service_probe ADDR POLICY shutdown [TOKEN] the Shutdown RPC
 //
 // Exits 0 when every answer carried the expected status code.
 #include <cmath>
@@ -28,11 +36,14 @@ bool Expect(const absl::Status& s, absl::StatusCode want, const char* what) {
 }
 
 int Main(int argc, char** argv) {
-  if (argc != 4) {
-    std::fprintf(stderr, "usage: service_probe ADDR POLICY bad_crc|bad_transitions\n");
+  if (argc != 4 && argc != 5) {
+    std::fprintf(stderr,
+                 "usage: service_probe ADDR POLICY bad_crc|bad_transitions|resend|auth|shutdown "
+                 "[TOKEN]\n");
     return 2;
   }
   const std::string mode = argv[3];
+  const std::string token = argc == 5 ? argv[4] : "";
   absl::StatusOr<std::string> bytes = ReadFile(argv[2]);
   absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> policy =
       diffusion::LoadPolicy(argv[2]);
@@ -52,14 +63,40 @@ int Main(int argc, char** argv) {
   req.set_horizon(H);
   req.set_base_policy_crc32c(Crc32c(*bytes));
   if (mode == "bad_crc") {
-    req.set_base_policy_crc32c(Crc32c(*bytes) ^ 1u);
-    return Expect(actor::Register(stub.get(), req, absl::Seconds(5)).status(),
-                  absl::StatusCode::kFailedPrecondition, "register with a wrong CRC")
+    v1::RegisterRequest bad = req;
+    bad.set_base_policy_crc32c(Crc32c(*bytes) ^ 1u);
+    bool ok = Expect(actor::Register(stub.get(), bad, absl::Seconds(5)).status(),
+                     absl::StatusCode::kFailedPrecondition, "register with a wrong CRC");
+    bad = req;
+    bad.set_obs_dim(od + 1);
+    ok &= Expect(actor::Register(stub.get(), bad, absl::Seconds(5)).status(),
+                 absl::StatusCode::kFailedPrecondition, "register with a wrong obs_dim");
+    bad = req;
+    bad.set_actor_id("");
+    ok &= Expect(actor::Register(stub.get(), bad, absl::Seconds(5)).status(),
+                 absl::StatusCode::kInvalidArgument, "register without an actor id");
+    return ok ? 0 : 1;
+  }
+  if (mode == "auth") {
+    bool ok = Expect(actor::GetStatus(stub.get(), absl::Seconds(5)).status(),
+                     absl::StatusCode::kUnauthenticated, "status without a token");
+    ok &= Expect(actor::Register(stub.get(), req, absl::Seconds(5), token + "x").status(),
+                 absl::StatusCode::kUnauthenticated, "register with a wrong token");
+    ok &= Expect(actor::Register(stub.get(), req, absl::Seconds(5), "").status(),
+                 absl::StatusCode::kUnauthenticated, "register without a token");
+    ok &= Expect(actor::GetStatus(stub.get(), absl::Seconds(5), token).status(),
+                 absl::StatusCode::kOk, "status with the token");
+    return ok ? 0 : 1;
+  }
+  if (mode == "shutdown") {
+    return Expect(actor::Shutdown(stub.get(), "service_probe", absl::Seconds(5), token),
+                  absl::StatusCode::kOk, "Shutdown")
                ? 0
                : 1;
   }
-  if (mode != "bad_transitions") return 2;
-  absl::StatusOr<v1::RegisterResponse> reg = actor::Register(stub.get(), req, absl::Seconds(5));
+  if (mode != "bad_transitions" && mode != "resend") return 2;
+  absl::StatusOr<v1::RegisterResponse> reg =
+      actor::Register(stub.get(), req, absl::Seconds(5), token);
   if (!Expect(reg.status(), absl::StatusCode::kOk, "register")) return 1;
 
   ChunkTransition good;
@@ -70,14 +107,42 @@ int Main(int argc, char** argv) {
   good.executed = 1;
   good.logp = -1.0;
   bool ok = true;
-  auto send = [&](ChunkTransition c, const char* what) {
+  uint64_t sequence = 0;
+  auto send = [&](ChunkTransition c, const char* what,
+                  absl::StatusCode want = absl::StatusCode::kInvalidArgument,
+                  const char* actor = "probe", int copies = 1) {
+    v1::TransitionBatch batch;
+    batch.set_actor_id(actor);
+    batch.set_incarnation_id(42);
+    batch.set_sequence(++sequence);
+    for (int k = 0; k < copies; ++k) *batch.add_transitions() = actor::ToProto(c, reg->version());
+    actor::TransitionStream stream(stub.get(), token);
+    ok &= Expect(stream.SendBatch(batch).status(), want, what);
+  };
+  if (mode == "resend") {
+    // A batch of an older version than the learner's would be stale, and
+    // the learner may advance meanwhile: accepted + stale must be 3 the
+    // first time and duplicate must be 3 the second.
     v1::TransitionBatch batch;
     batch.set_actor_id("probe");
     batch.set_incarnation_id(42);
-    *batch.add_transitions() = actor::ToProto(c, reg->version());
-    actor::TransitionStream stream(stub.get(), "probe", 42);
-    ok &= Expect(stream.SendBatch(batch).status(), absl::StatusCode::kInvalidArgument, what);
-  };
+    batch.set_sequence(7);
+    for (int k = 0; k < 3; ++k) *batch.add_transitions() = actor::ToProto(good, reg->version());
+    actor::TransitionStream stream(stub.get(), token);
+    absl::StatusOr<v1::TransitionAck> a1 = stream.SendBatch(batch);
+    absl::StatusOr<v1::TransitionAck> a2 = stream.SendBatch(batch);
+    if (!a1.ok() || !a2.ok()) {
+      std::fprintf(stderr, "resend: %s / %s\n", a1.status().ToString().c_str(),
+                   a2.status().ToString().c_str());
+      return 1;
+    }
+    std::printf("first: accepted %d stale %d duplicate %d; second: accepted %d duplicate %d\n",
+                a1->accepted(), a1->stale(), a1->duplicate(), a2->accepted(), a2->duplicate());
+    return a1->accepted() + a1->stale() == 3 && a1->duplicate() == 0 && a2->accepted() == 0 &&
+                   a2->duplicate() == 3
+               ? 0
+               : 1;
+  }
   ChunkTransition c = good;
   c.obs.pop_back();
   send(c, "obs one float short");
@@ -87,6 +152,12 @@ int Main(int argc, char** argv) {
   c = good;
   c.next_obs[2] = std::nanf("");
   send(c, "NaN in next_obs");
+  send(good, "a batch from an actor that never registered", absl::StatusCode::kInvalidArgument,
+       "stranger");
+  // About 2 MiB of transitions; the test's learner runs with --max_message_mb=1.
+  const int copies = (2 << 20) / (4 * (2 * od + H * ad)) + 1;
+  send(good, "a message over the learner's size limit", absl::StatusCode::kResourceExhausted,
+       "probe", copies);
   return ok ? 0 : 1;
 }
 

@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
 # Two-process DEHP on localhost: dehp-learner (sync mode) and two dehp-actor
 # processes train a tiny head on point_insert. Checks: status shows the
-# version rising and both actors; malformed transitions get INVALID_ARGUMENT
-# while training continues; a wrong base-policy CRC gets FAILED_PRECONDITION;
-# a SIGKILLed learner restarts from its newest checkpoint and the actors
-# reconnect; SIGTERM drains with a final checkpoint and exit 0; the run ends
-# with learner and actors exiting 0.
+# version rising and both actors; sync mode learns only from current-version
+# chunks (used_lag_histogram, max_lag in metrics.jsonl); malformed, oversized,
+# unknown-actor transitions are refused with the right codes while training
+# continues; a wrong base-policy CRC or dims get FAILED_PRECONDITION; a
+# re-sent batch is acked as duplicate and not counted twice; a SIGKILLed
+# learner restarts from its newest valid checkpoint (a truncated one is
+# skipped) and the actors reconnect; SIGTERM and the Shutdown RPC drain with
+# a final checkpoint and exit 0; the run ends with everyone exiting 0.
 set -euo pipefail
 dehp=$1 learner=$2 actor=$3 probe=$4
 work=$(mktemp -d)
@@ -33,7 +36,7 @@ wait_for() {
 "$dehp" collect --task=point_insert --episodes=20 --out="$work/demos.h5" > /dev/null
 "$dehp" pretrain --task=point_insert --config=tests/data/point_insert_tiny_policy.textproto \
     --demos="$work/demos.h5" --out="$work/policy.ckpt" --threads=1 > /dev/null
-sed 's/^iterations: .*/iterations: 14/' tests/data/point_insert_tiny_train.textproto \
+sed 's/^iterations: .*/iterations: 30/' tests/data/point_insert_tiny_train.textproto \
     > "$work/train.textproto"
 port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 addr=127.0.0.1:$port
@@ -42,7 +45,8 @@ run=$work/run
 learner_pid=
 start_learner() {  # start_learner LOGNAME
   "$learner" --host=127.0.0.1 --port="$port" --policy="$work/policy.ckpt" --task=point_insert \
-      --config="$work/train.textproto" --out="$run" --actors=2 > "$work/$1.log" 2>&1 &
+      --config="$work/train.textproto" --out="$run" --actors=2 --max_message_mb=1 \
+      > "$work/$1.log" 2>&1 &
   learner_pid=$!
   pids+=("$learner_pid")
   wait_for 20 "$dehp" status --learner="$addr" || fail "learner did not come up"
@@ -58,7 +62,8 @@ if "$learner" --host=127.0.0.1 --port="$port" --policy="$work/policy.ckpt" \
 fi
 grep -q "cannot listen" "$work/dup.log" || fail "no clear error for a busy port"
 
-"$probe" "$addr" "$work/policy.ckpt" bad_crc | tee "$work/probe_crc.txt"
+"$probe" "$addr" "$work/policy.ckpt" bad_crc | tee "$work/probe_crc.txt" ||
+  fail "registration refusals had the wrong codes"
 grep -q "different base policy" "$work/probe_crc.txt" || fail "CRC refusal message unclear"
 
 for a in a b; do
@@ -74,18 +79,32 @@ grep -q "^actor b: " "$work/status1.txt" || fail "actor b missing from status"
 
 # malformed transitions are refused; the actors keep training
 v=$(status_field version)
-"$probe" "$addr" "$work/policy.ckpt" bad_transitions | tee "$work/probe_bad.txt"
-[[ $(grep -c INVALID_ARGUMENT "$work/probe_bad.txt") -eq 3 ]] || fail "expected 3 INVALID_ARGUMENT"
+"$probe" "$addr" "$work/policy.ckpt" bad_transitions | tee "$work/probe_bad.txt" ||
+  fail "malformed batches got the wrong codes"
+[[ $(grep -c INVALID_ARGUMENT "$work/probe_bad.txt") -eq 4 ]] || fail "expected 4 INVALID_ARGUMENT"
+grep -q "size limit: RESOURCE_EXHAUSTED" "$work/probe_bad.txt" || fail "oversized not refused"
 [[ $(status_field rejected_batches) -ge 3 ]] || fail "rejections not counted"
+"$probe" "$addr" "$work/policy.ckpt" resend | tee "$work/probe_resend.txt" ||
+  fail "a re-sent batch was not recognised"
+[[ $(status_field duplicate_chunks) -ge 3 ]] || fail "duplicates not counted"
 wait_for 40 version_at_least $((v + 1)) || fail "training stopped after the malformed batches"
+# sync: every learned chunk was sampled by the version it was learned at
+[[ $(status_field used_lag_histogram | wc -w) -eq 1 ]] || fail "sync mode has a lag histogram"
+[[ $(status_field mode) == sync ]] || fail "mode is not sync"
+if grep -q '"max_lag": [1-9]' "$run/metrics.jsonl"; then fail "sync mode learned stale chunks"; fi
 
 # SIGKILL: the restarted learner resumes from its newest checkpoint
 kill -9 "$learner_pid"
 wait "$learner_pid" 2> /dev/null || true
+# a truncated newest checkpoint is skipped with a warning: resume from the one before
 newest=$(ls "$run" | grep '^ckpt-' | sort | tail -1)
-resumed=$((10#${newest:5:6}))
+previous=$(ls "$run" | grep '^ckpt-' | sort | tail -2 | head -1)
+[[ $newest != "$previous" ]] || fail "fewer than two checkpoints to test with"
+truncate -s 100 "$run/$newest"
+resumed=$((10#${previous:5:6}))
 start_learner learner2
-grep -q "resumed from .*$newest at version $resumed" "$work/learner2.log" || fail "no resume"
+grep -q "skipping .*$newest" "$work/learner2.log" || fail "truncated checkpoint not reported"
+grep -q "resumed from .*$previous at version $resumed" "$work/learner2.log" || fail "no resume"
 wait_for 60 version_at_least $((resumed + 1)) || fail "actors did not reconnect"
 grep -q "reconnecting" "$work/actor_a.log" || fail "actor a did not report reconnecting"
 
@@ -97,19 +116,30 @@ grep -q "draining (SIGTERM)" "$work/learner2.log" || fail "no drain on SIGTERM"
 stopped=$(sed -n 's/^dehp-learner: stopped at version //p' "$work/learner2.log")
 [[ -e "$run/$(printf 'ckpt-%06d.ckpt' "$stopped")" ]] || fail "no final checkpoint for v$stopped"
 
-# the last restart runs to the end; everyone exits 0
+# the Shutdown RPC drains the same way
 start_learner learner3
 grep -q "at version $stopped" "$work/learner3.log" || fail "did not resume at $stopped"
+wait_for 60 version_at_least $((stopped + 1)) || fail "no progress after the SIGTERM restart"
+"$probe" "$addr" "$work/policy.ckpt" shutdown || fail "Shutdown RPC failed"
+rc=0; wait "$learner_pid" || rc=$?
+[[ $rc -eq 0 ]] || fail "Shutdown exit code $rc"
+grep -q "draining (service_probe)" "$work/learner3.log" || fail "no drain on Shutdown"
+stopped=$(sed -n 's/^dehp-learner: stopped at version //p' "$work/learner3.log")
+[[ -e "$run/$(printf 'ckpt-%06d.ckpt' "$stopped")" ]] || fail "no final checkpoint for v$stopped"
+
+# the last restart runs to the end; everyone exits 0
+start_learner learner4
+grep -q "at version $stopped" "$work/learner4.log" || fail "did not resume at $stopped"
 rc=0; wait "$learner_pid" || rc=$?
 [[ $rc -eq 0 ]] || fail "learner exit code $rc"
 for p in "$actor_a_pid" "$actor_b_pid"; do
   rc=0; wait "$p" || rc=$?
   [[ $rc -eq 0 ]] || fail "actor exit code $rc"
 done
-grep -q "training done at version 14" "$work/actor_a.log" || fail "actor a did not finish"
-[[ -e "$run/ckpt-000014.ckpt" && -e "$run/head.ckpt" ]] || fail "no final checkpoint"
+grep -q "training done at version 30" "$work/actor_a.log" || fail "actor a did not finish"
+[[ -e "$run/ckpt-000030.ckpt" && -e "$run/head.ckpt" ]] || fail "no final checkpoint"
 [[ $(ls "$run" | grep -c '^ckpt-') -eq 2 ]] || fail "keep_checkpoints not honoured"
 # each iteration learned once (the resumed ones may repeat after the SIGKILL)
-[[ $(grep -c '"version": 14' "$run/metrics.jsonl") -eq 1 ]] || fail "metrics missing v14"
+[[ $(grep -c '"version": 30' "$run/metrics.jsonl") -eq 1 ]] || fail "metrics missing v30"
 grep -q '"actors": \["a", "b"\]' "$run/metrics.jsonl" || fail "iterations lack an actor"
 echo "service two-process test passed"

@@ -1,52 +1,99 @@
-// dehp status: one GetStatus call to a running dehp-learner, printed as
-// "key: value" lines (stable for scripts) and one line per actor.
+// dehp status: GetStatus calls to a running dehp-learner, printed as
+// "key: value" lines (stable for scripts) and one line per actor, or as
+// JSON; --watch repeats every N seconds.
 #include <cstdio>
 
 #include "absl/flags/flag.h"
 #include "absl/strings/str_join.h"
+#include "absl/time/clock.h"
 #include "absl/time/time.h"
 #include "actor/client/learner_client.h"
+#include "actor/client/security_flags.h"
+#include "google/protobuf/util/json_util.h"
 #include "tools/dehp/command.h"
 
 ABSL_FLAG(std::string, learner, "localhost:50051", "dehp-learner address, host:port");
+ABSL_FLAG(bool, json, false, "print the status as one JSON object per call");
+ABSL_FLAG(double, watch, 0, "repeat every this many seconds until interrupted (0 = once)");
 
 namespace dehp::cli {
 namespace {
 
-absl::Status Run(const std::vector<std::string>&) {
-  const std::string target = absl::GetFlag(FLAGS_learner);
-  std::unique_ptr<v1::Learner::Stub> stub =
-      v1::Learner::NewStub(actor::MakeLearnerChannel(target, 64));
-  absl::StatusOr<v1::LearnerStatus> s = actor::GetStatus(stub.get(), absl::Seconds(5));
-  if (!s.ok()) {
-    return absl::Status(s.status().code(),
-                        absl::StrCat("learner ", target, ": ", s.status().message()));
-  }
-  std::printf("learner: %s\nmode: %s\nversion: %lld\niteration: %lld of %d\n", target.c_str(),
-              s->mode().c_str(), static_cast<long long>(s->version()),
-              static_cast<long long>(s->iteration()), s->target_iterations());
+void PrintText(const std::string& target, const v1::LearnerStatus& s) {
+  std::printf("learner: %s\nmode: %s\nmax_policy_lag: %d\nversion: %lld\niteration: %lld of %d\n",
+              target.c_str(), s.mode().c_str(), s.max_policy_lag(),
+              static_cast<long long>(s.version()), static_cast<long long>(s.iteration()),
+              s.target_iterations());
   std::printf("training_done: %s\nuptime_seconds: %.1f\nenv_steps: %lld\nchunks: %lld\n",
-              s->training_done() ? "true" : "false", s->uptime_seconds(),
-              static_cast<long long>(s->env_steps()), static_cast<long long>(s->chunks()));
-  std::printf("rolling_success: %.4f\nmean_h: %.3f\nhorizon_histogram: %s\n", s->rolling_success(),
-              s->mean_h(), absl::StrJoin(s->horizon_histogram(), " ").c_str());
+              s.training_done() ? "true" : "false", s.uptime_seconds(),
+              static_cast<long long>(s.env_steps()), static_cast<long long>(s.chunks()));
+  std::printf("episodes: %lld\nenv_steps_per_second: %.1f\nchunks_per_second: %.1f\n",
+              static_cast<long long>(s.episodes()), s.env_steps_per_second(),
+              s.chunks_per_second());
+  std::printf("rolling_success: %.4f\nrolling_stage_success: %.4f\nstage_success: %s\n",
+              s.rolling_success(), s.rolling_stage_success(),
+              absl::StrJoin(s.rolling_stage_success_by_stage(), " ",
+                            [](std::string* out, double v) { absl::StrAppend(out, v); })
+                  .c_str());
+  std::printf("mean_h: %.3f\nhorizon_histogram: %s\n", s.mean_h(),
+              absl::StrJoin(s.horizon_histogram(), " ").c_str());
   std::printf(
       "policy_loss: %.6f\nvalue_loss: %.6f\nentropy: %.4f\napprox_kl: %.6f\n"
       "explained_variance: %.4f\n",
-      s->policy_loss(), s->value_loss(), s->entropy(), s->approx_kl(), s->explained_variance());
-  std::printf("buffered_chunks: %lld\nstale_chunks: %lld\nrejected_batches: %lld\nactors: %d\n",
-              static_cast<long long>(s->buffered_chunks()),
-              static_cast<long long>(s->stale_chunks()),
-              static_cast<long long>(s->rejected_batches()), s->actors_size());
-  for (const v1::ActorStatus& a : s->actors()) {
+      s.policy_loss(), s.value_loss(), s.entropy(), s.approx_kl(), s.explained_variance());
+  std::printf("used_lag_histogram: %s\n", absl::StrJoin(s.used_lag_histogram(), " ").c_str());
+  std::printf(
+      "buffered_chunks: %lld\nstale_chunks: %lld\nduplicate_chunks: %lld\n"
+      "dropped_incarnation_chunks: %lld\nrejected_batches: %lld\nevicted_actors: %lld\n"
+      "actors: %d\n",
+      static_cast<long long>(s.buffered_chunks()), static_cast<long long>(s.stale_chunks()),
+      static_cast<long long>(s.duplicate_chunks()),
+      static_cast<long long>(s.dropped_incarnation_chunks()),
+      static_cast<long long>(s.rejected_batches()), static_cast<long long>(s.evicted_actors()),
+      s.actors_size());
+  for (const v1::ActorStatus& a : s.actors()) {
     std::printf(
-        "actor %s: incarnation %016llx, seen %.1f s ago, chunks %lld, last_version %lld, "
-        "lag %lld\n",
-        a.actor_id().c_str(), static_cast<unsigned long long>(a.incarnation_id()),
-        a.seconds_since_seen(), static_cast<long long>(a.chunks()),
-        static_cast<long long>(a.last_version()), static_cast<long long>(a.lag()));
+        "actor %s: %s, address %s, incarnation %016llx, seen %.1f s ago, chunks %lld "
+        "(%.1f/s), last_version %lld, lag %lld, dropped %lld\n",
+        a.actor_id().c_str(), a.alive() ? "alive" : "silent", a.address().c_str(),
+        static_cast<unsigned long long>(a.incarnation_id()), a.seconds_since_seen(),
+        static_cast<long long>(a.chunks()), a.chunks_per_second(),
+        static_cast<long long>(a.last_version()), static_cast<long long>(a.lag()),
+        static_cast<long long>(a.dropped_chunks()));
   }
-  return absl::OkStatus();
+}
+
+absl::Status Run(const std::vector<std::string>&) {
+  const std::string target = absl::GetFlag(FLAGS_learner);
+  const double watch = absl::GetFlag(FLAGS_watch);
+  if (watch < 0) return absl::InvalidArgumentError("--watch must be >= 0 seconds");
+  absl::StatusOr<actor::LearnerConnection> c =
+      actor::ConnectLearner(target, 64, actor::ClientSecurityFromFlags());
+  if (!c.ok()) return c.status();
+  std::unique_ptr<v1::Learner::Stub> stub = v1::Learner::NewStub(c->channel);
+  while (true) {
+    absl::StatusOr<v1::LearnerStatus> s = actor::GetStatus(stub.get(), absl::Seconds(5), c->token);
+    if (!s.ok()) {
+      return absl::Status(s.status().code(),
+                          absl::StrCat("learner ", target, ": ", s.status().message()));
+    }
+    if (absl::GetFlag(FLAGS_json)) {
+      std::string json;
+      google::protobuf::util::JsonPrintOptions jo;
+      jo.always_print_primitive_fields = true;
+      jo.preserve_proto_field_names = true;
+      if (!google::protobuf::util::MessageToJsonString(*s, &json, jo).ok()) {
+        return absl::InternalError("cannot print the status as JSON");
+      }
+      std::printf("%s\n", json.c_str());
+    } else {
+      PrintText(target, *s);
+    }
+    std::fflush(stdout);
+    if (watch <= 0) return absl::OkStatus();
+    if (!absl::GetFlag(FLAGS_json)) std::printf("\n");
+    absl::SleepFor(absl::Seconds(watch));
+  }
 }
 
 }  // namespace
@@ -54,15 +101,22 @@ absl::Status Run(const std::vector<std::string>&) {
 const Command kStatusCommand = {
     "status",
     "show a running dehp-learner's training status",
-    R"(dehp status: ask a running dehp-learner for its status (one GetStatus call).
+    R"(dehp status: ask a running dehp-learner for its status (GetStatus).
 
-usage: dehp status [--learner=host:port]
+usage: dehp status [--learner=host:port] [--json] [--watch=SECONDS] [credentials]
 
-  --learner=ADDR   the learner's address (default localhost:50051)
+  --learner=ADDR     the learner's address (default localhost:50051)
+  --json             one JSON object per call (field names as in proto/dehp/v1/service.proto)
+  --watch=S          repeat every S seconds until interrupted
+  --token_file=F     the learner's shared bearer token
+  --tls_ca=PEM       CA of the learner's certificate (TLS)
+  --tls_cert=PEM --tls_key=PEM   client certificate, when the learner requires one (mTLS)
+  --tls_server_name=N            name in the learner's certificate if not the --learner host
 
-Prints "key: value" lines (version, iteration, env_steps, chunks, rolling_success, mean_h,
-horizon_histogram, losses, buffer counters) and one "actor ID: ..." line per registered actor.
-Exits 1 when the learner cannot be reached within 5 s.
+Prints "key: value" lines (mode, version, iteration, env_steps, throughput, rolling and
+per-stage success, mean_h, horizon_histogram, losses, used_lag_histogram, buffer counters)
+and one "actor ID: ..." line per registered actor (alive or silent, address, chunks/s, lag).
+Exits 1 when the learner cannot be reached within 5 s or refuses the credentials.
 )",
     Run,
 };

@@ -2,6 +2,8 @@
 
 #include <atomic>
 
+#include "absl/time/clock.h"
+
 #include "gtest/gtest.h"
 
 namespace dehp::service {
@@ -25,8 +27,28 @@ v1::TransitionBatch Batch(const std::string& actor, uint64_t incarnation, int n,
 
 std::vector<ChunkTransition> Decoded(const v1::TransitionBatch& b) {
   std::vector<ChunkTransition> out(b.transitions_size());
-  for (int i = 0; i < b.transitions_size(); ++i) out[i].env = b.transitions(i).env_id();
+  for (int i = 0; i < b.transitions_size(); ++i) {
+    out[i].env = b.transitions(i).env_id();
+    out[i].policy_version = b.transitions(i).policy_version();
+  }
   return out;
+}
+
+IterationBufferOptions Sync(int expected_actors, int64_t chunks_per_iteration, int64_t max_chunks,
+                            int envs_per_actor) {
+  IterationBufferOptions o;
+  o.expected_actors = expected_actors;
+  o.chunks_per_iteration = chunks_per_iteration;
+  o.max_chunks = max_chunks;
+  o.envs_per_actor = envs_per_actor;
+  return o;
+}
+
+IterationBufferOptions Async(int max_policy_lag, int64_t chunks_per_iteration) {
+  IterationBufferOptions o = Sync(0, chunks_per_iteration, 1000, 2);
+  o.async = true;
+  o.max_policy_lag = max_policy_lag;
+  return o;
 }
 
 absl::StatusOr<IterationBuffer::OfferOutcome> Offer(IterationBuffer* buf,
@@ -35,7 +57,7 @@ absl::StatusOr<IterationBuffer::OfferOutcome> Offer(IterationBuffer* buf,
 }
 
 TEST(IterationBufferTest, IterationIsReadyOnlyWhenEveryExpectedActorEnded) {
-  IterationBuffer buf({/*expected_actors=*/2, 0, 1000, /*envs_per_actor=*/2}, 0);
+  IterationBuffer buf(Sync(2, 0, 1000, 2), 0);
   buf.Register("b", 1);
   buf.Register("a", 2);
   ASSERT_TRUE(Offer(&buf, Batch("b", 1, 3, 0, true)).ok());
@@ -53,7 +75,7 @@ TEST(IterationBufferTest, IterationIsReadyOnlyWhenEveryExpectedActorEnded) {
 }
 
 TEST(IterationBufferTest, OldVersionsAreStaleAndDropped) {
-  IterationBuffer buf({1, 0, 1000, 2}, 0);
+  IterationBuffer buf(Sync(1, 0, 1000, 2), 0);
   buf.Register("a", 1);
   buf.Advance(2);
   absl::StatusOr<IterationBuffer::OfferOutcome> r = Offer(&buf, Batch("a", 1, 4, 1, true));
@@ -66,14 +88,14 @@ TEST(IterationBufferTest, OldVersionsAreStaleAndDropped) {
 }
 
 TEST(IterationBufferTest, UnknownIncarnationIsInvalid) {
-  IterationBuffer buf({1, 0, 1000, 2}, 0);
+  IterationBuffer buf(Sync(1, 0, 1000, 2), 0);
   buf.Register("a", 1);
   EXPECT_TRUE(absl::IsInvalidArgument(Offer(&buf, Batch("a", 9, 1, 0, false)).status()));
   EXPECT_TRUE(absl::IsInvalidArgument(Offer(&buf, Batch("z", 1, 1, 0, false)).status()));
 }
 
 TEST(IterationBufferTest, NewIncarnationDropsWhatTheOldOneSent) {
-  IterationBuffer buf({1, 0, 1000, 2}, 0);
+  IterationBuffer buf(Sync(1, 0, 1000, 2), 0);
   buf.Register("a", 1);
   ASSERT_TRUE(Offer(&buf, Batch("a", 1, 3, 0, false)).ok());
   buf.Register("a", 2);
@@ -85,7 +107,7 @@ TEST(IterationBufferTest, NewIncarnationDropsWhatTheOldOneSent) {
 }
 
 TEST(IterationBufferTest, FullBufferDefersTheBatchUntilSpaceFrees) {
-  IterationBuffer buf({/*expected_actors=*/2, 0, /*max_chunks=*/4, 2}, 0);
+  IterationBuffer buf(Sync(2, 0, 4, 2), 0);
   buf.Register("a", 1);
   buf.Register("b", 1);
   ASSERT_TRUE(Offer(&buf, Batch("a", 1, 3, 0, false)).ok());
@@ -103,7 +125,7 @@ TEST(IterationBufferTest, FullBufferDefersTheBatchUntilSpaceFrees) {
 }
 
 TEST(IterationBufferTest, CancelledWaiterIsNeverWoken) {
-  IterationBuffer buf({2, 0, 1, 2}, 0);
+  IterationBuffer buf(Sync(2, 0, 1, 2), 0);
   buf.Register("a", 1);
   ASSERT_TRUE(Offer(&buf, Batch("a", 1, 1, 0, false)).ok());
   int woken = 0;
@@ -116,7 +138,7 @@ TEST(IterationBufferTest, CancelledWaiterIsNeverWoken) {
 }
 
 TEST(IterationBufferTest, ChunkCountEndsAnIterationEarly) {
-  IterationBuffer buf({2, /*chunks_per_iteration=*/4, 1000, 2}, 0);
+  IterationBuffer buf(Sync(2, 4, 1000, 2), 0);
   buf.Register("a", 1);
   ASSERT_TRUE(Offer(&buf, Batch("a", 1, 5, 0, false)).ok());
   Iteration it;
@@ -124,6 +146,100 @@ TEST(IterationBufferTest, ChunkCountEndsAnIterationEarly) {
   EXPECT_EQ(it.transitions.size(), 5u);
   // Until the learner advances, late chunks of the taken version are stale.
   EXPECT_EQ(Offer(&buf, Batch("a", 1, 2, 0, true))->stale, 2);
+}
+
+TEST(IterationBufferTest, ReSentBatchIsAckedAsDuplicateAndNotCountedTwice) {
+  IterationBuffer buf(Sync(1, 0, 1000, 2), 0);
+  buf.Register("a", 1);
+  v1::TransitionBatch b = Batch("a", 1, 3, 0, false);
+  b.set_sequence(1);
+  EXPECT_EQ(Offer(&buf, b)->accepted, 3);
+  absl::StatusOr<IterationBuffer::OfferOutcome> again = Offer(&buf, b);
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->accepted, 0);
+  EXPECT_EQ(again->duplicate, 3);
+  EXPECT_EQ(buf.buffered_chunks(), 3);
+  EXPECT_EQ(buf.counters().duplicate_chunks, 3);
+  v1::TransitionBatch next = Batch("a", 1, 1, 0, true);
+  next.set_sequence(2);
+  EXPECT_EQ(Offer(&buf, next)->accepted, 1);
+  // A new incarnation starts its sequence numbers again.
+  buf.Register("a", 2);
+  v1::TransitionBatch fresh = Batch("a", 2, 2, 0, false);
+  fresh.set_sequence(1);
+  EXPECT_EQ(Offer(&buf, fresh)->accepted, 2);
+}
+
+TEST(IterationBufferTest, RestartedActorsPartialDataIsDroppedAndCounted) {
+  IterationBuffer buf(Sync(0, 0, 1000, 2), 0);
+  buf.Register("a", 1, "ipv4:127.0.0.1:5000");
+  ASSERT_TRUE(Offer(&buf, Batch("a", 1, 3, 0, false)).ok());
+  buf.Register("a", 2);
+  const BufferCounters c = buf.counters();
+  EXPECT_EQ(c.dropped_incarnation_chunks, 3);
+  ASSERT_EQ(buf.actors().size(), 1u);
+  EXPECT_EQ(buf.actors()[0].dropped_chunks, 3);
+  EXPECT_EQ(buf.actors()[0].address, "ipv4:127.0.0.1:5000");
+}
+
+TEST(IterationBufferTest, SilentActorIsEvictedSoTheIterationCanEnd) {
+  IterationBufferOptions o = Sync(0, 0, 1000, 2);
+  o.actor_timeout = absl::Milliseconds(50);
+  IterationBuffer buf(o, 0);
+  buf.Register("a", 1);
+  buf.Register("dead", 1);
+  buf.StreamOpened("a");  // a waits on an open stream; "dead" has none
+  ASSERT_TRUE(Offer(&buf, Batch("dead", 1, 2, 0, false)).ok());
+  ASSERT_TRUE(Offer(&buf, Batch("a", 1, 3, 0, true)).ok());
+  Iteration it;
+  EXPECT_FALSE(buf.TakeIteration(absl::Milliseconds(10), &it));  // waits for "dead"
+  absl::SleepFor(absl::Milliseconds(80));
+  EXPECT_EQ(buf.EvictSilent(), 1);
+  ASSERT_TRUE(buf.TakeIteration(absl::Milliseconds(10), &it));
+  EXPECT_EQ(it.transitions.size(), 3u);
+  EXPECT_EQ(buf.counters().evicted_actors, 1);
+  EXPECT_EQ(buf.counters().dropped_incarnation_chunks, 2);
+  // The evicted actor is told to register again (retryable), not refused.
+  EXPECT_TRUE(absl::IsUnavailable(Offer(&buf, Batch("dead", 1, 1, 1, false)).status()));
+  buf.Register("dead", 1);
+  EXPECT_TRUE(Offer(&buf, Batch("dead", 1, 1, 0, false)).ok());
+}
+
+TEST(IterationBufferTest, AsyncKeepsChunksWithinTheLagAndDropsOlderOnes) {
+  IterationBuffer buf(Async(/*max_policy_lag=*/1, /*chunks_per_iteration=*/4), 3);
+  buf.Register("a", 1);
+  absl::StatusOr<IterationBuffer::OfferOutcome> r = Offer(&buf, Batch("a", 1, 2, 1, false));
+  EXPECT_EQ(r->stale, 2);  // lag 2 > 1
+  EXPECT_EQ(Offer(&buf, Batch("a", 1, 2, 2, false))->accepted, 2);  // lag 1
+  Iteration it;
+  EXPECT_FALSE(buf.TakeIteration(absl::Milliseconds(10), &it));
+  EXPECT_EQ(Offer(&buf, Batch("a", 1, 3, 3, false))->accepted, 3);  // lag 0
+  ASSERT_TRUE(buf.TakeIteration(absl::Milliseconds(10), &it));
+  EXPECT_EQ(it.version, 3);
+  ASSERT_EQ(it.transitions.size(), 5u);
+  for (const ChunkTransition& c : it.transitions) EXPECT_GE(c.policy_version, 2);
+  // Chunks keep arriving while version 3 is learned; advancing to 4 drops
+  // those that are now two versions old.
+  EXPECT_EQ(Offer(&buf, Batch("a", 1, 2, 2, false))->accepted, 2);
+  EXPECT_EQ(Offer(&buf, Batch("a", 1, 1, 3, false))->accepted, 1);
+  buf.Advance(4);
+  EXPECT_EQ(buf.buffered_chunks(), 1);
+  EXPECT_EQ(buf.stale_chunks(), 4);
+}
+
+TEST(IterationBufferTest, AsyncSumsEpisodeSummariesOfEveryBatch) {
+  IterationBuffer buf(Async(2, 2), 0);
+  buf.Register("a", 1);
+  v1::TransitionBatch b = Batch("a", 1, 1, 0, false);
+  b.mutable_summary()->set_episodes(3);
+  b.mutable_summary()->add_stage_episodes(2);
+  ASSERT_TRUE(Offer(&buf, b).ok());
+  ASSERT_TRUE(Offer(&buf, b).ok());
+  Iteration it;
+  ASSERT_TRUE(buf.TakeIteration(absl::Milliseconds(10), &it));
+  EXPECT_EQ(it.summary.episodes(), 6);
+  ASSERT_EQ(it.summary.stage_episodes_size(), 1);
+  EXPECT_EQ(it.summary.stage_episodes(0), 4);
 }
 
 }  // namespace

@@ -1,9 +1,11 @@
-// The learner's worker thread in sync mode: take an iteration from the
-// buffer → DehpLearner::Learn → advance the buffer to version v+1 → publish
-// weights v+1 → append metrics → checkpoint every checkpoint_every
-// iterations. Learning never runs on a gRPC thread.
-#ifndef DEHP_LEARNER_SERVICE_SYNC_TRAINING_LOOP_H_
-#define DEHP_LEARNER_SERVICE_SYNC_TRAINING_LOOP_H_
+// The learner's worker thread: take an iteration from the buffer →
+// DehpLearner::Learn → advance the buffer to version v+1 → publish weights
+// v+1 → append metrics → checkpoint every checkpoint_every iterations; while
+// idle, evict silent actors. Learning never runs on a gRPC thread. The same
+// loop serves sync and async mode (the buffer decides what an iteration
+// holds); it records how old the learned chunks were.
+#ifndef DEHP_LEARNER_SERVICE_TRAINING_LOOP_H_
+#define DEHP_LEARNER_SERVICE_TRAINING_LOOP_H_
 
 #include <cstdint>
 #include <deque>
@@ -26,24 +28,26 @@
 
 namespace dehp::service {
 
-struct SyncTrainingLoopOptions {
+struct TrainingLoopOptions {
   v1::TrainConfig train_config;  // resolved
   std::string out_dir;           // metrics.jsonl and checkpoints
   uint32_t base_policy_crc32c = 0;
   std::string task;
   int64_t env_steps = 0;  // counters restored from a checkpoint
   int64_t chunks = 0;
+  int max_policy_lag = 0;  // async; sizes the lag histogram
+  int num_stages = 1;
   // Called on the loop thread after the run's last iteration was published.
   std::function<void()> on_finished;
 };
 
-class SyncTrainingLoop {
+class TrainingLoop {
  public:
   // All pointers are borrowed and must outlive the loop. Publishes the
   // learner's current weights at once, so actors can start.
-  SyncTrainingLoop(const SyncTrainingLoopOptions& options, DehpLearner* learner,
+  TrainingLoop(const TrainingLoopOptions& options, DehpLearner* learner,
                    IterationBuffer* buffer, WeightsPublisher* publisher);
-  ~SyncTrainingLoop();
+  ~TrainingLoop();
 
   void Start();
   // Returns once the thread has stopped: after the buffer was closed (the
@@ -64,7 +68,7 @@ class SyncTrainingLoop {
   absl::Status Checkpoint();
   std::shared_ptr<const v1::HeadWeights> Weights() const;
 
-  const SyncTrainingLoopOptions options_;
+  const TrainingLoopOptions options_;
   DehpLearner* learner_;  // used only by the loop thread (and after Join)
   IterationBuffer* buffer_;
   WeightsPublisher* publisher_;
@@ -78,6 +82,13 @@ class SyncTrainingLoop {
   int64_t env_steps_ ABSL_GUARDED_BY(mu_) = 0;
   int64_t chunks_ ABSL_GUARDED_BY(mu_) = 0;
   std::deque<double> success_ ABSL_GUARDED_BY(mu_);  // last 10 iterations
+  std::deque<double> stage_fraction_ ABSL_GUARDED_BY(mu_);
+  std::deque<std::vector<double>> stage_success_ ABSL_GUARDED_BY(mu_);
+  std::vector<int64_t> lag_hist_ ABSL_GUARDED_BY(mu_);  // all iterations of this process
+  int64_t episodes_ ABSL_GUARDED_BY(mu_) = 0;
+  absl::Time rate_start_ ABSL_GUARDED_BY(mu_);
+  int64_t rate_steps_ ABSL_GUARDED_BY(mu_) = 0;
+  double env_steps_per_second_ ABSL_GUARDED_BY(mu_) = 0.0;
   std::vector<int64_t> hist_ ABSL_GUARDED_BY(mu_);
   double mean_h_ ABSL_GUARDED_BY(mu_) = 0.0;
   UpdateStats last_ ABSL_GUARDED_BY(mu_);
@@ -86,4 +97,4 @@ class SyncTrainingLoop {
 
 }  // namespace dehp::service
 
-#endif  // DEHP_LEARNER_SERVICE_SYNC_TRAINING_LOOP_H_
+#endif  // DEHP_LEARNER_SERVICE_TRAINING_LOOP_H_

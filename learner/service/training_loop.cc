@@ -1,4 +1,4 @@
-#include "learner/service/sync_training_loop.h"
+#include "learner/service/training_loop.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "absl/time/clock.h"
 #include "common/diffusion/policy_checkpoint.h"
 
 namespace dehp::service {
@@ -15,7 +16,7 @@ namespace {
 constexpr size_t kRollingIterations = 10;
 }  // namespace
 
-SyncTrainingLoop::SyncTrainingLoop(const SyncTrainingLoopOptions& options, DehpLearner* learner,
+TrainingLoop::TrainingLoop(const TrainingLoopOptions& options, DehpLearner* learner,
                                    IterationBuffer* buffer, WeightsPublisher* publisher)
     : options_(options),
       learner_(learner),
@@ -28,15 +29,17 @@ SyncTrainingLoop::SyncTrainingLoop(const SyncTrainingLoopOptions& options, DehpL
     env_steps_ = options.env_steps;
     chunks_ = options.chunks;
     hist_.assign(learner_->head().horizon(), 0);
+    lag_hist_.assign(options_.max_policy_lag + 1, 0);
+    rate_start_ = absl::Now();
     done_ = iteration_ >= options_.train_config.iterations();
   }
   checkpointed_iteration_ = learner_->iteration();
   publisher_->Publish(Weights());
 }
 
-SyncTrainingLoop::~SyncTrainingLoop() { Join(); }
+TrainingLoop::~TrainingLoop() { Join(); }
 
-void SyncTrainingLoop::Start() {
+void TrainingLoop::Start() {
   if (learner_->iteration() >= options_.train_config.iterations()) {
     finished_.Notify();
     if (options_.on_finished) options_.on_finished();
@@ -45,11 +48,11 @@ void SyncTrainingLoop::Start() {
   thread_ = std::thread([this] { Loop(); });
 }
 
-void SyncTrainingLoop::Join() {
+void TrainingLoop::Join() {
   if (thread_.joinable()) thread_.join();
 }
 
-std::shared_ptr<const v1::HeadWeights> SyncTrainingLoop::Weights() const {
+std::shared_ptr<const v1::HeadWeights> TrainingLoop::Weights() const {
   auto w = std::make_shared<v1::HeadWeights>();
   w->set_version(learner_->iteration());
   diffusion::ExportTensors(learner_->head().parameters(), w->mutable_head());
@@ -57,13 +60,19 @@ std::shared_ptr<const v1::HeadWeights> SyncTrainingLoop::Weights() const {
   return w;
 }
 
-void SyncTrainingLoop::Loop() {
+void TrainingLoop::Loop() {
   const int horizon = learner_->head().horizon();
   while (true) {
     Iteration it;
     // The timeout only bounds how long a closed buffer goes unnoticed.
     if (!buffer_->TakeIteration(absl::Seconds(1), &it)) {
       if (buffer_->closed()) return;
+      const int evicted = buffer_->EvictSilent();
+      if (evicted > 0) {
+        std::printf("dehp-learner: evicted %d silent actor(s); their buffered chunks dropped\n",
+                    evicted);
+        std::fflush(stdout);
+      }
       continue;
     }
     if (it.transitions.empty()) {
@@ -78,24 +87,53 @@ void SyncTrainingLoop::Loop() {
     publisher_->Publish(Weights());
 
     std::vector<int64_t> hist(horizon, 0);
+    std::vector<int64_t> lags(options_.max_policy_lag + 1, 0);
     double sum_h = 0;
+    int64_t max_lag = 0;
     for (const ChunkTransition& c : it.transitions) {
       ++hist[c.h - 1];
       sum_h += c.h;
+      // The buffer never hands out older chunks; clamp only guards the index.
+      const int64_t lag = std::clamp<int64_t>(it.version - c.policy_version, 0,
+                                              options_.max_policy_lag);
+      ++lags[lag];
+      max_lag = std::max(max_lag, it.version - c.policy_version);
     }
     const double n = static_cast<double>(it.transitions.size());
     const double episodes = static_cast<double>(std::max<int64_t>(1, it.summary.episodes()));
     const double success = static_cast<double>(it.summary.successes()) / episodes;
     const double stages = it.summary.stage_fraction_sum() / episodes;
+    std::vector<double> by_stage(options_.num_stages, 0.0);
+    for (int k = 0; k < options_.num_stages && k < it.summary.stage_episodes_size(); ++k) {
+      by_stage[k] = static_cast<double>(it.summary.stage_episodes(k)) / episodes;
+    }
     int64_t env_steps = 0;
     {
       absl::MutexLock lock(&mu_);
       iteration_ = version;
       env_steps_ += it.summary.env_steps();
       chunks_ += static_cast<int64_t>(it.transitions.size());
+      episodes_ += it.summary.episodes();
       env_steps = env_steps_;
-      success_.push_back(success);
+      for (size_t k = 0; k < lags.size(); ++k) lag_hist_[k] += lags[k];
+      const absl::Time now = absl::Now();
+      rate_steps_ += it.summary.env_steps();
+      if (now - rate_start_ >= absl::Seconds(10)) {
+        env_steps_per_second_ =
+            static_cast<double>(rate_steps_) / absl::ToDoubleSeconds(now - rate_start_);
+        rate_start_ = now;
+        rate_steps_ = 0;
+      }
+      // Episodes are reported only by iterations that ended some (async
+      // iterations may end none).
+      if (it.summary.episodes() > 0) {
+        success_.push_back(success);
+        stage_fraction_.push_back(stages);
+        stage_success_.push_back(by_stage);
+      }
       if (success_.size() > kRollingIterations) success_.pop_front();
+      if (stage_fraction_.size() > kRollingIterations) stage_fraction_.pop_front();
+      if (stage_success_.size() > kRollingIterations) stage_success_.pop_front();
       hist_ = hist;
       mean_h_ = sum_h / n;
       last_ = st;
@@ -108,19 +146,21 @@ void SyncTrainingLoop::Loop() {
           "\"episodes\": %lld, \"success\": %.4f, \"stage_success\": %.4f, \"mean_h\": %.3f, "
           "\"horizon_hist\": [%s], \"actors\": [\"%s\"], \"policy_loss\": %.6f, "
           "\"value_loss\": %.6f, \"entropy\": %.4f, \"approx_kl\": %.6f, "
-          "\"explained_variance\": %.4f, \"head_updated\": %s}\n",
+          "\"explained_variance\": %.4f, \"head_updated\": %s, \"max_lag\": %lld, "
+          "\"lag_hist\": [%s]}\n",
           static_cast<long long>(version - 1), static_cast<long long>(version),
           static_cast<long long>(env_steps), it.transitions.size(),
           static_cast<long long>(it.summary.episodes()), success, stages, sum_h / n,
           absl::StrJoin(hist, ", "), absl::StrJoin(it.actors, "\", \""), st.policy_loss,
           st.value_loss, st.entropy, st.approx_kl, st.explained_variance,
-          st.head_updated ? "true" : "false");
+          st.head_updated ? "true" : "false", static_cast<long long>(max_lag),
+          absl::StrJoin(lags, ", "));
     }
     std::printf(
         "dehp-learner: iteration %lld -> version %lld: %zu chunks from %zu actors, "
-        "success %.1f%%, mean h %.2f, v_loss %.4f\n",
+        "success %.1f%%, mean h %.2f, v_loss %.4f, max lag %lld\n",
         static_cast<long long>(version - 1), static_cast<long long>(version), it.transitions.size(),
-        it.actors.size(), 100 * success, sum_h / n, st.value_loss);
+        it.actors.size(), 100 * success, sum_h / n, st.value_loss, static_cast<long long>(max_lag));
     std::fflush(stdout);
     const bool last = version >= options_.train_config.iterations();
     if (version % options_.train_config.checkpoint_every() == 0 || last) {
@@ -138,7 +178,7 @@ void SyncTrainingLoop::Loop() {
   }
 }
 
-absl::Status SyncTrainingLoop::Checkpoint() {
+absl::Status TrainingLoop::Checkpoint() {
   v1::LearnerCheckpoint c;
   learner_->Save(&c);
   c.set_version(learner_->iteration());
@@ -154,12 +194,12 @@ absl::Status SyncTrainingLoop::Checkpoint() {
   return s;
 }
 
-absl::Status SyncTrainingLoop::FinalCheckpoint() {
+absl::Status TrainingLoop::FinalCheckpoint() {
   if (checkpointed_iteration_ == learner_->iteration()) return absl::OkStatus();
   return Checkpoint();
 }
 
-void SyncTrainingLoop::FillStatus(v1::LearnerStatus* s) const {
+void TrainingLoop::FillStatus(v1::LearnerStatus* s) const {
   absl::MutexLock lock(&mu_);
   s->set_iteration(iteration_);
   s->set_version(iteration_);
@@ -168,6 +208,22 @@ void SyncTrainingLoop::FillStatus(v1::LearnerStatus* s) const {
   double sum = 0;
   for (double x : success_) sum += x;
   s->set_rolling_success(success_.empty() ? 0.0 : sum / static_cast<double>(success_.size()));
+  double stage_sum = 0;
+  for (double x : stage_fraction_) stage_sum += x;
+  s->set_rolling_stage_success(
+      stage_fraction_.empty() ? 0.0 : stage_sum / static_cast<double>(stage_fraction_.size()));
+  for (int k = 0; k < options_.num_stages; ++k) {
+    double m = 0;
+    for (const std::vector<double>& v : stage_success_) m += v[k];
+    s->add_rolling_stage_success_by_stage(
+        stage_success_.empty() ? 0.0 : m / static_cast<double>(stage_success_.size()));
+  }
+  for (int64_t c : lag_hist_) s->add_used_lag_histogram(c);
+  s->set_max_policy_lag(options_.max_policy_lag);
+  s->set_episodes(episodes_);
+  s->set_env_steps_per_second(absl::Now() - rate_start_ > absl::Seconds(30)
+                                  ? 0.0
+                                  : env_steps_per_second_);
   s->set_mean_h(mean_h_);
   for (int64_t c : hist_) s->add_horizon_histogram(c);
   s->set_policy_loss(last_.policy_loss);

@@ -1,0 +1,242 @@
+#include "actor/client/dehp_actor.h"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+#include "actor/client/iteration_collector.h"
+#include "common/diffusion/policy_checkpoint.h"
+#include "common/rng.h"
+#include "google/protobuf/util/message_differencer.h"
+#include "grpcpp/channel.h"
+#include "proto/grpc_status.h"
+
+namespace dehp::actor {
+
+DehpActor::DehpActor(const DehpActorOptions& options, const Task* task,
+                     const diffusion::DiffusionPolicy* policy, ThreadPool* pool,
+                     std::shared_ptr<grpc::Channel> channel)
+    : options_(options),
+      task_(task),
+      policy_(policy),
+      pool_(pool),
+      stub_(v1::Learner::NewStub(channel)),
+      outbox_(options.actor_id, options.incarnation) {}
+
+DehpActor::~DehpActor() = default;
+
+absl::Status DehpActor::Run() {
+  absl::Duration backoff = options_.initial_backoff;
+  absl::Time failing_since = absl::Now();
+  // Jitter keeps restarted actors from reconnecting in lock step.
+  Rng jitter(options_.incarnation, 7);
+  while (true) {
+    bool registered = false;
+    const absl::Status s = Session(&registered);
+    if (s.ok() || !IsRetryable(s)) return s;
+    if (registered) {
+      backoff = options_.initial_backoff;
+      failing_since = absl::Now();
+    }
+    if (absl::Now() - failing_since > options_.give_up_after) {
+      return absl::UnavailableError(absl::StrCat("learner unreachable for ",
+                                                 absl::FormatDuration(options_.give_up_after), ": ",
+                                                 s.message()));
+    }
+    const absl::Duration wait = backoff * (0.5 + jitter.Uniform());
+    std::fprintf(stderr, "dehp-actor %s: %s; reconnecting in %s\n", options_.actor_id.c_str(),
+                 std::string(s.message()).c_str(), absl::FormatDuration(wait).c_str());
+    absl::SleepFor(wait);
+    backoff = std::min(backoff * 2, options_.max_backoff);
+  }
+}
+
+absl::Status DehpActor::Load(const v1::HeadWeights& w) {
+  if (w.version() == loaded_version_) return absl::OkStatus();
+  absl::Status s = diffusion::ImportTensors(w.head(), head_->parameters(),
+                                            absl::StrCat("head weights v", w.version()));
+  if (!s.ok()) return s;
+  loaded_version_ = w.version();
+  return absl::OkStatus();
+}
+
+absl::Status DehpActor::Session(bool* registered) {
+  const TaskSpec& spec = task_->spec();
+  v1::RegisterRequest req;
+  req.set_actor_id(options_.actor_id);
+  req.set_incarnation_id(options_.incarnation);
+  req.set_task(spec.name);
+  req.set_obs_dim(spec.obs_dim);
+  req.set_action_dim(spec.action_dim);
+  req.set_horizon(spec.horizon);
+  req.set_base_policy_crc32c(options_.base_policy_crc32c);
+  absl::StatusOr<v1::RegisterResponse> reg =
+      Register(stub_.get(), req, absl::Seconds(10), options_.token);
+  if (!reg.ok()) return reg.status();
+  *registered = true;
+  if (reg->training_done()) return absl::OkStatus();
+  const v1::TrainConfig& tc = reg->train_config();
+  if (options_.expected_config.has_value() &&
+      !google::protobuf::util::MessageDifferencer::Equals(*options_.expected_config, tc)) {
+    return absl::FailedPreconditionError(
+        "--config differs from the learner's run config; start both with the same file");
+  }
+  if (learner_incarnation_ != 0 && reg->learner_incarnation() != learner_incarnation_) {
+    // The learner restarted from a checkpoint: whatever it had buffered is
+    // gone, so unacked batches are pointless and the current iteration
+    // must be collected again.
+    outbox_.Clear();
+    collected_version_ = -1;
+  }
+  learner_incarnation_ = reg->learner_incarnation();
+  std::printf("dehp-actor %s: registered at version %lld, %s mode (%d envs x %d steps/iteration)\n",
+              options_.actor_id.c_str(), static_cast<long long>(reg->version()),
+              reg->mode().c_str(), tc.envs(), tc.steps_per_env());
+  std::fflush(stdout);
+
+  if (head_ == nullptr) {
+    absl::StatusOr<std::unique_ptr<ExecutionHorizonHead<float>>> head =
+        ExecutionHorizonHead<float>::Create(spec.obs_dim, spec.horizon * spec.action_dim,
+                                            spec.horizon, tc.head());
+    if (!head.ok()) return head.status();
+    head_ = std::move(*head);
+  }
+  WeightsSubscription weights(stub_.get(), options_.actor_id, options_.token);
+  TransitionStream stream(stub_.get(), options_.token);
+  if (outbox_.pending() > 0) {
+    const size_t n = outbox_.pending();
+    absl::Status s = outbox_.Flush(&stream);
+    if (!s.ok()) return s;
+    std::printf("dehp-actor %s: re-sent %zu unacknowledged batch(es) (%lld duplicate chunks)\n",
+                options_.actor_id.c_str(), n, static_cast<long long>(outbox_.duplicate()));
+    std::fflush(stdout);
+  }
+  if (reg->mode() == "async") return AsyncLoop(*reg, &weights, &stream);
+  if (reg->mode() != "sync") {
+    return absl::FailedPreconditionError(
+        absl::StrCat("the learner runs in mode '", reg->mode(), "', which this actor does not know"));
+  }
+  return SyncLoop(*reg, &weights, &stream);
+}
+
+absl::Status DehpActor::SyncLoop(const v1::RegisterResponse& reg, WeightsSubscription* weights,
+                                 TransitionStream* stream) {
+  const v1::TrainConfig& tc = reg.train_config();
+  // After a reconnect to the same learner, the iteration already delivered
+  // (or just re-sent) for the current version is not collected again.
+  int64_t target = reg.version();
+  if (collected_version_ >= target) target = collected_version_ + 1;
+  while (true) {
+    absl::StatusOr<std::shared_ptr<const v1::HeadWeights>> w =
+        weights->Await(target, absl::InfiniteDuration());
+    if (!w.ok()) return w.status();
+    const int64_t version = (*w)->version();
+    if ((*w)->training_done()) {
+      std::printf("dehp-actor %s: training done at version %lld\n", options_.actor_id.c_str(),
+                  static_cast<long long>(version));
+      return absl::OkStatus();
+    }
+    absl::Status s = Load(**w);
+    if (!s.ok()) return s;
+    HeadHorizon horizon(head_.get(), /*greedy=*/false);
+    horizon.set_version(version);
+    CollectOptions co;
+    co.envs = tc.envs();
+    co.steps_per_env = tc.steps_per_env();
+    co.seed = ActorIterationSeed(tc.seed(), options_.actor_id, version);
+    co.gamma = reg.gamma();
+    const CollectedIteration it = CollectIteration(*task_, *policy_, &horizon, pool_, co);
+    v1::IterationSummary summary;
+    summary.set_episodes(it.episodes);
+    summary.set_successes(it.successes);
+    summary.set_stage_fraction_sum(it.stage_fraction_sum);
+    summary.set_env_steps(it.env_steps);
+    for (int64_t n : it.stage_episodes) summary.add_stage_episodes(n);
+    outbox_.Add(it.transitions, options_.batch_size, /*iteration_end=*/true, version, summary);
+    collected_version_ = version;
+    s = outbox_.Flush(stream);
+    if (!s.ok()) return s;
+    std::printf("dehp-actor %s: sent %zu chunks of version %lld (%lld episodes, %lld successes)\n",
+                options_.actor_id.c_str(), it.transitions.size(), static_cast<long long>(version),
+                static_cast<long long>(it.episodes), static_cast<long long>(it.successes));
+    std::fflush(stdout);
+    target = version + 1;
+  }
+}
+
+absl::Status DehpActor::AsyncLoop(const v1::RegisterResponse& reg, WeightsSubscription* weights,
+                                  TransitionStream* stream) {
+  const v1::TrainConfig& tc = reg.train_config();
+  const TaskSpec& spec = task_->spec();
+  if (loaded_version_ < 0) {
+    absl::StatusOr<std::shared_ptr<const v1::HeadWeights>> w =
+        weights->Await(reg.version(), absl::Seconds(30));
+    if (!w.ok()) return w.status();
+    absl::Status s = Load(**w);
+    if (!s.ok()) return s;
+  }
+  if (envs_ == nullptr) {
+    // One stream of episodes per actor id; the version slot -1 is never a
+    // sync iteration's.
+    const uint64_t seed = ActorIterationSeed(tc.seed(), options_.actor_id, -1);
+    envs_ = std::make_unique<BatchedEnvs>(task_, tc.envs(), seed, task_->config().action_noise(),
+                                          pool_);
+    rollout_ = std::make_unique<Rollout>(envs_.get(), policy_, pool_, seed, reg.gamma());
+    rollout_->Reset();
+  }
+  HeadHorizon horizon(head_.get(), /*greedy=*/false);
+  horizon.set_version(loaded_version_);
+  std::vector<ChunkTransition> transitions;
+  std::vector<EpisodeSummary> episodes;
+  v1::IterationSummary summary;
+  int64_t sent_chunks = 0;
+  absl::Time last_report = absl::Now();
+  while (true) {
+    // New weights are picked up between decisions; a decision in flight
+    // keeps the version (and log-probability) it was made with.
+    absl::StatusOr<std::shared_ptr<const v1::HeadWeights>> w = weights->Latest();
+    if (!w.ok()) return w.status();
+    if (*w != nullptr && (*w)->version() > loaded_version_) {
+      if ((*w)->training_done()) {
+        std::printf("dehp-actor %s: training done at version %lld\n", options_.actor_id.c_str(),
+                    static_cast<long long>((*w)->version()));
+        return absl::OkStatus();
+      }
+      absl::Status s = Load(**w);
+      if (!s.ok()) return s;
+      horizon.set_version(loaded_version_);
+    }
+    episodes.clear();
+    rollout_->Step(&horizon, &transitions, &episodes);
+    summary.set_env_steps(summary.env_steps() + envs_->size());
+    while (summary.stage_episodes_size() < spec.num_stages) summary.add_stage_episodes(0);
+    for (const EpisodeSummary& e : episodes) {
+      summary.set_episodes(summary.episodes() + 1);
+      summary.set_successes(summary.successes() + e.success);
+      summary.set_stage_fraction_sum(summary.stage_fraction_sum() +
+                                     static_cast<double>(e.stages_done) / spec.num_stages);
+      for (int k = 0; k < e.stages_done && k < spec.num_stages; ++k) {
+        summary.set_stage_episodes(k, summary.stage_episodes(k) + 1);
+      }
+    }
+    if (static_cast<int>(transitions.size()) < options_.batch_size) continue;
+    outbox_.Add(transitions, options_.batch_size, /*iteration_end=*/false, loaded_version_,
+                summary);
+    sent_chunks += static_cast<int64_t>(transitions.size());
+    transitions.clear();
+    summary.Clear();
+    absl::Status s = outbox_.Flush(stream);
+    if (!s.ok()) return s;
+    if (absl::Now() - last_report > absl::Seconds(10)) {
+      std::printf("dehp-actor %s: %lld chunks sent, weights v%lld, learner at v%lld\n",
+                  options_.actor_id.c_str(), static_cast<long long>(sent_chunks),
+                  static_cast<long long>(loaded_version_),
+                  static_cast<long long>(outbox_.last_ack_version()));
+      std::fflush(stdout);
+      last_report = absl::Now();
+    }
+  }
+}
+
+}  // namespace dehp::actor

@@ -1,0 +1,122 @@
+#!/usr/bin/env bash
+# tools/python/dehp_status.py against a real dehp-learner with one dehp-actor
+# on loopback. Checks: the Python stubs are generated into a fresh cache;
+# --json gives the learner's version/iteration (>= what `dehp status` showed
+# just before) and the one actor; the text output, --watch/--count, the
+# importable get_status() and --token_file work; an unreachable learner exits
+# 2 with a one-line message, no traceback.
+# Skips (exit 0, "SKIPPED: ...") when python3's grpc/protobuf modules are missing.
+#
+#   python_status_test.sh DEHP DEHP_LEARNER DEHP_ACTOR     (from the repository root)
+set -euo pipefail
+dehp=$1 learner=$2 actor=$3
+py=${PYTHON:-/usr/bin/python3}
+client=tools/python/dehp_status.py
+skip() { echo "SKIPPED: $*"; exit 0; }
+"$py" -c 'import grpc, google.protobuf' 2> /dev/null ||
+  skip "$py has no grpc/protobuf modules (tools/setup.sh installs python3-grpcio python3-protobuf)"
+
+work=$(mktemp -d)
+export XDG_CACHE_HOME=$work/cache  # generate the stubs afresh, leave no cache behind
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill -9 "$p" 2> /dev/null || true; done
+  rm -rf "$work"
+}
+trap cleanup EXIT
+fail() {
+  echo "FAIL: $*"
+  for f in "$work"/*.log "$work"/*.txt "$work"/*.json; do
+    [[ -e $f ]] && { echo "== $f"; tail -n 20 "$f"; }
+  done
+  exit 1
+}
+# Polls `cmd` (every 0.2 s) until it succeeds or `secs` pass.
+wait_for() {
+  local secs=$1; shift
+  local end=$((SECONDS + secs))
+  until "$@" > /dev/null 2>&1; do
+    ((SECONDS < end)) || return 1
+    sleep 0.2
+  done
+}
+free_port() {
+  "$py" -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'
+}
+# json_field FILE EXPR: evaluates EXPR on the JSON object `d` in FILE
+json_field() { "$py" -c 'import json, sys; d = json.load(open(sys.argv[1])); print(eval(sys.argv[2]))' "$@"; }
+
+"$dehp" collect --task=point_insert --episodes=20 --out="$work/demos.h5" > /dev/null
+"$dehp" pretrain --task=point_insert --config=tests/data/point_insert_tiny_policy.textproto \
+    --demos="$work/demos.h5" --out="$work/policy.ckpt" --threads=1 > /dev/null
+sed 's/^iterations: .*/iterations: 40/' tests/data/point_insert_tiny_train.textproto \
+    > "$work/train.textproto"
+port=$(free_port)
+addr=127.0.0.1:$port
+
+"$learner" --host=127.0.0.1 --port="$port" --policy="$work/policy.ckpt" --task=point_insert \
+    --config="$work/train.textproto" --out="$work/run" --actors=1 > "$work/learner.log" 2>&1 &
+pids+=($!)
+wait_for 20 "$dehp" status --learner="$addr" || fail "learner did not come up"
+status_field() { "$dehp" status --learner="$addr" | sed -n "s/^$1: //p"; }
+version_at_least() { local v; v=$(status_field version) && [[ -n $v && $v -ge $1 ]]; }
+
+"$actor" --learner="$addr" --policy="$work/policy.ckpt" --task=point_insert --actor_id=a \
+    --config="$work/train.textproto" --threads=1 --give_up_seconds=60 > "$work/actor.log" 2>&1 &
+pids+=($!)
+wait_for 60 version_at_least 2 || fail "version did not reach 2"
+
+# --json against `dehp status` taken just before (the learner only moves forward)
+"$dehp" status --learner="$addr" > "$work/dehp_status.txt"
+"$py" "$client" --learner="$addr" --json > "$work/status.json" 2> "$work/client.log" ||
+  fail "dehp_status.py --json failed"
+[[ -n $(ls "$XDG_CACHE_HOME"/dehp/python-stubs-*/dehp/v1/service_pb2_grpc.py) ]] ||
+  fail "no stubs in the cache dir"
+cv=$(sed -n 's/^version: //p' "$work/dehp_status.txt")
+ci=$(sed -n 's/^iteration: \([0-9]*\) of .*/\1/p' "$work/dehp_status.txt")
+pv=$(json_field "$work/status.json" 'd["version"]')
+pi=$(json_field "$work/status.json" 'd["iteration"]')
+[[ $pv -ge $cv && $pi -ge $ci ]] ||
+  fail "python version/iteration $pv/$pi behind dehp status $cv/$ci"
+[[ $(json_field "$work/status.json" 'type(d["version"]).__name__') == int ]] ||
+  fail "version is not a JSON number"
+[[ $(json_field "$work/status.json" 'd["mode"]') == sync ]] || fail "mode not sync"
+[[ $(json_field "$work/status.json" 'len(d["actors"])') -eq 1 ]] || fail "want one actor"
+[[ $(json_field "$work/status.json" 'd["actors"][0]["actor_id"]') == a ]] || fail "actor id not a"
+echo "python --json: version $pv iteration $pi (dehp status: $cv $ci), actors: a"
+
+# text output: the `dehp status` keys
+"$py" "$client" --learner="$addr" > "$work/status_text.txt" || fail "text output failed"
+for k in version iteration mode env_steps chunks actors; do
+  grep -q "^$k: " "$work/status_text.txt" || fail "text output lacks '$k: '"
+done
+grep -q "^actor a: incarnation " "$work/status_text.txt" || fail "text output lacks actor a"
+[[ $(sed -n 's/^version: //p' "$work/status_text.txt") -ge $pv ]] || fail "text version went back"
+
+# --watch --count 2: two JSON lines; a token file is sent along (a learner without
+# auth ignores it)
+printf ' s3cret\n' > "$work/token"
+timeout 30 "$py" "$client" --learner="$addr" --json --watch 0.5 --count 2 \
+    --token_file="$work/token" > "$work/watch.txt" || fail "--watch failed"
+[[ $(wc -l < "$work/watch.txt") -eq 2 ]] || fail "--watch --count 2 did not print 2 lines"
+
+# importable: get_status returns a dict with int fields
+(cd "$work" && PYTHONPATH="$OLDPWD/tools/python" "$py" -c '
+import sys
+from dehp_status import get_status
+s = get_status(sys.argv[1])
+assert isinstance(s, dict) and isinstance(s["version"], int) and s["version"] >= int(sys.argv[2]), s
+assert [a["actor_id"] for a in s["actors"]] == ["a"], s["actors"]
+print("get_status(): version", s["version"])
+' "$addr" "$pv") || fail "get_status() import check failed"
+
+# unreachable: exit 2, one line naming the address, no traceback
+dead=127.0.0.1:$(free_port)
+rc=0; timeout 30 "$py" "$client" --learner="$dead" --json > "$work/dead.out" 2> "$work/dead.err" || rc=$?
+[[ $rc -eq 2 ]] || fail "unreachable learner: exit $rc, want 2"
+[[ ! -s $work/dead.out ]] || fail "unreachable learner printed to stdout"
+[[ $(wc -l < "$work/dead.err") -eq 1 ]] || fail "unreachable learner: not a one-line message"
+grep -q "learner $dead unreachable" "$work/dead.err" || fail "unclear unreachable message"
+! grep -q Traceback "$work/dead.err" || fail "traceback for an unreachable learner"
+echo "unreachable: $(cat "$work/dead.err")"
+echo "python status client test passed"
