@@ -86,6 +86,18 @@ add_test(NAME service_two_process
                  $<TARGET_FILE:service_probe>
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(service_two_process PROPERTIES TIMEOUT 300)
+# Async mode (max_policy_lag, SIGKILLed actors: restart and eviction) and
+# credentials (bearer token, --status_open, mTLS with openssl-made certs).
+add_test(NAME service_async
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/service_async_test.sh $<TARGET_FILE:dehp>
+                 $<TARGET_FILE:dehp-learner> $<TARGET_FILE:dehp-actor>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME service_security
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/service_security_test.sh $<TARGET_FILE:dehp>
+                 $<TARGET_FILE:dehp-learner> $<TARGET_FILE:dehp-actor>
+                 $<TARGET_FILE:service_probe>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(service_async service_security PROPERTIES TIMEOUT 300)
 # tools/python/dehp_status.py against a real learner and actor (skips, printing
 # SKIPPED, when python3 lacks grpc), and a learner and two actors in separate
 # network namespaces joined by veths (needs root; otherwise SKIPPED).

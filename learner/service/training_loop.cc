@@ -62,17 +62,22 @@ std::shared_ptr<const v1::HeadWeights> TrainingLoop::Weights() const {
 
 void TrainingLoop::Loop() {
   const int horizon = learner_->head().horizon();
+  absl::Time last_eviction_check = absl::Now();
   while (true) {
     Iteration it;
     // The timeout only bounds how long a closed buffer goes unnoticed.
-    if (!buffer_->TakeIteration(absl::Seconds(1), &it)) {
-      if (buffer_->closed()) return;
+    const bool got = buffer_->TakeIteration(absl::Seconds(1), &it);
+    if (absl::Now() - last_eviction_check >= absl::Seconds(1)) {
+      last_eviction_check = absl::Now();
       const int evicted = buffer_->EvictSilent();
       if (evicted > 0) {
         std::printf("dehp-learner: evicted %d silent actor(s); their buffered chunks dropped\n",
                     evicted);
         std::fflush(stdout);
       }
+    }
+    if (!got) {
+      if (buffer_->closed()) return;
       continue;
     }
     if (it.transitions.empty()) {

@@ -30,6 +30,7 @@ extern const Command kEvalCommand;
 extern const Command kSweepCommand;
 extern const Command kTrainLocalCommand;
 extern const Command kStatusCommand;
+extern const Command kShutdownCommand;
 
 // `dehp bench` re-executes itself without OpenBLAS's AVX2-limiting
 // environment variables; call before parsing flags.

@@ -15,6 +15,7 @@
 ABSL_FLAG(std::string, learner, "localhost:50051", "dehp-learner address, host:port");
 ABSL_FLAG(bool, json, false, "print the status as one JSON object per call");
 ABSL_FLAG(double, watch, 0, "repeat every this many seconds until interrupted (0 = once)");
+ABSL_FLAG(std::string, reason, "dehp shutdown", "why the learner is asked to drain (logged)");
 
 namespace dehp::cli {
 namespace {
@@ -96,7 +97,32 @@ absl::Status Run(const std::vector<std::string>&) {
   }
 }
 
+absl::Status RunShutdown(const std::vector<std::string>&) {
+  const std::string target = absl::GetFlag(FLAGS_learner);
+  absl::StatusOr<actor::LearnerConnection> c =
+      actor::ConnectLearner(target, 64, actor::ClientSecurityFromFlags());
+  if (!c.ok()) return c.status();
+  std::unique_ptr<v1::Learner::Stub> stub = v1::Learner::NewStub(c->channel);
+  const absl::Status s =
+      actor::Shutdown(stub.get(), absl::GetFlag(FLAGS_reason), absl::Seconds(10), c->token);
+  if (!s.ok()) return absl::Status(s.code(), absl::StrCat("learner ", target, ": ", s.message()));
+  std::printf("learner %s: draining (it checkpoints and exits)\n", target.c_str());
+  return absl::OkStatus();
+}
+
 }  // namespace
+
+const Command kShutdownCommand = {
+    "shutdown",
+    "ask a running dehp-learner to drain, checkpoint and exit",
+    R"(dehp shutdown: the Shutdown RPC, for operators. The learner stops ingesting, finishes
+the iteration it is learning, writes a final checkpoint and exits 0 (like SIGTERM); its
+actors keep retrying until it is back or their --give_up_seconds pass.
+
+usage: dehp shutdown [--learner=host:port] [--reason=TEXT] [credentials as for dehp status]
+)",
+    RunShutdown,
+};
 
 const Command kStatusCommand = {
     "status",
