@@ -97,7 +97,11 @@ add_test(NAME service_security
                  $<TARGET_FILE:dehp-learner> $<TARGET_FILE:dehp-actor>
                  $<TARGET_FILE:service_probe>
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(service_async service_security PROPERTIES TIMEOUT 300)
+# `dehp train`: supervised learner + actors, crash restarts, Ctrl-C and resume.
+add_test(NAME train_two_process
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/train_test.sh $<TARGET_FILE:dehp>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(service_async service_security train_two_process PROPERTIES TIMEOUT 300)
 # tools/python/dehp_status.py against a real learner and actor (skips, printing
 # SKIPPED, when python3 lacks grpc), and a learner and two actors in separate
 # network namespaces joined by veths (needs root; otherwise SKIPPED).

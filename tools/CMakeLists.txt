@@ -13,6 +13,7 @@ add_executable(dehp
   dehp/progress.cc
   dehp/status.cc
   dehp/task_flags.cc
+  dehp/train.cc
   dehp/train_local.cc
   dehp/weights_commands.cc
   dehp/weights_dir.cc

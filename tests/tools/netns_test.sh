@@ -27,7 +27,7 @@ pids=()
 namespaces=()
 cleanup() {
   for p in "${pids[@]}"; do kill -9 "$p" 2> /dev/null || true; done
-  for p in "${pids[@]}"; do timeout 10 tail --pid="$p" -f /dev/null 2> /dev/null || true; done
+  for p in "${pids[@]}"; do wait "$p" 2> /dev/null || true; done
   for n in "${namespaces[@]}"; do ip netns del "$n" 2> /dev/null || true; done
   rm -rf "$work"
 }
@@ -88,10 +88,13 @@ fi
 # the namespaces really are separate hosts: the learner's address is not local to an actor
 ! in_ns "$ns_a" ip -brief addr | grep -q "$ip_l/" || fail "actor namespace has the learner address"
 
-"$dehp" collect --task=point_insert --episodes=20 --out="$work/demos.h5" > /dev/null
+"$dehp" collect --task=point_insert --episodes=20 --out="$work/demos.h5" > "$work/collect.log" 2>&1 ||
+  fail "dehp collect failed"
 "$dehp" pretrain --task=point_insert --config=tests/data/point_insert_tiny_policy.textproto \
-    --demos="$work/demos.h5" --out="$work/policy.ckpt" --threads=1 > /dev/null
-sed 's/^iterations: .*/iterations: 40/' tests/data/point_insert_tiny_train.textproto \
+    --demos="$work/demos.h5" --out="$work/policy.ckpt" --threads=1 > "$work/pretrain.log" 2>&1 ||
+  fail "dehp pretrain failed"
+# enough iterations that the run is still going when the checks end
+sed 's/^iterations: .*/iterations: 100000/' tests/data/point_insert_tiny_train.textproto \
     > "$work/train.textproto"
 
 learner_args=(--host="$ip_l" --port="$port" --policy="$work/policy.ckpt" --task=point_insert
@@ -140,6 +143,10 @@ grep -q "^actor b: " "$work/status_l.txt" || fail "actor b missing from status"
 [[ $(field actors < "$work/status_l.txt") -eq 2 ]] || fail "want 2 actors"
 v1=$(field version < "$work/status_l.txt")
 [[ $v1 -ge $((v0 + 3)) ]] || fail "version $v1, want >= $((v0 + 3))"
+if grep -q '^actor a: .*address ' "$work/status_l.txt"; then  # the peers are the other hosts
+  grep -q "^actor a: .*address ipv4:$ip_a:" "$work/status_l.txt" || fail "actor a not from $ip_a"
+  grep -q "^actor b: .*address ipv4:$ip_b:" "$work/status_l.txt" || fail "actor b not from $ip_b"
+fi
 
 # status across the veth, from an actor's namespace
 st "$ns_b" > "$work/status_b.txt" || fail "dehp status from $ns_b failed"
@@ -151,5 +158,6 @@ if "$py" -c 'import grpc, google.protobuf' 2> /dev/null; then
   n=$("$py" -c 'import json, sys; print(len(json.load(open(sys.argv[1]))["actors"]))' \
       "$work/status_a.json")
   [[ $n -eq 2 ]] || fail "dehp_status.py from $ns_a: $n actors, want 2"
+  echo "tools/python/dehp_status.py from $ns_a: 2 actors"
 fi
 echo "netns test passed: version $v0 -> $v1 with actors in $ns_a and $ns_b over $addr"

@@ -2,9 +2,12 @@
 # tools/python/dehp_status.py against a real dehp-learner with one dehp-actor
 # on loopback. Checks: the Python stubs are generated into a fresh cache;
 # --json gives the learner's version/iteration (>= what `dehp status` showed
-# just before) and the one actor; the text output, --watch/--count, the
-# importable get_status() and --token_file work; an unreachable learner exits
-# 2 with a one-line message, no traceback.
+# just before) and the one actor; the text output, --watch/--count and the
+# importable get_status() work; an unreachable learner exits 2 with a one-line
+# message, no traceback. Where the learner has --token_file (and openssl is
+# there for --tls_*), a second learner that wants a token over mutual TLS:
+# --token_file --ca --cert --key succeed, a missing or wrong token exits 1
+# (UNAUTHENTICATED), plaintext to it exits 2.
 # Skips (exit 0, "SKIPPED: ...") when python3's grpc/protobuf modules are missing.
 #
 #   python_status_test.sh DEHP DEHP_LEARNER DEHP_ACTOR     (from the repository root)
@@ -21,6 +24,7 @@ export XDG_CACHE_HOME=$work/cache  # generate the stubs afresh, leave no cache b
 pids=()
 cleanup() {
   for p in "${pids[@]}"; do kill -9 "$p" 2> /dev/null || true; done
+  for p in "${pids[@]}"; do wait "$p" 2> /dev/null || true; done
   rm -rf "$work"
 }
 trap cleanup EXIT
@@ -46,10 +50,13 @@ free_port() {
 # json_field FILE EXPR: evaluates EXPR on the JSON object `d` in FILE
 json_field() { "$py" -c 'import json, sys; d = json.load(open(sys.argv[1])); print(eval(sys.argv[2]))' "$@"; }
 
-"$dehp" collect --task=point_insert --episodes=20 --out="$work/demos.h5" > /dev/null
+"$dehp" collect --task=point_insert --episodes=20 --out="$work/demos.h5" > "$work/collect.log" 2>&1 ||
+  fail "dehp collect failed"
 "$dehp" pretrain --task=point_insert --config=tests/data/point_insert_tiny_policy.textproto \
-    --demos="$work/demos.h5" --out="$work/policy.ckpt" --threads=1 > /dev/null
-sed 's/^iterations: .*/iterations: 40/' tests/data/point_insert_tiny_train.textproto \
+    --demos="$work/demos.h5" --out="$work/policy.ckpt" --threads=1 > "$work/pretrain.log" 2>&1 ||
+  fail "dehp pretrain failed"
+# enough iterations that the run is still going when the checks end
+sed 's/^iterations: .*/iterations: 100000/' tests/data/point_insert_tiny_train.textproto \
     > "$work/train.textproto"
 port=$(free_port)
 addr=127.0.0.1:$port
@@ -93,11 +100,9 @@ done
 grep -q "^actor a: incarnation " "$work/status_text.txt" || fail "text output lacks actor a"
 [[ $(sed -n 's/^version: //p' "$work/status_text.txt") -ge $pv ]] || fail "text version went back"
 
-# --watch --count 2: two JSON lines; a token file is sent along (a learner without
-# auth ignores it)
-printf ' s3cret\n' > "$work/token"
+# --watch --count 2: two JSON lines
 timeout 30 "$py" "$client" --learner="$addr" --json --watch 0.5 --count 2 \
-    --token_file="$work/token" > "$work/watch.txt" || fail "--watch failed"
+    > "$work/watch.txt" || fail "--watch failed"
 [[ $(wc -l < "$work/watch.txt") -eq 2 ]] || fail "--watch --count 2 did not print 2 lines"
 
 # importable: get_status returns a dict with int fields
@@ -119,4 +124,52 @@ rc=0; timeout 30 "$py" "$client" --learner="$dead" --json > "$work/dead.out" 2> 
 grep -q "learner $dead unreachable" "$work/dead.err" || fail "unclear unreachable message"
 ! grep -q Traceback "$work/dead.err" || fail "traceback for an unreachable learner"
 echo "unreachable: $(cat "$work/dead.err")"
+
+# bearer token over mutual TLS, against a learner that wants both
+help=$({ timeout 20 "$learner" --helpfull 2>&1 || true; })
+if ! grep -q -- '--token_file' <<< "$help" || ! grep -q -- '--tls_client_ca' <<< "$help"; then
+  echo "note: $learner has no --token_file/--tls_client_ca; token and TLS not checked"
+elif ! command -v openssl > /dev/null 2>&1; then
+  echo "note: no openssl to make test certificates; token and TLS not checked"
+else
+  pki=$work/pki
+  mkdir "$pki"
+  pem() {  # pem NAME CN [SAN]: a key and a certificate signed by the test CA
+    openssl req -new -newkey rsa:2048 -nodes -subj "/CN=$2" -keyout "$pki/$1.key" \
+        -out "$pki/$1.csr" 2> /dev/null
+    openssl x509 -req -in "$pki/$1.csr" -CA "$pki/ca.pem" -CAkey "$pki/ca.key" \
+        -CAcreateserial -days 2 -out "$pki/$1.pem" \
+        ${3:+-extfile <(printf 'subjectAltName=%s\n' "$3")} 2> /dev/null
+  }
+  openssl req -x509 -newkey rsa:2048 -nodes -subj "/CN=dehp test CA" -days 2 \
+      -keyout "$pki/ca.key" -out "$pki/ca.pem" 2> /dev/null || fail "openssl: no CA"
+  pem server localhost "DNS:localhost,IP:127.0.0.1" || fail "openssl: no server certificate"
+  pem client status-client || fail "openssl: no client certificate"
+  printf ' s3cret-%s\n' "$$" > "$work/token"
+  printf 'wrong\n' > "$work/wrong_token"
+  port2=$(free_port)
+  addr2=127.0.0.1:$port2
+  "$learner" --host=127.0.0.1 --port="$port2" --policy="$work/policy.ckpt" --task=point_insert \
+      --config="$work/train.textproto" --out="$work/run2" --actors=1 \
+      --token_file="$work/token" --tls_cert="$pki/server.pem" --tls_key="$pki/server.key" \
+      --tls_client_ca="$pki/ca.pem" > "$work/learner2.log" 2>&1 &
+  pids+=($!)
+  tls=(--ca="$pki/ca.pem" --cert="$pki/client.pem" --key="$pki/client.key")
+  wait_for 20 "$py" "$client" --learner="$addr2" --token_file="$work/token" "${tls[@]}" ||
+    fail "no status over TLS with a token"
+  "$py" "$client" --learner="$addr2" --json --token_file="$work/token" "${tls[@]}" \
+      > "$work/tls.json" || fail "dehp_status.py over TLS failed"
+  [[ $(json_field "$work/tls.json" 'd["mode"]') == sync ]] || fail "TLS status: mode not sync"
+  expect_rc() {  # expect_rc RC TEXT args...: the client exits RC, stderr has TEXT
+    local want=$1 text=$2 rc=0; shift 2
+    timeout 30 "$py" "$client" --learner="$addr2" "$@" > /dev/null 2> "$work/err.txt" || rc=$?
+    [[ $rc -eq $want ]] || fail "dehp_status.py $*: exit $rc, want $want"
+    grep -q "$text" "$work/err.txt" || fail "dehp_status.py $*: no '$text' in $(cat "$work/err.txt")"
+    ! grep -q Traceback "$work/err.txt" || fail "dehp_status.py $*: traceback"
+  }
+  expect_rc 1 UNAUTHENTICATED "${tls[@]}"
+  expect_rc 1 UNAUTHENTICATED --token_file="$work/wrong_token" "${tls[@]}"
+  expect_rc 2 unreachable --token_file="$work/token"
+  echo "token + mutual TLS: ok; no or wrong token: UNAUTHENTICATED; plaintext: unreachable"
+fi
 echo "python status client test passed"

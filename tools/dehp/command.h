@@ -31,6 +31,7 @@ extern const Command kSweepCommand;
 extern const Command kTrainLocalCommand;
 extern const Command kStatusCommand;
 extern const Command kShutdownCommand;
+extern const Command kTrainCommand;
 
 // `dehp bench` re-executes itself without OpenBLAS's AVX2-limiting
 // environment variables; call before parsing flags.

@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# `dehp train` (learner + actor processes on loopback, supervised): an actor
+# killed with SIGKILL is restarted, a SIGKILLed learner is restarted and
+# resumes from its checkpoint, the run ends with the comparison table; an
+# interrupted run (SIGINT, as Ctrl-C) drains and the same command resumes it.
+set -euo pipefail
+dehp=$1
+work=$(mktemp -d)
+cleanup() {
+  pkill -9 -f "$work" 2> /dev/null || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+fail() {
+  echo "FAIL: $*"
+  for f in "$work"/*.log "$work"/*/logs/*.log; do [[ -f $f ]] && { echo "== $f"; tail -n 15 "$f"; }; done
+  exit 1
+}
+wait_for() {
+  local secs=$1; shift
+  local end=$((SECONDS + secs))
+  until "$@" > /dev/null 2>&1; do
+    ((SECONDS < end)) || return 1
+    sleep 0.2
+  done
+}
+
+"$dehp" collect --task=point_insert --episodes=20 --out="$work/demos.h5" > /dev/null
+"$dehp" pretrain --task=point_insert --config=tests/data/point_insert_tiny_policy.textproto \
+    --demos="$work/demos.h5" --out="$work/policy.ckpt" --threads=1 > /dev/null 2>&1
+sed 's/^iterations: .*/iterations: 120/; s/^checkpoint_every: .*/checkpoint_every: 5/' tests/data/point_insert_tiny_train.textproto \
+    > "$work/train.textproto"
+train=("$dehp" train --task=point_insert --policy="$work/policy.ckpt"
+       --config="$work/train.textproto" --actors=2 --episodes=10 --seeds=2 --compare_hs=1,4)
+version() {  # version RUN_DIR
+  "$dehp" status --learner="127.0.0.1:$(cat "$1/run/learner.port" 2> /dev/null)" 2> /dev/null |
+    sed -n 's/^version: //p'
+}
+version_at_least() { local v; v=$(version "$1") && [[ -n $v && $v -ge $2 ]]; }
+
+# 1. crashes are survived
+"${train[@]}" --out="$work/a" > "$work/train_a.log" 2>&1 &
+train_pid=$!
+wait_for 60 version_at_least "$work/a" 5 || fail "training did not start"
+pkill -9 -f -- "--actor_id=actor-1" || fail "no actor-1 process"
+wait_for 30 grep -q "actor-1 stopped (signal 9); restarting it" "$work/train_a.log" ||
+  fail "killed actor was not restarted"
+v=$(version "$work/a")
+wait_for 60 version_at_least "$work/a" $((${v:-0} + 3)) || fail "no progress after the actor restart"
+pkill -9 -f -- "dehp-learner.*--out=$work/a/run" || fail "no learner process"
+wait_for 30 grep -q "dehp-learner stopped (signal 9); restarting it" "$work/train_a.log" ||
+  fail "killed learner was not restarted"
+rc=0; wait "$train_pid" || rc=$?
+[[ $rc -eq 0 ]] || fail "dehp train exit code $rc"
+grep -q "resumed from" "$work/a/logs/learner.log" || fail "restarted learner did not resume"
+grep -q "training done" "$work/train_a.log" || fail "no end of training"
+grep -q "DEHP head" "$work/a/comparison.txt" || fail "no comparison table"
+grep -q "fixed h = 4" "$work/a/comparison.txt" || fail "table lacks h = 4"
+grep -q '"name": "DEHP head"' "$work/a/comparison.json" || fail "no comparison JSON"
+cat "$work/a/comparison.txt"
+
+# 2. SIGINT drains; the same command resumes
+"${train[@]}" --out="$work/b" > "$work/train_b1.log" 2>&1 &
+train_pid=$!
+wait_for 60 version_at_least "$work/b" 3 || fail "second run did not start"
+kill -INT "$train_pid"
+rc=0; wait "$train_pid" || rc=$?
+[[ $rc -eq 0 ]] || fail "interrupted dehp train exit code $rc"
+grep -q "run the same command again to resume" "$work/train_b1.log" || fail "no resume hint"
+pgrep -f -- "--out=$work/b/run" > /dev/null && fail "learner still running after SIGINT"
+pgrep -f -- "$work/b/task.textproto" > /dev/null && fail "actors still running after SIGINT"
+stopped=$(sed -n 's/^dehp-learner: stopped at version //p' "$work/b/logs/learner.log")
+[[ -n $stopped ]] || fail "learner did not drain"
+"${train[@]}" --out="$work/b" > "$work/train_b2.log" 2>&1 || fail "resumed run failed"
+grep -q "resumed from .* at version $stopped" "$work/b/logs/learner.log" || fail "no resume"
+grep -q "DEHP head" "$work/b/comparison.txt" || fail "resumed run has no table"
+echo "dehp train test passed"

@@ -1,0 +1,481 @@
+// dehp train: two-process (or 1 + N process) DEHP training on this machine.
+// Starts one dehp-learner and --actors dehp-actor processes on loopback,
+// supervises them (a crashed actor or learner is restarted; the learner
+// resumes from its newest checkpoint), shows progress from GetStatus, stops
+// cleanly on Ctrl-C (the learner drains and checkpoints; rerunning the same
+// command resumes), and ends with a table of the best fixed horizons against
+// the trained head on held-out evaluation seeds.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/flags/flag.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
+#include "absl/strings/strip.h"
+#include "absl/time/clock.h"
+#include "actor/client/learner_client.h"
+#include "actor/run_setup.h"
+#include "common/dehp/train_config.h"
+#include "common/file_io.h"
+#include "common/text_config.h"
+#include "google/protobuf/text_format.h"
+#include "tools/dehp/command.h"
+#include "tools/dehp/evaluate.h"
+#include "tools/dehp/flags.h"
+#include "tools/dehp/head_file.h"
+#include "tools/dehp/task_flags.h"
+
+ABSL_FLAG(int, actors, 1, "train: actor processes");
+ABSL_FLAG(int, actor_threads, 1, "train: env and sampler threads per actor");
+ABSL_FLAG(std::string, mode, "sync", "train: learner mode, sync or async");
+ABSL_FLAG(int, max_policy_lag, 2, "train: async mode's oldest usable chunk, in versions");
+ABSL_FLAG(std::string, compare_hs, "1,2,4,8",
+          "train: fixed horizons the final table compares the head with ('' = no table)");
+ABSL_FLAG(std::string, learner_bin, "", "train: dehp-learner executable (default: found next "
+                                        "to dehp, in the build tree or on PATH)");
+ABSL_FLAG(std::string, actor_bin, "", "train: dehp-actor executable (default: as --learner_bin)");
+ABSL_FLAG(int, max_restarts, 5, "train: give up after a process crashed this many times");
+
+namespace dehp::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+volatile sig_atomic_t g_interrupted = 0;
+void OnInterrupt(int) { g_interrupted = 1; }
+
+// The directory of this executable, or "" if unknown.
+fs::path SelfDir() {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::path() : self.parent_path();
+}
+
+// flag if set, else NAME next to dehp (installed), in the build tree
+// (build/tools/dehp -> build/learner, build/actor) or on PATH.
+absl::StatusOr<std::string> FindBinary(const std::string& flag, const std::string& name,
+                                       const std::string& build_subdir) {
+  if (!flag.empty()) {
+    if (access(flag.c_str(), X_OK) != 0) {
+      return absl::NotFoundError(absl::StrCat("'", flag, "' is not an executable"));
+    }
+    return flag;
+  }
+  const fs::path dir = SelfDir();
+  std::vector<fs::path> candidates = {dir / name, dir / ".." / build_subdir / name};
+  if (const char* path = std::getenv("PATH")) {
+    for (absl::string_view p : absl::StrSplit(path, ':')) candidates.push_back(fs::path(std::string(p)) / name);
+  }
+  for (const fs::path& c : candidates) {
+    if (!c.empty() && access(c.c_str(), X_OK) == 0) return fs::weakly_canonical(c).string();
+  }
+  return absl::NotFoundError(absl::StrCat("cannot find ", name, " next to dehp, in the build tree "
+                                          "or on PATH; pass --",
+                                          build_subdir, "_bin=PATH"));
+}
+
+// A supervised child process; output appended to its log file.
+struct Child {
+  std::string name;
+  std::vector<std::string> argv;
+  std::string log;
+  pid_t pid = -1;
+  int restarts = 0;
+  absl::Time started;
+};
+
+absl::Status Spawn(Child* c) {
+  const pid_t pid = fork();
+  if (pid < 0) return absl::InternalError(absl::StrCat("fork failed for ", c->name));
+  if (pid == 0) {
+    // Own process group: a terminal's Ctrl-C reaches only the supervisor,
+    // which stops the children in order. Die with the supervisor.
+    setpgid(0, 0);
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    const int fd = open(c->log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+      dup2(fd, 1);
+      dup2(fd, 2);
+      close(fd);
+    }
+    std::vector<char*> args;
+    for (std::string& a : c->argv) args.push_back(a.data());
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    std::fprintf(stderr, "dehp train: cannot exec %s\n", args[0]);
+    _exit(127);
+  }
+  c->pid = pid;
+  c->started = absl::Now();
+  return absl::OkStatus();
+}
+
+// Non-blocking: true (and *status) if the child has exited.
+bool Exited(Child* c, int* status) {
+  if (c->pid <= 0) return false;
+  if (waitpid(c->pid, status, WNOHANG) == c->pid) {
+    c->pid = -1;
+    return true;
+  }
+  return false;
+}
+
+std::string Describe(int status) {
+  if (WIFEXITED(status)) return absl::StrCat("exit code ", WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) return absl::StrCat("signal ", WTERMSIG(status));
+  return "unknown status";
+}
+
+// Sends sig and waits up to timeout for the exit; SIGKILL after that.
+void Stop(Child* c, int sig, absl::Duration timeout) {
+  if (c->pid <= 0) return;
+  kill(c->pid, sig);
+  const absl::Time end = absl::Now() + timeout;
+  int status = 0;
+  while (absl::Now() < end) {
+    if (Exited(c, &status)) return;
+    absl::SleepFor(absl::Milliseconds(50));
+  }
+  kill(c->pid, SIGKILL);
+  waitpid(c->pid, &status, 0);
+  c->pid = -1;
+}
+
+std::string Thousands(int64_t n) {
+  if (n >= 10'000'000) return absl::StrFormat("%.1fM", n / 1e6);
+  if (n >= 10'000) return absl::StrFormat("%.0fk", n / 1e3);
+  return absl::StrCat(n);
+}
+
+absl::Status Run(const std::vector<std::string>&) {
+  const std::string out = absl::GetFlag(FLAGS_out);
+  const std::string policy_path = absl::GetFlag(FLAGS_policy);
+  if (out.empty() || policy_path.empty()) {
+    return absl::InvalidArgumentError("--policy=FILE and --out=DIR are required");
+  }
+  const int n_actors = absl::GetFlag(FLAGS_actors);
+  if (n_actors < 1 || n_actors > 64) return absl::InvalidArgumentError("--actors must be 1..64");
+  const std::string mode = absl::GetFlag(FLAGS_mode);
+  if (mode != "sync" && mode != "async") {
+    return absl::InvalidArgumentError(absl::StrCat("--mode=", mode, ": use sync or async"));
+  }
+  std::vector<int> compare_hs;
+  for (absl::string_view s : absl::StrSplit(absl::GetFlag(FLAGS_compare_hs), ',',
+                                            absl::SkipWhitespace())) {
+    int h = 0;
+    if (!absl::SimpleAtoi(s, &h) || h < 1) {
+      return absl::InvalidArgumentError(absl::StrCat("--compare_hs: '", s, "' is not an h >= 1"));
+    }
+    compare_hs.push_back(h);
+  }
+  // Everything that can be checked here is checked before a process starts.
+  absl::StatusOr<v1::TaskConfig> task_config = TaskConfigFromFlags();
+  if (!task_config.ok()) return task_config.status();
+  absl::StatusOr<actor::TaskAndPolicy> loaded = actor::LoadTaskAndPolicy(*task_config, policy_path);
+  if (!loaded.ok()) return loaded.status();
+  const actor::TaskSpec& spec = loaded->task->spec();
+  for (int h : compare_hs) {
+    if (h > spec.horizon) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--compare_hs: h = ", h, " exceeds the policy's H = ", spec.horizon));
+    }
+  }
+  v1::TrainConfig tc;
+  if (!absl::GetFlag(FLAGS_config).empty()) {
+    absl::Status s = LoadTextConfig(absl::GetFlag(FLAGS_config), &tc);
+    if (!s.ok()) return s;
+  }
+  if (absl::GetFlag(FLAGS_steps) > 0) tc.set_iterations(absl::GetFlag(FLAGS_steps));
+  tc = ResolveTrainConfig(tc);
+  absl::StatusOr<std::string> learner_bin =
+      FindBinary(absl::GetFlag(FLAGS_learner_bin), "dehp-learner", "learner");
+  if (!learner_bin.ok()) return learner_bin.status();
+  absl::StatusOr<std::string> actor_bin =
+      FindBinary(absl::GetFlag(FLAGS_actor_bin), "dehp-actor", "actor");
+  if (!actor_bin.ok()) return actor_bin.status();
+
+  std::error_code ec;
+  fs::create_directories(fs::path(out) / "logs", ec);
+  if (ec) return absl::PermissionDeniedError(absl::StrCat("cannot create '", out, "/logs'"));
+  // The run's task (with --noise applied) and config, as the processes read
+  // them; a rerun with the same flags writes the same files and resumes.
+  std::string text;
+  google::protobuf::TextFormat::PrintToString(*task_config, &text);
+  const std::string task_file = (fs::path(out) / "task.textproto").string();
+  absl::Status s = WriteFileAtomic(task_file, text);
+  if (!s.ok()) return s;
+  google::protobuf::TextFormat::PrintToString(tc, &text);
+  const std::string config_file = (fs::path(out) / "train.textproto").string();
+  s = WriteFileAtomic(config_file, text);
+  if (!s.ok()) return s;
+  const fs::path port_file = fs::path(out) / "run" / "learner.port";
+
+  Child learner;
+  learner.name = "dehp-learner";
+  learner.log = (fs::path(out) / "logs" / "learner.log").string();
+  learner.argv = {*learner_bin,
+                  "--host=127.0.0.1",
+                  "--port=0",
+                  absl::StrCat("--policy=", policy_path),
+                  absl::StrCat("--task=", task_file),
+                  absl::StrCat("--config=", config_file),
+                  absl::StrCat("--out=", (fs::path(out) / "run").string()),
+                  absl::StrCat("--actors=", mode == "sync" ? n_actors : 0),
+                  absl::StrCat("--mode=", mode),
+                  absl::StrCat("--max_policy_lag=", absl::GetFlag(FLAGS_max_policy_lag))};
+  std::vector<Child> actors(n_actors);
+
+  struct sigaction sa = {};
+  sa.sa_handler = OnInterrupt;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  std::printf("train: %s, noise %g, %s mode, 1 learner + %d actor(s) x %d thread(s), "
+              "%d iterations of %d envs x %d steps\n  logs: %s/logs/, checkpoints: %s/run/\n",
+              spec.name.c_str(), task_config->action_noise(), mode.c_str(), n_actors,
+              absl::GetFlag(FLAGS_actor_threads), tc.iterations(), tc.envs(), tc.steps_per_env(),
+              out.c_str(), out.c_str());
+  std::fflush(stdout);
+
+  std::string address;
+  auto start_learner = [&]() -> absl::Status {
+    fs::remove(port_file, ec);
+    absl::Status st = Spawn(&learner);
+    if (!st.ok()) return st;
+    const absl::Time end = absl::Now() + absl::Seconds(120);
+    int status = 0;
+    while (absl::Now() < end && !g_interrupted) {
+      absl::StatusOr<std::string> port = ReadFile(port_file.string());
+      if (port.ok() && !absl::StripAsciiWhitespace(*port).empty()) {
+        const std::string p(absl::StripAsciiWhitespace(*port));
+        address = absl::StrCat("127.0.0.1:", p);
+        // A restarted learner takes the same port, so the actors just
+        // reconnect.
+        learner.argv[2] = absl::StrCat("--port=", p);
+        return absl::OkStatus();
+      }
+      if (Exited(&learner, &status)) {
+        return absl::FailedPreconditionError(absl::StrCat(
+            "dehp-learner stopped at start-up (", Describe(status), "); see ", learner.log));
+      }
+      absl::SleepFor(absl::Milliseconds(100));
+    }
+    return absl::DeadlineExceededError(
+        absl::StrCat("dehp-learner did not start listening; see ", learner.log));
+  };
+  s = start_learner();
+  if (!s.ok()) {
+    Stop(&learner, SIGTERM, absl::Seconds(10));
+    return s;
+  }
+  for (int i = 0; i < n_actors; ++i) {
+    Child& a = actors[i];
+    a.name = absl::StrCat("actor-", i);
+    a.log = (fs::path(out) / "logs" / absl::StrCat(a.name, ".log")).string();
+    a.argv = {*actor_bin,
+              absl::StrCat("--learner=", address),
+              absl::StrCat("--policy=", policy_path),
+              absl::StrCat("--task=", task_file),
+              absl::StrCat("--actor_id=", a.name),
+              absl::StrCat("--threads=", std::max(1, absl::GetFlag(FLAGS_actor_threads))),
+              "--give_up_seconds=120"};
+    s = Spawn(&a);
+    if (!s.ok()) return s;
+  }
+
+  std::unique_ptr<v1::Learner::Stub> stub =
+      v1::Learner::NewStub(actor::MakeLearnerChannel(address, 64));
+  const bool tty = isatty(fileno(stdout));
+  absl::Time last_print = absl::InfinitePast();
+  const absl::Time start = absl::Now();
+  std::string failure;
+  bool done = false;
+  while (!g_interrupted) {
+    int status = 0;
+    if (Exited(&learner, &status)) {
+      if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+        done = true;
+        break;
+      }
+      if (++learner.restarts > absl::GetFlag(FLAGS_max_restarts)) {
+        failure = absl::StrCat("dehp-learner crashed ", learner.restarts, " times (last: ",
+                               Describe(status), "); see ", learner.log);
+        break;
+      }
+      std::printf("%strain: dehp-learner stopped (%s); restarting it from its checkpoint\n",
+                  tty ? "\n" : "", Describe(status).c_str());
+      s = start_learner();
+      if (!s.ok()) {
+        failure = std::string(s.message());
+        break;
+      }
+    }
+    for (Child& a : actors) {
+      if (!Exited(&a, &status)) continue;
+      if (WIFEXITED(status) && WEXITSTATUS(status) == 0) continue;  // training done
+      if (++a.restarts > absl::GetFlag(FLAGS_max_restarts)) {
+        failure = absl::StrCat(a.name, " crashed ", a.restarts, " times (last: ",
+                               Describe(status), "); see ", a.log);
+        break;
+      }
+      std::printf("%strain: %s stopped (%s); restarting it\n", tty ? "\n" : "", a.name.c_str(),
+                  Describe(status).c_str());
+      s = Spawn(&a);
+      if (!s.ok()) return s;
+    }
+    if (!failure.empty()) break;
+    if (absl::Now() - last_print >= (tty ? absl::Seconds(1) : absl::Seconds(15))) {
+      absl::StatusOr<v1::LearnerStatus> st = actor::GetStatus(stub.get(), absl::Seconds(2));
+      if (st.ok()) {
+        int alive = 0;
+        for (const v1::ActorStatus& a : st->actors()) alive += a.alive();
+        const double secs = absl::ToDoubleSeconds(absl::Now() - start);
+        const std::string line = absl::StrFormat(
+            "train: iteration %lld/%d  env steps %s  success %.1f%%  stages %.2f  mean h %.2f  "
+            "v_loss %.3f  actors %d/%d  %.0fs",
+            static_cast<long long>(st->iteration()), st->target_iterations(),
+            Thousands(st->env_steps()), 100 * st->rolling_success(), st->rolling_stage_success(),
+            st->mean_h(), st->value_loss(), alive, n_actors, secs);
+        if (tty) {
+          std::printf("\r%-120s", line.c_str());
+        } else {
+          std::printf("%s\n", line.c_str());
+        }
+        std::fflush(stdout);
+      }
+      last_print = absl::Now();
+    }
+    absl::SleepFor(absl::Milliseconds(200));
+  }
+  if (tty) std::printf("\n");
+  if (!done) {
+    // Ctrl-C, SIGTERM or a failure: the learner drains (finishes the
+    // iteration it is learning, checkpoints) before the actors go.
+    std::printf("train: %s; stopping the learner (it checkpoints) and the actors\n",
+                failure.empty() ? "interrupted" : failure.c_str());
+    std::fflush(stdout);
+    Stop(&learner, SIGTERM, absl::Seconds(60));
+    for (Child& a : actors) Stop(&a, SIGTERM, absl::Seconds(5));
+    if (!failure.empty()) return absl::InternalError(failure);
+    std::printf("train: stopped; run the same command again to resume from %s/run/\n",
+                out.c_str());
+    return absl::OkStatus();
+  }
+  for (Child& a : actors) Stop(&a, 0, absl::Seconds(30));  // they exit on "training done"
+  for (Child& a : actors) Stop(&a, SIGTERM, absl::Seconds(5));
+  std::printf("train: training done in %.0f s (learner restarts: %d, actor restarts: %d)\n",
+              absl::ToDoubleSeconds(absl::Now() - start), learner.restarts,
+              [&] {
+                int n = 0;
+                for (const Child& a : actors) n += a.restarts;
+                return n;
+              }());
+  std::fflush(stdout);
+  if (compare_hs.empty()) return absl::OkStatus();
+
+  // The comparison, on evaluation seeds (disjoint from demo and training
+  // seeds): each fixed h and the trained head, same episodes per seed.
+  const std::string head_path = (fs::path(out) / "run" / "head.ckpt").string();
+  absl::StatusOr<std::unique_ptr<HeadFile>> head = LoadHeadFile(head_path, spec);
+  if (!head.ok()) return head.status();
+  EvalOptions eo;
+  eo.episodes = absl::GetFlag(FLAGS_episodes) > 0 ? absl::GetFlag(FLAGS_episodes) : 100;
+  eo.seeds = std::max(1, absl::GetFlag(FLAGS_seeds));
+  eo.seed = absl::GetFlag(FLAGS_seed);
+  eo.threads = std::max(1, absl::GetFlag(FLAGS_threads));
+  std::printf("train: evaluating on held-out seeds (%d episodes x %d seeds each, noise %g)\n",
+              eo.episodes, eo.seeds, task_config->action_noise());
+  std::fflush(stdout);
+  struct Row {
+    std::string name;
+    EvalResult r;
+  };
+  std::vector<Row> rows;
+  for (int h : compare_hs) {
+    rows.push_back({absl::StrCat("fixed h = ", h),
+                    Evaluate(*loaded->task, *loaded->policy,
+                             [h] { return std::make_unique<actor::FixedHorizon>(h); }, eo)});
+  }
+  const ExecutionHorizonHead<float>* hp = (*head)->head.get();
+  rows.push_back({"DEHP head", Evaluate(*loaded->task, *loaded->policy,
+                                        [hp] {
+                                          return std::make_unique<actor::HeadHorizon>(hp, false);
+                                        },
+                                        eo)});
+  size_t best = 0;
+  for (size_t i = 0; i + 1 < rows.size(); ++i) {
+    if (rows[i].r.success_mean > rows[best].r.success_mean) best = i;
+  }
+  std::string table = absl::StrFormat("%-14s %16s %12s %14s %12s\n", "", "success", "mean h",
+                                      "calls/episode", "length");
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const EvalResult& r = rows[i].r;
+    absl::StrAppendFormat(&table, "%-14s %8.1f ± %4.1f%% %12.2f %14.1f %12.1f%s\n", rows[i].name,
+                          100 * r.success_mean, 100 * r.success_std, r.executed_h_mean,
+                          r.calls_mean, r.length_mean,
+                          i == best ? "   <- best fixed h" : "");
+  }
+  std::printf("\n%s\n", table.c_str());
+  std::string json = absl::StrFormat("{\"episodes\": %d, \"seeds\": %d, \"noise\": %g, \"rows\": [",
+                                     eo.episodes, eo.seeds, task_config->action_noise());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    absl::StrAppend(&json, i ? ", " : "", "{\"name\": \"", rows[i].name,
+                    "\", \"result\": ", rows[i].r.Json(), "}");
+  }
+  absl::StrAppend(&json, "]}\n");
+  s = WriteFileAtomic((fs::path(out) / "comparison.json").string(), json);
+  if (!s.ok()) return s;
+  s = WriteFileAtomic((fs::path(out) / "comparison.txt").string(), table);
+  if (!s.ok()) return s;
+  std::printf("train: table in %s/comparison.txt and comparison.json\n", out.c_str());
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+const Command kTrainCommand = {
+    "train",
+    "DEHP training with a dehp-learner and dehp-actor processes on this machine",
+    R"(dehp train: two-process DEHP training on this machine (one learner, N actors, loopback).
+
+usage: dehp train --task=NAME|FILE --policy=policy.ckpt --config=train.textproto --out=DIR
+                  [--noise=S] [--actors=N] [--mode=sync|async] [--steps=ITERATIONS]
+
+  --task, --noise   the task (name or TaskConfig .textproto) and action noise
+  --policy=FILE     frozen base policy from `dehp pretrain`
+  --config=FILE     TrainConfig textproto (head, critic, PPO, envs, iterations, ...)
+  --steps=N         override the config's iterations
+  --out=DIR         task.textproto, train.textproto, logs/, run/ (checkpoints, metrics.jsonl,
+                    head.ckpt), comparison.txt/json
+  --actors=N        actor processes (default 1);  --actor_threads=T threads each (default 1)
+  --mode=sync|async learner mode (async: --max_policy_lag=K, default 2)
+  --compare_hs=LIST fixed horizons for the final table (default 1,2,4,8; '' = none)
+  --episodes=N --seeds=S  evaluation size of each table row (default 100 x 3)
+  --threads=T       evaluation threads (default 2)
+  --learner_bin, --actor_bin  executables (default: found next to dehp or in the build tree)
+
+The learner listens on 127.0.0.1 only. A crashed actor is restarted; a crashed learner is
+restarted and resumes from its newest checkpoint (actors reconnect). Progress comes from the
+learner's GetStatus; `dehp status --learner=127.0.0.1:$(cat DIR/run/learner.port)` shows the
+whole status from another terminal. Ctrl-C drains the learner (final checkpoint) and stops the
+actors; the same command again resumes. When training ends, every fixed h of --compare_hs and
+the trained head are evaluated on held-out seeds and printed as a table.
+)",
+    Run,
+};
+
+}  // namespace dehp::cli
