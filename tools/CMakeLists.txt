@@ -1,6 +1,7 @@
 add_executable(dehp
   dehp/bench.cc
   dehp/bench_envs.cc
+  dehp/bench_service.cc
   dehp/collect.cc
   dehp/demo.cc
   dehp/eval_commands.cc
@@ -19,7 +20,7 @@ add_executable(dehp
   dehp/weights_dir.cc
 )
 target_compile_options(dehp PRIVATE ${DEHP_WARNINGS})
-target_link_libraries(dehp PRIVATE dehp_common dehp_actor dehp_actor_client dehp_dataset dehp_learner absl::flags absl::flags_parse absl::flags_usage
+target_link_libraries(dehp PRIVATE dehp_common dehp_actor dehp_actor_client dehp_dataset dehp_learner dehp_learner_service absl::flags absl::flags_parse absl::flags_usage
                                    absl::str_format absl::time)
 install(TARGETS dehp EXPORT dehpTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/reference/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dehp/reference

@@ -25,6 +25,15 @@
 #   DEHP_OVERLAP        1: steps share CPUs (srun --overlap); for allocations smaller
 #                       than 1 + DEHP_ACTORS tasks, e.g. a one-node test cluster
 #   DEHP_LEARNER_BIN / DEHP_ACTOR_BIN   binaries (default dehp-learner / dehp-actor on PATH)
+#   DEHP_TOKEN_FILE     shared bearer token (default DEHP_RUN_DIR/token, made on first start
+#                       with mode 600: only the job's user can read it on the shared disk)
+#   DEHP_TLS_CERT / DEHP_TLS_KEY / DEHP_TLS_CA   optional TLS for the learner's port: its
+#                       certificate and key, and the CA actors verify it with
+#                       (deploy/README.md, Security, makes them with openssl)
+#
+# The learner listens on every interface of its node, so every call must carry
+# the token; `dehp status --learner=$(cat DEHP_RUN_DIR/learner.addr)
+# --token_file=DEHP_RUN_DIR/token` reads the status.
 #
 #SBATCH --job-name=dehp
 #SBATCH --ntasks=3
@@ -52,6 +61,18 @@ if ((actors < 1)); then
 fi
 config_flag=()
 [[ -n ${DEHP_CONFIG:-} ]] && config_flag=(--config="$DEHP_CONFIG")
+token=${DEHP_TOKEN_FILE:-$run/token}
+mkdir -p "$run"
+if [[ ! -s $token ]]; then
+  (umask 077 && head -c 32 /dev/urandom | od -An -tx1 | tr -d ' \n' > "$token.tmp" &&
+    mv "$token.tmp" "$token")
+fi
+learner_auth=(--host=0.0.0.0 --token_file="$token")
+actor_auth=(--token_file="$token")
+if [[ -n ${DEHP_TLS_CERT:-} ]]; then
+  learner_auth+=(--tls_cert="$DEHP_TLS_CERT" --tls_key="${DEHP_TLS_KEY:?DEHP_TLS_KEY too}")
+  actor_auth+=(--tls_ca="${DEHP_TLS_CA:?DEHP_TLS_CA too}")
+fi
 step_flags=(--ntasks=1 --nodes=1 --kill-on-bad-exit=0)
 if [[ ${DEHP_OVERLAP:-0} == 1 ]]; then step_flags+=(--overlap); else step_flags+=(--exact); fi
 mkdir -p "$logs"
@@ -66,7 +87,7 @@ rm -f "$run/learner.port" "$run/learner.addr"
 srun "${step_flags[@]}" --nodelist="$learner_node" --job-name=dehp-learner \
     --output="$logs/learner-$SLURM_JOB_ID-r$restart.log" \
     "$learner_bin" --port="${DEHP_PORT:-0}" --policy="$DEHP_POLICY" --task="$task" \
-    "${config_flag[@]}" --out="$run" --actors="$actors" &
+    "${config_flag[@]}" --out="$run" --actors="$actors" "${learner_auth[@]}" &
 learner_pid=$!
 actor_pids=()
 
@@ -114,7 +135,7 @@ for ((i = 0; i < actors; i++)); do
   srun "${step_flags[@]}" --job-name="dehp-actor-$i" \
       --output="$logs/actor-$i-$SLURM_JOB_ID-r$restart.log" \
       "$actor_bin" --learner="$addr" --policy="$DEHP_POLICY" --task="$task" \
-      "${config_flag[@]}" --actor_id="a$i" --threads="$threads" &
+      "${config_flag[@]}" --actor_id="a$i" --threads="$threads" "${actor_auth[@]}" &
   actor_pids+=($!)
 done
 

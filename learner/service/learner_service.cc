@@ -171,7 +171,7 @@ grpc::ServerUnaryReactor* LearnerService::Register(grpc::CallbackServerContext* 
     resp->set_learner_incarnation(options_.learner_incarnation);
     resp->set_max_policy_lag(options_.max_policy_lag);
     v1::LearnerStatus st;
-    loop_->FillStatus(&st);
+    if (loop_ != nullptr) loop_->FillStatus(&st);
     resp->set_training_done(st.training_done());
     std::printf("dehp-learner: actor '%s' (incarnation %016llx) registered at version %lld\n",
                 req->actor_id().c_str(), static_cast<unsigned long long>(req->incarnation_id()),
@@ -214,7 +214,7 @@ grpc::ServerUnaryReactor* LearnerService::GetStatus(grpc::CallbackServerContext*
       return reactor;
     }
   }
-  loop_->FillStatus(resp);
+  if (loop_ != nullptr) loop_->FillStatus(resp);
   resp->set_mode(options_.mode);
   const absl::Time now = absl::Now();
   resp->set_uptime_seconds(absl::ToDoubleSeconds(now - start_));

@@ -34,7 +34,8 @@ struct LearnerServiceOptions {
 
 class LearnerService final : public v1::Learner::CallbackService {
  public:
-  // Pointers are borrowed and must outlive the server.
+  // Pointers are borrowed and must outlive the server. loop may be null
+  // (benchmarks that only ingest): status then has no learning fields.
   LearnerService(LearnerServiceOptions options, IterationBuffer* buffer,
                  WeightsPublisher* publisher, const TrainingLoop* loop);
 

@@ -133,7 +133,10 @@ submit() {
       --export=ALL,DEHP_RUN_DIR="$run",DEHP_POLICY="$work/policy.ckpt",DEHP_CONFIG="$work/train.textproto",DEHP_ACTORS=2,DEHP_OVERLAP=1,DEHP_ACTOR_THREADS=1,DEHP_LEARNER_BIN="$learner",DEHP_ACTOR_BIN="$actor" \
       deploy/slurm/dehp.sbatch
 }
-status_field() { "$dehp" status --learner="$(< "$run/learner.addr")" | sed -n "s/^$1: //p"; }
+status_field() {
+  "$dehp" status --learner="$(< "$run/learner.addr")" --token_file="$run/token" |
+    sed -n "s/^$1: //p"
+}
 version_at_least() { local v; v=$(status_field version) && [[ -n $v && $v -ge $1 ]]; }
 job_state() { squeue -h -j "$1" -o %T 2> /dev/null; }
 job_gone() { [[ -z $(job_state "$1") ]]; }
@@ -143,7 +146,12 @@ job=$(submit) || fail "sbatch failed"
 echo "submitted job $job"
 wait_for 60 test -s "$run/learner.addr" || fail "learner.addr never written"
 wait_for 90 version_at_least 3 || fail "version did not reach 3"
-"$dehp" status --learner="$(< "$run/learner.addr")" | tee "$work/status1.txt"
+"$dehp" status --learner="$(< "$run/learner.addr")" --token_file="$run/token" |
+  tee "$work/status1.txt"
+# the learner listens on the node's address, so calls without the token fail
+if "$dehp" status --learner="$(< "$run/learner.addr")" > /dev/null 2>&1; then
+  fail "status answered without the run's token"
+fi
 grep -q "^actor a0: " "$work/status1.txt" || fail "actor a0 missing from status"
 grep -q "^actor a1: " "$work/status1.txt" || fail "actor a1 missing from status"
 squeue -s -h -j "$job" -o '%i %j' | tee "$work/steps.txt"
@@ -154,7 +162,7 @@ scontrol requeue "$job" || fail "scontrol requeue refused"
 restarted() { [[ $(restart_count "$job") -ge 1 && -s $run/learner.addr && $(job_state "$job") == RUNNING ]]; }
 wait_for 90 restarted || fail "job did not restart after requeue ($(job_state "$job"))"
 log1=$run/logs/learner-$job-r1.log
-wait_for 30 grep -q "listening on port" "$log1" || fail "requeued learner did not start"
+wait_for 30 grep -q "listening on .*port" "$log1" || fail "requeued learner did not start"
 grep -q "draining (SIGTERM)" "$run/logs/learner-$job-r0.log" || fail "requeue did not drain"
 resumed=$(sed -n 's/^dehp-learner: resumed from .* at version \([0-9]*\)$/\1/p' "$log1")
 [[ -n $resumed && $resumed -ge 3 ]] || fail "requeued learner did not resume from a checkpoint"
@@ -169,7 +177,7 @@ wait_for 90 restarted_twice || fail "job did not requeue itself on USR1 ($(job_s
 grep -q "time limit: draining the learner" "$work/dehp-$job.out" || fail "USR1 trap did not run"
 grep -q "draining (SIGTERM)" "$log1" || fail "USR1 did not drain the learner"
 log2=$run/logs/learner-$job-r2.log
-wait_for 30 grep -q "listening on port" "$log2" || fail "self-requeued learner did not start"
+wait_for 30 grep -q "listening on .*port" "$log2" || fail "self-requeued learner did not start"
 resumed2=$(sed -n 's/^dehp-learner: resumed from .* at version \([0-9]*\)$/\1/p' "$log2")
 [[ -n $resumed2 && $resumed2 -gt $resumed ]] || fail "self-requeued learner did not resume"
 echo "self-requeued job $job (time-limit signal) resumed at version $resumed2"

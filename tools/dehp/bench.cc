@@ -164,9 +164,11 @@ void ReexecWithoutBlasLimits(char** argv_for_exec) {
 
 absl::Status Run(const std::vector<std::string>& args) {
   if (args.size() >= 2 && args[1] == "envs") return RunEnvBench();
+  if (args.size() >= 2 && args[1] == "service") return RunServiceBench();
+  if (args.size() >= 2 && args[1] == "rollout") return RunRolloutBench();
   if (args.size() < 2 || args[1] != "policy") {
     return absl::InvalidArgumentError(
-        "usage: dehp bench policy|envs [flags] (see dehp bench --help)");
+        "usage: dehp bench policy|envs|service|rollout [flags] (see dehp bench --help)");
   }
   const std::string gemm = absl::GetFlag(FLAGS_gemm);
   if (gemm == "eigen")
@@ -270,7 +272,7 @@ absl::Status Run(const std::vector<std::string>& args) {
 }  // namespace
 
 const Command kBenchCommand = {
-    "bench", "benchmarks: `dehp bench policy` (sampling + training vs PyTorch)",
+    "bench", "benchmarks: policy (vs PyTorch), envs (vs raw MuJoCo), service (gRPC costs)",
     "dehp bench envs [--tasks=point_insert,multi_insertion,bimanual_insertion] [--envs=8] "
     "[--seconds=2]\n"
     "  env control steps/s through the batched runner vs a raw mj_step loop on the same\n"
@@ -282,7 +284,17 @@ const Command kBenchCommand = {
     "run in the same invocation with torch.set_num_threads(1), plus the machine's\n"
     "single-thread sgemm rate (1024^3). GFLOP/s counts the multiply-adds our sampler\n"
     "executes. OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE are unset for the run (the bench\n"
-    "re-executes itself). Run from the repository root.\n",
+    "re-executes itself). Run from the repository root.\n\n"
+    "dehp bench service [--streams=1,2,4] [--batch=256] [--seconds=3]\n"
+    "  the gRPC service on loopback with synthetic actors: chunk transitions/s ingested\n"
+    "  (validated, decoded, buffered) per number of concurrent actor streams against the\n"
+    "  100k/s target, bytes per transition on the wire, and head-weight push latency\n"
+    "  (p50/p99 from Publish to arrival at 1 and 4 subscribers). tools/bench/service_e2e.sh\n"
+    "  measures dehp train's end-to-end env steps/s against the batched runner alone.\n\n"
+    "dehp bench rollout --task=T --policy=P [--config=train.textproto] [--threads=T]\n"
+    "                   [--seconds=20]\n"
+    "  env steps/s of an actor's iteration collection without any service (envs, base\n"
+    "  policy and a freshly initialised head): the simulation-only limit.\n",
     &Run};
 
 // Called from main() before flag parsing.

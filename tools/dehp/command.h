@@ -39,6 +39,9 @@ void MaybeReexecBench(int argc, char** argv);
 
 // `dehp bench envs` (bench_envs.cc).
 absl::Status RunEnvBench();
+// `dehp bench service` (bench_service.cc).
+absl::Status RunServiceBench();
+absl::Status RunRolloutBench();
 
 }  // namespace dehp::cli
 
