@@ -40,6 +40,7 @@ spec:
             - --threads=2
             # ride out a learner restart (reschedule + checkpoint restore)
             - --give_up_seconds=600
+            - --token_file=/etc/dehp/tls/token
           resources:
             requests:
               cpu: "2"

@@ -82,6 +82,12 @@ spec:
             - --out=/var/lib/dehp/run
             # every registered actor completes each iteration; scale actors freely
             - --actors=0
+            # every call but the gRPC health probes must carry the Secret's token
+            # (TLS: add --tls_cert=/etc/dehp/tls/tls.crt --tls_key=/etc/dehp/tls/tls.key
+            # here and --tls_ca=/etc/dehp/tls/ca.crt to the actors; kubelet's grpc
+            # probes speak plaintext, so switch them to an exec probe running
+            # `dehp status --tls_ca=... --token_file=...` when you do)
+            - --token_file=/etc/dehp/tls/token
           ports:
             - name: grpc
               containerPort: 50051

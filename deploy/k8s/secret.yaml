@@ -1,7 +1,9 @@
-# TLS material and a bearer token for the learner's gRPC port. The service
-# does NOT use them yet (dehp-learner listens with insecure credentials and
-# checks no token): they are mounted at /etc/dehp/tls as the intended
-# interface. Replace the placeholders with
+# TLS material and the bearer token for the learner's gRPC port, mounted at
+# /etc/dehp/tls. The learner and the actors read `token` (--token_file); the
+# certificates are used once TLS is switched on (see learner.yaml). An empty
+# token makes the learner refuse to start ("token file ... is empty"), so a
+# deployment cannot run unauthenticated by accident. Replace the
+# placeholders with
 #   kubectl create secret generic dehp-tls --from-file=ca.crt --from-file=tls.crt \
 #       --from-file=tls.key --from-literal=token=$(openssl rand -hex 32) \
 #       --dry-run=client -o yaml
