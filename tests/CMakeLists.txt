@@ -124,7 +124,8 @@ target_link_libraries(actor_bimanual_insertion_test PRIVATE dehp_actor)
 
 dehp_test(learner_service_test
   learner/service/iteration_buffer_test.cc
-  learner/service/transition_validator_test.cc)
+  learner/service/transition_validator_test.cc
+  learner/service/server_security_test.cc)
 target_link_libraries(learner_service_test PRIVATE dehp_learner_service)
 
 # deploy/: the Slurm batch script on a one-node Slurm cluster the test starts
