@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# The first DEHP run on multi_insertion in two-process mode: `dehp train`
+# (one dehp-learner + ACTORS dehp-actor processes on loopback) with the base
+# policy of tools/experiments/multi_insertion.sh, then the learning curve
+# (metrics.jsonl) against the best fixed horizon of the sweep.
+#
+#   tools/experiments/multi_insertion_dehp.sh [NOISE] [ACTORS] [EPISODES] [SEEDS]
+# Rerunning resumes the training from its checkpoint.
+set -euo pipefail
+noise=${1:-0}
+actors=${2:-1}
+episodes=${3:-100}
+seeds=${4:-2}
+dehp=${DEHP:-build/tools/dehp}
+out=results/multi_insertion_dehp
+work=${DEHP_WORK:-results/multi_insertion/work}
+mkdir -p "$out"
+log() { echo "[$(date +%H:%M:%S)] $*" | tee -a "$out/commands.log"; }
+run() { log "$*"; "$@"; }
+[[ -f $work/policy.ckpt ]] || { echo "no base policy: run tools/experiments/multi_insertion.sh" >&2; exit 1; }
+run "$dehp" train --task=multi_insertion --noise="$noise" --policy="$work/policy.ckpt" \
+  --config=configs/multi_insertion_train.textproto --out="$work/dehp" --actors="$actors" \
+  --actor_threads=$((actors == 1 ? 2 : 1)) --compare_hs=1,2,4,8,16 --episodes="$episodes" \
+  --seeds="$seeds"
+cp "$work/dehp/run/metrics.jsonl" "$out/metrics.jsonl"
+cp "$work/dehp/comparison.txt" "$work/dehp/comparison.json" "$out/"
+run /usr/bin/python3 tools/experiments/plot_learning_curve.py "$out/metrics.jsonl" \
+  "$out/comparison.json" "$out/learning_curve.png" --title "multi_insertion, noise $noise"
+log "done"
