@@ -73,6 +73,9 @@ ABSL_FLAG(bool, insecure, false,
 ABSL_FLAG(int, keepalive_s, 20,
           "expect client keepalive pings no more often than this (dehp-actor pings every 30 s)");
 ABSL_FLAG(int64_t, max_buffered_chunks, 1 << 20, "buffer bound; reading stops while full");
+ABSL_FLAG(int64_t, max_chunks_per_actor, 0,
+          "per-actor buffer bound (0 = only --max_buffered_chunks); that actor's stream stops "
+          "being read while it is at its bound");
 ABSL_FLAG(int, max_message_mb, 64, "largest gRPC message, MiB");
 
 namespace dehp {
@@ -216,6 +219,7 @@ absl::Status Run() {
                               std::max(1, tc.steps_per_env() / 4);
   }
   bo.max_chunks = absl::GetFlag(FLAGS_max_buffered_chunks);
+  bo.max_chunks_per_actor = absl::GetFlag(FLAGS_max_chunks_per_actor);
   bo.envs_per_actor = tc.envs();
   service::IterationBuffer buffer(bo, (*learner)->iteration());
   service::WeightsPublisher publisher;

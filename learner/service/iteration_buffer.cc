@@ -152,7 +152,10 @@ absl::StatusOr<IterationBuffer::OfferOutcome> IterationBuffer::Offer(
   for (const auto& t : batch.transitions()) fresh += KeepLocked(t.policy_version());
   // An empty buffer takes any batch, so one batch larger than the bound
   // cannot stall an actor forever.
-  if (fresh > 0 && buffered_ > 0 && buffered_ + fresh > options_.max_chunks) {
+  const int64_t per_actor = options_.max_chunks_per_actor;
+  const auto mine = static_cast<int64_t>(a.chunks.size());
+  if (fresh > 0 && ((buffered_ > 0 && buffered_ + fresh > options_.max_chunks) ||
+                    (per_actor > 0 && mine > 0 && mine + fresh > per_actor))) {
     waiters_[waiter] = std::move(on_space);
     out.result = OfferResult::kFull;
     return out;
@@ -199,6 +202,11 @@ bool IterationBuffer::ReadyLocked() const {
   if (taken_) return false;
   if (options_.chunks_per_iteration > 0 && buffered_ >= options_.chunks_per_iteration) return true;
   if (buffered_ >= options_.max_chunks) return true;
+  if (options_.max_chunks_per_actor > 0) {
+    for (const auto& [id, a] : actors_) {
+      if (static_cast<int64_t>(a.chunks.size()) >= options_.max_chunks_per_actor) return true;
+    }
+  }
   if (options_.async) return false;
   int ended = 0;
   for (const auto& [id, a] : actors_) ended += a.iteration_ended;

@@ -43,6 +43,10 @@ struct IterationBufferOptions {
   int expected_actors = 0;
   int64_t chunks_per_iteration = 0;
   int64_t max_chunks = 1 << 20;
+  // One actor may hold at most this many buffered chunks (0 = only the
+  // global bound); an actor at its bound also makes the iteration ready, so
+  // a fast actor cannot fill the buffer and starve the others.
+  int64_t max_chunks_per_actor = 0;
   int envs_per_actor = 1;  // env ids are remapped to rank * envs_per_actor + env
 };
 

@@ -227,6 +227,24 @@ TEST(IterationBufferTest, AsyncKeepsChunksWithinTheLagAndDropsOlderOnes) {
   EXPECT_EQ(buf.stale_chunks(), 4);
 }
 
+TEST(IterationBufferTest, PerActorBoundHoldsBackOnlyThatActor) {
+  IterationBufferOptions o = Async(2, 1000);
+  o.max_chunks_per_actor = 3;
+  IterationBuffer buf(o, 0);
+  buf.Register("fast", 1);
+  buf.Register("slow", 1);
+  ASSERT_TRUE(Offer(&buf, Batch("fast", 1, 3, 0, false)).ok());
+  int woken = 0;
+  const v1::TransitionBatch more = Batch("fast", 1, 1, 0, false);
+  EXPECT_EQ(buf.Offer(more, Decoded(more), &woken, [&woken] { ++woken; })->result,
+            IterationBuffer::OfferResult::kFull);
+  EXPECT_EQ(Offer(&buf, Batch("slow", 1, 2, 0, false))->accepted, 2);  // others still get in
+  Iteration it;
+  ASSERT_TRUE(buf.TakeIteration(absl::Milliseconds(10), &it));  // the bound ends the iteration
+  EXPECT_EQ(it.transitions.size(), 5u);
+  EXPECT_EQ(woken, 1);
+}
+
 TEST(IterationBufferTest, AsyncSumsEpisodeSummariesOfEveryBatch) {
   IterationBuffer buf(Async(2, 2), 0);
   buf.Register("a", 1);
