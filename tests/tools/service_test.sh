@@ -77,6 +77,20 @@ wait_for 60 version_at_least 2 || fail "version did not reach 2"
 grep -q "^actor a: " "$work/status1.txt" || fail "actor a missing from status"
 grep -q "^actor b: " "$work/status1.txt" || fail "actor b missing from status"
 
+# server reflection lists the service (a raw ServerReflectionInfo call:
+# list_services is field 7 of ServerReflectionRequest)
+if /usr/bin/python3 -c 'import grpc' 2> /dev/null; then
+  /usr/bin/python3 - "$addr" << 'PY' || fail "server reflection does not list dehp.v1.Learner"
+import sys, grpc
+ch = grpc.insecure_channel(sys.argv[1])
+call = ch.stream_stream("/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo",
+                        request_serializer=lambda b: b, response_deserializer=lambda b: b)
+reply = next(iter(call(iter([b"\x3a\x00"]), timeout=5)))
+sys.exit(0 if b"dehp.v1.Learner" in reply and b"grpc.health.v1.Health" in reply else 1)
+PY
+  echo "server reflection lists dehp.v1.Learner and grpc.health.v1.Health"
+fi
+
 # malformed transitions are refused; the actors keep training
 v=$(status_field version)
 "$probe" "$addr" "$work/policy.ckpt" bad_transitions | tee "$work/probe_bad.txt" ||
