@@ -13,6 +13,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/time/clock.h"
+#include "actor/client/iteration_collector.h"
 #include "actor/rollout.h"
 #include "actor/run_setup.h"
 #include "actor/task.h"
@@ -151,25 +152,17 @@ absl::Status Run(const std::vector<std::string>&) {
     // so a resumed run sees exactly the episodes an uninterrupted one would.
     const uint64_t seed =
         DomainSeed(tc.seed() * 0x100000001b3ull + static_cast<uint64_t>(it), SeedDomain::kTrain);
-    actor::BatchedEnvs envs(&task, tc.envs(), seed, task.config().action_noise(), &pool);
-    actor::Rollout rollout(&envs, &policy, &pool, seed, gamma);
-    rollout.Reset();
     actor::HeadHorizon horizon(&(*learner)->head(), /*greedy=*/false);
-    std::vector<ChunkTransition> transitions;
-    std::vector<actor::EpisodeSummary> episodes;
-    std::vector<int> steps(envs.size(), 0);
-    const int64_t steps_before = envs.total_steps();
-    // Each env runs steps_per_env steps, then finishes its current episode.
-    while (envs.num_active() > 0) {
-      const size_t before = episodes.size();
-      for (int i = 0; i < envs.size(); ++i) steps[i] += envs.active(i);
-      rollout.Step(&horizon, &transitions, &episodes);
-      for (size_t k = before; k < episodes.size(); ++k) {
-        const int i = episodes[k].env;
-        if (steps[i] >= tc.steps_per_env()) envs.SetActive(i, false);
-      }
-    }
-    env_steps += envs.total_steps() - steps_before;
+    // The actors' collection protocol: each env runs steps_per_env steps,
+    // then finishes its current episode.
+    actor::CollectOptions co;
+    co.envs = tc.envs();
+    co.steps_per_env = tc.steps_per_env();
+    co.seed = seed;
+    co.gamma = gamma;
+    actor::CollectedIteration collected = actor::CollectIteration(task, policy, &horizon, &pool, co);
+    const std::vector<ChunkTransition>& transitions = collected.transitions;
+    env_steps += collected.env_steps;
     chunks_total += static_cast<int64_t>(transitions.size());
     const UpdateStats st = (*learner)->Learn(transitions);
 
@@ -179,13 +172,11 @@ absl::Status Run(const std::vector<std::string>&) {
       ++hist[c.h - 1];
       sum_h += c.h;
     }
-    double success = 0, stages = 0;
-    for (const auto& e : episodes) {
-      success += e.success;
-      stages += static_cast<double>(e.stages_done) / spec.num_stages;
-    }
-    success /= std::max<size_t>(1, episodes.size());
-    stages /= std::max<size_t>(1, episodes.size());
+    const size_t n_episodes = static_cast<size_t>(collected.episodes);
+    const double success = static_cast<double>(collected.successes) /
+                           static_cast<double>(std::max<size_t>(1, n_episodes));
+    const double stages =
+        collected.stage_fraction_sum / static_cast<double>(std::max<size_t>(1, n_episodes));
     const double mean_h = sum_h / std::max<size_t>(1, transitions.size());
     const double secs = absl::ToDoubleSeconds(absl::Now() - start);
     {
@@ -193,7 +184,7 @@ absl::Status Run(const std::vector<std::string>&) {
       csv << absl::StrFormat(
           "%lld,%lld,%zu,%zu,%.4f,%.4f,%.3f,%.6f,%.6f,%.4f,%.6f,%.4f,%.4f,%d,%.1f",
           static_cast<long long>(it), static_cast<long long>(env_steps), transitions.size(),
-          episodes.size(), success, stages, mean_h, st.policy_loss, st.value_loss, st.entropy,
+          n_episodes, success, stages, mean_h, st.policy_loss, st.value_loss, st.entropy,
           st.approx_kl, st.clip_fraction, st.explained_variance, st.head_updated ? 1 : 0, secs);
       for (int c : hist) csv << "," << c;
       csv << "\n";
@@ -205,7 +196,7 @@ absl::Status Run(const std::vector<std::string>&) {
           "\"clip_fraction\": %.4f, \"explained_variance\": %.4f, \"head_updated\": %s, "
           "\"epochs\": %d, \"seconds\": %.1f}\n",
           static_cast<long long>(it), static_cast<long long>(env_steps), transitions.size(),
-          episodes.size(), success, stages, mean_h, absl::StrJoin(hist, ", "), st.policy_loss,
+          n_episodes, success, stages, mean_h, absl::StrJoin(hist, ", "), st.policy_loss,
           st.value_loss, st.entropy, st.approx_kl, st.clip_fraction, st.explained_variance,
           st.head_updated ? "true" : "false", st.epochs, secs);
     }
