@@ -132,8 +132,7 @@ absl::Status Run() {
   }
   const std::string mode = absl::GetFlag(FLAGS_mode);
   if (mode != "sync" && mode != "async") {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--mode=", mode, ": use sync or async"));
+    return absl::InvalidArgumentError(absl::StrCat("--mode=", mode, ": use sync or async"));
   }
   const bool async = mode == "async";
   const int max_lag = async ? absl::GetFlag(FLAGS_max_policy_lag) : 0;

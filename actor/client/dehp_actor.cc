@@ -114,8 +114,8 @@ absl::Status DehpActor::Session(bool* registered) {
   }
   if (reg->mode() == "async") return AsyncLoop(*reg, &weights, &stream);
   if (reg->mode() != "sync") {
-    return absl::FailedPreconditionError(
-        absl::StrCat("the learner runs in mode '", reg->mode(), "', which this actor does not know"));
+    return absl::FailedPreconditionError(absl::StrCat("the learner runs in mode '", reg->mode(),
+                                                      "', which this actor does not know"));
   }
   return SyncLoop(*reg, &weights, &stream);
 }

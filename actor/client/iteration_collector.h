@@ -29,7 +29,7 @@ struct CollectedIteration {
   std::vector<ChunkTransition> transitions;  // each env's chunks in order
   int64_t episodes = 0;
   int64_t successes = 0;
-  double stage_fraction_sum = 0.0;  // sum of stages_done / num_stages
+  double stage_fraction_sum = 0.0;      // sum of stages_done / num_stages
   std::vector<int64_t> stage_episodes;  // [k]: episodes with stages_done > k
   int64_t env_steps = 0;
 };

@@ -33,7 +33,8 @@ grpc::ChannelArguments LearnerChannelArguments(int max_message_mb) {
 
 absl::StatusOr<std::string> ReadNamed(const std::string& path, const char* flag) {
   absl::StatusOr<std::string> s = ReadFile(path);
-  if (!s.ok()) return absl::Status(s.status().code(), absl::StrCat(flag, ": ", s.status().message()));
+  if (!s.ok())
+    return absl::Status(s.status().code(), absl::StrCat(flag, ": ", s.status().message()));
   return s;
 }
 

@@ -275,11 +275,10 @@ void IterationBuffer::Advance(int64_t version) {
   const int64_t oldest = version - options_.max_policy_lag;
   for (auto& [id, a] : actors_) {
     const auto before = static_cast<int64_t>(a.chunks.size());
-    a.chunks.erase(std::remove_if(a.chunks.begin(), a.chunks.end(),
-                                  [oldest](const ChunkTransition& c) {
-                                    return c.policy_version < oldest;
-                                  }),
-                   a.chunks.end());
+    a.chunks.erase(
+        std::remove_if(a.chunks.begin(), a.chunks.end(),
+                       [oldest](const ChunkTransition& c) { return c.policy_version < oldest; }),
+        a.chunks.end());
     const int64_t dropped = before - static_cast<int64_t>(a.chunks.size());
     buffered_ -= dropped;
     counters_.stale_chunks += dropped;

@@ -88,8 +88,7 @@ class IterationBuffer {
 
   // Registers actor_id; a new incarnation replaces the old one and drops
   // what the old one buffered (the new process collects that data again).
-  void Register(const std::string& actor_id, uint64_t incarnation,
-                const std::string& address = "");
+  void Register(const std::string& actor_id, uint64_t incarnation, const std::string& address = "");
   // An actor's stream opened or closed: an actor with an open stream is
   // alive however long it stays silent (sync actors wait for weights).
   void StreamOpened(const std::string& actor_id);

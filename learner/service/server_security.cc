@@ -11,7 +11,8 @@ namespace {
 
 absl::StatusOr<std::string> ReadPem(const std::string& path, const char* what) {
   absl::StatusOr<std::string> s = ReadFile(path);
-  if (!s.ok()) return absl::Status(s.status().code(), absl::StrCat(what, ": ", s.status().message()));
+  if (!s.ok())
+    return absl::Status(s.status().code(), absl::StrCat(what, ": ", s.status().message()));
   if (!absl::StrContains(*s, "-----BEGIN")) {
     return absl::InvalidArgumentError(absl::StrCat(what, " '", path, "' is not a PEM file"));
   }
@@ -21,15 +22,16 @@ absl::StatusOr<std::string> ReadPem(const std::string& path, const char* what) {
 }  // namespace
 
 bool IsLoopbackHost(const std::string& host) {
-  return host == "localhost" || host == "::1" || host == "[::1]" ||
-         absl::StartsWith(host, "127.");
+  return host == "localhost" || host == "::1" || host == "[::1]" || absl::StartsWith(host, "127.");
 }
 
 absl::StatusOr<std::string> ReadTokenFile(const std::string& path) {
   absl::StatusOr<std::string> s = ReadFile(path);
-  if (!s.ok()) return absl::Status(s.status().code(), absl::StrCat("token file: ", s.status().message()));
+  if (!s.ok())
+    return absl::Status(s.status().code(), absl::StrCat("token file: ", s.status().message()));
   const std::string token(absl::StripAsciiWhitespace(*s));
-  if (token.empty()) return absl::InvalidArgumentError(absl::StrCat("token file '", path, "' is empty"));
+  if (token.empty())
+    return absl::InvalidArgumentError(absl::StrCat("token file '", path, "' is empty"));
   return token;
 }
 
@@ -70,10 +72,10 @@ absl::StatusOr<ServerSecurity> MakeServerSecurity(const ServerSecurityOptions& o
   }
   if (!out.token.empty()) absl::StrAppend(&out.description, " + token");
   if (out.token.empty() && !tls && !o.insecure && !IsLoopbackHost(host)) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "refusing to listen on '", host,
-        "' without credentials: give --token_file and/or --tls_cert/--tls_key "
-        "(deploy/README.md, Security), use --host=127.0.0.1, or pass --insecure"));
+    return absl::FailedPreconditionError(
+        absl::StrCat("refusing to listen on '", host,
+                     "' without credentials: give --token_file and/or --tls_cert/--tls_key "
+                     "(deploy/README.md, Security), use --host=127.0.0.1, or pass --insecure"));
   }
   return out;
 }

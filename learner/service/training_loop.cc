@@ -17,7 +17,7 @@ constexpr size_t kRollingIterations = 10;
 }  // namespace
 
 TrainingLoop::TrainingLoop(const TrainingLoopOptions& options, DehpLearner* learner,
-                                   IterationBuffer* buffer, WeightsPublisher* publisher)
+                           IterationBuffer* buffer, WeightsPublisher* publisher)
     : options_(options),
       learner_(learner),
       buffer_(buffer),
@@ -99,8 +99,8 @@ void TrainingLoop::Loop() {
       ++hist[c.h - 1];
       sum_h += c.h;
       // The buffer never hands out older chunks; clamp only guards the index.
-      const int64_t lag = std::clamp<int64_t>(it.version - c.policy_version, 0,
-                                              options_.max_policy_lag);
+      const int64_t lag =
+          std::clamp<int64_t>(it.version - c.policy_version, 0, options_.max_policy_lag);
       ++lags[lag];
       max_lag = std::max(max_lag, it.version - c.policy_version);
     }
@@ -226,9 +226,8 @@ void TrainingLoop::FillStatus(v1::LearnerStatus* s) const {
   for (int64_t c : lag_hist_) s->add_used_lag_histogram(c);
   s->set_max_policy_lag(options_.max_policy_lag);
   s->set_episodes(episodes_);
-  s->set_env_steps_per_second(absl::Now() - rate_start_ > absl::Seconds(30)
-                                  ? 0.0
-                                  : env_steps_per_second_);
+  s->set_env_steps_per_second(
+      absl::Now() - rate_start_ > absl::Seconds(30) ? 0.0 : env_steps_per_second_);
   s->set_mean_h(mean_h_);
   for (int64_t c : hist_) s->add_horizon_histogram(c);
   s->set_policy_loss(last_.policy_loss);

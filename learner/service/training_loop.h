@@ -45,8 +45,8 @@ class TrainingLoop {
  public:
   // All pointers are borrowed and must outlive the loop. Publishes the
   // learner's current weights at once, so actors can start.
-  TrainingLoop(const TrainingLoopOptions& options, DehpLearner* learner,
-                   IterationBuffer* buffer, WeightsPublisher* publisher);
+  TrainingLoop(const TrainingLoopOptions& options, DehpLearner* learner, IterationBuffer* buffer,
+               WeightsPublisher* publisher);
   ~TrainingLoop();
 
   void Start();

@@ -257,9 +257,10 @@ absl::Status RunServiceBench() {
   }
   const int batch = absl::GetFlag(FLAGS_batch) > 0 ? absl::GetFlag(FLAGS_batch) : 256;
   const double seconds = absl::GetFlag(FLAGS_seconds) > 0 ? absl::GetFlag(FLAGS_seconds) : 3.0;
-  std::printf("bench service: loopback gRPC in this process, %d transitions per batch, %.1f s per "
-              "point, %u hardware threads\n\n",
-              batch, seconds, std::thread::hardware_concurrency());
+  std::printf(
+      "bench service: loopback gRPC in this process, %d transitions per batch, %.1f s per "
+      "point, %u hardware threads\n\n",
+      batch, seconds, std::thread::hardware_concurrency());
   std::printf("%-16s %8s %14s %16s %12s\n", "task", "streams", "transitions/s", "vs 100k target",
               "bytes/trans");
   for (const Shape& s : kShapes) {
@@ -273,15 +274,16 @@ absl::Status RunServiceBench() {
       std::fflush(stdout);
     }
   }
-  std::printf("\nbytes/trans: serialized TransitionBatch / transitions (HTTP/2 and TCP framing "
-              "excluded)\n\n");
+  std::printf(
+      "\nbytes/trans: serialized TransitionBatch / transitions (HTTP/2 and TCP framing "
+      "excluded)\n\n");
   std::printf("%-16s %12s %12s %10s %10s %10s\n", "weight push", "subscribers", "bytes", "p50 ms",
               "p99 ms", "max ms");
   for (const Shape& s : kShapes) {
     for (int n : {1, 4}) {
       const Latency l = WeightPush(s, n, 200);
-      std::printf("%-16s %12d %12zu %10.3f %10.3f %10.3f\n", s.task, n, l.bytes, l.p50_ms,
-                  l.p99_ms, l.max_ms);
+      std::printf("%-16s %12d %12zu %10.3f %10.3f %10.3f\n", s.task, n, l.bytes, l.p50_ms, l.p99_ms,
+                  l.max_ms);
       std::fflush(stdout);
     }
   }
@@ -325,10 +327,11 @@ absl::Status RunRolloutBench() {
     ++iterations;
   }
   const double dt = absl::ToDoubleSeconds(absl::Now() - start);
-  std::printf("bench rollout: %s, %d thread(s), %d envs x %d steps: %d iterations, %.0f env "
-              "steps/s\n",
-              spec.name.c_str(), threads, tc.envs(), tc.steps_per_env(), iterations,
-              static_cast<double>(steps) / dt);
+  std::printf(
+      "bench rollout: %s, %d thread(s), %d envs x %d steps: %d iterations, %.0f env "
+      "steps/s\n",
+      spec.name.c_str(), threads, tc.envs(), tc.steps_per_env(), iterations,
+      static_cast<double>(steps) / dt);
   return absl::OkStatus();
 }
 

@@ -31,11 +31,12 @@ void PrintText(const std::string& target, const v1::LearnerStatus& s) {
   std::printf("episodes: %lld\nenv_steps_per_second: %.1f\nchunks_per_second: %.1f\n",
               static_cast<long long>(s.episodes()), s.env_steps_per_second(),
               s.chunks_per_second());
-  std::printf("rolling_success: %.4f\nrolling_stage_success: %.4f\nstage_success: %s\n",
-              s.rolling_success(), s.rolling_stage_success(),
-              absl::StrJoin(s.rolling_stage_success_by_stage(), " ",
-                            [](std::string* out, double v) { absl::StrAppend(out, v); })
-                  .c_str());
+  std::printf(
+      "rolling_success: %.4f\nrolling_stage_success: %.4f\nstage_success: %s\n",
+      s.rolling_success(), s.rolling_stage_success(),
+      absl::StrJoin(s.rolling_stage_success_by_stage(), " ", [](std::string* out, double v) {
+        absl::StrAppend(out, v);
+      }).c_str());
   std::printf("mean_h: %.3f\nhorizon_histogram: %s\n", s.mean_h(),
               absl::StrJoin(s.horizon_histogram(), " ").c_str());
   std::printf(

@@ -44,8 +44,9 @@ ABSL_FLAG(std::string, mode, "sync", "train: learner mode, sync or async");
 ABSL_FLAG(int, max_policy_lag, 2, "train: async mode's oldest usable chunk, in versions");
 ABSL_FLAG(std::string, compare_hs, "1,2,4,8",
           "train: fixed horizons the final table compares the head with ('' = no table)");
-ABSL_FLAG(std::string, learner_bin, "", "train: dehp-learner executable (default: found next "
-                                        "to dehp, in the build tree or on PATH)");
+ABSL_FLAG(std::string, learner_bin, "",
+          "train: dehp-learner executable (default: found next "
+          "to dehp, in the build tree or on PATH)");
 ABSL_FLAG(std::string, actor_bin, "", "train: dehp-actor executable (default: as --learner_bin)");
 ABSL_FLAG(int, max_restarts, 5, "train: give up after a process crashed this many times");
 
@@ -77,12 +78,14 @@ absl::StatusOr<std::string> FindBinary(const std::string& flag, const std::strin
   const fs::path dir = SelfDir();
   std::vector<fs::path> candidates = {dir / name, dir / ".." / build_subdir / name};
   if (const char* path = std::getenv("PATH")) {
-    for (absl::string_view p : absl::StrSplit(path, ':')) candidates.push_back(fs::path(std::string(p)) / name);
+    for (absl::string_view p : absl::StrSplit(path, ':'))
+      candidates.push_back(fs::path(std::string(p)) / name);
   }
   for (const fs::path& c : candidates) {
     if (!c.empty() && access(c.c_str(), X_OK) == 0) return fs::weakly_canonical(c).string();
   }
-  return absl::NotFoundError(absl::StrCat("cannot find ", name, " next to dehp, in the build tree "
+  return absl::NotFoundError(absl::StrCat("cannot find ", name,
+                                          " next to dehp, in the build tree "
                                           "or on PATH; pass --",
                                           build_subdir, "_bin=PATH"));
 }
@@ -173,8 +176,8 @@ absl::Status Run(const std::vector<std::string>&) {
     return absl::InvalidArgumentError(absl::StrCat("--mode=", mode, ": use sync or async"));
   }
   std::vector<int> compare_hs;
-  for (absl::string_view s : absl::StrSplit(absl::GetFlag(FLAGS_compare_hs), ',',
-                                            absl::SkipWhitespace())) {
+  for (absl::string_view s :
+       absl::StrSplit(absl::GetFlag(FLAGS_compare_hs), ',', absl::SkipWhitespace())) {
     int h = 0;
     if (!absl::SimpleAtoi(s, &h) || h < 1) {
       return absl::InvalidArgumentError(absl::StrCat("--compare_hs: '", s, "' is not an h >= 1"));
@@ -244,11 +247,12 @@ absl::Status Run(const std::vector<std::string>&) {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 
-  std::printf("train: %s, noise %g, %s mode, 1 learner + %d actor(s) x %d thread(s), "
-              "%d iterations of %d envs x %d steps\n  logs: %s/logs/, checkpoints: %s/run/\n",
-              spec.name.c_str(), task_config->action_noise(), mode.c_str(), n_actors,
-              absl::GetFlag(FLAGS_actor_threads), tc.iterations(), tc.envs(), tc.steps_per_env(),
-              out.c_str(), out.c_str());
+  std::printf(
+      "train: %s, noise %g, %s mode, 1 learner + %d actor(s) x %d thread(s), "
+      "%d iterations of %d envs x %d steps\n  logs: %s/logs/, checkpoints: %s/run/\n",
+      spec.name.c_str(), task_config->action_noise(), mode.c_str(), n_actors,
+      absl::GetFlag(FLAGS_actor_threads), tc.iterations(), tc.envs(), tc.steps_per_env(),
+      out.c_str(), out.c_str());
   std::fflush(stdout);
 
   std::string address;
@@ -312,8 +316,8 @@ absl::Status Run(const std::vector<std::string>&) {
         break;
       }
       if (++learner.restarts > absl::GetFlag(FLAGS_max_restarts)) {
-        failure = absl::StrCat("dehp-learner crashed ", learner.restarts, " times (last: ",
-                               Describe(status), "); see ", learner.log);
+        failure = absl::StrCat("dehp-learner crashed ", learner.restarts,
+                               " times (last: ", Describe(status), "); see ", learner.log);
         break;
       }
       std::printf("%strain: dehp-learner stopped (%s); restarting it from its checkpoint\n",
@@ -328,8 +332,8 @@ absl::Status Run(const std::vector<std::string>&) {
       if (!Exited(&a, &status)) continue;
       if (WIFEXITED(status) && WEXITSTATUS(status) == 0) continue;  // training done
       if (++a.restarts > absl::GetFlag(FLAGS_max_restarts)) {
-        failure = absl::StrCat(a.name, " crashed ", a.restarts, " times (last: ",
-                               Describe(status), "); see ", a.log);
+        failure = absl::StrCat(a.name, " crashed ", a.restarts, " times (last: ", Describe(status),
+                               "); see ", a.log);
         break;
       }
       std::printf("%strain: %s stopped (%s); restarting it\n", tty ? "\n" : "", a.name.c_str(),
@@ -371,15 +375,13 @@ absl::Status Run(const std::vector<std::string>&) {
     Stop(&learner, SIGTERM, absl::Seconds(60));
     for (Child& a : actors) Stop(&a, SIGTERM, absl::Seconds(5));
     if (!failure.empty()) return absl::InternalError(failure);
-    std::printf("train: stopped; run the same command again to resume from %s/run/\n",
-                out.c_str());
+    std::printf("train: stopped; run the same command again to resume from %s/run/\n", out.c_str());
     return absl::OkStatus();
   }
   for (Child& a : actors) Stop(&a, 0, absl::Seconds(30));  // they exit on "training done"
   for (Child& a : actors) Stop(&a, SIGTERM, absl::Seconds(5));
   std::printf("train: training done in %.0f s (learner restarts: %d, actor restarts: %d)\n",
-              absl::ToDoubleSeconds(absl::Now() - start), learner.restarts,
-              [&] {
+              absl::ToDoubleSeconds(absl::Now() - start), learner.restarts, [&] {
                 int n = 0;
                 for (const Child& a : actors) n += a.restarts;
                 return n;
@@ -407,15 +409,15 @@ absl::Status Run(const std::vector<std::string>&) {
   std::vector<Row> rows;
   for (int h : compare_hs) {
     rows.push_back({absl::StrCat("fixed h = ", h),
-                    Evaluate(*loaded->task, *loaded->policy,
-                             [h] { return std::make_unique<actor::FixedHorizon>(h); }, eo)});
+                    Evaluate(
+                        *loaded->task, *loaded->policy,
+                        [h] { return std::make_unique<actor::FixedHorizon>(h); }, eo)});
   }
   const ExecutionHorizonHead<float>* hp = (*head)->head.get();
-  rows.push_back({"DEHP head", Evaluate(*loaded->task, *loaded->policy,
-                                        [hp] {
-                                          return std::make_unique<actor::HeadHorizon>(hp, false);
-                                        },
-                                        eo)});
+  rows.push_back(
+      {"DEHP head", Evaluate(
+                        *loaded->task, *loaded->policy,
+                        [hp] { return std::make_unique<actor::HeadHorizon>(hp, false); }, eo)});
   size_t best = 0;
   for (size_t i = 0; i + 1 < rows.size(); ++i) {
     if (rows[i].r.success_mean > rows[best].r.success_mean) best = i;
@@ -426,8 +428,7 @@ absl::Status Run(const std::vector<std::string>&) {
     const EvalResult& r = rows[i].r;
     absl::StrAppendFormat(&table, "%-14s %8.1f ± %4.1f%% %12.2f %14.1f %12.1f%s\n", rows[i].name,
                           100 * r.success_mean, 100 * r.success_std, r.executed_h_mean,
-                          r.calls_mean, r.length_mean,
-                          i == best ? "   <- best fixed h" : "");
+                          r.calls_mean, r.length_mean, i == best ? "   <- best fixed h" : "");
   }
   std::printf("\n%s\n", table.c_str());
   std::string json = absl::StrFormat("{\"episodes\": %d, \"seeds\": %d, \"noise\": %g, \"rows\": [",

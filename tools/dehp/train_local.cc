@@ -160,7 +160,8 @@ absl::Status Run(const std::vector<std::string>&) {
     co.steps_per_env = tc.steps_per_env();
     co.seed = seed;
     co.gamma = gamma;
-    actor::CollectedIteration collected = actor::CollectIteration(task, policy, &horizon, &pool, co);
+    actor::CollectedIteration collected =
+        actor::CollectIteration(task, policy, &horizon, &pool, co);
     const std::vector<ChunkTransition>& transitions = collected.transitions;
     env_steps += collected.env_steps;
     chunks_total += static_cast<int64_t>(transitions.size());

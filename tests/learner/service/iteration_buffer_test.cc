@@ -3,7 +3,6 @@
 #include <atomic>
 
 #include "absl/time/clock.h"
-
 #include "gtest/gtest.h"
 
 namespace dehp::service {
@@ -209,7 +208,7 @@ TEST(IterationBufferTest, AsyncKeepsChunksWithinTheLagAndDropsOlderOnes) {
   IterationBuffer buf(Async(/*max_policy_lag=*/1, /*chunks_per_iteration=*/4), 3);
   buf.Register("a", 1);
   absl::StatusOr<IterationBuffer::OfferOutcome> r = Offer(&buf, Batch("a", 1, 2, 1, false));
-  EXPECT_EQ(r->stale, 2);  // lag 2 > 1
+  EXPECT_EQ(r->stale, 2);                                           // lag 2 > 1
   EXPECT_EQ(Offer(&buf, Batch("a", 1, 2, 2, false))->accepted, 2);  // lag 1
   Iteration it;
   EXPECT_FALSE(buf.TakeIteration(absl::Milliseconds(10), &it));
