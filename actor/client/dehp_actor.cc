@@ -88,6 +88,13 @@ absl::Status DehpActor::Session(bool* registered) {
     // must be collected again.
     outbox_.Clear();
     collected_version_ = -1;
+    // It may have resumed from an older version than the head we hold:
+    // chunks must carry a version the learner has produced, so the head is
+    // reloaded and async envs restart (their open chunks were decided by
+    // the newer head).
+    loaded_version_ = -1;
+    rollout_.reset();
+    envs_.reset();
   }
   learner_incarnation_ = reg->learner_incarnation();
   std::printf("dehp-actor %s: registered at version %lld, %s mode (%d envs x %d steps/iteration)\n",

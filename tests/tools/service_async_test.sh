@@ -5,8 +5,9 @@
 # used; an actor killed with SIGKILL and restarted rejoins as a new
 # incarnation and the learner drops and counts what the dead one had
 # buffered; an actor killed and not restarted is evicted after
-# --actor_timeout_s and training goes on; `dehp shutdown` drains the learner
-# (exit 0, final checkpoint).
+# --actor_timeout_s and training goes on; a SIGKILLed learner restarts from an
+# older checkpoint than the actor's weights and the actor rejoins; `dehp
+# shutdown` drains the learner (exit 0, final checkpoint).
 set -euo pipefail
 dehp=$1 learner=$2 actor=$3
 work=$(mktemp -d)
@@ -102,10 +103,28 @@ read -r lag0 lag1 extra <<< "$(status_field used_lag_histogram)"
 [[ $(status_field stale_chunks) -ge 0 ]] || fail "no stale counter"
 echo "lag histogram: lag 0: $lag0, lag 1: $lag1, stale dropped: $(status_field stale_chunks)"
 
+# SIGKILL the learner: restarted, it resumes from an older checkpoint than
+# the weights the actor holds; the actor reconnects, takes the learner's
+# weights and its chunks are accepted again
+kill -9 "$learner_pid"
+wait "$learner_pid" 2> /dev/null || true
+"$learner" --host=127.0.0.1 --port="$port" --policy="$work/policy.ckpt" --task=point_insert \
+    --config="$work/train.textproto" --out="$run" --mode=async --max_policy_lag=1 \
+    --chunks_per_iteration=200 --actor_timeout_s=3 > "$work/learner2.log" 2>&1 &
+learner_pid=$!
+pids+=("$learner_pid")
+wait_for 20 "$dehp" status --learner="$addr" || fail "restarted learner did not come up"
+resumed=$(sed -n 's/^dehp-learner: resumed from .* at version \([0-9]*\)$/\1/p' "$work/learner2.log")
+[[ -n $resumed ]] || fail "restarted learner did not resume"
+wait_for 60 version_at_least $((resumed + 3)) || fail "actor b did not rejoin the restarted learner"
+kill -0 "$actor_b_pid" || fail "actor b died across the learner restart"
+[[ $(status_field rejected_batches) -eq 0 ]] || fail "the rejoined actor's batches were rejected"
+echo "learner restarted at version $resumed; actor b rejoined"
+
 "$dehp" shutdown --learner="$addr" --reason="async test done" || fail "dehp shutdown failed"
 rc=0; wait "$learner_pid" || rc=$?
 [[ $rc -eq 0 ]] || fail "learner exit code $rc"
-grep -q "draining (async test done)" "$work/learner.log" || fail "no drain"
-stopped=$(sed -n 's/^dehp-learner: stopped at version //p' "$work/learner.log")
+grep -q "draining (async test done)" "$work/learner2.log" || fail "no drain"
+stopped=$(sed -n 's/^dehp-learner: stopped at version //p' "$work/learner2.log")
 [[ -e "$run/$(printf 'ckpt-%06d.ckpt' "$stopped")" ]] || fail "no final checkpoint for v$stopped"
 echo "service async test passed"
