@@ -12,6 +12,7 @@
 #include "absl/flags/flag.h"
 #include "absl/flags/parse.h"
 #include "absl/flags/usage.h"
+#include "absl/flags/usage_config.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
@@ -96,6 +97,12 @@ int main(int argc, char** argv) {
       "Runs the envs of one DEHP actor with the frozen base policy and the learner's head,\n"
       "streaming chunk transitions to dehp-learner. Reconnects with backoff when the learner\n"
       "is away and re-sends what it had not acknowledged.");
+  // --help lists this program's own flags (not only those of a file
+  // named like the binary, absl's default).
+  absl::FlagsUsageConfig usage;
+  usage.contains_help_flags = [](absl::string_view file) { return absl::StrContains(file, "dehp_actor_main") || absl::StrContains(file, "security_flags"); };
+  usage.contains_helpshort_flags = usage.contains_help_flags;
+  absl::SetFlagsUsageConfig(usage);
   absl::ParseCommandLine(argc, argv);
   const absl::Status s = dehp::Run();
   if (!s.ok()) {

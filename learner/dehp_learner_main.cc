@@ -18,6 +18,7 @@
 #include "absl/flags/flag.h"
 #include "absl/flags/parse.h"
 #include "absl/flags/usage.h"
+#include "absl/flags/usage_config.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/synchronization/mutex.h"
@@ -318,6 +319,12 @@ int main(int argc, char** argv) {
       "to it, and pushes new head weights back. Restarted with the same --out it resumes from\n"
       "the newest valid checkpoint. `dehp status --learner=HOST:PORT` shows a running job.\n"
       "Without credentials it listens on loopback only (deploy/README.md, Security).");
+  // --help lists this program's own flags (not only those of a file
+  // named like the binary, absl's default).
+  absl::FlagsUsageConfig usage;
+  usage.contains_help_flags = [](absl::string_view file) { return absl::StrContains(file, "dehp_learner_main"); };
+  usage.contains_helpshort_flags = usage.contains_help_flags;
+  absl::SetFlagsUsageConfig(usage);
   absl::ParseCommandLine(argc, argv);
   absl::Status s = dehp::InstallSignalHandlers();
   if (s.ok()) s = dehp::Run();
