@@ -76,4 +76,12 @@ v1::NormStats DiffusionPolicy::norm_stats() const {
   return n;
 }
 
+absl::Status DiffusionPolicy::SetSamplerConfig(const v1::SamplerConfig& sampler) {
+  absl::StatusOr<v1::SamplerConfig> resolved =
+      ResolveSamplerConfig(sampler, model_->config().denoising_steps());
+  if (!resolved.ok()) return resolved.status();
+  sampler_ = *resolved;
+  return absl::OkStatus();
+}
+
 }  // namespace dehp::diffusion

@@ -31,6 +31,9 @@ class DiffusionPolicy {
   const MinMaxNormalizer& obs_normalizer() const { return obs_norm_; }
   const MinMaxNormalizer& action_normalizer() const { return action_norm_; }
   const v1::SamplerConfig& sampler_config() const { return sampler_; }
+  // Replaces the sampler settings (e.g. more DDIM steps for an evaluation);
+  // validated like Create's. The weights are untouched.
+  absl::Status SetSamplerConfig(const v1::SamplerConfig& sampler);
   v1::NormStats norm_stats() const;
 
   int obs_dim() const { return model_->config().obs_dim(); }

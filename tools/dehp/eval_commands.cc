@@ -21,6 +21,9 @@
 #include "tools/dehp/head_file.h"
 #include "tools/dehp/task_flags.h"
 
+ABSL_FLAG(int, ddim_steps, 0,
+          "eval/sweep: sample with this many DDIM steps instead of the policy's own (0)");
+
 namespace dehp::cli {
 namespace {
 
@@ -38,6 +41,12 @@ absl::StatusOr<Loaded> LoadTaskAndPolicy() {
   Loaded l;
   l.task = std::move(tp->task);
   l.policy = std::move(tp->policy);
+  if (absl::GetFlag(FLAGS_ddim_steps) > 0) {
+    v1::SamplerConfig sc = l.policy->sampler_config();
+    sc.set_ddim_steps(absl::GetFlag(FLAGS_ddim_steps));
+    absl::Status s = l.policy->SetSamplerConfig(sc);
+    if (!s.ok()) return absl::Status(s.code(), absl::StrCat("--ddim_steps: ", s.message()));
+  }
   return l;
 }
 
@@ -221,6 +230,7 @@ usage: dehp eval --task=point_insert --policy=policy.ckpt --h=4 [--head=head.ckp
   --noise=SIGMA     action noise at execution (default: the task config's)
   --episodes=N      episodes per seed (default 100);  --seeds=S  seeds (default 3)
   --envs=B          parallel environments (default 32);  --threads=T (default 2)
+  --ddim_steps=K    sample with K DDIM steps instead of the policy's own
   --seed=S          evaluation seeds are S..S+seeds-1 in the evaluation seed domain,
                     disjoint from demo and training seeds
   --out=FILE        also write the result as JSON

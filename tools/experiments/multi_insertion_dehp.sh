@@ -4,13 +4,17 @@
 # policy of tools/experiments/multi_insertion.sh, then the learning curve
 # (metrics.jsonl) against the best fixed horizon of the sweep.
 #
-#   tools/experiments/multi_insertion_dehp.sh [NOISE] [ACTORS] [EPISODES] [SEEDS]
+#   tools/experiments/multi_insertion_dehp.sh [NOISE] [ACTORS] [EPISODES] [SEEDS] [HS]
+# (env THREADS: threads per actor, default 1; STEPS: iterations, default the config's)
 # Rerunning resumes the training from its checkpoint.
 set -euo pipefail
 noise=${1:-0}
 actors=${2:-1}
 episodes=${3:-100}
 seeds=${4:-2}
+hs=${5:-1,2,4,8,16}
+threads=${THREADS:-1}
+steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
 dehp=${DEHP:-build/tools/dehp}
 out=results/multi_insertion_dehp
 work=${DEHP_WORK:-results/multi_insertion/work}
@@ -20,8 +24,8 @@ run() { log "$*"; "$@"; }
 [[ -f $work/policy.ckpt ]] || { echo "no base policy: run tools/experiments/multi_insertion.sh" >&2; exit 1; }
 run "$dehp" train --task=multi_insertion --noise="$noise" --policy="$work/policy.ckpt" \
   --config=configs/multi_insertion_train.textproto --out="$work/dehp" --actors="$actors" \
-  --actor_threads=$((actors == 1 ? 2 : 1)) --compare_hs=1,2,4,8,16 --episodes="$episodes" \
-  --seeds="$seeds"
+  --actor_threads="$threads" --compare_hs="$hs" --episodes="$episodes" --seeds="$seeds" \
+  --threads="$threads" "${steps[@]}"
 cp "$work/dehp/run/metrics.jsonl" "$out/metrics.jsonl"
 cp "$work/dehp/comparison.txt" "$work/dehp/comparison.json" "$out/"
 run /usr/bin/python3 tools/experiments/plot_learning_curve.py "$out/metrics.jsonl" \

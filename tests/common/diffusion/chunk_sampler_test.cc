@@ -144,5 +144,24 @@ TEST(ChunkSamplerTest, DdpmProducesFiniteChunksInRange) {
   EXPECT_EQ(chunks.cols(), policy->model().chunk_dim());
 }
 
+TEST(ChunkSamplerTest, MoreDdimStepsChangeTheChunkAndBadOnesAreRefused) {
+  std::unique_ptr<DiffusionPolicy> p = MakeTestPolicy(3);
+  const MatrixF obs = RandomObs(4, p->obs_dim(), 9);
+  ChunkSampler sampler(p.get());
+  std::vector<Rng> r1 = {Rng(1), Rng(2), Rng(3), Rng(4)};
+  MatrixF five, twenty;
+  sampler.SampleDdim(obs, absl::MakeSpan(r1), &five);
+  v1::SamplerConfig sc = p->sampler_config();
+  sc.set_ddim_steps(20);
+  ASSERT_TRUE(p->SetSamplerConfig(sc).ok());
+  EXPECT_EQ(p->sampler_config().ddim_steps(), 20);
+  std::vector<Rng> r2 = {Rng(1), Rng(2), Rng(3), Rng(4)};
+  sampler.SampleDdim(obs, absl::MakeSpan(r2), &twenty);
+  EXPECT_GT((five - twenty).cwiseAbs().maxCoeff(), 1e-4f);
+  sc.set_ddim_steps(p->model().config().denoising_steps() + 1);
+  EXPECT_TRUE(absl::IsInvalidArgument(p->SetSamplerConfig(sc)));
+  EXPECT_EQ(p->sampler_config().ddim_steps(), 20);  // unchanged
+}
+
 }  // namespace
 }  // namespace dehp::diffusion
