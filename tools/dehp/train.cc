@@ -420,15 +420,36 @@ absl::Status Run(const std::vector<std::string>&) {
                         [hp] { return std::make_unique<actor::HeadHorizon>(hp, false); }, eo)});
   size_t best = 0;
   for (size_t i = 0; i + 1 < rows.size(); ++i) {
-    if (rows[i].r.success_mean > rows[best].r.success_mean) best = i;
+    // Ties (e.g. all 0% on a hard task) go to the row with more stage progress.
+    auto progress = [](const EvalResult& r) {
+      double p = 0;
+      for (double m : r.stage_mean) p += m;
+      return p;
+    };
+    if (rows[i].r.success_mean > rows[best].r.success_mean ||
+        (rows[i].r.success_mean == rows[best].r.success_mean &&
+         progress(rows[i].r) > progress(rows[best].r))) {
+      best = i;
+    }
   }
-  std::string table = absl::StrFormat("%-14s %16s %12s %14s %12s\n", "", "success", "mean h",
-                                      "calls/episode", "length");
+  // Multi-stage tasks also get one column per stage (fraction of episodes
+  // that completed it).
+  const int stages = spec.num_stages > 1 ? spec.num_stages : 0;
+  std::string table = absl::StrFormat("%-14s %16s", "", "success");
+  for (int k = 0; k < stages; ++k) {
+    absl::StrAppendFormat(&table, " %8s", absl::StrCat("stage", k + 1));
+  }
+  absl::StrAppendFormat(&table, " %8s %14s %8s\n", "mean h", "calls/episode", "length");
   for (size_t i = 0; i < rows.size(); ++i) {
     const EvalResult& r = rows[i].r;
-    absl::StrAppendFormat(&table, "%-14s %8.1f ± %4.1f%% %12.2f %14.1f %12.1f%s\n", rows[i].name,
-                          100 * r.success_mean, 100 * r.success_std, r.executed_h_mean,
-                          r.calls_mean, r.length_mean, i == best ? "   <- best fixed h" : "");
+    absl::StrAppendFormat(&table, "%-14s %8.1f ± %4.1f%%", rows[i].name, 100 * r.success_mean,
+                          100 * r.success_std);
+    for (int k = 0; k < stages; ++k) {
+      absl::StrAppendFormat(&table, " %7.1f%%",
+                            k < static_cast<int>(r.stage_mean.size()) ? 100 * r.stage_mean[k] : 0);
+    }
+    absl::StrAppendFormat(&table, " %8.2f %14.1f %8.1f%s\n", r.executed_h_mean, r.calls_mean,
+                          r.length_mean, i == best ? "   <- best fixed h" : "");
   }
   std::printf("\n%s\n", table.c_str());
   std::string json = absl::StrFormat("{\"episodes\": %d, \"seeds\": %d, \"noise\": %g, \"rows\": [",
