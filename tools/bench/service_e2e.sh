@@ -7,8 +7,9 @@
 #
 # Rows: runner alone with 1 and 2 threads; dehp train with 1 actor x 1
 # thread and 2 actors x 1 thread, in each of MODES (default "sync async").
-# The dehp train rate is measured from the learner's env_steps over SECONDS
-# (default 60) after its first iteration; the runs are then interrupted.
+# The dehp train rate is the learner's env_steps between two iteration
+# boundaries at least SECONDS (default 60) apart, after its second
+# iteration; the runs are then interrupted.
 set -euo pipefail
 task=$1 policy=$2 config=${3:-} secs=${4:-60} modes=${5:-sync async}
 dehp=${DEHP:-build/tools/dehp}
@@ -38,14 +39,23 @@ for mode in $modes; do
     "$dehp" train --task="$task" --policy="$policy" "${cfg[@]}" --out="$out" --steps=1000000 \
         --actors=$actors --actor_threads=1 --mode="$mode" --compare_hs= > "$work/$mode-$actors.log" 2>&1 &
     pid=$!
-    for ((i = 0; i < 600; i++)); do
-      v=$(version_now "$out" || true)
-      [[ -n $v && $v -ge 1 ]] && break
-      sleep 0.5
-    done
-    s0=$(steps_now "$out"); t0=$(date +%s.%N)
-    sleep "$secs"
-    s1=$(steps_now "$out"); t1=$(date +%s.%N)
+    # env_steps grows when an iteration is learned: measure between two
+    # iteration boundaries (status polled every 0.2 s), the first after
+    # version 1, the last at least SECONDS later.
+    boundary() {  # boundary MIN_VERSION -> "version steps time" once version >= MIN_VERSION
+      local v=""
+      for ((i = 0; i < 6000; i++)); do
+        v=$(version_now "$out" || true)
+        [[ -n $v && $v -ge $1 ]] && break
+        sleep 0.2
+      done
+      echo "$v $(steps_now "$out") $(date +%s.%N)"
+    }
+    read -r v0 s0 t0 <<< "$(boundary 2)"
+    end=$(awk -v t="$t0" -v d="$secs" 'BEGIN { printf "%.0f", t + d }')
+    v1=$v0
+    while (($(date +%s) < end)); do sleep 0.5; v1=$(version_now "$out" || echo "$v1"); done
+    read -r v1 s1 t1 <<< "$(boundary $((v1 + 1)))"
     kill -INT "$pid"; wait "$pid" || true
     rate=$(awk -v a="$s0" -v b="$s1" -v x="$t0" -v y="$t1" 'BEGIN { printf "%.0f", (b - a) / (y - x) }')
     ratio=$(awk -v r="$rate" -v s="${sim[$actors]}" 'BEGIN { printf "%.2f", r / s }')
