@@ -100,7 +100,9 @@ int main(int argc, char** argv) {
   // --help lists this program's own flags (not only those of a file
   // named like the binary, absl's default).
   absl::FlagsUsageConfig usage;
-  usage.contains_help_flags = [](absl::string_view file) { return absl::StrContains(file, "dehp_actor_main") || absl::StrContains(file, "security_flags"); };
+  usage.contains_help_flags = [](absl::string_view file) {
+    return absl::StrContains(file, "dehp_actor_main") || absl::StrContains(file, "security_flags");
+  };
   usage.contains_helpshort_flags = usage.contains_help_flags;
   absl::SetFlagsUsageConfig(usage);
   absl::ParseCommandLine(argc, argv);
