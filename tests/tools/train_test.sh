@@ -38,6 +38,18 @@ version() {  # version RUN_DIR
 }
 version_at_least() { local v; v=$(version "$1") && [[ -n $v && $v -ge $2 ]]; }
 
+# 0. bad flags are refused before any process starts
+expect_error() {  # expect_error MESSAGE ARGS...
+  local msg=$1; shift
+  if "$@" > "$work/bad.log" 2>&1; then fail "accepted: $*"; fi
+  grep -q -- "$msg" "$work/bad.log" || fail "unclear error for $*: $(cat "$work/bad.log")"
+}
+expect_error "--actors must be 1..64" "${train[@]}" --out="$work/bad" --actors=0
+expect_error "exceeds the policy's H" "${train[@]}" --out="$work/bad" --compare_hs=1,99
+expect_error "use sync or async" "${train[@]}" --out="$work/bad" --mode=fast
+expect_error "missing.ckpt" "${train[@]}" --out="$work/bad" --policy="$work/missing.ckpt"
+[[ -e $work/bad/logs ]] && fail "a refused run created its output directory"
+
 # 1. crashes are survived
 "${train[@]}" --out="$work/a" > "$work/train_a.log" 2>&1 &
 train_pid=$!
