@@ -103,6 +103,32 @@ read -r lag0 lag1 extra <<< "$(status_field used_lag_histogram)"
 [[ $(status_field stale_chunks) -ge 0 ]] || fail "no stale counter"
 echo "lag histogram: lag 0: $lag0, lag 1: $lag1, stale dropped: $(status_field stale_chunks)"
 
+# Cut the actor's connections under it (ss -K kills the TCP sockets; the
+# learner stays up): the actor reconnects as the same incarnation and re-sends
+# what was not acknowledged; nothing is rejected and no data is dropped as a
+# dead incarnation's
+inc_before=$("$dehp" status --learner="$addr" | sed -n 's/^actor b: .*incarnation \([0-9a-f]*\),.*/\1/p')
+dropped_before=$(status_field dropped_incarnation_chunks)
+cuts=0
+for i in 1 2 3 4 5 6; do
+  if ss -K dst 127.0.0.1 dport = ":$port" > /dev/null 2>&1; then cuts=$((cuts + 1)); fi
+  sleep 1
+done
+if ((cuts > 0)) && [[ $(grep -c "reconnecting" "$work/actor_b$((attempt + 1)).log") -gt 0 ]]; then
+  v=$(status_field version)
+  wait_for 60 version_at_least $((v + 2)) || fail "training stopped after the connection cuts"
+  inc_after=$("$dehp" status --learner="$addr" | sed -n 's/^actor b: .*incarnation \([0-9a-f]*\),.*/\1/p')
+  [[ $inc_after == "$inc_before" ]] || fail "a reconnect started a new incarnation"
+  [[ $(status_field dropped_incarnation_chunks) -eq $dropped_before ]] ||
+    fail "a reconnect dropped buffered data"
+  [[ $(status_field rejected_batches) -eq 0 ]] || fail "re-sent batches were rejected"
+  echo "connection cuts: $(grep -c reconnecting "$work/actor_b$((attempt + 1)).log") reconnects," \
+    "$(grep -c 're-sent' "$work/actor_b$((attempt + 1)).log") re-sends," \
+    "$(status_field duplicate_chunks) duplicate chunks recognised"
+else
+  echo "connection cuts: SKIPPED (ss -K cannot kill sockets here)"
+fi
+
 # SIGKILL the learner: restarted, it resumes from an older checkpoint than
 # the weights the actor holds; the actor reconnects, takes the learner's
 # weights and its chunks are accepted again
