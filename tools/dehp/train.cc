@@ -301,6 +301,9 @@ absl::Status Run(const std::vector<std::string>&) {
     if (!s.ok()) return s;
   }
 
+  std::printf("train: learner at %s (`dehp status --learner=%s` from another terminal)\n",
+              address.c_str(), address.c_str());
+  std::fflush(stdout);
   std::unique_ptr<v1::Learner::Stub> stub =
       v1::Learner::NewStub(actor::MakeLearnerChannel(address, 64));
   const bool tty = isatty(fileno(stdout));
