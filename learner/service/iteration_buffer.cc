@@ -47,17 +47,21 @@ IterationBuffer::IterationBuffer(const IterationBufferOptions& options, int64_t 
 void IterationBuffer::Register(const std::string& actor_id, uint64_t incarnation,
                                const std::string& address) {
   absl::MutexLock lock(&mu_);
-  evicted_.erase(actor_id);
   const bool known = actors_.count(actor_id) > 0;
   PerActor& a = actors_[actor_id];
   if (!known) {
     a.window_start = absl::Now();
+    auto ev = evicted_.find(actor_id);
+    if (ev != evicted_.end() && ev->second.incarnation == incarnation) {
+      a.last_sequence = ev->second.last_sequence;
+    }
   } else if (a.info.incarnation != incarnation) {
     DropActorChunksLocked(&a);
     a.iteration_ended = false;
     a.summary.Clear();
     a.last_sequence = 0;
   }
+  evicted_.erase(actor_id);
   a.info.id = actor_id;
   a.info.incarnation = incarnation;
   if (!address.empty()) a.info.address = address;
@@ -102,7 +106,7 @@ int IterationBuffer::EvictSilent() {
         continue;
       }
       DropActorChunksLocked(&a);
-      evicted_[it->first] = a.info.incarnation;
+      evicted_[it->first] = {a.info.incarnation, a.last_sequence};
       ++counters_.evicted_actors;
       ++evicted;
       it = actors_.erase(it);
@@ -128,7 +132,7 @@ absl::StatusOr<IterationBuffer::OfferOutcome> IterationBuffer::Offer(
   auto it = actors_.find(batch.actor_id());
   if (it == actors_.end() || it->second.info.incarnation != batch.incarnation_id()) {
     auto ev = evicted_.find(batch.actor_id());
-    if (ev != evicted_.end() && ev->second == batch.incarnation_id()) {
+    if (ev != evicted_.end() && ev->second.incarnation == batch.incarnation_id()) {
       return absl::UnavailableError(absl::StrCat(
           "actor '", batch.actor_id(), "' was evicted after ",
           absl::FormatDuration(options_.actor_timeout), " of silence: register again"));

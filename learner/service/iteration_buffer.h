@@ -160,8 +160,14 @@ class IterationBuffer {
   absl::Time window_start_ ABSL_GUARDED_BY(mu_);
   int64_t window_chunks_ ABSL_GUARDED_BY(mu_) = 0;
   std::map<std::string, PerActor> actors_ ABSL_GUARDED_BY(mu_);
-  // Evicted actors by id -> incarnation: their batches get UNAVAILABLE.
-  std::map<std::string, uint64_t> evicted_ ABSL_GUARDED_BY(mu_);
+  // Evicted actors by id: their batches get UNAVAILABLE; if the same
+  // incarnation registers again it keeps its last accepted sequence, so a
+  // batch learned before the eviction is still recognised as a re-send.
+  struct Evicted {
+    uint64_t incarnation = 0;
+    uint64_t last_sequence = 0;
+  };
+  std::map<std::string, Evicted> evicted_ ABSL_GUARDED_BY(mu_);
   std::map<const void*, std::function<void()>> waiters_ ABSL_GUARDED_BY(mu_);
 };
 

@@ -204,6 +204,25 @@ TEST(IterationBufferTest, SilentActorIsEvictedSoTheIterationCanEnd) {
   EXPECT_TRUE(Offer(&buf, Batch("dead", 1, 1, 0, false)).ok());
 }
 
+TEST(IterationBufferTest, AnEvictedActorsReSendIsStillADuplicate) {
+  IterationBufferOptions o = Sync(0, 0, 1000, 2);
+  o.actor_timeout = absl::Milliseconds(20);
+  IterationBuffer buf(o, 0);
+  buf.Register("a", 7);
+  v1::TransitionBatch b = Batch("a", 7, 2, 0, true);
+  b.set_sequence(3);
+  ASSERT_EQ(Offer(&buf, b)->accepted, 2);
+  Iteration it;
+  ASSERT_TRUE(buf.TakeIteration(absl::Milliseconds(10), &it));  // learned
+  absl::SleepFor(absl::Milliseconds(40));
+  ASSERT_EQ(buf.EvictSilent(), 1);
+  buf.Register("a", 7);  // the same process comes back and re-sends batch 3
+  absl::StatusOr<IterationBuffer::OfferOutcome> again = Offer(&buf, b);
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->duplicate, 2);
+  EXPECT_EQ(again->accepted, 0);
+}
+
 TEST(IterationBufferTest, AsyncKeepsChunksWithinTheLagAndDropsOlderOnes) {
   IterationBuffer buf(Async(/*max_policy_lag=*/1, /*chunks_per_iteration=*/4), 3);
   buf.Register("a", 1);
