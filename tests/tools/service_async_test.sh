@@ -110,7 +110,7 @@ echo "lag histogram: lag 0: $lag0, lag 1: $lag1, stale dropped: $(status_field s
 inc_before=$("$dehp" status --learner="$addr" | sed -n 's/^actor b: .*incarnation \([0-9a-f]*\),.*/\1/p')
 dropped_before=$(status_field dropped_incarnation_chunks)
 cuts=0
-for i in 1 2 3 4 5 6; do
+for _ in 1 2 3 4 5 6; do
   if ss -K dst 127.0.0.1 dport = ":$port" > /dev/null 2>&1; then cuts=$((cuts + 1)); fi
   sleep 1
 done
