@@ -4,6 +4,7 @@
 (JSON files from `dehp eval --head --out`) are drawn as markers.
 
 usage: plot_sweep.py SWEEP.csv OUT.png [--title T] [--dehp NOISE=FILE.json ...]
+                     [--metric success|stage1|stage2|...]
 """
 import argparse
 import csv
@@ -22,13 +23,15 @@ def main():
     ap.add_argument("png")
     ap.add_argument("--title", default="")
     ap.add_argument("--dehp", nargs="*", default=[])
+    ap.add_argument("--metric", default="success",
+                    help="success (default) or stageK: fraction of episodes that completed stage K")
     a = ap.parse_args()
     rows = defaultdict(list)
     counts = set()
     with open(a.csv) as f:
         for r in csv.DictReader(f):
             rows[float(r["noise"])].append(
-                (int(r["h"]), 100 * float(r["success_mean"]), 100 * float(r["success_std"])))
+                (int(r["h"]), 100 * float(r[a.metric + "_mean"]), 100 * float(r[a.metric + "_std"])))
             counts.add((r["episodes"], r["seeds"]))
     fig, ax = plt.subplots(figsize=(6, 4))
     colors = {}
@@ -45,7 +48,7 @@ def main():
                     yerr=[100 * r["success_std"]], marker="*", markersize=14, color=c,
                     linestyle="none", label=f"DEHP, σ={float(noise):g}")
     ax.set_xlabel("execution horizon h (DEHP: mean executed h)")
-    ax.set_ylabel("success rate (%)")
+    ax.set_ylabel("success rate (%)" if a.metric == "success" else f"{a.metric} completed (%)")
     n = ", ".join(f"{e} episodes x {s} seeds" for e, s in sorted(counts))
     ax.set_title((a.title + "\n" if a.title else "") + n, fontsize=9)
     ax.grid(alpha=0.3)
