@@ -86,6 +86,21 @@ int Main(int argc, char** argv) {
                  absl::StatusCode::kUnauthenticated, "register without a token");
     ok &= Expect(actor::GetStatus(stub.get(), absl::Seconds(5), token).status(),
                  absl::StatusCode::kOk, "status with the token");
+    // The streaming calls check the token too.
+    {
+      actor::TransitionStream stream(stub.get(), "");
+      v1::TransitionBatch b;
+      b.set_actor_id("probe");
+      b.set_incarnation_id(42);
+      b.set_sequence(1);
+      ok &= Expect(stream.SendBatch(b).status(), absl::StatusCode::kUnauthenticated,
+                   "transitions without a token");
+    }
+    {
+      actor::WeightsSubscription weights(stub.get(), "probe", "wrong");
+      ok &= Expect(weights.Await(0, absl::Seconds(5)).status(), absl::StatusCode::kUnauthenticated,
+                   "weights with a wrong token");
+    }
     return ok ? 0 : 1;
   }
   if (mode == "shutdown") {
