@@ -28,29 +28,29 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", std::string(loaded.status().message()).c_str());
     return 1;
   }
+  const auto& spec = loaded->task->spec();
+  dehp::ThreadPool pool(1);
+  dehp::diffusion::ShardedChunkSampler sampler(loaded->policy.get(), &pool);
+  dehp::actor::Env env(loaded->task.get(), config->action_noise());
   if (std::string(argv[3]) == "sens") {
     const int idx = argc > 4 ? std::atoi(argv[4]) : 22;
-    const auto& sp = loaded->task->spec();
-    dehp::ThreadPool p1(1);
-    dehp::diffusion::ShardedChunkSampler s1(loaded->policy.get(), &p1);
-    dehp::actor::Env e1(loaded->task.get(), 0.0);
-    std::vector<float> o0(sp.obs_dim);
+    std::vector<float> o0(spec.obs_dim);
     dehp::Rng r0(777, 1);
-    e1.Reset(&r0, o0.data());
+    env.Reset(&r0, o0.data());
     const int B = 64;
     for (double d : {-0.03, -0.015, 0.0, 0.015, 0.03}) {
-      dehp::nn::MatrixF o(B, sp.obs_dim), c;
+      dehp::nn::MatrixF o(B, spec.obs_dim), c;
       std::vector<dehp::Rng> rs;
       for (int b = 0; b < B; ++b) {
-        for (int j = 0; j < sp.obs_dim; ++j) o(b, j) = o0[j];
+        for (int j = 0; j < spec.obs_dim; ++j) o(b, j) = o0[j];
         o(b, idx) += static_cast<float>(d);
         rs.emplace_back(5, b);
       }
-      s1.SampleDdim(o, absl::MakeSpan(rs), &c);
+      sampler.SampleDdim(o, absl::MakeSpan(rs), &c);
       double m[3] = {0, 0, 0};
       for (int b = 0; b < B; ++b)
-        for (int a = 0; a < sp.horizon; ++a)
-          for (int k = 0; k < 3; ++k) m[k] += c(b, a * sp.action_dim + k) / B;
+        for (int a = 0; a < spec.horizon; ++a)
+          for (int k = 0; k < 3; ++k) m[k] += c(b, a * spec.action_dim + k) / B;
       std::printf("obs[%d] %+.3f: planned motion (sum of chunk actions) %.3f %.3f %.3f\n", idx, d,
                   m[0], m[1], m[2]);
     }
@@ -59,10 +59,6 @@ int main(int argc, char** argv) {
   const int h = std::atoi(argv[3]);
   const int episodes = argc > 4 ? std::atoi(argv[4]) : 2;
   const int every = argc > 5 ? std::atoi(argv[5]) : 20;
-  const auto& spec = loaded->task->spec();
-  dehp::ThreadPool pool(1);
-  dehp::diffusion::ShardedChunkSampler sampler(loaded->policy.get(), &pool);
-  dehp::actor::Env env(loaded->task.get(), config->action_noise());
   std::vector<float> obs(spec.obs_dim);
   dehp::nn::MatrixF o(1, spec.obs_dim), chunk;
   for (int e = 0; e < episodes; ++e) {

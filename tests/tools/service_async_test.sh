@@ -9,6 +9,7 @@
 # older checkpoint than the actor's weights and the actor rejoins; `dehp
 # shutdown` drains the learner (exit 0, final checkpoint).
 set -euo pipefail
+source "$(dirname "$0")/lib.sh"
 dehp=$1 learner=$2 actor=$3
 work=$(mktemp -d)
 pids=()
@@ -22,21 +23,11 @@ fail() {
   for f in "$work"/*.log; do echo "== $f"; tail -n 20 "$f"; done
   exit 1
 }
-wait_for() {
-  local secs=$1; shift
-  local end=$((SECONDS + secs))
-  until "$@" > /dev/null 2>&1; do
-    ((SECONDS < end)) || return 1
-    sleep 0.2
-  done
-}
 
-"$dehp" collect --task=point_insert --episodes=20 --out="$work/demos.h5" > /dev/null
-"$dehp" pretrain --task=point_insert --config=tests/data/point_insert_tiny_policy.textproto \
-    --demos="$work/demos.h5" --out="$work/policy.ckpt" --threads=1 > /dev/null
+make_tiny_policy "$work" || exit 1
 sed 's/^iterations: .*/iterations: 100000/; s/^checkpoint_every: .*/checkpoint_every: 20/' tests/data/point_insert_tiny_train.textproto \
     > "$work/train.textproto"
-port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+port=$(free_port)
 addr=127.0.0.1:$port
 run=$work/run
 
@@ -100,7 +91,7 @@ if grep -q '"max_lag": [2-9]' "$run/metrics.jsonl"; then fail "learned chunks ol
 read -r lag0 lag1 extra <<< "$(status_field used_lag_histogram)"
 [[ -z ${extra:-} ]] || fail "lag histogram longer than max_policy_lag + 1"
 [[ $lag1 -gt 0 ]] || fail "async run used no lag-1 chunks (lag0=$lag0)"
-[[ $(status_field stale_chunks) -ge 0 ]] || fail "no stale counter"
+[[ $(status_field stale_chunks) =~ ^[0-9]+$ ]] || fail "no stale counter in status"
 echo "lag histogram: lag 0: $lag0, lag 1: $lag1, stale dropped: $(status_field stale_chunks)"
 
 # Cut the actor's connections under it (ss -K kills the TCP sockets; the

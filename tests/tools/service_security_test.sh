@@ -7,6 +7,7 @@
 # CA, or in plaintext is refused, and an actor with the right certificate
 # and token trains.
 set -euo pipefail
+source "$(dirname "$0")/lib.sh"
 dehp=$1 learner=$2 actor=$3 probe=$4
 command -v openssl > /dev/null || { echo "SKIPPED: openssl not installed"; exit 0; }
 work=$(mktemp -d)
@@ -21,21 +22,8 @@ fail() {
   for f in "$work"/*.log; do echo "== $f"; tail -n 20 "$f"; done
   exit 1
 }
-wait_for() {
-  local secs=$1; shift
-  local end=$((SECONDS + secs))
-  until "$@" > /dev/null 2>&1; do
-    ((SECONDS < end)) || return 1
-    sleep 0.2
-  done
-}
-free_port() {
-  /usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'
-}
 
-"$dehp" collect --task=point_insert --episodes=20 --out="$work/demos.h5" > /dev/null
-"$dehp" pretrain --task=point_insert --config=tests/data/point_insert_tiny_policy.textproto \
-    --demos="$work/demos.h5" --out="$work/policy.ckpt" --threads=1 > /dev/null
+make_tiny_policy "$work" || exit 1
 sed 's/^iterations: .*/iterations: 100000/; s/^checkpoint_every: .*/checkpoint_every: 50/' \
     tests/data/point_insert_tiny_train.textproto > "$work/train.textproto"
 common=(--policy="$work/policy.ckpt" --task=point_insert --config="$work/train.textproto")

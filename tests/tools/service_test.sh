@@ -10,6 +10,7 @@
 # skipped) and the actors reconnect; SIGTERM and the Shutdown RPC drain with
 # a final checkpoint and exit 0; the run ends with everyone exiting 0.
 set -euo pipefail
+source "$(dirname "$0")/lib.sh"
 dehp=$1 learner=$2 actor=$3 probe=$4
 work=$(mktemp -d)
 pids=()
@@ -23,22 +24,11 @@ fail() {
   for f in "$work"/*.log; do echo "== $f"; tail -n 20 "$f"; done
   exit 1
 }
-# Polls `cmd` (every 0.2 s) until it succeeds or `secs` pass.
-wait_for() {
-  local secs=$1; shift
-  local end=$((SECONDS + secs))
-  until "$@" > /dev/null 2>&1; do
-    ((SECONDS < end)) || return 1
-    sleep 0.2
-  done
-}
 
-"$dehp" collect --task=point_insert --episodes=20 --out="$work/demos.h5" > /dev/null
-"$dehp" pretrain --task=point_insert --config=tests/data/point_insert_tiny_policy.textproto \
-    --demos="$work/demos.h5" --out="$work/policy.ckpt" --threads=1 > /dev/null
+make_tiny_policy "$work" || exit 1
 sed 's/^iterations: .*/iterations: 30/' tests/data/point_insert_tiny_train.textproto \
     > "$work/train.textproto"
-port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+port=$(free_port)
 addr=127.0.0.1:$port
 run=$work/run
 

@@ -4,6 +4,7 @@
 # resumes from its checkpoint, the run ends with the comparison table; an
 # interrupted run (SIGINT, as Ctrl-C) drains and the same command resumes it.
 set -euo pipefail
+source "$(dirname "$0")/lib.sh"
 dehp=$1
 work=$(mktemp -d)
 cleanup() {
@@ -16,18 +17,8 @@ fail() {
   for f in "$work"/*.log "$work"/*/logs/*.log; do [[ -f $f ]] && { echo "== $f"; tail -n 15 "$f"; }; done
   exit 1
 }
-wait_for() {
-  local secs=$1; shift
-  local end=$((SECONDS + secs))
-  until "$@" > /dev/null 2>&1; do
-    ((SECONDS < end)) || return 1
-    sleep 0.2
-  done
-}
 
-"$dehp" collect --task=point_insert --episodes=20 --out="$work/demos.h5" > /dev/null
-"$dehp" pretrain --task=point_insert --config=tests/data/point_insert_tiny_policy.textproto \
-    --demos="$work/demos.h5" --out="$work/policy.ckpt" --threads=1 > /dev/null 2>&1
+make_tiny_policy "$work" || exit 1
 sed 's/^iterations: .*/iterations: 120/; s/^checkpoint_every: .*/checkpoint_every: 5/' tests/data/point_insert_tiny_train.textproto \
     > "$work/train.textproto"
 train=("$dehp" train --task=point_insert --policy="$work/policy.ckpt"

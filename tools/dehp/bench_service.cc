@@ -19,6 +19,7 @@
 #include "actor/client/iteration_collector.h"
 #include "actor/client/learner_client.h"
 #include "actor/run_setup.h"
+#include "actor/task.h"
 #include "common/dehp/execution_horizon_head.h"
 #include "common/dehp/train_config.h"
 #include "common/diffusion/policy_checkpoint.h"
@@ -39,11 +40,23 @@ namespace dehp::cli {
 namespace {
 
 struct Shape {
-  const char* task;
+  std::string task;
   int obs_dim, action_dim, horizon;
 };
-// The shapes of our tasks (actor/tasks/*.h).
-constexpr Shape kShapes[] = {{"point_insert", 13, 3, 8}, {"multi_insertion", 49, 7, 16}};
+
+// The transition shapes of these tasks, from the tasks themselves.
+absl::StatusOr<std::vector<Shape>> TaskShapes(const std::vector<std::string>& names) {
+  std::vector<Shape> out;
+  for (const std::string& name : names) {
+    absl::StatusOr<v1::TaskConfig> config = actor::ParseTaskArgument(name);
+    if (!config.ok()) return config.status();
+    absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(*config);
+    if (!task.ok()) return task.status();
+    const actor::TaskSpec& spec = (*task)->spec();
+    out.push_back({spec.name, spec.obs_dim, spec.action_dim, spec.horizon});
+  }
+  return out;
+}
 
 v1::TransitionBatch SyntheticBatch(const Shape& s, const std::string& actor, int n, Rng* rng) {
   v1::TransitionBatch b;
@@ -263,13 +276,15 @@ absl::Status RunServiceBench() {
       batch, seconds, std::thread::hardware_concurrency());
   std::printf("%-16s %8s %14s %16s %12s\n", "task", "streams", "transitions/s", "vs 100k target",
               "bytes/trans");
-  for (const Shape& s : kShapes) {
+  absl::StatusOr<std::vector<Shape>> shapes = TaskShapes({"point_insert", "multi_insertion"});
+  if (!shapes.ok()) return shapes.status();
+  for (const Shape& s : *shapes) {
     Rng rng(3, 3);
     const size_t bytes = SyntheticBatch(s, "bench-0", batch, &rng).ByteSizeLong();
     for (int n : streams) {
       const double rate = Ingest(s, n, batch, seconds);
       if (rate < 0) return absl::InternalError("ingest benchmark: a synthetic actor failed");
-      std::printf("%-16s %8d %14.0f %15.2fx %12.1f\n", s.task, n, rate, rate / 1e5,
+      std::printf("%-16s %8d %14.0f %15.2fx %12.1f\n", s.task.c_str(), n, rate, rate / 1e5,
                   static_cast<double>(bytes) / batch);
       std::fflush(stdout);
     }
@@ -279,11 +294,11 @@ absl::Status RunServiceBench() {
       "excluded)\n\n");
   std::printf("%-16s %12s %12s %10s %10s %10s\n", "weight push", "subscribers", "bytes", "p50 ms",
               "p99 ms", "max ms");
-  for (const Shape& s : kShapes) {
+  for (const Shape& s : *shapes) {
     for (int n : {1, 4}) {
       const Latency l = WeightPush(s, n, 200);
-      std::printf("%-16s %12d %12zu %10.3f %10.3f %10.3f\n", s.task, n, l.bytes, l.p50_ms, l.p99_ms,
-                  l.max_ms);
+      std::printf("%-16s %12d %12zu %10.3f %10.3f %10.3f\n", s.task.c_str(), n, l.bytes, l.p50_ms,
+                  l.p99_ms, l.max_ms);
       std::fflush(stdout);
     }
   }
