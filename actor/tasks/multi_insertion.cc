@@ -19,6 +19,7 @@ constexpr int kNumPegs = 3;
 constexpr int kArmDofs = 7;
 constexpr int kHandTreeDofs = kArmDofs + 2;  // arm + two fingers: the only coupled dofs
 constexpr int kObsDim = 49;
+constexpr int kRelativeDim = 15;  // relative_features: 3 x 3 + 3 x 2
 constexpr int kActionDim = 7;
 constexpr double kTimestep = 0.002;
 constexpr int kSubsteps = 20;  // 25 Hz control
@@ -332,7 +333,7 @@ class MultiInsertionTask : public Task {
   MultiInsertionTask(const v1::TaskConfig& config, MjModelPtr model)
       : config_(config), model_(std::move(model)) {
     spec_.name = "multi_insertion";
-    spec_.obs_dim = kObsDim;
+    spec_.obs_dim = kObsDim + (config.multi_insertion().relative_features() ? kRelativeDim : 0);
     spec_.action_dim = kActionDim;
     spec_.horizon = 16;
     spec_.max_steps = config.max_steps() > 0 ? config.max_steps() : 640;
@@ -510,6 +511,16 @@ void MultiInsertionEnv::Observe(float* obs) const {
   for (int k = 0; k < kNumPegs; ++k) {
     put(hole_[k][0]);
     put(hole_[k][1]);
+  }
+  if (task_->spec().obs_dim == kObsDim) return;
+  for (int k = 0; k < kNumPegs; ++k) {
+    const Vec3 p = peg_pos(k);
+    for (int i = 0; i < 3; ++i) put(p[i] - ee_.pos[i]);
+  }
+  for (int k = 0; k < kNumPegs; ++k) {
+    const Vec3 p = peg_pos(k);
+    put(hole_[k][0] - p[0]);
+    put(hole_[k][1] - p[1]);
   }
 }
 
