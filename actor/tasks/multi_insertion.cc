@@ -401,8 +401,17 @@ void MultiInsertionEnv::Reset(Rng* rng) {
   mjData* d = d_.get();
   mj_resetData(m, d);
   auto jitter = [&] { return (2 * rng->Uniform() - 1) * task_->jitter(); };
+  // With shared_jitter one offset per rack (pegs) and per plate (holes).
+  const bool shared = task_->config().multi_insertion().shared_jitter();
+  // (Drawn only then, so the default task's episodes are unchanged.)
+  double plate[2] = {0, 0}, rack[2] = {0, 0};
+  if (shared) {
+    for (double& v : plate) v = jitter();
+    for (double& v : rack) v = jitter();
+  }
   for (int k = 0; k < kNumPegs; ++k) {
-    hole_[k] = {kHoleNominal[k][0] + jitter(), kHoleNominal[k][1] + jitter()};
+    const double dx = shared ? plate[0] : jitter(), dy = shared ? plate[1] : jitter();
+    hole_[k] = {kHoleNominal[k][0] + dx, kHoleNominal[k][1] + dy};
     const int mc = task_->hole_mocap(k);
     d->mocap_pos[3 * mc + 0] = hole_[k][0];
     d->mocap_pos[3 * mc + 1] = hole_[k][1];
@@ -410,8 +419,8 @@ void MultiInsertionEnv::Reset(Rng* rng) {
   }
   for (int k = 0; k < kNumPegs; ++k) {
     mjtNum* q = d->qpos + task_->peg_qpos(k);
-    q[0] = kPegNominal[k][0] + jitter();
-    q[1] = kPegNominal[k][1] + jitter();
+    q[0] = kPegNominal[k][0] + (shared ? rack[0] : jitter());
+    q[1] = kPegNominal[k][1] + (shared ? rack[1] : jitter());
     q[2] = kPegHalfHeight;
     const double yaw = (2 * rng->Uniform() - 1) * task_->yaw_range();
     q[3] = std::cos(yaw / 2);

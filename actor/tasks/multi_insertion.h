@@ -13,7 +13,8 @@
 // Pegs: 20 x 20 x 70 mm free boxes (50 g) standing in a row, each jittered
 // within ±randomization_mm and rotated by up to ±peg_yaw_deg about z. Holes:
 // 25 mm deep square holes in 70 mm fixtures (mocap bodies, jittered the same
-// way, axis-aligned); widths = 20 mm + clearance (2, 4, 6 mm by default, times
+// way, axis-aligned; with shared_jitter one draw moves all pegs and one all
+// holes); widths = 20 mm + clearance (2, 4, 6 mm by default, times
 // clearance_scale), with a 45° chamfer_mm (1.5) chamfer at the mouth. The
 // table is the hole bottom. Contacts are stiff (solref 4 ms, solimp 0.99), so
 // a peg 1 mm wider than its hole stops on the chamfer, 24 mm above the bottom.

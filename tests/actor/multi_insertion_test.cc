@@ -218,6 +218,42 @@ TEST(MultiInsertionTest, ObjectsAreJitteredWithinTheSquare) {
   }
 }
 
+TEST(MultiInsertionTest, SharedJitterMovesAllPegsTogetherAndAllHolesTogether) {
+  auto task = MustMake(Config("multi_insertion { shared_jitter: true randomization_mm: 20 }"));
+  auto env = task->NewEnv();
+  std::vector<float> obs(task->spec().obs_dim);
+  double peg_spread = 0, hole_spread = 0, rack_minus_plate = 0;
+  std::vector<double> first;
+  for (int seed = 0; seed < 30; ++seed) {
+    Rng rng(5, seed);
+    env->Reset(&rng);
+    env->Observe(obs.data());
+    // The layout relative to peg 1 and hole 1 is the nominal one in every
+    // episode: peg k - peg 1 and hole k - hole 1 never change.
+    std::vector<double> rel;
+    for (int k = 1; k < 3; ++k) {
+      for (int i = 0; i < 2; ++i) {
+        rel.push_back(obs[kPegObs + 7 * k + i] - obs[kPegObs + i]);
+        rel.push_back(obs[kHoleObs + 2 * k + i] - obs[kHoleObs + i]);
+      }
+    }
+    if (first.empty()) first = rel;
+    for (size_t j = 0; j < rel.size(); ++j) EXPECT_NEAR(rel[j], first[j], 1e-6) << seed;
+    // Offsets of the rack and of the plate from their nominal places (peg 1
+    // at (0.40, 0.15), hole 1 at (0.58, -0.15)).
+    const double rack = obs[kPegObs] - 0.40, plate = obs[kHoleObs] - 0.58;
+    EXPECT_LE(std::abs(rack), 0.020 + 1e-6);
+    EXPECT_LE(std::abs(plate), 0.020 + 1e-6);
+    peg_spread = std::max(peg_spread, std::abs(rack));
+    hole_spread = std::max(hole_spread, std::abs(plate));
+    rack_minus_plate = std::max(rack_minus_plate, std::abs(rack - plate));
+  }
+  // ... while the rack and the plate themselves do move, independently.
+  EXPECT_GT(peg_spread, 0.012);
+  EXPECT_GT(hole_spread, 0.012);
+  EXPECT_GT(rack_minus_plate, 0.010);
+}
+
 TEST(MultiInsertionTest, ZeroActionHoldsTheHandStill) {
   auto task = MustMake(Config(""));
   Env env(task.get(), 0.0);

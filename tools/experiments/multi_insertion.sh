@@ -4,23 +4,47 @@
 # sweep (resumable, one CSV row per cell) -> plots of success and stage 1 vs h.
 #
 #   tools/experiments/multi_insertion.sh [EPISODES] [SEEDS] [HS] [NOISES]
+#
+# env MI_VARIANT picks the task variant (results/README.md, issue 4 item 4):
+#   (unset)  the default task (obs 49), policy continued 60k -> 160k steps
+#   rel      configs/multi_insertion_rel.textproto (egocentric features, obs 64)
+#   r15      configs/multi_insertion_r15.textproto (±15 mm randomisation)
+# A variant's policy trains for its config's total_steps, or PRETRAIN_STEPS.
 set -euo pipefail
 episodes=${1:-300}
 seeds=${2:-3}
 hs=${3:-4,8,16,1,2,12,6}
 noises=${4:-0,0.05,0.1,0.15}
 dehp=${DEHP:-build/tools/dehp}
+variant=${MI_VARIANT:-}
+task=multi_insertion
+policy_config=configs/multi_insertion_policy.textproto
 out=results/multi_insertion
+if [[ -n $variant ]]; then
+  task=configs/multi_insertion_$variant.textproto
+  [[ -f $task ]] || { echo "unknown MI_VARIANT '$variant': no $task" >&2; exit 2; }
+  [[ -f configs/multi_insertion_${variant}_policy.textproto ]] &&
+    policy_config=configs/multi_insertion_${variant}_policy.textproto
+  out=results/multi_insertion_$variant
+fi
 work=${DEHP_WORK:-$out/work}
 mkdir -p "$out" "$work"
 log() { echo "[$(date +%H:%M:%S)] $*" | tee -a "$out/commands.log"; }
 run() { log "$*"; "$@"; }
 
 [[ -f $work/demos.h5 ]] ||
-  run "$dehp" collect --task=multi_insertion --episodes=1000 --noise=0.05 --out=$work/demos.h5
+  run "$dehp" collect --task=$task --episodes=1000 --noise=0.05 --out=$work/demos.h5
 # The committed policy: the config's 60k steps, then continued to 160k with
 # --resume --steps (a warm restart of the cosine schedule), as run on
 # 2026-12-15 (commands.log).
+if [[ -n $variant && ! -f $work/policy.done ]]; then
+  resume=(); [[ -f $work/policy.ckpt ]] && resume=(--resume)
+  steps=(); [[ -n ${PRETRAIN_STEPS:-} ]] && steps=(--steps="$PRETRAIN_STEPS")
+  run "$dehp" pretrain --task=$task --demos=$work/demos.h5 --config=$policy_config \
+    --out=$work/policy.ckpt "${resume[@]}" "${steps[@]}" --force
+  cp "$work/policy.ckpt.loss.csv" "$out/pretrain_loss.csv"
+  touch "$work/policy.done"
+fi
 if [[ ! -f $work/policy.done ]]; then
   if [[ ! -f $work/policy60k.done ]]; then
     resume=(); [[ -f $work/policy.ckpt ]] && resume=(--resume)
@@ -34,10 +58,10 @@ if [[ ! -f $work/policy.done ]]; then
   cp "$work/policy.ckpt.loss.csv" "$out/pretrain_loss.csv"
   touch "$work/policy.done"
 fi
-run "$dehp" sweep --task=multi_insertion --policy=$work/policy.ckpt --hs=$hs --noises=$noises \
+run "$dehp" sweep --task=$task --policy=$work/policy.ckpt --hs=$hs --noises=$noises \
   --episodes=$episodes --seeds=$seeds --out=$out/sweep.csv
 run /usr/bin/python3 tools/experiments/plot_sweep.py $out/sweep.csv $out/sweep.png \
-  --title "multi_insertion: fixed execution horizon"
+  --title "multi_insertion${variant:+ ($variant)}: fixed execution horizon"
 run /usr/bin/python3 tools/experiments/plot_sweep.py $out/sweep.csv $out/sweep_stage1.png \
-  --metric stage1 --title "multi_insertion: stage 1 (2 mm peg) vs fixed h"
+  --metric stage1 --title "multi_insertion${variant:+ ($variant)}: stage 1 (2 mm peg) vs fixed h"
 log "done"
