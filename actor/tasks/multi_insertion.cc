@@ -19,7 +19,9 @@ constexpr int kNumPegs = 3;
 constexpr int kArmDofs = 7;
 constexpr int kHandTreeDofs = kArmDofs + 2;  // arm + two fingers: the only coupled dofs
 constexpr int kObsDim = 49;
-constexpr int kRelativeDim = 15;  // relative_features: 3 x 3 + 3 x 2
+constexpr int kRelativeDim = 15;     // relative_features: 3 x 3 + 3 x 2
+constexpr double kReachClip = 0.05;  // peg minus hand, per axis, m
+constexpr double kAlignClip = 0.02;  // hole minus peg bottom, per axis, m
 constexpr int kActionDim = 7;
 constexpr double kTimestep = 0.002;
 constexpr int kSubsteps = 20;  // 25 Hz control
@@ -522,14 +524,16 @@ void MultiInsertionEnv::Observe(float* obs) const {
     put(hole_[k][1]);
   }
   if (task_->spec().obs_dim == kObsDim) return;
+  // Clipped so that min-max normalisation keeps millimetre resolution where
+  // it matters (grasping, aligning over the hole); far away the absolute
+  // poses above still say where things are.
   for (int k = 0; k < kNumPegs; ++k) {
     const Vec3 p = peg_pos(k);
-    for (int i = 0; i < 3; ++i) put(p[i] - ee_.pos[i]);
+    for (int i = 0; i < 3; ++i) put(std::clamp(p[i] - ee_.pos[i], -kReachClip, kReachClip));
   }
   for (int k = 0; k < kNumPegs; ++k) {
-    const Vec3 p = peg_pos(k);
-    put(hole_[k][0] - p[0]);
-    put(hole_[k][1] - p[1]);
+    const Vec3 b = peg_bottom(k);
+    for (int i = 0; i < 2; ++i) put(std::clamp(hole_[k][i] - b[i], -kAlignClip, kAlignClip));
   }
 }
 

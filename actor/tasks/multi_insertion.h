@@ -35,8 +35,10 @@
 //             [22, 43) for each peg 1..3: position (3) + quaternion (4, w >= 0)
 //             [43, 49) for each hole 1..3: centre xy (2)
 //             with relative_features (obs 64):
-//             [49, 58) for each peg: its position minus [0, 3)
-//             [58, 64) for each hole: its centre minus its peg's position, xy
+//             [49, 58) for each peg: its position minus [0, 3), each axis
+//                      clipped to ±50 mm
+//             [58, 64) for each hole: its centre minus its peg's bottom
+//                      centre, xy, clipped to ±20 mm
 // Stages: stage k is done once stage k-1 is done and peg k's bottom centre is
 // within hole k's footprint and at least 15 mm below the fixture top. Stages
 // are latched. H = 16, 640 steps at 25 Hz (20 physics steps per control step).

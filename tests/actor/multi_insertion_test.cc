@@ -88,27 +88,34 @@ TEST(MultiInsertionTest, SpecDescribesTheTask) {
   EXPECT_NEAR(s.substeps * task->model()->opt.timestep, s.control_dt, 1e-12);
 }
 
-TEST(MultiInsertionTest, RelativeFeaturesAreDifferencesOfTheAbsoluteOnes) {
+TEST(MultiInsertionTest, RelativeFeaturesAreClippedDifferencesOfTheAbsoluteOnes) {
   auto plain = MustMake(Config(""));
   auto rel = MustMake(Config("multi_insertion { relative_features: true }"));
   ASSERT_EQ(rel->spec().obs_dim, 64);
-  const Episode a = RunExpert(*plain, 0.05, 3, 120);
-  const Episode b = RunExpert(*rel, 0.05, 3, 120);
+  const Episode a = RunExpert(*plain, 0.05, 3, 400);
+  const Episode b = RunExpert(*rel, 0.05, 3, 400);
   ASSERT_EQ(a.obs.size(), b.obs.size());
-  for (size_t t = 0; t < b.obs.size(); t += 17) {
+  int clipped = 0, unclipped = 0;
+  for (size_t t = 0; t < b.obs.size(); t += 7) {
     const std::vector<float>& o = b.obs[t];
     // The first 49 entries are the plain observation, step for step.
     for (int i = 0; i < 49; ++i) ASSERT_EQ(o[i], a.obs[t][i]) << "t " << t << " i " << i;
     for (int k = 0; k < 3; ++k) {
       for (int i = 0; i < 3; ++i) {
-        EXPECT_NEAR(o[49 + 3 * k + i], o[kPegObs + 7 * k + i] - o[i], 1e-6) << "peg " << k;
+        const double d = o[kPegObs + 7 * k + i] - o[i];
+        EXPECT_NEAR(o[49 + 3 * k + i], std::clamp(d, -0.05, 0.05), 1e-6) << "peg " << k;
+        (std::abs(d) > 0.05 ? clipped : unclipped)++;
       }
+      const std::array<double, 3> bottom = PegBottom(o, k);
       for (int i = 0; i < 2; ++i) {
-        EXPECT_NEAR(o[58 + 2 * k + i], o[kHoleObs + 2 * k + i] - o[kPegObs + 7 * k + i], 1e-6)
-            << "hole " << k;
+        const double d = o[kHoleObs + 2 * k + i] - bottom[i];
+        EXPECT_NEAR(o[58 + 2 * k + i], std::clamp(d, -0.02, 0.02), 1e-5) << "hole " << k;
       }
     }
   }
+  // The episode exercises both sides of the clip.
+  EXPECT_GT(clipped, 0);
+  EXPECT_GT(unclipped, 0);
 }
 
 TEST(MultiInsertionTest, ExpertSucceedsWithoutNoise) {
