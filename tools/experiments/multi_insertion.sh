@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates results/multi_insertion/: 1000 expert demos -> [512]x3 base
+# Regenerates results/multi_insertion[_VARIANT]/: 1000 expert demos -> [512]x3 base
 # policy (configs/multi_insertion_policy.textproto, 160k steps) -> fixed-horizon
 # sweep (resumable, one CSV row per cell) -> plots of success and stage 1 vs h.
 #
@@ -7,9 +7,11 @@
 #
 # env MI_VARIANT picks the task variant (results/README.md, issue 4 item 4):
 #   (unset)  the default task (obs 49), policy continued 60k -> 160k steps
-#   rel      configs/multi_insertion_rel.textproto (egocentric features, obs 64)
-#   r15      configs/multi_insertion_r15.textproto (±15 mm randomisation)
-# A variant's policy trains for its config's total_steps, or PRETRAIN_STEPS.
+#   rack     configs/multi_insertion_rack.textproto (pegs in a rack, holes in a
+#            plate, ±20 mm; clipped egocentric features, obs 64) - the headline
+#   r15      configs/multi_insertion_r15.textproto (±15 mm per object, obs 49)
+# A variant's policy trains for its config's total_steps, then to PRETRAIN_STEPS
+# if set (rack: 120000 by default).
 set -euo pipefail
 episodes=${1:-300}
 seeds=${2:-3}
@@ -34,17 +36,25 @@ run() { log "$*"; "$@"; }
 
 [[ -f $work/demos.h5 ]] ||
   run "$dehp" collect --task=$task --episodes=1000 --noise=0.05 --out=$work/demos.h5
-# The committed policy: the config's 60k steps, then continued to 160k with
-# --resume --steps (a warm restart of the cosine schedule), as run on
-# 2026-12-15 (commands.log).
 if [[ -n $variant && ! -f $work/policy.done ]]; then
-  resume=(); [[ -f $work/policy.ckpt ]] && resume=(--resume)
-  steps=(); [[ -n ${PRETRAIN_STEPS:-} ]] && steps=(--steps="$PRETRAIN_STEPS")
-  run "$dehp" pretrain --task=$task --demos=$work/demos.h5 --config=$policy_config \
-    --out=$work/policy.ckpt "${resume[@]}" "${steps[@]}" --force
+  # The config's total_steps, then (rack: as run on 2026-12-15) continued to
+  # PRETRAIN_STEPS with --resume --steps (a warm restart of the cosine schedule).
+  if [[ ! -f $work/policy_base.done ]]; then
+    resume=(); [[ -f $work/policy.ckpt ]] && resume=(--resume)
+    run "$dehp" pretrain --task=$task --demos=$work/demos.h5 --config=$policy_config \
+      --out=$work/policy.ckpt "${resume[@]}" --force
+    touch "$work/policy_base.done"
+  fi
+  more=${PRETRAIN_STEPS:-}; [[ -z $more && $variant == rack ]] && more=120000
+  if [[ -n $more ]]; then
+    run "$dehp" pretrain --task=$task --demos=$work/demos.h5 --config=$policy_config \
+      --out=$work/policy.ckpt --resume --steps="$more"
+  fi
   cp "$work/policy.ckpt.loss.csv" "$out/pretrain_loss.csv"
   touch "$work/policy.done"
 fi
+# The default task's committed policy: the config's 60k steps, then continued
+# to 160k with --resume --steps, as run on 2026-12-15 (commands.log).
 if [[ ! -f $work/policy.done ]]; then
   if [[ ! -f $work/policy60k.done ]]; then
     resume=(); [[ -f $work/policy.ckpt ]] && resume=(--resume)
