@@ -6,6 +6,9 @@
 #
 #   tools/experiments/multi_insertion_dehp.sh [NOISE] [ACTORS] [EPISODES] [SEEDS] [HS]
 # (env THREADS: threads per actor, default 1; STEPS: iterations, default the config's)
+# (env MI_VARIANT: task variant as in multi_insertion.sh, e.g. rack; results then go
+# to results/multi_insertion_VARIANT_dehp/ and the base policy comes from
+# results/multi_insertion_VARIANT/work/)
 # Rerunning resumes the training from its checkpoint.
 set -euo pipefail
 noise=${1:-0}
@@ -16,18 +19,26 @@ hs=${5:-1,2,4,8,16}
 threads=${THREADS:-1}
 steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
 dehp=${DEHP:-build/tools/dehp}
+variant=${MI_VARIANT:-}
+task=multi_insertion
 out=results/multi_insertion_dehp
 work=${DEHP_WORK:-results/multi_insertion/work}
+if [[ -n $variant ]]; then
+  task=configs/multi_insertion_$variant.textproto
+  [[ -f $task ]] || { echo "unknown MI_VARIANT '$variant': no $task" >&2; exit 2; }
+  out=results/multi_insertion_${variant}_dehp
+  work=${DEHP_WORK:-results/multi_insertion_$variant/work}
+fi
 mkdir -p "$out"
 log() { echo "[$(date +%H:%M:%S)] $*" | tee -a "$out/commands.log"; }
 run() { log "$*"; "$@"; }
-[[ -f $work/policy.ckpt ]] || { echo "no base policy: run tools/experiments/multi_insertion.sh" >&2; exit 1; }
-run "$dehp" train --task=multi_insertion --noise="$noise" --policy="$work/policy.ckpt" \
+[[ -f $work/policy.ckpt ]] || { echo "no base policy in $work: run tools/experiments/multi_insertion.sh" >&2; exit 1; }
+run "$dehp" train --task="$task" --noise="$noise" --policy="$work/policy.ckpt" \
   --config=configs/multi_insertion_train.textproto --out="$work/dehp" --actors="$actors" \
   --actor_threads="$threads" --compare_hs="$hs" --episodes="$episodes" --seeds="$seeds" \
   --threads="$threads" "${steps[@]}"
 cp "$work/dehp/run/metrics.jsonl" "$out/metrics.jsonl"
 cp "$work/dehp/comparison.txt" "$work/dehp/comparison.json" "$out/"
 run /usr/bin/python3 tools/experiments/plot_learning_curve.py "$out/metrics.jsonl" \
-  "$out/comparison.json" "$out/learning_curve.png" --title "multi_insertion, noise $noise"
+  "$out/comparison.json" "$out/learning_curve.png" --title "multi_insertion${variant:+ ($variant)}, noise $noise"
 log "done"
