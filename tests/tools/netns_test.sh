@@ -40,15 +40,7 @@ fail() {
   for f in "$work"/*.log "$work"/*.txt; do [[ -e $f ]] && { echo "== $f"; tail -n 20 "$f"; }; done
   exit 1
 }
-# Polls `cmd` (every 0.3 s) until it succeeds or `secs` pass.
-wait_for() {
-  local secs=$1; shift
-  local end=$((SECONDS + secs))
-  until "$@" > /dev/null 2>&1; do
-    ((SECONDS < end)) || return 1
-    sleep 0.3
-  done
-}
+source "$(dirname "$0")/lib.sh"  # wait_for, free_port
 # Background processes are started with `ip netns exec` itself (it execs, so $!
 # is the process); in_ns is for foreground commands.
 in_ns() { local n=$1; shift; ip netns exec "$n" "$@"; }

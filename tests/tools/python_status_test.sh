@@ -35,18 +35,7 @@ fail() {
   done
   exit 1
 }
-# Polls `cmd` (every 0.2 s) until it succeeds or `secs` pass.
-wait_for() {
-  local secs=$1; shift
-  local end=$((SECONDS + secs))
-  until "$@" > /dev/null 2>&1; do
-    ((SECONDS < end)) || return 1
-    sleep 0.2
-  done
-}
-free_port() {
-  "$py" -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'
-}
+source "$(dirname "$0")/lib.sh"  # wait_for, free_port
 # json_field FILE EXPR: evaluates EXPR on the JSON object `d` in FILE
 json_field() { "$py" -c 'import json, sys; d = json.load(open(sys.argv[1])); print(eval(sys.argv[2]))' "$@"; }
 

@@ -45,18 +45,7 @@ fail() {
   done
   exit 1
 }
-# Polls `cmd` (every 0.2 s) until it succeeds or `secs` pass.
-wait_for() {
-  local secs=$1; shift
-  local end=$((SECONDS + secs))
-  until "$@" > /dev/null 2>&1; do
-    ((SECONDS < end)) || return 1
-    sleep 0.2
-  done
-}
-free_port() {
-  /usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'
-}
+source "$(dirname "$0")/lib.sh"  # wait_for, free_port
 
 # --- munge: own key and socket. munged wants the key and its state in
 # owner-only dirs but the socket's dir open to everyone (clients connect).
