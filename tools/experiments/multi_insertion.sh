@@ -68,10 +68,13 @@ if [[ ! -f $work/policy.done ]]; then
   cp "$work/policy.ckpt.loss.csv" "$out/pretrain_loss.csv"
   touch "$work/policy.done"
 fi
+# 300 x 3 (the committed sweep) goes to sweep.csv; any other count to its own
+# files (sweep_1000x3.csv, ...) so that one CSV and one plot hold one count.
+tag=; [[ $episodes == 300 && $seeds == 3 ]] || tag=_${episodes}x$seeds
 run "$dehp" sweep --task=$task --policy=$work/policy.ckpt --hs=$hs --noises=$noises \
-  --episodes=$episodes --seeds=$seeds --out=$out/sweep.csv
-run /usr/bin/python3 tools/experiments/plot_sweep.py $out/sweep.csv $out/sweep.png \
+  --episodes=$episodes --seeds=$seeds --out=$out/sweep$tag.csv
+run /usr/bin/python3 tools/experiments/plot_sweep.py $out/sweep$tag.csv $out/sweep$tag.png \
   --title "multi_insertion${variant:+ ($variant)}: fixed execution horizon"
-run /usr/bin/python3 tools/experiments/plot_sweep.py $out/sweep.csv $out/sweep_stage1.png \
+run /usr/bin/python3 tools/experiments/plot_sweep.py $out/sweep$tag.csv $out/sweep${tag}_stage1.png \
   --metric stage1 --title "multi_insertion${variant:+ ($variant)}: stage 1 (2 mm peg) vs fixed h"
 log "done"
