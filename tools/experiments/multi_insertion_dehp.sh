@@ -9,7 +9,9 @@
 # (env MI_VARIANT: task variant as in multi_insertion.sh, e.g. rack; results then go
 # to results/multi_insertion_VARIANT_dehp/ and the base policy comes from
 # results/multi_insertion_VARIANT/work/)
-# Rerunning resumes the training from its checkpoint.
+# Rerunning resumes the training from its checkpoint (STEPS larger than the
+# iterations done continues it). Then the head is evaluated at the sweep's count
+# (env EVAL_EPISODES / EVAL_SEEDS, default 300 x 3) when the variant's sweep exists.
 set -euo pipefail
 noise=${1:-0}
 actors=${2:-1}
@@ -41,4 +43,14 @@ cp "$work/dehp/run/metrics.jsonl" "$out/metrics.jsonl"
 cp "$work/dehp/comparison.txt" "$work/dehp/comparison.json" "$out/"
 run /usr/bin/python3 tools/experiments/plot_learning_curve.py "$out/metrics.jsonl" \
   "$out/comparison.json" "$out/learning_curve.png" --title "multi_insertion${variant:+ ($variant)}, noise $noise"
+# The trained head at the sweep's count (300 x 3), on the sweep's held-out seeds,
+# drawn onto the fixed-h curves (sweep_dehp.png), when that sweep exists.
+sweep=${work%/work}/sweep.csv
+if [[ -f $sweep ]]; then
+  run "$dehp" eval --task="$task" --noise="$noise" --policy="$work/policy.ckpt" \
+    --head="$work/dehp/run/head.ckpt" --episodes="${EVAL_EPISODES:-300}" --seeds="${EVAL_SEEDS:-3}" \
+    --threads="${EVAL_THREADS:-2}" --out="$out/head_eval.json" | tee "$out/head_eval.txt"
+  run /usr/bin/python3 tools/experiments/plot_sweep.py "$sweep" "$out/sweep_dehp.png" \
+    --title "multi_insertion${variant:+ ($variant)}: fixed h vs DEHP" --dehp "$noise=$out/head_eval.json"
+fi
 log "done"
