@@ -6,6 +6,13 @@
 //   policy_probe TASK POLICY sens OBS_INDEX    how the planned motion (sum of
 //       the chunk's first three action dims) moves when obs[OBS_INDEX] of the
 //       first state is shifted by -30..+30 mm (conditioning sensitivity)
+//   policy_probe TASK POLICY failures H EPISODES   (multi_insertion layouts) for
+//       each episode that ends with a stage undone, what became of the peg of
+//       the first undone stage: never lifted (grasp failed), still in the hand
+//       (ran out of time carrying or aligning; with its xy error to the hole),
+//       or lifted and let go off the hole; plus when the previous stage was done
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -54,6 +61,91 @@ int main(int argc, char** argv) {
       std::printf("obs[%d] %+.3f: planned motion (sum of chunk actions) %.3f %.3f %.3f\n", idx, d,
                   m[0], m[1], m[2]);
     }
+    return 0;
+  }
+  if (std::string(argv[3]) == "failures") {
+    const int h = argc > 4 ? std::atoi(argv[4]) : 4;
+    const int episodes = argc > 5 ? std::atoi(argv[5]) : 50;
+    std::vector<float> obs(spec.obs_dim);
+    dehp::nn::MatrixF o(1, spec.obs_dim), chunk;
+    int success = 0, never_lifted = 0, in_hand = 0, let_go = 0;
+    for (int e = 0; e < episodes; ++e) {
+      dehp::Rng rng(777, e);
+      std::vector<dehp::Rng> prng = {dehp::Rng(778, e)};
+      env.Reset(&rng, obs.data());
+      // Per peg: its start height and the highest it reached.
+      float z0[3], zmax[3];
+      for (int p = 0; p < 3; ++p) z0[p] = zmax[p] = obs[22 + 7 * p + 2];
+      int stages = 0, k = 0, stage_step[3] = {-1, -1, -1};
+      // When the peg of the current stage last left the hand after being lifted:
+      // the step, the finger opening then and its xy distance to its hole.
+      int drop_step = -1;
+      float drop_fingers = 0, drop_to_hole = 0;
+      bool held = false;
+      for (bool done = false; !done;) {
+        for (int j = 0; j < spec.obs_dim; ++j) o(0, j) = obs[j];
+        sampler.SampleDdim(o, absl::MakeSpan(prng), &chunk);
+        for (int a = 0; a < h && !done; ++a, ++k) {
+          auto r = env.Step(chunk.data() + a * spec.action_dim, &rng, obs.data());
+          done = r.done();
+          for (int p = 0; p < 3; ++p) zmax[p] = std::max(zmax[p], obs[22 + 7 * p + 2]);
+          for (int s = stages; s < r.stages_done; ++s) stage_step[s] = k + 1;
+          if (r.stages_done != stages) held = false, drop_step = -1;
+          stages = r.stages_done;
+          if (stages < 3) {
+            const float* q = obs.data() + 22 + 7 * stages;
+            const float* hq = obs.data() + 43 + 2 * stages;
+            const bool near =
+                std::hypot(std::hypot(q[0] - obs[0], q[1] - obs[1]), q[2] - obs[2]) < 0.03;
+            const bool lifted = zmax[stages] > z0[stages] + 0.02f;
+            if (near && lifted) held = true;
+            if (held && !near) {
+              held = false;
+              drop_step = k + 1;
+              drop_fingers = obs[15];
+              drop_to_hole = std::hypot(q[0] - hq[0], q[1] - hq[1]);
+            }
+          }
+        }
+      }
+      if (stages == 3) {
+        ++success;
+        std::printf("ep %2d success, stages done at steps %d %d %d\n", e, stage_step[0],
+                    stage_step[1], stage_step[2]);
+        continue;
+      }
+      const int p = stages;  // the peg of the first undone stage
+      const float* peg = obs.data() + 22 + 7 * p;
+      const float* hole = obs.data() + 43 + 2 * p;
+      const double to_hand = std::sqrt(std::pow(peg[0] - obs[0], 2) + std::pow(peg[1] - obs[1], 2) +
+                                       std::pow(peg[2] - obs[2], 2));
+      const double to_hole = std::hypot(peg[0] - hole[0], peg[1] - hole[1]);
+      const char* what;
+      if (zmax[p] < z0[p] + 0.02f) {
+        what = "never lifted";
+        ++never_lifted;
+      } else if (to_hand < 0.03) {
+        what = "in the hand";
+        ++in_hand;
+      } else {
+        what = "let go";
+        ++let_go;
+      }
+      std::printf(
+          "ep %2d stops at stage %d (previous done at step %d): peg %d %s, xy to hole %.1f mm, "
+          "height over start %.1f mm",
+          e, p + 1, p > 0 ? stage_step[p - 1] : 0, p + 1, what, 1e3 * to_hole,
+          1e3 * (peg[2] - z0[p]));
+      if (drop_step >= 0) {
+        std::printf("; left the hand at step %d, fingers %.1f mm, %.1f mm from the hole", drop_step,
+                    1e3 * drop_fingers, 1e3 * drop_to_hole);
+      }
+      std::printf("\n");
+    }
+    std::printf(
+        "%d episodes at h = %d: %d success; first undone peg never lifted %d, in the hand "
+        "%d, let go %d\n",
+        episodes, h, success, never_lifted, in_hand, let_go);
     return 0;
   }
   const int h = std::atoi(argv[3]);
