@@ -309,11 +309,6 @@ bool IterationBuffer::closed() const {
   return closed_;
 }
 
-int64_t IterationBuffer::stale_chunks() const {
-  absl::MutexLock lock(&mu_);
-  return counters_.stale_chunks;
-}
-
 int64_t IterationBuffer::buffered_chunks() const {
   absl::MutexLock lock(&mu_);
   return buffered_;

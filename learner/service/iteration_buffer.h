@@ -128,7 +128,6 @@ class IterationBuffer {
 
   int64_t version() const;
   bool closed() const;
-  int64_t stale_chunks() const;
   int64_t buffered_chunks() const;
   BufferCounters counters() const;
   std::vector<ActorInfo> actors() const;

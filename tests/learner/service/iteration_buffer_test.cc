@@ -81,7 +81,7 @@ TEST(IterationBufferTest, OldVersionsAreStaleAndDropped) {
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->stale, 4);
   EXPECT_EQ(r->accepted, 0);
-  EXPECT_EQ(buf.stale_chunks(), 4);
+  EXPECT_EQ(buf.counters().stale_chunks, 4);
   Iteration it;
   EXPECT_FALSE(buf.TakeIteration(absl::Milliseconds(10), &it));
 }
@@ -242,7 +242,7 @@ TEST(IterationBufferTest, AsyncKeepsChunksWithinTheLagAndDropsOlderOnes) {
   EXPECT_EQ(Offer(&buf, Batch("a", 1, 1, 3, false))->accepted, 1);
   buf.Advance(4);
   EXPECT_EQ(buf.buffered_chunks(), 1);
-  EXPECT_EQ(buf.stale_chunks(), 4);
+  EXPECT_EQ(buf.counters().stale_chunks, 4);
 }
 
 TEST(IterationBufferTest, PerActorBoundHoldsBackOnlyThatActor) {
