@@ -91,7 +91,7 @@ void AddToken(grpc::ClientContext* ctx, const std::string& token) {
   if (!token.empty()) ctx->AddMetadata("authorization", absl::StrCat("Bearer ", token));
 }
 
-v1::ChunkTransitionProto ToProto(const ChunkTransition& c, int64_t policy_version) {
+v1::ChunkTransitionProto ToProto(const ChunkTransition& c) {
   v1::ChunkTransitionProto p;
   p.set_env_id(c.env);
   p.set_episode_id(c.episode);
@@ -107,7 +107,7 @@ v1::ChunkTransitionProto ToProto(const ChunkTransition& c, int64_t policy_versio
   p.set_truncated(c.truncated);
   p.set_stages_done(c.stages_done);
   p.mutable_next_obs()->Add(c.next_obs.begin(), c.next_obs.end());
-  p.set_policy_version(policy_version);
+  p.set_policy_version(c.policy_version);
   return p;
 }
 
@@ -243,7 +243,7 @@ void Outbox::Add(const std::vector<ChunkTransition>& transitions, int batch_size
     batch.set_sequence(++sequence_);
     const size_t end = std::min(transitions.size(), next + static_cast<size_t>(batch_size));
     for (; next < end; ++next) {
-      *batch.add_transitions() = ToProto(transitions[next], transitions[next].policy_version);
+      *batch.add_transitions() = ToProto(transitions[next]);
     }
     if (next == transitions.size()) {
       if (iteration_end) {

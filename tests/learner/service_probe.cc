@@ -130,7 +130,8 @@ int Main(int argc, char** argv) {
     batch.set_actor_id(actor);
     batch.set_incarnation_id(42);
     batch.set_sequence(++sequence);
-    for (int k = 0; k < copies; ++k) *batch.add_transitions() = actor::ToProto(c, reg->version());
+    c.policy_version = reg->version();
+    for (int k = 0; k < copies; ++k) *batch.add_transitions() = actor::ToProto(c);
     actor::TransitionStream stream(stub.get(), token);
     ok &= Expect(stream.SendBatch(batch).status(), want, what);
   };
@@ -142,7 +143,8 @@ int Main(int argc, char** argv) {
     batch.set_actor_id("probe");
     batch.set_incarnation_id(42);
     batch.set_sequence(7);
-    for (int k = 0; k < 3; ++k) *batch.add_transitions() = actor::ToProto(good, reg->version());
+    good.policy_version = reg->version();
+    for (int k = 0; k < 3; ++k) *batch.add_transitions() = actor::ToProto(good);
     actor::TransitionStream stream(stub.get(), token);
     absl::StatusOr<v1::TransitionAck> a1 = stream.SendBatch(batch);
     absl::StatusOr<v1::TransitionAck> a2 = stream.SendBatch(batch);
