@@ -63,51 +63,73 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
+  // One probe episode: fixed h, its own reset and policy streams (777 / 778,
+  // stream e); on_reset() after the reset, on_step(step index, result, action)
+  // after every env step (obs holds the observation either time).
+  std::vector<float> obs(spec.obs_dim);
+  dehp::nn::MatrixF o(1, spec.obs_dim), chunk;
+  auto run_episode = [&](int e, int h, const auto& on_reset, const auto& on_step) {
+    dehp::Rng rng(777, e);
+    std::vector<dehp::Rng> prng = {dehp::Rng(778, e)};
+    env.Reset(&rng, obs.data());
+    on_reset();
+    int k = 0;
+    for (bool done = false; !done;) {
+      for (int j = 0; j < spec.obs_dim; ++j) o(0, j) = obs[j];
+      sampler.SampleDdim(o, absl::MakeSpan(prng), &chunk);
+      for (int a = 0; a < h && !done; ++a, ++k) {
+        const float* act = chunk.data() + a * spec.action_dim;  // row-major (1, H*A)
+        const auto r = env.Step(act, &rng, obs.data());
+        done = r.done();
+        on_step(k, r, act);
+      }
+    }
+  };
+  // multi_insertion's observation layout (actor/tasks/multi_insertion.h).
+  constexpr int kFingers = 15, kPeg0 = 22, kPegStride = 7, kHole0 = 43, kHoleStride = 2;
+  auto peg = [&](int p) { return obs.data() + kPeg0 + kPegStride * p; };
+  auto hole = [&](int p) { return obs.data() + kHole0 + kHoleStride * p; };
+  auto to_hand = [&](int p) {
+    const float* q = peg(p);
+    return std::hypot(std::hypot(q[0] - obs[0], q[1] - obs[1]), q[2] - obs[2]);
+  };
+  auto to_hole_xy = [&](int p) {
+    return std::hypot(peg(p)[0] - hole(p)[0], peg(p)[1] - hole(p)[1]);
+  };
+  constexpr float kLifted = 0.02f;  // above its start height: the peg was picked up
+  constexpr float kInHand = 0.03f;  // peg centre to grasp site: the peg is held
+
   if (std::string(argv[3]) == "failures") {
     const int h = argc > 4 ? std::atoi(argv[4]) : 4;
     const int episodes = argc > 5 ? std::atoi(argv[5]) : 50;
-    std::vector<float> obs(spec.obs_dim);
-    dehp::nn::MatrixF o(1, spec.obs_dim), chunk;
     int success = 0, never_lifted = 0, in_hand = 0, let_go = 0;
     for (int e = 0; e < episodes; ++e) {
-      dehp::Rng rng(777, e);
-      std::vector<dehp::Rng> prng = {dehp::Rng(778, e)};
-      env.Reset(&rng, obs.data());
       // Per peg: its start height and the highest it reached.
       float z0[3], zmax[3];
-      for (int p = 0; p < 3; ++p) z0[p] = zmax[p] = obs[22 + 7 * p + 2];
-      int stages = 0, k = 0, stage_step[3] = {-1, -1, -1};
+      int stages = 0, stage_step[3] = {-1, -1, -1};
       // When the peg of the current stage last left the hand after being lifted:
       // the step, the finger opening then and its xy distance to its hole.
       int drop_step = -1;
       float drop_fingers = 0, drop_to_hole = 0;
       bool held = false;
-      for (bool done = false; !done;) {
-        for (int j = 0; j < spec.obs_dim; ++j) o(0, j) = obs[j];
-        sampler.SampleDdim(o, absl::MakeSpan(prng), &chunk);
-        for (int a = 0; a < h && !done; ++a, ++k) {
-          auto r = env.Step(chunk.data() + a * spec.action_dim, &rng, obs.data());
-          done = r.done();
-          for (int p = 0; p < 3; ++p) zmax[p] = std::max(zmax[p], obs[22 + 7 * p + 2]);
-          for (int s = stages; s < r.stages_done; ++s) stage_step[s] = k + 1;
-          if (r.stages_done != stages) held = false, drop_step = -1;
-          stages = r.stages_done;
-          if (stages < 3) {
-            const float* q = obs.data() + 22 + 7 * stages;
-            const float* hq = obs.data() + 43 + 2 * stages;
-            const bool near =
-                std::hypot(std::hypot(q[0] - obs[0], q[1] - obs[1]), q[2] - obs[2]) < 0.03;
-            const bool lifted = zmax[stages] > z0[stages] + 0.02f;
-            if (near && lifted) held = true;
-            if (held && !near) {
-              held = false;
-              drop_step = k + 1;
-              drop_fingers = obs[15];
-              drop_to_hole = std::hypot(q[0] - hq[0], q[1] - hq[1]);
-            }
-          }
+      auto start = [&] {
+        for (int p = 0; p < 3; ++p) z0[p] = zmax[p] = peg(p)[2];
+      };
+      run_episode(e, h, start, [&](int k, const auto& r, const float*) {
+        for (int p = 0; p < 3; ++p) zmax[p] = std::max(zmax[p], peg(p)[2]);
+        for (int s = stages; s < r.stages_done; ++s) stage_step[s] = k + 1;
+        if (r.stages_done != stages) held = false, drop_step = -1;
+        stages = r.stages_done;
+        if (stages == 3) return;
+        const bool near = to_hand(stages) < kInHand;
+        if (near && zmax[stages] > z0[stages] + kLifted) held = true;
+        if (held && !near) {
+          held = false;
+          drop_step = k + 1;
+          drop_fingers = obs[kFingers];
+          drop_to_hole = to_hole_xy(stages);
         }
-      }
+      });
       if (stages == 3) {
         ++success;
         std::printf("ep %2d success, stages done at steps %d %d %d\n", e, stage_step[0],
@@ -115,16 +137,11 @@ int main(int argc, char** argv) {
         continue;
       }
       const int p = stages;  // the peg of the first undone stage
-      const float* peg = obs.data() + 22 + 7 * p;
-      const float* hole = obs.data() + 43 + 2 * p;
-      const double to_hand = std::sqrt(std::pow(peg[0] - obs[0], 2) + std::pow(peg[1] - obs[1], 2) +
-                                       std::pow(peg[2] - obs[2], 2));
-      const double to_hole = std::hypot(peg[0] - hole[0], peg[1] - hole[1]);
       const char* what;
-      if (zmax[p] < z0[p] + 0.02f) {
+      if (zmax[p] < z0[p] + kLifted) {
         what = "never lifted";
         ++never_lifted;
-      } else if (to_hand < 0.03) {
+      } else if (to_hand(p) < kInHand) {
         what = "in the hand";
         ++in_hand;
       } else {
@@ -134,8 +151,8 @@ int main(int argc, char** argv) {
       std::printf(
           "ep %2d stops at stage %d (previous done at step %d): peg %d %s, xy to hole %.1f mm, "
           "height over start %.1f mm",
-          e, p + 1, p > 0 ? stage_step[p - 1] : 0, p + 1, what, 1e3 * to_hole,
-          1e3 * (peg[2] - z0[p]));
+          e, p + 1, p > 0 ? stage_step[p - 1] : 0, p + 1, what, 1e3 * to_hole_xy(p),
+          1e3 * (peg(p)[2] - z0[p]));
       if (drop_step >= 0) {
         std::printf("; left the hand at step %d, fingers %.1f mm, %.1f mm from the hole", drop_step,
                     1e3 * drop_fingers, 1e3 * drop_to_hole);
@@ -151,28 +168,17 @@ int main(int argc, char** argv) {
   const int h = std::atoi(argv[3]);
   const int episodes = argc > 4 ? std::atoi(argv[4]) : 2;
   const int every = argc > 5 ? std::atoi(argv[5]) : 20;
-  std::vector<float> obs(spec.obs_dim);
-  dehp::nn::MatrixF o(1, spec.obs_dim), chunk;
   for (int e = 0; e < episodes; ++e) {
-    dehp::Rng rng(777, e);
-    std::vector<dehp::Rng> prng = {dehp::Rng(778, e)};
-    env.Reset(&rng, obs.data());
-    int k = 0;
-    for (bool done = false; !done;) {
-      for (int j = 0; j < spec.obs_dim; ++j) o(0, j) = obs[j];
-      sampler.SampleDdim(o, absl::MakeSpan(prng), &chunk);
-      for (int a = 0; a < h && !done; ++a, ++k) {
-        const float* act = chunk.data() + a * spec.action_dim;  // row-major (1, H*A)
-        auto r = env.Step(act, &rng, obs.data());
-        done = r.done();
-        if (k % every == 0 || done) {
-          std::printf(
-              "ep %d t %3d stages %d ee (%.3f %.3f %.3f) fing %.4f peg1 (%.3f %.3f %.3f) "
-              "hole1 (%.3f %.3f) act (%.2f %.2f %.2f | %.2f)\n",
-              e, k, r.stages_done, obs[0], obs[1], obs[2], obs[15], obs[22], obs[23], obs[24],
-              obs[43], obs[44], act[0], act[1], act[2], act[6]);
-        }
-      }
-    }
+    run_episode(
+        e, h, [] {},
+        [&](int k, const auto& r, const float* act) {
+          if (k % every == 0 || r.done()) {
+            std::printf(
+                "ep %d t %3d stages %d ee (%.3f %.3f %.3f) fing %.4f peg1 (%.3f %.3f %.3f) "
+                "hole1 (%.3f %.3f) act (%.2f %.2f %.2f | %.2f)\n",
+                e, k, r.stages_done, obs[0], obs[1], obs[2], obs[kFingers], peg(0)[0], peg(0)[1],
+                peg(0)[2], hole(0)[0], hole(0)[1], act[0], act[1], act[2], act[6]);
+          }
+        });
   }
 }
