@@ -23,14 +23,13 @@ steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
 dehp=${DEHP:-build/tools/dehp}
 variant=${MI_VARIANT:-}
 task=multi_insertion
-out=results/multi_insertion_dehp
-work=${DEHP_WORK:-results/multi_insertion/work}
 if [[ -n $variant ]]; then
   task=configs/multi_insertion_$variant.textproto
   [[ -f $task ]] || { echo "unknown MI_VARIANT '$variant': no $task" >&2; exit 2; }
-  out=results/multi_insertion_${variant}_dehp
-  work=${DEHP_WORK:-results/multi_insertion_$variant/work}
 fi
+base=results/multi_insertion${variant:+_$variant}  # multi_insertion.sh's output: sweep, policy
+out=${base}_dehp
+work=${DEHP_WORK:-$base/work}
 mkdir -p "$out"
 log() { echo "[$(date +%H:%M:%S)] $*" | tee -a "$out/commands.log"; }
 run() { log "$*"; "$@"; }
@@ -45,7 +44,7 @@ run /usr/bin/python3 tools/experiments/plot_learning_curve.py "$out/metrics.json
   "$out/comparison.json" "$out/learning_curve.png" --title "multi_insertion${variant:+ ($variant)}, noise $noise"
 # The trained head at the sweep's count (300 x 3), on the sweep's held-out seeds,
 # drawn onto the fixed-h curves (sweep_dehp.png), when that sweep exists.
-sweep=${work%/work}/sweep.csv
+sweep=$base/sweep.csv
 if [[ -f $sweep ]]; then
   run "$dehp" eval --task="$task" --noise="$noise" --policy="$work/policy.ckpt" \
     --head="$work/dehp/run/head.ckpt" --episodes="${EVAL_EPISODES:-300}" --seeds="${EVAL_SEEDS:-3}" \
