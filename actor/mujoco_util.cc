@@ -1,6 +1,7 @@
 #include "actor/mujoco_util.h"
 
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -48,6 +49,61 @@ absl::StatusOr<MjModelPtr> LoadModelFromXml(const std::string& task, const std::
     return absl::InternalError(absl::StrCat(task, ": MuJoCo could not compile the model: ", error));
   }
   return MjModelPtr(model);
+}
+
+absl::StatusOr<int> ApplyPhysicsConfig(const std::string& task, const v1::PhysicsConfig& physics,
+                                       double control_dt, mjModel* m) {
+  auto bad = [&task](const std::string& what) {
+    return absl::InvalidArgumentError(absl::StrCat(task, ": physics.", what));
+  };
+  if (physics.has_timestep_ms()) {
+    const double dt = physics.timestep_ms() * 1e-3;
+    if (!(dt >= 1e-4 && dt <= control_dt)) {
+      return bad(absl::StrCat("timestep_ms must be in [0.1, ", control_dt * 1e3, "], got ",
+                              physics.timestep_ms()));
+    }
+    const double n = control_dt / dt;
+    if (std::abs(n - std::round(n)) > 1e-9 * n) {
+      return bad(absl::StrCat("timestep_ms ", physics.timestep_ms(), " does not divide the ",
+                              control_dt * 1e3, " ms control period into whole substeps"));
+    }
+    m->opt.timestep = control_dt / std::round(n);
+  }
+  if (physics.has_iterations()) {
+    if (physics.iterations() < 1 || physics.iterations() > 1000) {
+      return bad(absl::StrCat("iterations must be in [1, 1000], got ", physics.iterations()));
+    }
+    m->opt.iterations = physics.iterations();
+  }
+  if (physics.has_tolerance()) {
+    if (!(physics.tolerance() >= 0.0 && physics.tolerance() <= 1e-2)) {
+      return bad(absl::StrCat("tolerance must be in [0, 1e-2], got ", physics.tolerance()));
+    }
+    m->opt.tolerance = physics.tolerance();
+  }
+  if (physics.has_solver()) {
+    const std::string& v = physics.solver();
+    if (v == "newton") {
+      m->opt.solver = mjSOL_NEWTON;
+    } else if (v == "cg") {
+      m->opt.solver = mjSOL_CG;
+    } else if (v == "pgs") {
+      m->opt.solver = mjSOL_PGS;
+    } else {
+      return bad(absl::StrCat("solver must be newton, cg or pgs, got '", v, "'"));
+    }
+  }
+  if (physics.has_cone()) {
+    const std::string& v = physics.cone();
+    if (v == "pyramidal") {
+      m->opt.cone = mjCONE_PYRAMIDAL;
+    } else if (v == "elliptic") {
+      m->opt.cone = mjCONE_ELLIPTIC;
+    } else {
+      return bad(absl::StrCat("cone must be pyramidal or elliptic, got '", v, "'"));
+    }
+  }
+  return static_cast<int>(std::lround(control_dt / m->opt.timestep));
 }
 
 int FatalWarningCount(const mjData* d) {

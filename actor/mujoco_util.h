@@ -7,6 +7,7 @@
 #include <string>
 
 #include "absl/status/statusor.h"
+#include "dehp/v1/task.pb.h"
 #include "mujoco/mujoco.h"
 
 namespace dehp::actor {
@@ -28,6 +29,14 @@ void InstallMujocoWarningHandler();
 // Compiles an MJCF document held in memory. The error names the task so a
 // user who edits a generated model can tell which one failed.
 absl::StatusOr<MjModelPtr> LoadModelFromXml(const std::string& task, const std::string& xml);
+
+// Applies a task config's PhysicsConfig overrides to a compiled model and
+// returns the physics substeps per control period of control_dt seconds.
+// Refuses a timestep that does not divide the period into whole substeps,
+// an unknown solver or cone, and out-of-range iterations or tolerance; the
+// error names the task and the field.
+absl::StatusOr<int> ApplyPhysicsConfig(const std::string& task, const v1::PhysicsConfig& physics,
+                                       double control_dt, mjModel* m);
 
 // Sum of the warning counters that end an episode: bad qpos/qvel/qacc/ctrl
 // and a full contact or constraint buffer.

@@ -222,7 +222,7 @@ class BimanualInsertionExpert : public Expert {
 
 class BimanualInsertionTask : public Task {
  public:
-  BimanualInsertionTask(const v1::TaskConfig& config, MjModelPtr model)
+  BimanualInsertionTask(const v1::TaskConfig& config, MjModelPtr model, int substeps)
       : config_(config), model_(std::move(model)) {
     const v1::BimanualInsertionConfig& c = config.bimanual_insertion();
     spec_.name = "bimanual_insertion";
@@ -231,7 +231,7 @@ class BimanualInsertionTask : public Task {
     spec_.horizon = 16;
     spec_.max_steps = config.max_steps() > 0 ? config.max_steps() : kMaxSteps;
     spec_.num_stages = kNumStages;
-    spec_.substeps = kSubsteps;
+    spec_.substeps = substeps;
     spec_.control_dt = kSubsteps * kTimestep;
     const mjModel* m = model_.get();
     for (int a = 0; a < kNumArms; ++a) {
@@ -408,7 +408,7 @@ void BimanualInsertionEnv::Control(const float* action) {
   // The controllers run at the physics rate: mj_step1 computes kinematics,
   // the mass matrix factor and qfrc_bias for the current state, then the
   // torques are set and mj_step2 integrates.
-  for (int s = 0; s < kSubsteps; ++s) {
+  for (int s = 0; s < task_->spec().substeps; ++s) {
     mj_step1(m, d);
     for (auto& arm : arms_) arm.ApplyTorques(d);
     mj_step2(m, d);
@@ -643,7 +643,10 @@ absl::StatusOr<std::unique_ptr<Task>> MakeBimanualInsertion(const v1::TaskConfig
   }
   auto model = LoadModelFromXml("bimanual_insertion", BuildXml(c));
   if (!model.ok()) return model.status();
-  return std::unique_ptr<Task>(new BimanualInsertionTask(config, std::move(*model)));
+  auto substeps = ApplyPhysicsConfig("bimanual_insertion", config.physics(), kSubsteps * kTimestep,
+                                     model->get());
+  if (!substeps.ok()) return substeps.status();
+  return std::unique_ptr<Task>(new BimanualInsertionTask(config, std::move(*model), *substeps));
 }
 
 }  // namespace dehp::actor

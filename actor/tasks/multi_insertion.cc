@@ -332,7 +332,7 @@ class MultiInsertionExpert : public Expert {
 
 class MultiInsertionTask : public Task {
  public:
-  MultiInsertionTask(const v1::TaskConfig& config, MjModelPtr model)
+  MultiInsertionTask(const v1::TaskConfig& config, MjModelPtr model, int substeps)
       : config_(config), model_(std::move(model)) {
     spec_.name = "multi_insertion";
     spec_.obs_dim = kObsDim + (config.multi_insertion().relative_features() ? kRelativeDim : 0);
@@ -340,7 +340,7 @@ class MultiInsertionTask : public Task {
     spec_.horizon = 16;
     spec_.max_steps = config.max_steps() > 0 ? config.max_steps() : 640;
     spec_.num_stages = kNumPegs;
-    spec_.substeps = kSubsteps;
+    spec_.substeps = substeps;
     spec_.control_dt = kSubsteps * kTimestep;
     const v1::MultiInsertionConfig& c = config.multi_insertion();
     const mjModel* m = model_.get();
@@ -573,7 +573,7 @@ void MultiInsertionEnv::Control(const float* action) {
   // The controller runs at the physics rate: mj_step1 computes kinematics,
   // the mass matrix factor and qfrc_bias for the current state, then the
   // torques are set and mj_step2 integrates.
-  for (int s = 0; s < kSubsteps; ++s) {
+  for (int s = 0; s < task_->spec().substeps; ++s) {
     mj_step1(m, d);
     ApplyOsc();
     mj_step2(m, d);
@@ -846,7 +846,10 @@ absl::StatusOr<std::unique_ptr<Task>> MakeMultiInsertion(const v1::TaskConfig& c
   }
   auto model = LoadModelFromXml("multi_insertion", BuildXml(c));
   if (!model.ok()) return model.status();
-  return std::unique_ptr<Task>(new MultiInsertionTask(config, std::move(*model)));
+  auto substeps = ApplyPhysicsConfig("multi_insertion", config.physics(), kSubsteps * kTimestep,
+                                     model->get());
+  if (!substeps.ok()) return substeps.status();
+  return std::unique_ptr<Task>(new MultiInsertionTask(config, std::move(*model), *substeps));
 }
 
 }  // namespace dehp::actor

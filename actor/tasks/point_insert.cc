@@ -320,6 +320,7 @@ absl::StatusOr<std::unique_ptr<Task>> MakePointInsert(const v1::TaskConfig& conf
   auto bad = [](const std::string& m) {
     return absl::InvalidArgumentError(absl::StrCat("point_insert: ", m));
   };
+  if (config.has_physics()) return bad("physics settings apply to the arm tasks only");
   if (!(c.peg_size_mm() >= 5.0 && c.peg_size_mm() <= 50.0)) {
     return bad(absl::StrCat("peg_size_mm must be in [5, 50], got ", c.peg_size_mm()));
   }

@@ -12,6 +12,7 @@
 #include "actor/env.h"
 #include "actor/task.h"
 #include "common/rng.h"
+#include "absl/strings/str_cat.h"
 #include "common/text_config.h"
 
 namespace dehp::actor {
@@ -118,15 +119,63 @@ TEST(MultiInsertionTest, RelativeFeaturesAreClippedDifferencesOfTheAbsoluteOnes)
   EXPECT_GT(unclipped, 0);
 }
 
+// The task's own physics and the 4 ms timestep of the Table 1 task
+// (configs/multi_insertion_rack_dt4.textproto).
+const char* const kPhysics[] = {"", "physics { timestep_ms: 4 }"};
+
 TEST(MultiInsertionTest, ExpertSucceedsWithoutNoise) {
-  auto task = MustMake(Config(""));
-  int ok = 0;
-  for (int seed = 0; seed < 20; ++seed) {
-    const Episode e = RunExpert(*task, 0.0, seed);
-    EXPECT_FALSE(e.warning) << "seed " << seed;
-    ok += e.success;
+  for (const char* physics : kPhysics) {
+    auto task = MustMake(Config(physics));
+    int ok = 0;
+    for (int seed = 0; seed < 20; ++seed) {
+      const Episode e = RunExpert(*task, 0.0, seed);
+      EXPECT_FALSE(e.warning) << "seed " << seed << " " << physics;
+      ok += e.success;
+    }
+    EXPECT_GE(ok, 19) << physics;
   }
-  EXPECT_GE(ok, 19);
+}
+
+TEST(MultiInsertionTest, PhysicsConfigSetsTimestepAndSubsteps) {
+  auto base = MustMake(Config(""));
+  EXPECT_EQ(base->spec().substeps, 20);
+  auto fast = MustMake(Config("physics { timestep_ms: 4 iterations: 30 tolerance: 1e-7 "
+                              "solver: 'cg' cone: 'elliptic' }"));
+  EXPECT_EQ(fast->spec().substeps, 10);
+  EXPECT_DOUBLE_EQ(fast->spec().control_dt, base->spec().control_dt);
+  // The same actions move the hand about as far in the same 40 ms.
+  Env a(base.get(), 0.0), b(fast.get(), 0.0);
+  std::vector<float> oa(base->spec().obs_dim), ob(fast->spec().obs_dim), act(7, 0.0f);
+  Rng ra(3, 1), rb(3, 1);
+  a.Reset(&ra, oa.data());
+  b.Reset(&rb, ob.data());
+  act[0] = 1.0f;
+  const float x0 = oa[0];
+  for (int t = 0; t < 10; ++t) {
+    a.Step(act.data(), &ra, oa.data());
+    b.Step(act.data(), &rb, ob.data());
+  }
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(oa[i], ob[i], 0.002) << "hand axis " << i;
+  EXPECT_GT(oa[0] - x0, 0.04);  // 10 steps of up to 10 mm
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"physics { timestep_ms: 3 }", "does not divide"},
+      {"physics { timestep_ms: 0 }", "timestep_ms"},
+      {"physics { timestep_ms: 50 }", "timestep_ms"},
+      {"physics { iterations: 0 }", "iterations"},
+      {"physics { tolerance: -1 }", "tolerance"},
+      {"physics { solver: 'fast' }", "solver"},
+      {"physics { cone: 'round' }", "cone"},
+  };
+  for (const auto& [text, field] : bad) {
+    auto task = MakeTask(Config(text));
+    ASSERT_FALSE(task.ok()) << text;
+    EXPECT_EQ(task.status().code(), absl::StatusCode::kInvalidArgument) << text;
+    EXPECT_NE(std::string(task.status().message()).find(field), std::string::npos) << task.status();
+  }
+  v1::TaskConfig point;
+  point.set_name("point_insert");
+  point.mutable_physics()->set_timestep_ms(4);
+  EXPECT_FALSE(MakeTask(point).ok());
 }
 
 TEST(MultiInsertionTest, ExpertToleratesActionNoise) {
@@ -165,8 +214,10 @@ TEST(MultiInsertionTest, StagesSwitchOnInOrderAndStayLatched) {
 }
 
 TEST(MultiInsertionTest, PegOneMillimetreTooWideNeverReachesDepth) {
-  auto task =
-      MustMake(Config("multi_insertion { peg1_clearance_mm: -1 allow_interference: true }"));
+  for (const char* physics : kPhysics) {
+  SCOPED_TRACE(physics);
+  auto task = MustMake(Config(
+      absl::StrCat("multi_insertion { peg1_clearance_mm: -1 allow_interference: true } ", physics)));
   for (int seed = 0; seed < 3; ++seed) {
     const Episode e = RunExpert(*task, 0.0, seed, 300);
     EXPECT_FALSE(e.success);
@@ -183,6 +234,7 @@ TEST(MultiInsertionTest, PegOneMillimetreTooWideNeverReachesDepth) {
     // chamfer), but it stayed there: more than 20 mm above the hole bottom.
     EXPECT_LT(lowest_near_hole, kFixtureTop + 0.001) << "seed " << seed;
     EXPECT_GT(lowest_near_hole, kFixtureTop - 0.005) << "seed " << seed;
+  }
   }
 }
 

@@ -11,12 +11,13 @@
 #include "absl/time/clock.h"
 #include "actor/batched_envs.h"
 #include "actor/mujoco_util.h"
+#include "actor/run_setup.h"
 #include "actor/task.h"
 #include "common/thread_pool.h"
 #include "tools/dehp/flags.h"
 
 ABSL_FLAG(std::string, tasks, "point_insert,multi_insertion,bimanual_insertion",
-          "bench envs: tasks to measure");
+          "bench envs: tasks to measure (names or TaskConfig .textproto files)");
 
 namespace dehp::cli {
 namespace {
@@ -110,9 +111,9 @@ absl::Status RunEnvBench() {
               "runner 1T", "of raw", "of dir", "runner 2T", "scaling", "expert 1T", "us/ctl");
   for (absl::string_view name :
        absl::StrSplit(absl::GetFlag(FLAGS_tasks), ',', absl::SkipEmpty())) {
-    v1::TaskConfig config;
-    config.set_name(std::string(name));
-    absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(config);
+    absl::StatusOr<v1::TaskConfig> config = actor::ParseTaskArgument(std::string(name));
+    if (!config.ok()) return config.status();
+    absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(*config);
     if (!task.ok()) {
       std::printf("%-18s skipped: %s\n", std::string(name).c_str(),
                   std::string(task.status().message()).c_str());
