@@ -110,12 +110,18 @@ int main(int argc, char** argv) {
       // When the peg of the current stage last left the hand after being lifted:
       // the step, the finger opening then and its xy distance to its hole.
       int drop_step = -1;
-      float drop_fingers = 0, drop_to_hole = 0;
+      float drop_fingers = 0, drop_to_hole = 0, drop_height = 0;
+      // Gripper commands of the last 8 executed actions, and at the drop their
+      // minimum and the step of the first one below 0.5 (a loosening grip).
+      float grip_hist[8] = {1, 1, 1, 1, 1, 1, 1, 1};
+      float drop_grip_min = 1;
+      int drop_loosen = 0;
       bool held = false;
       auto start = [&] {
         for (int p = 0; p < 3; ++p) z0[p] = zmax[p] = peg(p)[2];
       };
-      run_episode(e, h, start, [&](int k, const auto& r, const float*) {
+      run_episode(e, h, start, [&](int k, const auto& r, const float* act) {
+        grip_hist[k % 8] = act[6];
         for (int p = 0; p < 3; ++p) zmax[p] = std::max(zmax[p], peg(p)[2]);
         for (int s = stages; s < r.stages_done; ++s) stage_step[s] = k + 1;
         if (r.stages_done != stages) held = false, drop_step = -1;
@@ -128,6 +134,14 @@ int main(int argc, char** argv) {
           drop_step = k + 1;
           drop_fingers = obs[kFingers];
           drop_to_hole = to_hole_xy(stages);
+          drop_height = peg(stages)[2] - z0[stages];
+          drop_grip_min = 1;
+          drop_loosen = 0;
+          for (int back = 0; back < 8 && back <= k; ++back) {
+            const float g = grip_hist[(k - back) % 8];
+            drop_grip_min = std::min(drop_grip_min, g);
+            if (g < 0.5f) drop_loosen = back + 1;
+          }
         }
       });
       if (stages == 3) {
@@ -154,8 +168,11 @@ int main(int argc, char** argv) {
           e, p + 1, p > 0 ? stage_step[p - 1] : 0, p + 1, what, 1e3 * to_hole_xy(p),
           1e3 * (peg(p)[2] - z0[p]));
       if (drop_step >= 0) {
-        std::printf("; left the hand at step %d, fingers %.1f mm, %.1f mm from the hole", drop_step,
-                    1e3 * drop_fingers, 1e3 * drop_to_hole);
+        std::printf(
+            "; left the hand at step %d, fingers %.1f mm, %.1f mm from the hole, %.1f mm over "
+            "start, grip command min %.2f over the last 8 steps, below 0.5 for %d",
+            drop_step, 1e3 * drop_fingers, 1e3 * drop_to_hole, 1e3 * drop_height, drop_grip_min,
+            drop_loosen);
       }
       std::printf("\n");
     }

@@ -77,6 +77,23 @@ sw=(sweep --task=point_insert --policy="$policy" --hs=2,8 --noises=0,0.1 --episo
 [[ $(wc -l < "$work/sweep.csv") -eq 5 ]]
 "$dehp" "${sw[@]}" --out="$work/sweep.csv" | grep -c "already in" | grep -q 4
 [[ $(wc -l < "$work/sweep.csv") -eq 5 ]]
+# ... but not across evaluation seeds: a new --seed reruns every cell beside the old rows
+"$dehp" "${sw[@]}" --seed=5 --out="$work/sweep.csv" | grep -c "already in" | grep -q 0
+[[ $(wc -l < "$work/sweep.csv") -eq 9 ]]
+[[ $(awk -F, '$5 == 5' "$work/sweep.csv" | wc -l) -eq 4 ]]
+
+# the policy records its task: another point_insert layout is refused (and so
+# is pretraining on demos of another layout), unless asked for explicitly
+printf 'name: "point_insert"\npoint_insert { clearance_mm: 3 }\n' > "$work/other.textproto"
+expect_fail "different task than --task" "$dehp" eval --task="$work/other.textproto" \
+    --policy="$policy" --h=8 --episodes=2 --seeds=1
+expect_fail "clearance_mm" "$dehp" eval --task="$work/other.textproto" \
+    --policy="$policy" --h=8 --episodes=2 --seeds=1
+"$dehp" eval --task="$work/other.textproto" --policy="$policy" --h=8 --episodes=2 --seeds=1 \
+    --allow_task_mismatch 2>&1 | grep -q "warning (--allow_task_mismatch)"
+expect_fail "dataset '$work/demos.h5' was made for a different task" "$dehp" pretrain \
+    --task="$work/other.textproto" --config=tests/data/point_insert_tiny_policy.textproto \
+    --demos="$work/demos.h5" --out="$work/other.ckpt"
 
 # train-local: 4 iterations straight vs 2 + resume 2 give the same head
 tr=(train-local --task=point_insert --policy="$policy" --config=tests/data/point_insert_tiny_train.textproto)
@@ -89,6 +106,10 @@ cmp "$work/run_a/head.ckpt" "$work/run_b/head.ckpt"
 grep -q h_vs_distance "$work/run_a/eval.jsonl"
 "$dehp" eval --task=point_insert --policy="$policy" --head="$work/run_a/head.ckpt" --episodes=4 --seeds=1 \
     | grep "head" > /dev/null
+# a head is only evaluated with the base policy it was trained on
+"$dehp" "${pre[@]}" --demos="$work/demos.h5" --out="$work/seed2.ckpt" --threads=1 --seed=2
+expect_fail "was trained on the base policy with checkpoint CRC" "$dehp" eval --task=point_insert \
+    --policy="$work/seed2.ckpt" --head="$work/run_a/head.ckpt" --episodes=2 --seeds=1
 expect_fail "already holds a run" "$dehp" "${tr[@]}" --out="$work/run_a"
 # a corrupt newest checkpoint is skipped with a warning
 newest=$(ls "$work/run_b"/ckpt-* | tail -1)

@@ -24,23 +24,30 @@
 ABSL_FLAG(int, ddim_steps, 0,
           "eval/sweep: sample with this many DDIM steps instead of the policy's own (0)");
 
+ABSL_FLAG(bool, allow_task_mismatch, false,
+          "eval/sweep: run a policy on a task other than the one it records (a warning, not "
+          "an error): robustness studies, e.g. under other physics settings");
+
 namespace dehp::cli {
 namespace {
 
 struct Loaded {
   std::unique_ptr<actor::Task> task;
   std::unique_ptr<diffusion::DiffusionPolicy> policy;
+  uint32_t policy_crc32c = 0;
 };
 
 absl::StatusOr<Loaded> LoadTaskAndPolicy() {
   absl::StatusOr<v1::TaskConfig> config = TaskConfigFromFlags();
   if (!config.ok()) return config.status();
   absl::StatusOr<actor::TaskAndPolicy> tp =
-      actor::LoadTaskAndPolicy(*config, absl::GetFlag(FLAGS_policy));
+      actor::LoadTaskAndPolicy(*config, absl::GetFlag(FLAGS_policy),
+                               absl::GetFlag(FLAGS_allow_task_mismatch));
   if (!tp.ok()) return tp.status();
   Loaded l;
   l.task = std::move(tp->task);
   l.policy = std::move(tp->policy);
+  l.policy_crc32c = tp->policy_crc32c;
   if (absl::GetFlag(FLAGS_ddim_steps) > 0) {
     v1::SamplerConfig sc = l.policy->sampler_config();
     sc.set_ddim_steps(absl::GetFlag(FLAGS_ddim_steps));
@@ -81,6 +88,13 @@ absl::Status RunEval(const std::vector<std::string>&) {
     absl::StatusOr<std::unique_ptr<HeadFile>> h = LoadHeadFile(absl::GetFlag(FLAGS_head), spec);
     if (!h.ok()) return h.status();
     head = std::move(*h);
+    const uint32_t want = head->checkpoint.base_policy_crc32c();
+    if (want != 0 && want != l->policy_crc32c) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "head '%s' was trained on the base policy with checkpoint CRC %08x, but --policy '%s' "
+          "has CRC %08x; pass the policy the head was trained with",
+          absl::GetFlag(FLAGS_head), want, absl::GetFlag(FLAGS_policy), l->policy_crc32c));
+    }
     make = [&] { return std::make_unique<actor::HeadHorizon>(head->head.get(), /*greedy=*/false); };
     what = absl::StrCat("head ", absl::GetFlag(FLAGS_head));
   } else {
@@ -134,8 +148,10 @@ absl::Status RunSweep(const std::vector<std::string>&) {
   const actor::TaskSpec& spec = l->task->spec();
   std::string hs_text = absl::GetFlag(FLAGS_hs);
   if (hs_text.empty()) {
-    for (int h : {1, 2, 4, 6, 8, 12, 16, 24, 32}) {
-      if (h <= spec.horizon) absl::StrAppend(&hs_text, hs_text.empty() ? "" : ",", h);
+    // Every h up to H = 8; beyond, the paper's grid up to H.
+    for (int h = 1; h <= spec.horizon; ++h) {
+      const bool on_grid = spec.horizon <= 8 || h <= 4 || h == 6 || h % 4 == 0;
+      if (on_grid) absl::StrAppend(&hs_text, hs_text.empty() ? "" : ",", h);
     }
   }
   absl::StatusOr<std::vector<double>> hs = ParseList("hs", hs_text);
@@ -151,25 +167,29 @@ absl::Status RunSweep(const std::vector<std::string>&) {
   const std::string out = absl::GetFlag(FLAGS_out).empty() ? "sweep.csv" : absl::GetFlag(FLAGS_out);
   const EvalOptions o = OptionsFromFlags();
 
-  // Resumable: rows already in the CSV (same h and noise) are not rerun.
+  // Resumable: rows already in the CSV for the same cell (h, noise), count
+  // (episodes, seeds), first seed and base policy (its checkpoint CRC) are
+  // not rerun; a row for another seed or policy is kept and rerun beside it.
   std::set<std::pair<int, std::string>> done;
-  std::string header = "h,noise,episodes,seeds,success_mean,success_std";
+  std::string header = "h,noise,episodes,seeds,seed,policy_crc32c,success_mean,success_std";
   for (int k = 0; k < spec.num_stages; ++k) absl::StrAppend(&header, ",stage", k + 1, "_mean");
   for (int k = 0; k < spec.num_stages; ++k) absl::StrAppend(&header, ",stage", k + 1, "_std");
   absl::StrAppend(&header, ",mean_length,mean_executed_h,calls_per_episode");
+  const std::string crc_text = absl::StrFormat("%08x", l->policy_crc32c);
   if (std::filesystem::exists(out)) {
     std::ifstream in(out);
     std::string line;
     std::getline(in, line);
     if (line != header) {
       return absl::FailedPreconditionError(absl::StrCat(
-          "'", out, "' exists with a different header; move it away or pick another --out"));
+          "'", out, "' exists with a different header (a sweep of another task, or one written ",
+          "before rows carried their seed and policy CRC); move it away or pick another --out"));
     }
     while (std::getline(in, line)) {
       std::vector<std::string> f = absl::StrSplit(line, ',');
       int h;
-      if (f.size() > 3 && absl::SimpleAtoi(f[0], &h) && f[2] == absl::StrCat(o.episodes) &&
-          f[3] == absl::StrCat(o.seeds)) {
+      if (f.size() > 5 && absl::SimpleAtoi(f[0], &h) && f[2] == absl::StrCat(o.episodes) &&
+          f[3] == absl::StrCat(o.seeds) && f[4] == absl::StrCat(o.seed) && f[5] == crc_text) {
         done.insert({h, f[1]});
       }
     }
@@ -195,8 +215,9 @@ absl::Status RunSweep(const std::vector<std::string>&) {
       }
       const EvalResult r = Evaluate(
           **task, *l->policy, [h] { return std::make_unique<actor::FixedHorizon>(h); }, o);
-      std::string row = absl::StrFormat("%d,%s,%d,%d,%.4f,%.4f", h, noise_text, o.episodes, o.seeds,
-                                        r.success_mean, r.success_std);
+      std::string row =
+          absl::StrFormat("%d,%s,%d,%d,%d,%s,%.4f,%.4f", h, noise_text, o.episodes, o.seeds,
+                          o.seed, crc_text, r.success_mean, r.success_std);
       for (double m : r.stage_mean) absl::StrAppendFormat(&row, ",%.4f", m);
       for (double m : r.stage_std) absl::StrAppendFormat(&row, ",%.4f", m);
       absl::StrAppendFormat(&row, ",%.2f,%.3f,%.2f\n", r.length_mean, r.executed_h_mean,
@@ -231,6 +252,7 @@ usage: dehp eval --task=point_insert --policy=policy.ckpt --h=4 [--head=head.ckp
   --episodes=N      episodes per seed (default 100);  --seeds=S  seeds (default 3)
   --envs=B          parallel environments (default 32);  --threads=T (default 2)
   --ddim_steps=K    sample with K DDIM steps instead of the policy's own
+  --allow_task_mismatch  run even if --task differs from the task the policy records
   --seed=S          evaluation seeds are S..S+seeds-1 in the evaluation seed domain,
                     disjoint from demo and training seeds
   --out=FILE        also write the result as JSON
@@ -252,8 +274,11 @@ usage: dehp sweep --task=point_insert --policy=policy.ckpt --out=sweep.csv
                   [--hs=1,2,4,6,8] [--noises=0,0.05,0.1,0.15] [--episodes=N --seeds=S]
 
 Each (h, noise) cell runs `dehp eval`'s evaluation and appends one CSV row at once;
-rerunning with the same --out, --episodes and --seeds skips the cells already there, so
-an interrupted sweep resumes. Default --hs: 1,2,4,6,8,12,16,24,32 up to the task's H.
+rerunning with the same --out, --episodes, --seeds, --seed and --policy skips the cells
+already there (rows record the first seed and the policy checkpoint's CRC), so an
+interrupted sweep resumes. Default --hs: every h from 1 to H when H <= 8, else
+1,2,3,4,6,8,12,16,20,24,28,32 up to H. Flags as `dehp eval` (--seed, --threads,
+--ddim_steps, --allow_task_mismatch).
 )",
     RunSweep,
 };

@@ -9,6 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
+#include "actor/run_setup.h"
 #include "actor/task.h"
 #include "common/dataset/demo_file.h"
 #include "common/diffusion/diffusion_trainer.h"
@@ -16,6 +17,7 @@
 #include "common/file_io.h"
 #include "common/nn/gemm.h"
 #include "common/text_config.h"
+#include "google/protobuf/text_format.h"
 #include "tools/dehp/command.h"
 #include "tools/dehp/flags.h"
 #include "tools/dehp/progress.h"
@@ -97,6 +99,17 @@ absl::Status Run(const std::vector<std::string>&) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "dataset '%s' was collected on task %s, not %s", demos_path, it->second, ts.name));
   }
+  if (auto it = set->attrs.find("env_args"); it != set->attrs.end()) {
+    // The task config the demos were collected on (dehp collect records it).
+    v1::TaskConfig collected;
+    if (!google::protobuf::TextFormat::ParseFromString(it->second, &collected)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "dataset '", demos_path, "': its env_args attribute is not a TaskConfig"));
+    }
+    absl::Status same =
+        actor::CheckSameTask(collected, *task_config, absl::StrCat("dataset '", demos_path, "'"));
+    if (!same.ok()) return same;
+  }
   const Chunks data = MakeChunks(*set, ts.horizon);
 
   const uint64_t seed = absl::GetFlag(FLAGS_seed);
@@ -113,6 +126,11 @@ absl::Status Run(const std::vector<std::string>&) {
     if (!resumed.has_training()) {
       return absl::FailedPreconditionError(
           absl::StrCat("'", out, "' holds no training state to resume from"));
+    }
+    if (resumed.has_task_config()) {
+      absl::Status same =
+          actor::CheckSameTask(resumed.task_config(), *task_config, absl::StrCat("'", out, "'"));
+      if (!same.ok()) return same;
     }
     policy = std::move(*loaded);
   } else {
@@ -174,6 +192,7 @@ absl::Status Run(const std::vector<std::string>&) {
     (*trainer)->PublishEma();
     v1::PolicyCheckpoint ckpt =
         diffusion::MakePolicyCheckpoint(*policy, (*trainer)->step(), ts.name);
+    *ckpt.mutable_task_config() = actor::TaskIdentity(*task_config);
     (*trainer)->SaveState(ckpt.mutable_training());
     for (uint64_t w : batch_rng.State()) ckpt.mutable_training()->add_rng_state(w);
     return diffusion::SavePolicy(out, ckpt);
