@@ -64,6 +64,8 @@ add_test(NAME cli_end_to_end
 add_test(NAME pipeline_end_to_end
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/pipeline_test.sh $<TARGET_FILE:dehp>
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME table1_builder
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/table1_test.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(parity_with_pytorch cli_end_to_end pipeline_end_to_end PROPERTIES TIMEOUT 600)
 add_test(NAME install_and_find_package
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/install_test.sh ${CMAKE_BINARY_DIR})

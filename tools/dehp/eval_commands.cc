@@ -24,6 +24,8 @@
 ABSL_FLAG(int, ddim_steps, 0,
           "eval/sweep: sample with this many DDIM steps instead of the policy's own (0)");
 
+ABSL_FLAG(bool, greedy, false,
+          "eval --head: execute the head's most likely h (argmax) instead of sampling it");
 ABSL_FLAG(bool, allow_task_mismatch, false,
           "eval/sweep: run a policy on a task other than the one it records (a warning, not "
           "an error): robustness studies, e.g. under other physics settings");
@@ -95,9 +97,13 @@ absl::Status RunEval(const std::vector<std::string>&) {
           "has CRC %08x; pass the policy the head was trained with",
           absl::GetFlag(FLAGS_head), want, absl::GetFlag(FLAGS_policy), l->policy_crc32c));
     }
-    make = [&] { return std::make_unique<actor::HeadHorizon>(head->head.get(), /*greedy=*/false); };
-    what = absl::StrCat("head ", absl::GetFlag(FLAGS_head));
+    const bool greedy = absl::GetFlag(FLAGS_greedy);
+    make = [&head, greedy] { return std::make_unique<actor::HeadHorizon>(head->head.get(), greedy); };
+    what = absl::StrCat(greedy ? "greedy head " : "head ", absl::GetFlag(FLAGS_head));
   } else {
+    if (absl::GetFlag(FLAGS_greedy)) {
+      return absl::InvalidArgumentError("--greedy applies to a trained head: pass --head=FILE");
+    }
     const int h = absl::GetFlag(FLAGS_h) > 0 ? absl::GetFlag(FLAGS_h) : spec.horizon;
     if (h > spec.horizon) {
       return absl::InvalidArgumentError(
@@ -247,7 +253,8 @@ usage: dehp eval --task=point_insert --policy=policy.ckpt --h=4 [--head=head.ckp
   --policy=FILE     base-policy checkpoint (dehp pretrain)
   --task=NAME|FILE  task name or TaskConfig .textproto
   --h=N             fixed execution horizon 1..H (default H); ignored with --head
-  --head=FILE       trained horizon head (dehp train-local); samples h from pi_len
+  --head=FILE       trained horizon head (dehp train / train-local); samples h from pi_len
+  --greedy          with --head: execute the most likely h (argmax of pi_len) instead
   --noise=SIGMA     action noise at execution (default: the task config's)
   --episodes=N      episodes per seed (default 100);  --seeds=S  seeds (default 3)
   --envs=B          parallel environments (default 32);  --threads=T (default 2)

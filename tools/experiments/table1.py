@@ -1,0 +1,129 @@
+#!/usr/bin/env python3
+"""Table 1 of the paper (issue 13, item 3) from a fixed-h sweep and DEHP evaluations.
+
+    table1.py --sweep SWEEP.csv --seed S [--dehp EVAL.json ...] --out DIR
+
+SWEEP.csv is a `dehp sweep` CSV (rows carry h, noise, episodes, seeds, seed, per-stage
+completion means); only rows whose first evaluation seed is S are used. Each EVAL.json is a
+`dehp eval --head` result (one trained head, one noise level, from its `action_noise`);
+a file name containing "greedy" is the argmax head, any other the sampled head. Several
+files at one (noise, method) are independent training runs: their mean and standard
+deviation over runs are reported (with one run, the spread over evaluation seeds).
+
+Writes DIR/table1.csv (one row per (sigma, method); method fixed_h<N>, best_fixed,
+dehp_sampled, dehp_greedy) and DIR/table1.md rendered from it. *_attempt columns are
+per-attempt rates: stage k completed given stage k-1 completed (ratio of the completion
+means, which is the pooled rate when every seed runs the same number of episodes).
+"""
+import argparse
+import csv
+import json
+import os
+import statistics
+import sys
+
+COLUMNS = ["sigma", "method", "h", "episodes", "eval_seeds", "train_runs", "success_mean",
+           "success_std", "stage1_attempt", "stage2_attempt", "stage3_attempt",
+           "calls_per_episode"]
+
+
+def attempts(stage_means):
+    out, prev = [], 1.0
+    for m in stage_means:
+        out.append(m / prev if prev > 0 else 0.0)
+        prev = m
+    return out
+
+
+def fmt_sigma(x):
+    return f"{float(x):g}"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sweep", required=True)
+    ap.add_argument("--seed", required=True, type=int, help="first evaluation seed of the final numbers")
+    ap.add_argument("--dehp", nargs="*", default=[])
+    ap.add_argument("--out", required=True)
+    a = ap.parse_args()
+
+    rows = []
+    by_sigma = {}
+    with open(a.sweep) as f:
+        for r in csv.DictReader(f):
+            if int(r["seed"]) != a.seed:
+                continue
+            seeds = int(r["seeds"])
+            st = [float(r[f"stage{k}_mean"]) for k in (1, 2, 3)]
+            row = {
+                "sigma": fmt_sigma(r["noise"]), "method": f"fixed_h{r['h']}", "h": r["h"],
+                "episodes": int(r["episodes"]) * seeds,
+                "eval_seeds": f"{a.seed}-{a.seed + seeds - 1}", "train_runs": 0,
+                "success_mean": float(r["success_mean"]), "success_std": float(r["success_std"]),
+                "calls_per_episode": float(r["calls_per_episode"]),
+            }
+            for k, v in enumerate(attempts(st), 1):
+                row[f"stage{k}_attempt"] = v
+            by_sigma.setdefault(row["sigma"], []).append(row)
+    if not by_sigma:
+        sys.exit(f"table1.py: no rows with seed {a.seed} in {a.sweep}")
+    for sigma in sorted(by_sigma, key=float):
+        cells = sorted(by_sigma[sigma], key=lambda r: int(r["h"]))
+        rows.extend(cells)
+        best = dict(max(cells, key=lambda r: r["success_mean"]))
+        best["method"] = "best_fixed"
+        rows.append(best)
+
+    groups = {}
+    for path in a.dehp:
+        with open(path) as f:
+            r = json.load(f)
+        method = "dehp_greedy" if "greedy" in os.path.basename(path) else "dehp_sampled"
+        groups.setdefault((fmt_sigma(r["action_noise"]), method), []).append(r)
+    for (sigma, method), runs in sorted(groups.items(), key=lambda kv: (float(kv[0][0]), kv[0][1])):
+        succ = [r["success_mean"] for r in runs]
+        if len(runs) > 1:
+            std = statistics.stdev(succ)
+        else:
+            std = runs[0]["success_std"]
+        stage = [statistics.mean(r["stage_mean"][k] for r in runs) for k in range(3)]
+        row = {
+            "sigma": sigma, "method": method,
+            "h": f"{statistics.mean(r['mean_executed_h'] for r in runs):.2f}",
+            "episodes": runs[0]["episodes_per_seed"] * runs[0]["num_seeds"],
+            "eval_seeds": f"{a.seed}-{a.seed + runs[0]['num_seeds'] - 1}",
+            "train_runs": len(runs), "success_mean": statistics.mean(succ), "success_std": std,
+            "calls_per_episode": statistics.mean(r["calls_per_episode"] for r in runs),
+        }
+        for k, v in enumerate(attempts(stage), 1):
+            row[f"stage{k}_attempt"] = v
+        rows.append(row)
+
+    os.makedirs(a.out, exist_ok=True)
+    with open(os.path.join(a.out, "table1.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS)
+        w.writeheader()
+        for r in rows:
+            out = dict(r)
+            for k in ("success_mean", "success_std", "stage1_attempt", "stage2_attempt", "stage3_attempt"):
+                out[k] = f"{r[k]:.4f}"
+            out["calls_per_episode"] = f"{r['calls_per_episode']:.1f}"
+            w.writerow(out)
+    pct = lambda v: f"{100 * v:.1f}"
+    lines = ["| σ | method | h | episodes | eval seeds | training runs | success | stage 1 | stage 2 given 1 | stage 3 given 2 | calls/episode |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        bold = "**" if r["method"] in ("best_fixed", "dehp_sampled", "dehp_greedy") else ""
+        lines.append(
+            f"| {r['sigma']} | {bold}{r['method']}{bold} | {r['h']} | {r['episodes']} | {r['eval_seeds']} | "
+            f"{r['train_runs']} | {pct(r['success_mean'])} ± {pct(r['success_std'])}% | {pct(r['stage1_attempt'])}% | "
+            f"{pct(r['stage2_attempt'])}% | {pct(r['stage3_attempt'])}% | {r['calls_per_episode']:.1f} |")
+    note = ("\n± is the standard deviation over training runs where training runs > 1, otherwise over "
+            "the evaluation seeds. Stage columns are per attempt (stage k given stage k−1).\n")
+    with open(os.path.join(a.out, "table1.md"), "w") as f:
+        f.write("\n".join(lines) + "\n" + note)
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
