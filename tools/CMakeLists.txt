@@ -5,6 +5,7 @@ add_executable(dehp
   dehp/collect.cc
   dehp/demo.cc
   dehp/eval_commands.cc
+  dehp/horizon_trace.cc
   dehp/evaluate.cc
   dehp/head_file.cc
   dehp/flags.cc
@@ -20,9 +21,14 @@ add_executable(dehp
   dehp/weights_dir.cc
 )
 target_compile_options(dehp PRIVATE ${DEHP_WARNINGS})
+# Where `dehp eval --head` finds its heatmap plotter when not run from the
+# repository root (DEHP_PLOT_HEATMAP overrides both).
+target_compile_definitions(dehp PRIVATE
+  DEHP_PLOT_HEATMAP_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/dehp/plot_heatmap.py")
 target_link_libraries(dehp PRIVATE dehp_common dehp_actor dehp_actor_client dehp_dataset dehp_learner dehp_learner_service absl::flags absl::flags_parse absl::flags_usage
                                    absl::str_format absl::time)
 install(TARGETS dehp EXPORT dehpTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/reference/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dehp/reference
         PATTERN "__pycache__" EXCLUDE)
+install(FILES ${PROJECT_SOURCE_DIR}/tools/experiments/plot_heatmap.py DESTINATION ${CMAKE_INSTALL_DATADIR}/dehp)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dehp/configs)

@@ -78,7 +78,8 @@ sw=(sweep --task=point_insert --policy="$policy" --hs=2,8 --noises=0,0.1 --episo
 "$dehp" "${sw[@]}" --out="$work/sweep.csv" | grep -c "already in" | grep -q 4
 [[ $(wc -l < "$work/sweep.csv") -eq 5 ]]
 # ... but not across evaluation seeds: a new --seed reruns every cell beside the old rows
-"$dehp" "${sw[@]}" --seed=5 --out="$work/sweep.csv" | grep -c "already in" | grep -q 0
+"$dehp" "${sw[@]}" --seed=5 --out="$work/sweep.csv" > "$work/sw5.txt"
+! grep -q "already in" "$work/sw5.txt"
 [[ $(wc -l < "$work/sweep.csv") -eq 9 ]]
 [[ $(awk -F, '$5 == 5' "$work/sweep.csv" | wc -l) -eq 4 ]]
 
@@ -90,7 +91,8 @@ expect_fail "different task than --task" "$dehp" eval --task="$work/other.textpr
 expect_fail "clearance_mm" "$dehp" eval --task="$work/other.textproto" \
     --policy="$policy" --h=8 --episodes=2 --seeds=1
 "$dehp" eval --task="$work/other.textproto" --policy="$policy" --h=8 --episodes=2 --seeds=1 \
-    --allow_task_mismatch 2>&1 | grep -q "warning (--allow_task_mismatch)"
+    --allow_task_mismatch > "$work/mismatch.txt" 2>&1
+grep -q "warning (--allow_task_mismatch)" "$work/mismatch.txt"
 expect_fail "dataset '$work/demos.h5' was made for a different task" "$dehp" pretrain \
     --task="$work/other.textproto" --config=tests/data/point_insert_tiny_policy.textproto \
     --demos="$work/demos.h5" --out="$work/other.ckpt"
@@ -105,7 +107,23 @@ cmp "$work/run_a/head.ckpt" "$work/run_b/head.ckpt"
 [[ $(ls "$work/run_a" | grep -c '^ckpt-') -eq 2 ]]
 grep -q h_vs_distance "$work/run_a/eval.jsonl"
 "$dehp" eval --task=point_insert --policy="$policy" --head="$work/run_a/head.ckpt" --episodes=4 --seeds=1 \
-    | grep "head" > /dev/null
+    --out="$work/head.json" | grep "mean chosen h by task phase" > /dev/null
+# beside the JSON: the traced episode (pi_len per decision) and the two plots
+$py - "$work/head.json" "$work/head.trace.json" <<'PY'
+import json, sys
+r, t = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+assert {p["phase"] for p in r["decisions"]["h_by_phase"]} == {"approach", "align", "insert"}
+assert sum(p["decisions"] for p in r["decisions"]["h_by_phase"]) > 0
+d = t["decisions"]
+assert t["horizon"] == 8 and len(d) > 1 and d[0]["t"] == 0
+assert all(abs(sum(x["probs"]) - 1) < 1e-3 and len(x["probs"]) == 8 for x in d)
+assert all(b["t"] == a["t"] + a["executed"] for a, b in zip(d, d[1:]))  # one episode, in order
+PY
+[[ -s "$work/head_heatmap.png" && -s "$work/head_phases.png" ]]
+"$dehp" eval --task=point_insert --policy="$policy" --head="$work/run_a/head.ckpt" --episodes=2 --seeds=1 \
+    --greedy > "$work/greedy.txt"
+grep -q "greedy head" "$work/greedy.txt"
+expect_fail "--greedy applies to a trained head" "$dehp" eval --task=point_insert --policy="$policy" --greedy
 # a head is only evaluated with the base policy it was trained on
 "$dehp" "${pre[@]}" --demos="$work/demos.h5" --out="$work/seed2.ckpt" --threads=1 --seed=2
 expect_fail "was trained on the base policy with checkpoint CRC" "$dehp" eval --task=point_insert \

@@ -1,12 +1,14 @@
 // dehp eval / dehp sweep: fixed-horizon (or trained-head) evaluation of a
 // frozen base policy.
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
 
 #include "absl/flags/flag.h"
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -19,6 +21,7 @@
 #include "tools/dehp/evaluate.h"
 #include "tools/dehp/flags.h"
 #include "tools/dehp/head_file.h"
+#include "tools/dehp/horizon_trace.h"
 #include "tools/dehp/task_flags.h"
 
 ABSL_FLAG(int, ddim_steps, 0,
@@ -113,7 +116,13 @@ absl::Status RunEval(const std::vector<std::string>&) {
     what = absl::StrCat("fixed h=", h);
   }
   const DecisionFeature feature = head ? DistanceToHoleFeature(*l->task) : nullptr;
-  const EvalResult r = Evaluate(*l->task, *l->policy, make, o, feature);
+  std::unique_ptr<HorizonTrace> trace;
+  DecisionObserver observer;
+  if (head) {
+    trace = std::make_unique<HorizonTrace>(spec, head->head.get(), l->policy.get());
+    observer = [&trace](int s, const ChunkTransition& c) { trace->Observe(s, c); };
+  }
+  const EvalResult r = Evaluate(*l->task, *l->policy, make, o, feature, observer);
   std::printf(
       "eval %s, %s, noise %g: %d episodes x %d seeds\n  success %.1f ± %.1f%%%s\n"
       "  mean episode length %.1f, mean executed h %.2f, base-policy calls/episode %.1f\n",
@@ -127,9 +136,36 @@ absl::Status RunEval(const std::vector<std::string>&) {
     std::printf("  chosen h by distance to the hole:\n%s", prof.Table().c_str());
     json = absl::StrCat(json.substr(0, json.size() - 1), ", \"h_vs_distance\": ", prof.Json(), "}");
   }
-  if (!absl::GetFlag(FLAGS_out).empty()) {
-    absl::Status s = WriteFileAtomic(absl::GetFlag(FLAGS_out), json + "\n");
+  if (trace) {
+    std::printf("%s", trace->Table().c_str());
+    json = absl::StrCat(json.substr(0, json.size() - 1), ", \"decisions\": ", trace->AggregateJson(),
+                        "}");
+  }
+  const std::string out = absl::GetFlag(FLAGS_out);
+  if (!out.empty()) {
+    absl::Status s = WriteFileAtomic(out, json + "\n");
     if (!s.ok()) return s;
+  }
+  if (trace && !out.empty()) {
+    // Beside the JSON: the traced episode and the two plots (issue 13, item 5).
+    const std::string stem = absl::EndsWith(out, ".json") ? out.substr(0, out.size() - 5) : out;
+    const std::string trace_path = stem + ".trace.json";
+    absl::Status s = WriteFileAtomic(trace_path, trace->TraceJson() + "\n");
+    if (!s.ok()) return s;
+    std::string script = "tools/experiments/plot_heatmap.py";
+    if (const char* env = std::getenv("DEHP_PLOT_HEATMAP")) script = env;
+    if (!std::filesystem::exists(script)) script = DEHP_PLOT_HEATMAP_SCRIPT;
+    if (!std::filesystem::exists(script)) {
+      std::printf("  (heatmaps not drawn: no plot_heatmap.py; set DEHP_PLOT_HEATMAP)\n");
+      return absl::OkStatus();
+    }
+    const std::string cmd = absl::StrCat("/usr/bin/python3 '", script, "' '", trace_path, "' '", out,
+                                         "' '", stem, "'");
+    std::fflush(stdout);
+    if (std::system(cmd.c_str()) != 0) {
+      std::printf("  (heatmaps not drawn: %s failed; the data is in %s)\n", cmd.c_str(),
+                  trace_path.c_str());
+    }
   }
   return absl::OkStatus();
 }

@@ -27,7 +27,8 @@ void MeanStd(const std::vector<double>& v, double* mean, double* std) {
 
 EvalResult Evaluate(const actor::Task& task, const diffusion::DiffusionPolicy& policy,
                     const std::function<std::unique_ptr<actor::HorizonPolicy>()>& make_horizon,
-                    const EvalOptions& o, const DecisionFeature& feature) {
+                    const EvalOptions& o, const DecisionFeature& feature,
+                    const DecisionObserver& observer) {
   const actor::TaskSpec& spec = task.spec();
   ThreadPool pool(o.threads);
   EvalResult result;
@@ -52,6 +53,7 @@ EvalResult Evaluate(const actor::Task& task, const diffusion::DiffusionPolicy& p
         executed += c.executed;
         ++chunks;
         if (feature) result.decisions.emplace_back(feature(c.obs), c.h);
+        if (observer) observer(s, c);
         if (std::getenv("DEHP_EVAL_DEBUG") && c.truncated) {
           std::string o;
           for (float x : c.next_obs) absl::StrAppendFormat(&o, " %.4f", x);

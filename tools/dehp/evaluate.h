@@ -48,10 +48,15 @@ struct EvalResult {
 // A feature of a decision's raw observation, e.g. distance to the goal.
 using DecisionFeature = std::function<double(const std::vector<float>& obs)>;
 
+// Sees every chunk decision of the evaluation: the seed's index (0..seeds-1)
+// and the transition (env, episode, t_start, obs, chunk, h, stages_done, ...).
+using DecisionObserver = std::function<void(int seed_index, const ChunkTransition& c)>;
+
 // make_horizon builds a fresh horizon policy per seed.
 EvalResult Evaluate(const actor::Task& task, const diffusion::DiffusionPolicy& policy,
                     const std::function<std::unique_ptr<actor::HorizonPolicy>()>& make_horizon,
-                    const EvalOptions& options, const DecisionFeature& feature = nullptr);
+                    const EvalOptions& options, const DecisionFeature& feature = nullptr,
+                    const DecisionObserver& observer = nullptr);
 
 // point_insert: horizontal distance from the peg to the hole centre (m).
 DecisionFeature DistanceToHoleFeature(const actor::Task& task);

@@ -1,0 +1,69 @@
+// What a trained head chose, for `dehp eval --head` (issue 13, item 5): the
+// head's distribution pi_len(.|s, a) at every decision of one episode (the
+// paper's heatmap) and, over all evaluation episodes, the mean chosen h per
+// task phase and against the distance to the current target.
+#ifndef DEHP_TOOLS_DEHP_HORIZON_TRACE_H_
+#define DEHP_TOOLS_DEHP_HORIZON_TRACE_H_
+
+#include <string>
+#include <vector>
+
+#include "actor/task.h"
+#include "common/dehp/chunk_transition.h"
+#include "common/dehp/execution_horizon_head.h"
+#include "common/diffusion/policy.h"
+
+namespace dehp::cli {
+
+// Task phase of a decision from the privileged state in its observation.
+// multi_insertion: the current peg is the first one not yet in its hole;
+// approach (hand > 30 mm from it), grasp (hand at it, not holding it),
+// transport (held, > 20 mm from its hole in xy), align (held, within 20 mm,
+// bottom not yet 2 mm below the fixture top), insert (held, bottom in the
+// hole). point_insert: approach (> 20 mm from the hole), align (within 20 mm,
+// not in the hole), insert. Other tasks: "all".
+struct DecisionContext {
+  std::string phase;
+  double target_distance = 0.0;  // m: current peg (point_insert: peg) to its hole, xy
+  bool done = false;             // every stage already complete
+};
+DecisionContext ClassifyDecision(const std::string& task, const std::vector<float>& obs);
+
+class HorizonTrace {
+ public:
+  // head and policy are borrowed; task names the observation layout.
+  HorizonTrace(const actor::TaskSpec& spec, const ExecutionHorizonHead<float>* head,
+               const diffusion::DiffusionPolicy* policy);
+
+  // Every decision of the evaluation; the trace keeps seed 0's first episode
+  // on env 0, the aggregates take all.
+  void Observe(int seed_index, const ChunkTransition& c);
+
+  // {"horizon": H, "decisions": [{"t", "executed", "h", "stages_done",
+  // "probs": [H]}]} of the traced episode.
+  std::string TraceJson() const;
+  // {"phases": [{"phase", "decisions", "mean_h"}], "distance_bins_mm": [...],
+  // "h_vs_target_distance": [{"from_mm", "to_mm", "decisions", "mean_h"}]}.
+  std::string AggregateJson() const;
+  // The aggregates as a text table.
+  std::string Table() const;
+
+ private:
+  struct Decision {
+    int t, executed, h, stages_done;
+    std::vector<float> probs;
+  };
+  const actor::TaskSpec& spec_;
+  const ExecutionHorizonHead<float>* head_;
+  const diffusion::DiffusionPolicy* policy_;
+  int64_t trace_episode_ = -1;
+  std::vector<Decision> trace_;
+  std::vector<std::string> phase_names_;
+  std::vector<double> phase_sum_, phase_count_;
+  std::vector<double> bin_edges_mm_ = {0, 5, 10, 20, 50, 100, 1e9};
+  std::vector<double> bin_sum_, bin_count_;
+};
+
+}  // namespace dehp::cli
+
+#endif  // DEHP_TOOLS_DEHP_HORIZON_TRACE_H_
