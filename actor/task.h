@@ -31,6 +31,10 @@ struct TaskSpec {
   int num_stages = 1;       // sequential sub-goals; success = all done
   int substeps = 1;         // physics steps per control step
   double control_dt = 0.0;  // seconds per control step
+  // Range of the reward of one control step (every task here: 1 on the step
+  // that completes the last stage, else 0); the learner refuses transitions
+  // whose discounted chunk reward lies outside what this range can give.
+  double reward_min = 0.0, reward_max = 1.0;
 };
 
 class TaskEnv {

@@ -1,8 +1,10 @@
 #include "common/metrics_file.h"
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 
+#include "absl/strings/str_format.h"
 #include "common/file_io.h"
 
 namespace dehp {
@@ -30,6 +32,11 @@ absl::Status TruncateMetricsFile(const std::string& path, int64_t last, bool csv
   }
   in.close();
   return WriteFileAtomic(path, kept);
+}
+
+std::string JsonNumber(double v, int decimals) {
+  if (!std::isfinite(v)) return "null";
+  return absl::StrFormat("%.*f", decimals, v);
 }
 
 }  // namespace dehp

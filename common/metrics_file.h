@@ -16,6 +16,10 @@ namespace dehp {
 // fine. Rewritten atomically.
 absl::Status TruncateMetricsFile(const std::string& path, int64_t last, bool csv);
 
+// v with `decimals` digits after the point, or null when v is NaN or Inf:
+// a metrics line stays valid JSON whatever a loss did.
+std::string JsonNumber(double v, int decimals);
+
 }  // namespace dehp
 
 #endif  // DEHP_COMMON_METRICS_FILE_H_

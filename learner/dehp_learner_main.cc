@@ -227,7 +227,15 @@ absl::Status Run() {
 
   service::LearnerServiceOptions so;
   so.task = spec.name;
-  so.shape = {spec.obs_dim, spec.action_dim, spec.horizon, tc.envs()};
+  so.shape.obs_dim = spec.obs_dim;
+  so.shape.action_dim = spec.action_dim;
+  so.shape.horizon = spec.horizon;
+  so.shape.envs = tc.envs();
+  so.shape.num_stages = spec.num_stages;
+  so.shape.max_steps = spec.max_steps;
+  so.shape.reward_min = spec.reward_min;
+  so.shape.reward_max = spec.reward_max;
+  service::SetValueBounds(loaded->policy->norm_stats(), 10.0, &so.shape);
   so.base_policy_crc32c = policy_crc;
   so.train_config = tc;
   so.gamma = (*learner)->ppo().gamma();

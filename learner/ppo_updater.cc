@@ -117,13 +117,20 @@ UpdateStats PpoUpdater::Update(const ChunkBatch& batch, int iteration, Rng* rng)
       }
       // critic: cross-entropy to the two-hot targets
       critic_->Forward(cin, &logits, &cache);
-      st.value_loss += critic_->CrossEntropyLossAndGrad(logits, ret, &dlogits);
+      const double value_loss = critic_->CrossEntropyLossAndGrad(logits, ret, &dlogits);
       nn::ZeroGrads(critic_->parameters());
       critic_->Backward(cache, dlogits);
-      if (config_.max_grad_norm() > 0)
-        nn::ClipGradNorm(critic_->parameters(), config_.max_grad_norm());
-      critic_opt_->Step(config_.critic_learning_rate());
-      ++critic_steps;
+      const double critic_norm = nn::ClipGradNorm(
+          critic_->parameters(), config_.max_grad_norm() > 0 ? config_.max_grad_norm() : 1e300);
+      // A non-finite loss or gradient (a poisoned input) never reaches the
+      // weights or the Adam moments.
+      if (std::isfinite(value_loss) && std::isfinite(critic_norm)) {
+        critic_opt_->Step(config_.critic_learning_rate());
+        st.value_loss += value_loss;
+        ++critic_steps;
+      } else {
+        ++st.skipped_steps;
+      }
       if (!train_head || kl_stop) continue;
       if (config_.normalize_advantages() && mb > 1) {
         double mean = 0, sq = 0;
@@ -137,9 +144,13 @@ UpdateStats PpoUpdater::Update(const ChunkBatch& batch, int iteration, Rng* rng)
                                              config_.entropy_coef(), &dlogits);
       nn::ZeroGrads(head_->parameters());
       head_->Backward(cache, dlogits);
-      st.head_grad_norm += config_.max_grad_norm() > 0
-                               ? nn::ClipGradNorm(head_->parameters(), config_.max_grad_norm())
-                               : nn::ClipGradNorm(head_->parameters(), 1e300);
+      const double head_norm = nn::ClipGradNorm(
+          head_->parameters(), config_.max_grad_norm() > 0 ? config_.max_grad_norm() : 1e300);
+      if (!std::isfinite(ps.policy_loss) || !std::isfinite(head_norm)) {
+        ++st.skipped_steps;
+        continue;
+      }
+      st.head_grad_norm += head_norm;
       head_opt_->Step(config_.head_learning_rate());
       st.policy_loss += ps.policy_loss;
       st.entropy += ps.entropy;

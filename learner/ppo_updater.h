@@ -43,6 +43,9 @@ struct UpdateStats {
   double clip_fraction = 0.0;
   double explained_variance = 0.0;
   double head_grad_norm = 0.0;
+  // Optimizer steps (critic or head) not applied because their loss or
+  // gradient was not finite; the weights and Adam moments are untouched.
+  int skipped_steps = 0;
 };
 
 class PpoUpdater {

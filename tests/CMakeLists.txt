@@ -127,6 +127,7 @@ target_link_libraries(actor_bimanual_insertion_test PRIVATE dehp_actor)
 dehp_test(learner_service_test
   learner/service/iteration_buffer_test.cc
   learner/service/transition_validator_test.cc
+  learner/service/checkpoint_dir_test.cc
   learner/service/server_security_test.cc)
 target_link_libraries(learner_service_test PRIVATE dehp_learner_service)
 

@@ -1,6 +1,7 @@
 #include "learner/service/checkpoint_dir.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <regex>
@@ -30,7 +31,31 @@ std::vector<std::string> NumberedCheckpoints(const std::string& dir) {
 
 }  // namespace
 
+namespace {
+
+// The first tensor of the list holding a NaN or Inf, or nullptr.
+const v1::Tensor* FirstNonFinite(const google::protobuf::RepeatedPtrField<v1::Tensor>& tensors) {
+  for (const v1::Tensor& t : tensors) {
+    for (float x : t.data()) {
+      if (!std::isfinite(x)) return &t;
+    }
+  }
+  return nullptr;
+}
+
+}  // namespace
+
 absl::Status CheckpointDir::Write(const v1::LearnerCheckpoint& ckpt) const {
+  // A non-finite weight or Adam moment never reaches a checkpoint: the run's
+  // last good checkpoints stay the newest.
+  for (const auto* list : {&ckpt.head(), &ckpt.critic(), &ckpt.head_adam_m(), &ckpt.head_adam_v(),
+                           &ckpt.critic_adam_m(), &ckpt.critic_adam_v()}) {
+    if (const v1::Tensor* t = FirstNonFinite(*list)) {
+      return absl::DataLossError(absl::StrCat("refusing to checkpoint iteration ",
+                                              ckpt.iteration(), ": tensor '", t->name(),
+                                              "' holds NaN or Inf"));
+    }
+  }
   const std::string name = absl::StrFormat("ckpt-%06d.ckpt", static_cast<int>(ckpt.iteration()));
   absl::Status s = WriteCheckpoint((fs::path(dir_) / name).string(), ckpt);
   if (!s.ok()) return s;

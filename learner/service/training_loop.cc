@@ -9,6 +9,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/time/clock.h"
 #include "common/diffusion/policy_checkpoint.h"
+#include "common/metrics_file.h"
 
 namespace dehp::service {
 
@@ -148,18 +149,26 @@ void TrainingLoop::Loop() {
       std::ofstream jl(std::filesystem::path(options_.out_dir) / "metrics.jsonl", std::ios::app);
       jl << absl::StrFormat(
           "{\"iteration\": %lld, \"version\": %lld, \"env_steps\": %lld, \"chunks\": %zu, "
-          "\"episodes\": %lld, \"success\": %.4f, \"stage_success\": %.4f, \"mean_h\": %.3f, "
-          "\"horizon_hist\": [%s], \"actors\": [\"%s\"], \"policy_loss\": %.6f, "
-          "\"value_loss\": %.6f, \"entropy\": %.4f, \"approx_kl\": %.6f, "
-          "\"explained_variance\": %.4f, \"head_updated\": %s, \"max_lag\": %lld, "
-          "\"lag_hist\": [%s]}\n",
+          "\"episodes\": %lld, \"success\": %s, \"stage_success\": %s, \"mean_h\": %s, "
+          "\"horizon_hist\": [%s], \"actors\": [\"%s\"], \"policy_loss\": %s, "
+          "\"value_loss\": %s, \"entropy\": %s, \"approx_kl\": %s, "
+          "\"explained_variance\": %s, \"head_updated\": %s, \"skipped_steps\": %d, "
+          "\"max_lag\": %lld, \"lag_hist\": [%s]}\n",
           static_cast<long long>(version - 1), static_cast<long long>(version),
           static_cast<long long>(env_steps), it.transitions.size(),
-          static_cast<long long>(it.summary.episodes()), success, stages, sum_h / n,
-          absl::StrJoin(hist, ", "), absl::StrJoin(it.actors, "\", \""), st.policy_loss,
-          st.value_loss, st.entropy, st.approx_kl, st.explained_variance,
-          st.head_updated ? "true" : "false", static_cast<long long>(max_lag),
-          absl::StrJoin(lags, ", "));
+          static_cast<long long>(it.summary.episodes()), JsonNumber(success, 4),
+          JsonNumber(stages, 4), JsonNumber(sum_h / n, 3), absl::StrJoin(hist, ", "),
+          absl::StrJoin(it.actors, "\", \""), JsonNumber(st.policy_loss, 6),
+          JsonNumber(st.value_loss, 6), JsonNumber(st.entropy, 4), JsonNumber(st.approx_kl, 6),
+          JsonNumber(st.explained_variance, 4), st.head_updated ? "true" : "false",
+          st.skipped_steps, static_cast<long long>(max_lag), absl::StrJoin(lags, ", "));
+    }
+    if (st.skipped_steps > 0) {
+      std::fprintf(stderr,
+                   "dehp-learner: iteration %lld: %d optimizer steps skipped (non-finite loss "
+                   "or gradient); this iteration's data came from actors %s\n",
+                   static_cast<long long>(version - 1), st.skipped_steps,
+                   absl::StrJoin(it.actors, ", ").c_str());
     }
     std::printf(
         "dehp-learner: iteration %lld -> version %lld: %zu chunks from %zu actors, "

@@ -10,21 +10,41 @@
 
 #include "absl/status/status.h"
 #include "common/dehp/chunk_transition.h"
+#include "dehp/v1/policy.pb.h"
 #include "dehp/v1/service.pb.h"
 
 namespace dehp::service {
 
-// The shapes every transition of the run must have.
+// The shapes every transition of the run must have, and the bounds its
+// values must keep: finite but absurd values (an observation of 1e30) would
+// otherwise pass and poison the critic. A bound left at its default is not
+// checked.
 struct TransitionShape {
   int obs_dim = 0;
   int action_dim = 0;
   int horizon = 0;  // H
   int envs = 0;     // env ids are 0..envs-1 within an actor
+  int num_stages = 0;                // stages_done in 0..num_stages (0: unchecked)
+  int max_steps = 0;                 // t_start + executed <= max_steps (0: unchecked)
+  std::vector<float> obs_lo, obs_hi;  // per dimension, obs and next_obs (empty: unchecked)
+  float chunk_bound = 0.0f;          // |normalised chunk| <= chunk_bound (0: unchecked)
+  double reward_min = 0.0, reward_max = 0.0;  // per env step (min == max: unchecked)
 };
 
+// Per-dimension observation bounds from a policy's normaliser (the demos'
+// min/max): [min - margin * range - 1, max + margin * range + 1]. A rollout
+// may leave the demonstrations' range (a knocked peg moves fast), so the
+// margin is generous (10 ranges plus 1 in raw units); what it refuses is
+// absurd. The normalised chunk is bounded by 4 (the sampler clips x0 to 1).
+void SetValueBounds(const v1::NormStats& norm, double margin, TransitionShape* shape);
+
 // INVALID_ARGUMENT unless every transition has the run's shapes, finite
-// floats, 1 <= executed <= h <= H, logp_old <= 0, an env id in range and a
-// policy_version in [0, current_version].
+// floats within the shape's bounds, 1 <= executed <= h <= H, logp_old <= 0,
+// a discounted reward that executed steps of per-step reward in
+// [reward_min, reward_max] can give, stages_done and t_start in range, an
+// env id in range and a policy_version in [0, current_version]; and unless
+// the batch's episode summary is consistent (counts >= 0, successes and
+// per-stage counts <= episodes, the stage fraction in [0, episodes]).
 absl::Status ValidateBatch(const v1::TransitionBatch& batch, const TransitionShape& shape,
                            int64_t current_version);
 

@@ -1,5 +1,7 @@
 #include "common/metrics_file.h"
 
+#include <cmath>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -27,6 +29,14 @@ TEST(MetricsFileTest, RewindsCsvAndJsonLinesToAnIteration) {
   EXPECT_EQ(Slurp(jl), "{\"iteration\": 0, \"x\": 1}\n{\"iteration\": 1}\n");
   EXPECT_TRUE(TruncateMetricsFile(dir + "/missing.csv", 3, true).ok());
   EXPECT_FALSE(std::filesystem::exists(dir + "/missing.csv"));
+}
+
+TEST(MetricsFileTest, NonFiniteNumbersAreJsonNull) {
+  EXPECT_EQ(JsonNumber(0.125, 3), "0.125");
+  EXPECT_EQ(JsonNumber(-2.0, 1), "-2.0");
+  EXPECT_EQ(JsonNumber(std::nan(""), 4), "null");
+  EXPECT_EQ(JsonNumber(HUGE_VAL, 4), "null");
+  EXPECT_EQ(JsonNumber(-HUGE_VAL, 4), "null");
 }
 
 }  // namespace

@@ -126,6 +126,36 @@ TEST(PpoUpdaterTest, KlEarlyStopCutsEpochs) {
   EXPECT_EQ(st.epochs, 1);
 }
 
+bool AllFinite(const nn::ParameterList<float>& params) {
+  for (const auto* q : params) {
+    if (!q->value.allFinite()) return false;
+  }
+  return true;
+}
+
+TEST(PpoUpdaterTest, APoisonedBatchNeverReachesTheWeights) {
+  // Observations of 1e30 (finite, so only a bound check would catch them)
+  // overflow the critic to Inf/NaN: the steps are skipped and counted, and
+  // the next clean batch trains normally.
+  Problem p = MakeProblem(0);
+  Rng rng(5);
+  ChunkBatch bad = Collect(p, 256, &rng);
+  for (int i = 0; i < 256; i += 3) bad.critic_obs(i, 0) = 1e30f, bad.head_input(i, 0) = 1e30f;
+  const nn::MatrixF head_before = p.head->parameters()[0]->value;
+  const nn::MatrixF critic_before = p.critic->parameters()[0]->value;
+  const UpdateStats st = p.updater->Update(bad, 0, &rng);
+  EXPECT_EQ(st.skipped_steps, 2 * 4 * 4);  // critic and head, 4 minibatches x 4 epochs
+  EXPECT_EQ(p.head->parameters()[0]->value, head_before);
+  EXPECT_EQ(p.critic->parameters()[0]->value, critic_before);
+  EXPECT_TRUE(AllFinite(p.head->parameters()));
+  EXPECT_TRUE(AllFinite(p.critic->parameters()));
+  const UpdateStats good = p.updater->Update(Collect(p, 256, &rng), 1, &rng);
+  EXPECT_EQ(good.skipped_steps, 0);
+  EXPECT_TRUE(std::isfinite(good.value_loss));
+  EXPECT_NE(p.critic->parameters()[0]->value, critic_before);
+  EXPECT_TRUE(AllFinite(p.critic->parameters()));
+}
+
 TEST(PpoUpdaterTest, RejectsBadConfig) {
   Problem p = MakeProblem(0);
   v1::PpoConfig pc;

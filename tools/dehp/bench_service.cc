@@ -97,7 +97,10 @@ class IngestServer {
     buffer_ = std::make_unique<service::IterationBuffer>(bo, 0);
     service::LearnerServiceOptions so;
     so.task = s.task;
-    so.shape = {s.obs_dim, s.action_dim, s.horizon, 64};
+    so.shape.obs_dim = s.obs_dim;
+    so.shape.action_dim = s.action_dim;
+    so.shape.horizon = s.horizon;
+    so.shape.envs = 64;
     so.train_config = ResolveTrainConfig(v1::TrainConfig());
     so.gamma = 0.99;
     so.mode = "async";

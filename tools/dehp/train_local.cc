@@ -192,14 +192,16 @@ absl::Status Run(const std::vector<std::string>&) {
       std::ofstream jl(jsonl_path, std::ios::app);
       jl << absl::StrFormat(
           "{\"iteration\": %lld, \"env_steps\": %lld, \"chunks\": %zu, \"episodes\": %zu, "
-          "\"success\": %.4f, \"stage_success\": %.4f, \"mean_h\": %.3f, \"horizon_hist\": [%s], "
-          "\"policy_loss\": %.6f, \"value_loss\": %.6f, \"entropy\": %.4f, \"approx_kl\": %.6f, "
-          "\"clip_fraction\": %.4f, \"explained_variance\": %.4f, \"head_updated\": %s, "
-          "\"epochs\": %d, \"seconds\": %.1f}\n",
+          "\"success\": %s, \"stage_success\": %s, \"mean_h\": %s, \"horizon_hist\": [%s], "
+          "\"policy_loss\": %s, \"value_loss\": %s, \"entropy\": %s, \"approx_kl\": %s, "
+          "\"clip_fraction\": %s, \"explained_variance\": %s, \"head_updated\": %s, "
+          "\"epochs\": %d, \"skipped_steps\": %d, \"seconds\": %.1f}\n",
           static_cast<long long>(it), static_cast<long long>(env_steps), transitions.size(),
-          n_episodes, success, stages, mean_h, absl::StrJoin(hist, ", "), st.policy_loss,
-          st.value_loss, st.entropy, st.approx_kl, st.clip_fraction, st.explained_variance,
-          st.head_updated ? "true" : "false", st.epochs, secs);
+          n_episodes, JsonNumber(success, 4), JsonNumber(stages, 4), JsonNumber(mean_h, 3),
+          absl::StrJoin(hist, ", "), JsonNumber(st.policy_loss, 6), JsonNumber(st.value_loss, 6),
+          JsonNumber(st.entropy, 4), JsonNumber(st.approx_kl, 6), JsonNumber(st.clip_fraction, 4),
+          JsonNumber(st.explained_variance, 4), st.head_updated ? "true" : "false", st.epochs,
+          st.skipped_steps, secs);
     }
     std::printf("  %5lld %9lld %7zu %7.1f%% %6.2f %8.4f %8.4f %7.4f %6.3f %7.3f\n",
                 static_cast<long long>(it), static_cast<long long>(env_steps), transitions.size(),

@@ -1,13 +1,24 @@
 #include "learner/service/transition_validator.h"
 
 #include <cmath>
+#include <functional>
+#include <string>
+#include <vector>
 
 #include "gtest/gtest.h"
 
 namespace dehp::service {
 namespace {
 
-constexpr TransitionShape kShape = {/*obs_dim=*/3, /*action_dim=*/2, /*horizon=*/4, /*envs=*/2};
+TransitionShape SmallShape() {
+  TransitionShape s;
+  s.obs_dim = 3;
+  s.action_dim = 2;
+  s.horizon = 4;
+  s.envs = 2;
+  return s;
+}
+const TransitionShape kShape = SmallShape();
 
 v1::TransitionBatch OneGoodTransition() {
   v1::TransitionBatch b;
@@ -71,6 +82,78 @@ TEST(TransitionValidatorTest, RefusesEnvIdsOutOfRange) {
   v1::TransitionBatch b = OneGoodTransition();
   b.mutable_transitions(0)->set_env_id(2);
   EXPECT_TRUE(absl::IsInvalidArgument(ValidateBatch(b, kShape, 3)));
+}
+
+TransitionShape BoundedShape() {
+  TransitionShape shape = kShape;
+  shape.num_stages = 3;
+  shape.max_steps = 100;
+  shape.reward_min = 0.0;
+  shape.reward_max = 1.0;
+  v1::NormStats norm;
+  for (int i = 0; i < 3; ++i) norm.add_obs_min(-1.0f), norm.add_obs_max(1.0f);
+  SetValueBounds(norm, 10.0, &shape);  // [-23, 23]
+  return shape;
+}
+
+TEST(TransitionValidatorTest, RefusesFiniteButAbsurdValues) {
+  const TransitionShape shape = BoundedShape();
+  EXPECT_TRUE(ValidateBatch(OneGoodTransition(), shape, 3).ok());
+  struct Case {
+    std::function<void(v1::ChunkTransitionProto*)> poison;
+    std::string what;
+  };
+  const std::vector<Case> cases = {
+      {[](auto* t) { t->set_obs(1, 1e30f); }, "obs[1] = 1e+30"},
+      {[](auto* t) { t->set_next_obs(2, -24.0f); }, "next_obs[2]"},
+      {[](auto* t) { t->set_chunk(5, 3e38f); }, "chunk[5]"},
+      {[](auto* t) { t->set_reward_disc(2.5); }, "reward_disc = 2.5"},
+      {[](auto* t) { t->set_reward_disc(-0.1); }, "reward_disc"},
+      {[](auto* t) { t->set_stages_done(4); }, "stages_done = 4"},
+      {[](auto* t) { t->set_t_start(99); }, "past the episode limit"},
+      {[](auto* t) { t->set_t_start(-3); }, "must be >= 0"},
+  };
+  for (const Case& c : cases) {
+    v1::TransitionBatch b = OneGoodTransition();
+    c.poison(b.mutable_transitions(0));
+    const absl::Status s = ValidateBatch(b, shape, 3);
+    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << c.what;
+    EXPECT_NE(std::string(s.message()).find(c.what), std::string::npos) << s;
+  }
+  // Two steps of reward 1 are fine; a value inside the widened range too.
+  v1::TransitionBatch ok = OneGoodTransition();
+  ok.mutable_transitions(0)->set_reward_disc(2.0);
+  ok.mutable_transitions(0)->set_obs(0, 22.0f);
+  EXPECT_TRUE(ValidateBatch(ok, shape, 3).ok());
+}
+
+TEST(TransitionValidatorTest, RefusesInconsistentEpisodeSummaries) {
+  const TransitionShape shape = BoundedShape();
+  const std::vector<std::pair<std::function<void(v1::IterationSummary*)>, std::string>> cases = {
+      {[](auto* s) { s->set_episodes(-1); }, "episodes = -1"},
+      {[](auto* s) { s->set_episodes(int64_t{1} << 50); }, "absurd"},
+      {[](auto* s) { s->set_episodes(2), s->set_successes(3); }, "successes = 3"},
+      {[](auto* s) { s->set_episodes(2), s->set_stage_fraction_sum(2.5); }, "stage_fraction_sum"},
+      {[](auto* s) { s->set_episodes(2), s->add_stage_episodes(5); }, "stage count of 5"},
+      {[](auto* s) {
+         s->set_episodes(2);
+         for (int k = 0; k < 4; ++k) s->add_stage_episodes(1);
+       },
+       "4 stage counts for 3 stages"},
+  };
+  for (const auto& [poison, what] : cases) {
+    v1::TransitionBatch b = OneGoodTransition();
+    poison(b.mutable_summary());
+    const absl::Status s = ValidateBatch(b, shape, 3);
+    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << what;
+    EXPECT_NE(std::string(s.message()).find(what), std::string::npos) << s;
+  }
+  v1::TransitionBatch good = OneGoodTransition();
+  good.mutable_summary()->set_episodes(4);
+  good.mutable_summary()->set_successes(1);
+  good.mutable_summary()->set_stage_fraction_sum(2.0);
+  good.mutable_summary()->add_stage_episodes(3);
+  EXPECT_TRUE(ValidateBatch(good, shape, 3).ok());
 }
 
 TEST(TransitionValidatorTest, FromProtoKeepsEveryField) {
