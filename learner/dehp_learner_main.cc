@@ -155,6 +155,8 @@ absl::Status Run() {
   if (!absl::GetFlag(FLAGS_config).empty()) {
     absl::Status s = LoadTextConfig(absl::GetFlag(FLAGS_config), &tc);
     if (!s.ok()) return s;
+    s = ValidateTrainConfig(tc, absl::StrCat("train config '", absl::GetFlag(FLAGS_config), "'"));
+    if (!s.ok()) return s;
   }
   tc = ResolveTrainConfig(tc);
 

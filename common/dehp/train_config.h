@@ -4,20 +4,46 @@
 #ifndef DEHP_COMMON_DEHP_TRAIN_CONFIG_H_
 #define DEHP_COMMON_DEHP_TRAIN_CONFIG_H_
 
+#include <cstdint>
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
 #include "dehp/v1/dehp.pb.h"
 
 namespace dehp {
 
 inline v1::TrainConfig ResolveTrainConfig(v1::TrainConfig c) {
-  if (c.envs() <= 0) c.set_envs(32);
-  if (c.steps_per_env() <= 0) c.set_steps_per_env(64);
-  if (c.iterations() <= 0) c.set_iterations(50);
-  if (c.eval_every() == 0) c.set_eval_every(10);
-  if (c.eval_episodes() <= 0) c.set_eval_episodes(100);
-  if (c.checkpoint_every() <= 0) c.set_checkpoint_every(5);
-  if (c.keep_checkpoints() <= 0) c.set_keep_checkpoints(3);
-  if (c.seed() == 0) c.set_seed(1);
+  if (!c.has_envs()) c.set_envs(32);
+  if (!c.has_steps_per_env()) c.set_steps_per_env(64);
+  if (!c.has_iterations()) c.set_iterations(50);
+  if (!c.has_eval_every() || c.eval_every() == 0) c.set_eval_every(10);
+  if (!c.has_eval_episodes()) c.set_eval_episodes(100);
+  if (!c.has_checkpoint_every()) c.set_checkpoint_every(5);
+  if (!c.has_keep_checkpoints()) c.set_keep_checkpoints(3);
+  if (!c.has_seed() || c.seed() == 0) c.set_seed(1);
   return c;
+}
+
+// OK unless a field set in c is outside its range (dehp.proto); the error
+// names `what` (the config file) and the field.
+inline absl::Status ValidateTrainConfig(const v1::TrainConfig& c, const std::string& what) {
+  auto check = [&what](bool has, int64_t v, int64_t lo, int64_t hi, const char* field) {
+    if (!has || (v >= lo && v <= hi)) return absl::OkStatus();
+    return absl::InvalidArgumentError(absl::StrCat(what, ": ", field, " must be in ", lo, "..", hi,
+                                                   ", got ", v));
+  };
+  for (const absl::Status& s : {
+           check(c.has_envs(), c.envs(), 1, 4096, "envs"),
+           check(c.has_steps_per_env(), c.steps_per_env(), 1, 1000000, "steps_per_env"),
+           check(c.has_iterations(), c.iterations(), 1, 100000000, "iterations"),
+           check(c.has_eval_episodes(), c.eval_episodes(), 1, 1000000, "eval_episodes"),
+           check(c.has_checkpoint_every(), c.checkpoint_every(), 1, 100000000, "checkpoint_every"),
+           check(c.has_keep_checkpoints(), c.keep_checkpoints(), 1, 1000, "keep_checkpoints"),
+       }) {
+    if (!s.ok()) return s;
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace dehp

@@ -124,6 +124,13 @@ PY
     --greedy > "$work/greedy.txt"
 grep -q "greedy head" "$work/greedy.txt"
 expect_fail "--greedy applies to a trained head" "$dehp" eval --task=point_insert --policy="$policy" --greedy
+# train configs: a set field out of range is refused, naming the file and the field
+for bad in "envs: -5" "iterations: -1" "keep_checkpoints: -1" "checkpoint_every: 0" "envs: 2000000000"; do
+  echo "$bad" > "$work/bad_train.textproto"
+  expect_fail "train config '$work/bad_train.textproto': ${bad%%:*} must be in" "$dehp" train-local \
+      --task=point_insert --policy="$policy" --config="$work/bad_train.textproto" --out="$work/run_bad"
+done
+[[ ! -e "$work/run_bad" ]]
 # a head is only evaluated with the base policy it was trained on
 "$dehp" "${pre[@]}" --demos="$work/demos.h5" --out="$work/seed2.ckpt" --threads=1 --seed=2
 expect_fail "was trained on the base policy with checkpoint CRC" "$dehp" eval --task=point_insert \

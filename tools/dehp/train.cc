@@ -200,6 +200,8 @@ absl::Status Run(const std::vector<std::string>&) {
   if (!absl::GetFlag(FLAGS_config).empty()) {
     absl::Status s = LoadTextConfig(absl::GetFlag(FLAGS_config), &tc);
     if (!s.ok()) return s;
+    s = ValidateTrainConfig(tc, absl::StrCat("train config '", absl::GetFlag(FLAGS_config), "'"));
+    if (!s.ok()) return s;
   }
   if (absl::GetFlag(FLAGS_steps) > 0) tc.set_iterations(absl::GetFlag(FLAGS_steps));
   tc = ResolveTrainConfig(tc);
