@@ -66,6 +66,11 @@ cmp "$work/straight.ckpt" "$work/resumed.ckpt"
 [[ $(wc -l < "$work/straight.ckpt.loss.csv") -eq 3 ]]
 expect_fail "pass --resume" "$dehp" "${pre[@]}" --demos="$work/demos.h5" --out="$work/straight.ckpt"
 policy="$work/straight.ckpt"
+# inspect --out: the frozen policy (no resume state), smaller, evaluates the same
+"$dehp" inspect "$policy" --out="$work/frozen.ckpt" | grep -q "task config (demos)"
+(( $(stat -c %s "$work/frozen.ckpt") * 2 < $(stat -c %s "$policy") ))
+expect_fail "holds no training state" "$dehp" "${pre[@]}" --demos="$work/demos.h5" \
+    --out="$work/frozen.ckpt" --resume
 
 # eval and sweep (the sweep resumes: a second run reruns nothing)
 "$dehp" eval --task=point_insert --policy="$policy" --h=8 --episodes=8 --seeds=2 --out="$work/e.json" \

@@ -38,6 +38,21 @@ absl::Status RunInspect(const std::vector<std::string>& args) {
   *spec.mutable_model() = raw.model();
   *spec.mutable_sampler() = raw.sampler();
   std::printf("%s", ToTextConfig(spec).c_str());
+  if (raw.has_task_config()) {
+    std::printf("task config (demos):\n%s", ToTextConfig(raw.task_config()).c_str());
+  }
+  const std::string out = absl::GetFlag(FLAGS_out);
+  if (!out.empty()) {
+    // The frozen policy: everything evaluation needs, without the optimiser
+    // state (a quarter of the size), e.g. to commit next to a result.
+    if (Exists(out) && !absl::GetFlag(FLAGS_force)) {
+      return absl::AlreadyExistsError(absl::StrCat("'", out, "' exists; pass --force to replace it"));
+    }
+    raw.clear_training();
+    absl::Status s = diffusion::SavePolicy(out, raw);
+    if (!s.ok()) return s;
+    std::printf("wrote %s without the resume state\n", out.c_str());
+  }
   return absl::OkStatus();
 }
 
@@ -86,9 +101,11 @@ absl::Status RunExport(const std::vector<std::string>&) {
 
 const Command kInspectCommand = {
     "inspect", "validate a policy checkpoint and print its configuration",
-    "dehp inspect --policy=FILE.ckpt   (or: dehp inspect FILE.ckpt)\n\n"
+    "dehp inspect --policy=FILE.ckpt [--out=FROZEN.ckpt [--force]]   (or: dehp inspect FILE.ckpt)\n\n"
     "Checks magic, format version and checksum, rebuilds the model and checks every\n"
-    "tensor's shape, then prints task, training step, parameter count and config.\n",
+    "tensor's shape, then prints task, training step, parameter count, config and the\n"
+    "task config the policy was trained for. --out writes a copy without the resume\n"
+    "state (raw weights, Adam moments): the frozen policy, about a quarter of the size.\n",
     &RunInspect};
 
 const Command kImportWeightsCommand = {
