@@ -79,6 +79,19 @@ void ChunkSampler::PredictNoise(const nn::MatrixF& x, int t, nn::MatrixF* eps) {
 
 void ChunkSampler::Finish(nn::MatrixF* chunks) {
   x_ = x_.cwiseMax(-1.0f).cwiseMin(1.0f);
+  const v1::SamplerConfig& sc = policy_->sampler_config();
+  if (sc.binary_actions_size() > 0) {
+    const int A = policy_->action_dim();
+    const Eigen::Index steps = x_.cols() / A;
+    for (const v1::BinaryAction& b : sc.binary_actions()) {
+      for (Eigen::Index r = 0; r < x_.rows(); ++r) {
+        for (Eigen::Index k = 0; k < steps; ++k) {
+          float& v = x_(r, k * A + b.dim());
+          v = v > b.threshold() ? 1.0f : -1.0f;
+        }
+      }
+    }
+  }
   policy_->action_normalizer().UnnormalizeChunks(x_, chunks);
 }
 

@@ -7,8 +7,15 @@
 namespace dehp::diffusion {
 
 absl::StatusOr<v1::SamplerConfig> ResolveSamplerConfig(const v1::SamplerConfig& in,
-                                                       int denoising_steps) {
+                                                       int denoising_steps, int action_dim) {
   v1::SamplerConfig c = in;
+  for (const v1::BinaryAction& b : c.binary_actions()) {
+    if (b.dim() < 0 || b.dim() >= action_dim || !(std::abs(b.threshold()) < 1.0f)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "sampler config: binary_actions needs dim in [0, ", action_dim,
+          ") and threshold in (-1, 1), got dim ", b.dim(), " threshold ", b.threshold()));
+    }
+  }
   if (c.ddim_steps() == 0) c.set_ddim_steps(5);
   if (c.denoised_clip() == 0.0f) c.set_denoised_clip(1.0f);
   if (c.randn_clip() == 0.0f) c.set_randn_clip(3.0f);
@@ -35,7 +42,7 @@ absl::StatusOr<std::unique_ptr<DiffusionPolicy>> DiffusionPolicy::Create(
   if (!model.ok()) return model.status();
   const v1::DiffusionMlpConfig& mc = (*model)->config();
   absl::StatusOr<v1::SamplerConfig> sampler =
-      ResolveSamplerConfig(sampler_config, mc.denoising_steps());
+      ResolveSamplerConfig(sampler_config, mc.denoising_steps(), mc.action_dim());
   if (!sampler.ok()) return sampler.status();
   absl::StatusOr<MinMaxNormalizer> obs_norm =
       MinMaxNormalizer::Create({norm.obs_min().begin(), norm.obs_min().end()},
@@ -78,7 +85,8 @@ v1::NormStats DiffusionPolicy::norm_stats() const {
 
 absl::Status DiffusionPolicy::SetSamplerConfig(const v1::SamplerConfig& sampler) {
   absl::StatusOr<v1::SamplerConfig> resolved =
-      ResolveSamplerConfig(sampler, model_->config().denoising_steps());
+      ResolveSamplerConfig(sampler, model_->config().denoising_steps(),
+                           model_->config().action_dim());
   if (!resolved.ok()) return resolved.status();
   sampler_ = *resolved;
   return absl::OkStatus();

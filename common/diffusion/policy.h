@@ -13,9 +13,10 @@
 
 namespace dehp::diffusion {
 
-// Fills defaults (K = 5, clips 1 and 3) and checks ranges against T.
+// Fills defaults (K = 5, clips 1 and 3) and checks ranges against T and the
+// action width (binary_actions).
 absl::StatusOr<v1::SamplerConfig> ResolveSamplerConfig(const v1::SamplerConfig& config,
-                                                       int denoising_steps);
+                                                       int denoising_steps, int action_dim);
 
 class DiffusionPolicy {
  public:

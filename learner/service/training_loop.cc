@@ -153,7 +153,7 @@ void TrainingLoop::Loop() {
           "\"horizon_hist\": [%s], \"actors\": [\"%s\"], \"policy_loss\": %s, "
           "\"value_loss\": %s, \"entropy\": %s, \"approx_kl\": %s, "
           "\"explained_variance\": %s, \"head_updated\": %s, \"skipped_steps\": %d, "
-          "\"max_lag\": %lld, \"lag_hist\": [%s]}\n",
+          "\"max_lag\": %lld, \"lag_hist\": [%s], \"time\": %.3f}\n",
           static_cast<long long>(version - 1), static_cast<long long>(version),
           static_cast<long long>(env_steps), it.transitions.size(),
           static_cast<long long>(it.summary.episodes()), JsonNumber(success, 4),
@@ -161,7 +161,8 @@ void TrainingLoop::Loop() {
           absl::StrJoin(it.actors, "\", \""), JsonNumber(st.policy_loss, 6),
           JsonNumber(st.value_loss, 6), JsonNumber(st.entropy, 4), JsonNumber(st.approx_kl, 6),
           JsonNumber(st.explained_variance, 4), st.head_updated ? "true" : "false",
-          st.skipped_steps, static_cast<long long>(max_lag), absl::StrJoin(lags, ", "));
+          st.skipped_steps, static_cast<long long>(max_lag), absl::StrJoin(lags, ", "),
+          absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch()));
     }
     if (st.skipped_steps > 0) {
       std::fprintf(stderr,

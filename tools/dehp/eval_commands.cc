@@ -27,6 +27,10 @@
 ABSL_FLAG(int, ddim_steps, 0,
           "eval/sweep: sample with this many DDIM steps instead of the policy's own (0)");
 
+ABSL_FLAG(std::string, binary_action, "",
+          "eval/sweep: DIM:THRESHOLD, e.g. 6:-0.5: action component DIM of every sampled "
+          "chunk becomes +1 above THRESHOLD, else -1, instead of the policy's own setting "
+          "(sampler.binary_actions); 'none' makes every channel continuous");
 ABSL_FLAG(bool, greedy, false,
           "eval --head: execute the head's most likely h (argmax) instead of sampling it");
 ABSL_FLAG(bool, allow_task_mismatch, false,
@@ -58,6 +62,26 @@ absl::StatusOr<Loaded> LoadTaskAndPolicy() {
     sc.set_ddim_steps(absl::GetFlag(FLAGS_ddim_steps));
     absl::Status s = l.policy->SetSamplerConfig(sc);
     if (!s.ok()) return absl::Status(s.code(), absl::StrCat("--ddim_steps: ", s.message()));
+  }
+  const std::string binary = absl::GetFlag(FLAGS_binary_action);
+  if (!binary.empty()) {
+    v1::SamplerConfig sc = l.policy->sampler_config();
+    sc.clear_binary_actions();
+    if (binary != "none") {
+      std::vector<std::string> parts = absl::StrSplit(binary, ':');
+      int dim;
+      float threshold;
+      if (parts.size() != 2 || !absl::SimpleAtoi(parts[0], &dim) ||
+          !absl::SimpleAtof(parts[1], &threshold)) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "--binary_action: '", binary, "' is not DIM:THRESHOLD (e.g. 6:-0.5) or 'none'"));
+      }
+      v1::BinaryAction* b = sc.add_binary_actions();
+      b->set_dim(dim);
+      b->set_threshold(threshold);
+    }
+    absl::Status s = l.policy->SetSamplerConfig(sc);
+    if (!s.ok()) return absl::Status(s.code(), absl::StrCat("--binary_action: ", s.message()));
   }
   return l;
 }
@@ -295,6 +319,8 @@ usage: dehp eval --task=point_insert --policy=policy.ckpt --h=4 [--head=head.ckp
   --episodes=N      episodes per seed (default 100);  --seeds=S  seeds (default 3)
   --envs=B          parallel environments (default 32);  --threads=T (default 2)
   --ddim_steps=K    sample with K DDIM steps instead of the policy's own
+  --binary_action=DIM:THRESHOLD  action DIM of every chunk becomes +1 above THRESHOLD,
+                    else -1 (a gripper; 'none': continuous), instead of the policy's own
   --allow_task_mismatch  run even if --task differs from the task the policy records
   --seed=S          evaluation seeds are S..S+seeds-1 in the evaluation seed domain,
                     disjoint from demo and training seeds

@@ -93,6 +93,50 @@ TEST(ChunkSamplerTest, ChunksStayInsideActionRange) {
   }
 }
 
+TEST(ChunkSamplerTest, BinaryActionChannelsAreOneOfTheirTwoLevels) {
+  std::unique_ptr<DiffusionPolicy> policy = MakeTestPolicy(6);
+  const int A = policy->action_dim();
+  const MatrixF obs = RandomObs(32, policy->obs_dim(), 7);
+  auto sample = [&](MatrixF* chunks) {
+    std::vector<Rng> rngs;
+    for (int i = 0; i < 32; ++i) rngs.emplace_back(8, i);
+    ChunkSampler sampler(policy.get());
+    sampler.SampleDdim(obs, absl::MakeSpan(rngs), chunks);
+  };
+  MatrixF plain, binary;
+  sample(&plain);
+  v1::SamplerConfig sc = policy->sampler_config();
+  v1::BinaryAction* b = sc.add_binary_actions();
+  b->set_dim(A - 1);
+  b->set_threshold(-0.25f);
+  ASSERT_TRUE(policy->SetSamplerConfig(sc).ok());
+  sample(&binary);
+  const auto& an = policy->action_normalizer();
+  int above = 0, below = 0;
+  for (Eigen::Index r = 0; r < plain.rows(); ++r) {
+    for (Eigen::Index c = 0; c < plain.cols(); ++c) {
+      if (c % A != A - 1) {
+        EXPECT_EQ(binary(r, c), plain(r, c));  // the other channels are untouched
+        continue;
+      }
+      // The threshold in normalised units, mapped to the channel's raw range.
+      const float lo = an.min()[A - 1], hi = an.max()[A - 1];
+      const float raw_threshold = lo + (hi - lo) * (1.0f - 0.25f) / 2;
+      const bool up = plain(r, c) > raw_threshold;
+      EXPECT_NEAR(binary(r, c), up ? hi : lo, 1e-5) << r << "," << c;
+      (up ? above : below) += 1;
+    }
+  }
+  EXPECT_GT(above, 0);
+  EXPECT_GT(below, 0);
+  // Out-of-range settings are refused.
+  b->set_dim(A);
+  EXPECT_FALSE(policy->SetSamplerConfig(sc).ok());
+  b->set_dim(0);
+  b->set_threshold(1.0f);
+  EXPECT_FALSE(policy->SetSamplerConfig(sc).ok());
+}
+
 TEST(ChunkSamplerTest, RowDependsOnlyOnItsOwnStream) {
   std::unique_ptr<DiffusionPolicy> policy = MakeTestPolicy(9);
   const MatrixF obs = RandomObs(5, policy->obs_dim(), 10);

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# One DEHP row of Table 1 (issue 13, items 2-3): `dehp train` (one dehp-learner and two
+# dehp-actor processes on loopback, one thread each) with the paper's settings
+# (configs/multi_insertion_train.textproto: ~16 M env steps) at one noise level and one
+# training seed, on a frozen base policy of results/multi_insertion_t1/checkpoints/; then
+# the sampled and the greedy head at 1000 x 3 on the final evaluation seeds (7001-7003), the
+# heatmaps, and the learning curve against env steps and wall time.
+# Resumable: rerun the same command after an interruption (training resumes from its
+# newest checkpoint; finished evaluations are kept).
+#
+#   tools/experiments/table1_dehp.sh POLICY_NAME SIGMA RUN
+#
+#   RUN  1, 2, 3, ...: the training seed (the config's seed is replaced by RUN)
+# env: DEHP (binary, default build/tools/dehp), STEPS (iterations, default the config's),
+#      EVAL_EPISODES / EVAL_SEEDS (default 1000 / 3).
+set -euo pipefail
+name=$1
+sigma=$2
+run=$3
+dehp=${DEHP:-build/tools/dehp}
+task=configs/multi_insertion_rack_dt4.textproto
+base=results/multi_insertion_t1
+policy=$base/checkpoints/$name.ckpt
+[[ -f $policy ]] || { echo "no $policy" >&2; exit 2; }
+tag=${name}_s${sigma}_r${run}
+out=$base/dehp/$tag
+work=$base/work/dehp_$tag
+mkdir -p "$out" "$base/checkpoints"
+log() { echo "[$(date +%T)] $*" | tee -a "$out/commands.log"; }
+run() { log "$*"; "$@"; }
+
+cfg=$out/train.textproto
+if [[ ! -f $cfg ]]; then
+  sed "s/^seed: .*/seed: $run/" configs/multi_insertion_train.textproto > "$cfg"
+  grep -q "^seed: $run\$" "$cfg" || { echo "no seed line in the train config" >&2; exit 2; }
+fi
+steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
+if [[ ! -f $work/train.done ]]; then
+  run "$dehp" train --task=$task --noise="$sigma" --policy="$policy" --config="$cfg" \
+    --out="$work" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}"
+  touch "$work/train.done"
+fi
+cp "$work/run/metrics.jsonl" "$out/metrics.jsonl"
+cp "$work/run/head.ckpt" "$base/checkpoints/head_$tag.ckpt"
+head=$base/checkpoints/head_$tag.ckpt
+for mode in sampled greedy; do
+  [[ -f $out/eval_$mode.json ]] && continue
+  greedy=(); [[ $mode == greedy ]] && greedy=(--greedy)
+  run "$dehp" eval --task=$task --noise="$sigma" --policy="$policy" --head="$head" "${greedy[@]}" \
+    --episodes="${EVAL_EPISODES:-1000}" --seeds="${EVAL_SEEDS:-3}" --seed=7001 --threads=2 \
+    --out="$out/eval_$mode.partial.json" | tee "$out/eval_$mode.txt"
+  for f in "$out"/eval_$mode.partial*; do mv "$f" "${f/.partial/}"; done
+done
+run /usr/bin/python3 tools/experiments/plot_dehp_curve.py "$out/learning_curve.png" \
+  "$out/metrics.jsonl" --title "multi_insertion (Table 1 task), sigma $sigma, run $run"
+log "done $tag"
