@@ -248,6 +248,7 @@ absl::Status Run() {
                            static_cast<uint64_t>(absl::ToUnixNanos(absl::Now()));
   so.token = security->token;
   so.status_open = security->status_open;
+  so.client_auth = security->client_auth;
   so.request_drain = [&drain](const std::string& reason) { drain.Request(reason); };
   service::LearnerService service(so, &buffer, &publisher, &loop);
 

@@ -255,6 +255,16 @@ grpc::ServerUnaryReactor* LearnerService::Shutdown(grpc::CallbackServerContext* 
     reactor->Finish(ToGrpcStatus(s));
     return reactor;
   }
+  if (!options_.client_auth && !IsLoopbackPeer(ctx->peer())) {
+    // Without client authentication (a learner started with --insecure, or
+    // with server-only TLS) only this machine may stop the run.
+    std::fprintf(stderr, "dehp-learner: refused Shutdown from %s (no client authentication)\n",
+                 ctx->peer().c_str());
+    reactor->Finish(grpc::Status(grpc::StatusCode::PERMISSION_DENIED,
+                                 "Shutdown needs client authentication (a token or mTLS) or a "
+                                 "caller on the learner's machine"));
+    return reactor;
+  }
   std::printf("dehp-learner: Shutdown requested by %s\n", ctx->peer().c_str());
   std::fflush(stdout);
   options_.request_drain(req->reason().empty() ? "Shutdown RPC" : req->reason());

@@ -28,6 +28,9 @@ struct LearnerServiceOptions {
   uint64_t learner_incarnation = 0;  // random per process start
   std::string token;                 // required on every call if not empty
   bool status_open = false;          // GetStatus without the token
+  // Whether clients authenticate (token or mTLS). Without it, Shutdown is
+  // accepted from loopback peers only.
+  bool client_auth = false;
   // Called (once or more, from a gRPC thread) when a client asks to drain.
   std::function<void(const std::string& reason)> request_drain;
 };

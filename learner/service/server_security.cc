@@ -25,6 +25,11 @@ bool IsLoopbackHost(const std::string& host) {
   return host == "localhost" || host == "::1" || host == "[::1]" || absl::StartsWith(host, "127.");
 }
 
+bool IsLoopbackPeer(const std::string& peer) {
+  return absl::StartsWith(peer, "ipv4:127.") || absl::StartsWith(peer, "ipv6:[::1]") ||
+         absl::StartsWith(peer, "ipv6:[::ffff:127.") || absl::StartsWith(peer, "unix:");
+}
+
 absl::StatusOr<std::string> ReadTokenFile(const std::string& path) {
   absl::StatusOr<std::string> s = ReadFile(path);
   if (!s.ok())
@@ -71,11 +76,15 @@ absl::StatusOr<ServerSecurity> MakeServerSecurity(const ServerSecurityOptions& o
     out.description = "plaintext";
   }
   if (!out.token.empty()) absl::StrAppend(&out.description, " + token");
-  if (out.token.empty() && !tls && !o.insecure && !IsLoopbackHost(host)) {
-    return absl::FailedPreconditionError(
-        absl::StrCat("refusing to listen on '", host,
-                     "' without credentials: give --token_file and/or --tls_cert/--tls_key "
-                     "(deploy/README.md, Security), use --host=127.0.0.1, or pass --insecure"));
+  out.client_auth = !out.token.empty() || (tls && !o.tls_client_ca_file.empty());
+  if (!out.client_auth && !o.insecure && !IsLoopbackHost(host)) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "refusing to listen on '", host, "' without client authentication",
+        tls ? " (--tls_cert/--tls_key alone authenticate the server, not its clients: anyone "
+              "who trusts the CA could call Shutdown)"
+            : "",
+        ": give --token_file and/or --tls_client_ca (mTLS) (deploy/README.md, Security), use "
+        "--host=127.0.0.1, or pass --insecure"));
   }
   return out;
 }

@@ -30,14 +30,24 @@ struct ServerSecurity {
   std::string token;  // empty: no token required
   bool status_open = false;
   std::string description;  // e.g. "mTLS + token", for the start-up line
+  // Clients prove who they are: a bearer token, or mTLS (a client certificate
+  // signed by --tls_client_ca). Server-side TLS alone authenticates only the
+  // server: anyone who trusts its CA can call every RPC.
+  bool client_auth = false;
 };
 
-// Reads the files and checks the combination against the listen host.
+// Reads the files and checks the combination against the listen host: a
+// non-loopback host needs client authentication (a token or mTLS) unless
+// options.insecure.
 absl::StatusOr<ServerSecurity> MakeServerSecurity(const ServerSecurityOptions& options,
                                                   const std::string& host);
 
 // True for 127.0.0.0/8, ::1 and "localhost".
 bool IsLoopbackHost(const std::string& host);
+
+// True when a gRPC peer string ("ipv4:127.0.0.1:5123", "ipv6:[::1]:5123",
+// "unix:...") is on this machine.
+bool IsLoopbackPeer(const std::string& peer);
 
 // UNAUTHENTICATED unless the call carries the token (always OK when the
 // token is empty). Constant-time in the token's contents.

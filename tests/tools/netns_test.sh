@@ -152,4 +152,14 @@ if "$py" -c 'import grpc, google.protobuf' 2> /dev/null; then
   [[ $n -eq 2 ]] || fail "dehp_status.py from $ns_a: $n actors, want 2"
   echo "tools/python/dehp_status.py from $ns_a: 2 actors"
 fi
+if [[ " ${learner_args[*]} " == *" --insecure "* ]]; then
+  # no client authentication: a Shutdown from another host is refused, the run goes on
+  if timeout 15 ip netns exec "$ns_a" "$dehp" shutdown --learner="$addr" > "$work/shutdown_a.txt" 2>&1; then
+    fail "a remote Shutdown without client authentication was accepted"
+  fi
+  grep -q "needs client authentication" "$work/shutdown_a.txt" ||
+    fail "no clear refusal of a remote Shutdown: $(cat "$work/shutdown_a.txt")"
+  st "$ns_l" > /dev/null || fail "the learner stopped after a refused remote Shutdown"
+  echo "remote Shutdown without client authentication: refused"
+fi
 echo "netns test passed: version $v0 -> $v1 with actors in $ns_a and $ns_b over $addr"

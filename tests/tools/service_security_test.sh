@@ -32,7 +32,7 @@ common=(--policy="$work/policy.ckpt" --task=point_insert --config="$work/train.t
 if "$learner" "${common[@]}" --host=0.0.0.0 --port=0 --out="$work/r0" > "$work/open.log" 2>&1; then
   fail "learner listened on 0.0.0.0 without credentials"
 fi
-grep -q "refusing to listen on '0.0.0.0' without credentials" "$work/open.log" ||
+grep -q "refusing to listen on '0.0.0.0' without client authentication" "$work/open.log" ||
   fail "no clear error for an unauthenticated public address"
 
 # 2. bearer token
@@ -94,6 +94,13 @@ mkcert server ca "/CN=localhost" "subjectAltName=DNS:localhost,IP:127.0.0.1"
 mkcert client ca "/CN=dehp-actor"
 mkcert rogue rogue_ca "/CN=intruder"
 cd - > /dev/null
+# server TLS alone authenticates the server, not its clients: not enough for 0.0.0.0
+if "$learner" "${common[@]}" --host=0.0.0.0 --port=0 --out="$work/r_tls_only" \
+    --tls_cert="$work/server.pem" --tls_key="$work/server.key" > "$work/tls_only.log" 2>&1; then
+  fail "learner listened on 0.0.0.0 with server-only TLS"
+fi
+grep -q "authenticate the server, not its clients" "$work/tls_only.log" ||
+  fail "no clear error for server-only TLS on a public address: $(cat "$work/tls_only.log")"
 port=$(free_port)
 addr=localhost:$port
 "$learner" "${common[@]}" --host=0.0.0.0 --port="$port" --out="$work/r3" \

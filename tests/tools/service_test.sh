@@ -101,8 +101,8 @@ if grep -q '"max_lag": [1-9]' "$run/metrics.jsonl"; then fail "sync mode learned
 kill -9 "$learner_pid"
 wait "$learner_pid" 2> /dev/null || true
 # a truncated newest checkpoint is skipped with a warning: resume from the one before
-newest=$(ls "$run" | grep '^ckpt-' | sort | tail -1)
-previous=$(ls "$run" | grep '^ckpt-' | sort | tail -2 | head -1)
+newest=$(ls "$run" | grep -E '^ckpt-[0-9]{6}\.ckpt$' | sort | tail -1)
+previous=$(ls "$run" | grep -E '^ckpt-[0-9]{6}\.ckpt$' | sort | tail -2 | head -1)
 [[ $newest != "$previous" ]] || fail "fewer than two checkpoints to test with"
 truncate -s 100 "$run/$newest"
 resumed=$((10#${previous:5:6}))

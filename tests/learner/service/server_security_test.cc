@@ -44,6 +44,38 @@ TEST(ServerSecurityTest, PublicAddressNeedsCredentialsOrInsecure) {
   EXPECT_EQ(s->description, "plaintext + token");
 }
 
+TEST(ServerSecurityTest, ServerOnlyTlsIsNotClientAuthentication) {
+  ServerSecurityOptions o;
+  o.tls_cert_file = TempFile("dehp_security_test_cert_pem", "-----BEGIN CERTIFICATE-----\n");
+  o.tls_key_file = TempFile("dehp_security_test_key_pem", "-----BEGIN PRIVATE KEY-----\n");
+  absl::StatusOr<ServerSecurity> s = MakeServerSecurity(o, "0.0.0.0");
+  ASSERT_FALSE(s.ok());
+  EXPECT_TRUE(absl::IsFailedPrecondition(s.status()));
+  EXPECT_NE(s.status().message().find("not its clients"), std::string::npos) << s.status();
+  s = MakeServerSecurity(o, "127.0.0.1");  // loopback: fine, but no client authentication
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_FALSE(s->client_auth);
+  o.tls_client_ca_file = TempFile("dehp_security_test_ca_pem", "-----BEGIN CERTIFICATE-----\n");
+  s = MakeServerSecurity(o, "0.0.0.0");  // mTLS
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_TRUE(s->client_auth);
+  o.tls_client_ca_file.clear();
+  o.token_file = TempFile("dehp_security_test_token2", "abc\n");
+  s = MakeServerSecurity(o, "0.0.0.0");  // TLS + token
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_TRUE(s->client_auth);
+}
+
+TEST(ServerSecurityTest, LoopbackPeers) {
+  EXPECT_TRUE(IsLoopbackPeer("ipv4:127.0.0.1:50051"));
+  EXPECT_TRUE(IsLoopbackPeer("ipv6:[::1]:41000"));
+  EXPECT_TRUE(IsLoopbackPeer("ipv6:[::ffff:127.0.0.1]:41000"));
+  EXPECT_TRUE(IsLoopbackPeer("unix:/tmp/sock"));
+  EXPECT_FALSE(IsLoopbackPeer("ipv4:10.0.0.2:50051"));
+  EXPECT_FALSE(IsLoopbackPeer("ipv6:[fd00::2]:50051"));
+  EXPECT_FALSE(IsLoopbackPeer("ipv4:128.0.0.1:1"));
+}
+
 TEST(ServerSecurityTest, BadCredentialFilesAreClearErrors) {
   ServerSecurityOptions o;
   o.token_file = TempFile("dehp_security_test_empty", " \n");
