@@ -78,6 +78,9 @@ ABSL_FLAG(int64_t, max_chunks_per_actor, 0,
           "per-actor buffer bound (0 = only --max_buffered_chunks); that actor's stream stops "
           "being read while it is at its bound");
 ABSL_FLAG(int, max_message_mb, 64, "largest gRPC message, MiB");
+ABSL_FLAG(bool, fresh, false,
+          "start a new run even though --out holds checkpoints none of which is readable: "
+          "they, head.ckpt and metrics.jsonl are moved to --out/corrupt-<time>/ first");
 
 namespace dehp {
 namespace {
@@ -203,8 +206,37 @@ absl::Status Run() {
       if (!s.ok()) return s;
       std::printf("dehp-learner: resumed from %s at version %lld\n", from.c_str(),
                   static_cast<long long>(c->iteration()));
+    } else if (absl::IsDataLoss(c.status()) && absl::GetFlag(FLAGS_fresh)) {
+      // Keep the unreadable run for inspection, start over beside it.
+      const fs::path aside =
+          fs::path(out) / absl::StrCat("corrupt-", absl::ToUnixSeconds(absl::Now()));
+      std::error_code ec;
+      fs::create_directories(aside, ec);
+      std::vector<std::string> moved = dir.Files();
+      for (const char* f : {"head.ckpt", "metrics.jsonl"}) {
+        if (fs::exists(fs::path(out) / f)) moved.push_back((fs::path(out) / f).string());
+      }
+      for (const std::string& f : moved) {
+        fs::rename(f, aside / fs::path(f).filename(), ec);
+        if (ec) {
+          return absl::PermissionDeniedError(
+              absl::StrCat("--fresh: cannot move '", f, "' to ", aside.string(), ": ", ec.message()));
+        }
+      }
+      std::printf("dehp-learner: %s; --fresh: moved %zu files to %s, starting at version 0\n",
+                  std::string(c.status().message()).c_str(), moved.size(), aside.c_str());
+    } else if (absl::IsDataLoss(c.status())) {
+      return absl::DataLossError(absl::StrCat(
+          c.status().message(), ": refusing to start over on top of them (that would overwrite ",
+          "head.ckpt and repeat metrics.jsonl); restore a checkpoint, or pass --fresh to move them "
+          "aside and start a new run"));
     } else if (!absl::IsNotFound(c.status())) {
       return c.status();
+    } else {
+      // No checkpoint: a new run, whatever metrics an earlier start left.
+      absl::Status s = TruncateMetricsFile((fs::path(out) / "metrics.jsonl").string(), -1,
+                                           /*csv=*/false);
+      if (!s.ok()) return s;
     }
   }
 

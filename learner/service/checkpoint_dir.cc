@@ -62,10 +62,22 @@ absl::Status CheckpointDir::Write(const v1::LearnerCheckpoint& ckpt) const {
   // head.ckpt is what `dehp eval --head` reads.
   s = WriteCheckpoint((fs::path(dir_) / "head.ckpt").string(), ckpt);
   if (!s.ok()) return s;
-  const std::vector<std::string> names = NumberedCheckpoints(dir_);
+  // Rotation counts readable checkpoints only: a corrupt or foreign file with
+  // a checkpoint's name is neither kept in place of a valid one nor deleted.
+  std::vector<std::string> valid;
+  for (const std::string& n : NumberedCheckpoints(dir_)) {
+    v1::LearnerCheckpoint c;
+    if (ReadCheckpoint((fs::path(dir_) / n).string(), &c).ok()) valid.push_back(n);
+  }
   std::error_code ec;
-  for (size_t k = 0; k + keep_ < names.size(); ++k) fs::remove(fs::path(dir_) / names[k], ec);
+  for (size_t k = 0; k + keep_ < valid.size(); ++k) fs::remove(fs::path(dir_) / valid[k], ec);
   return absl::OkStatus();
+}
+
+std::vector<std::string> CheckpointDir::Files() const {
+  std::vector<std::string> out;
+  for (const std::string& n : NumberedCheckpoints(dir_)) out.push_back((fs::path(dir_) / n).string());
+  return out;
 }
 
 absl::StatusOr<v1::LearnerCheckpoint> CheckpointDir::Newest(std::string* path) const {
@@ -82,7 +94,10 @@ absl::StatusOr<v1::LearnerCheckpoint> CheckpointDir::Newest(std::string* path) c
     std::fprintf(stderr, "dehp: warning: skipping %s: %s\n", p.c_str(),
                  std::string(s.message()).c_str());
   }
-  return absl::NotFoundError(absl::StrCat("no readable checkpoint in '", dir_, "'"));
+  if (names.empty()) return absl::NotFoundError(absl::StrCat("no checkpoint in '", dir_, "'"));
+  return absl::DataLossError(absl::StrCat(
+      "'", dir_, "' holds ", names.size(), " checkpoint file(s) and none is readable (", names[0],
+      " is the newest)"));
 }
 
 }  // namespace dehp::service

@@ -8,7 +8,9 @@
 # re-sent batch is acked as duplicate and not counted twice; a SIGKILLed
 # learner restarts from its newest valid checkpoint (a truncated one is
 # skipped) and the actors reconnect; SIGTERM and the Shutdown RPC drain with
-# a final checkpoint and exit 0; the run ends with everyone exiting 0.
+# a final checkpoint and exit 0; the run ends with everyone exiting 0; with
+# every checkpoint corrupt the learner refuses to start over unless --fresh,
+# which moves the old run aside.
 set -euo pipefail
 source "$(dirname "$0")/lib.sh"
 dehp=$1 learner=$2 actor=$3 probe=$4
@@ -146,4 +148,27 @@ grep -q "training done at version 30" "$work/actor_a.log" || fail "actor a did n
 # each iteration learned once (the resumed ones may repeat after the SIGKILL)
 [[ $(grep -c '"version": 30' "$run/metrics.jsonl") -eq 1 ]] || fail "metrics missing v30"
 grep -q '"actors": \["a", "b"\]' "$run/metrics.jsonl" || fail "iterations lack an actor"
+
+# every checkpoint corrupt: the learner refuses to start over on top of them (head.ckpt and
+# metrics.jsonl untouched); --fresh moves them aside and starts a new run at version 0
+head_sum=$(cksum < "$run/head.ckpt")
+lines=$(wc -l < "$run/metrics.jsonl")
+for f in "$run"/ckpt-*.ckpt; do truncate -s 50 "$f"; done
+rc=0
+"$learner" --host=127.0.0.1 --port="$port" --policy="$work/policy.ckpt" --task=point_insert \
+    --config="$work/train.textproto" --out="$run" --actors=2 > "$work/learner5.log" 2>&1 || rc=$?
+[[ $rc -ne 0 ]] || fail "the learner started over on top of all-corrupt checkpoints"
+grep -q "none is readable.*--fresh" "$work/learner5.log" || fail "no clear refusal of corrupt checkpoints"
+[[ $(cksum < "$run/head.ckpt") == "$head_sum" ]] || fail "head.ckpt was overwritten"
+[[ $(wc -l < "$run/metrics.jsonl") -eq $lines ]] || fail "metrics.jsonl was changed"
+"$learner" --host=127.0.0.1 --port="$port" --policy="$work/policy.ckpt" --task=point_insert \
+    --config="$work/train.textproto" --out="$run" --actors=2 --fresh > "$work/learner6.log" 2>&1 &
+learner_pid=$!
+pids+=($learner_pid)
+wait_for 20 grep -q "starting at version 0" "$work/learner6.log" || fail "--fresh did not start over"
+aside=$(ls -d "$run"/corrupt-*)
+[[ $(ls "$aside" | grep -c '^ckpt-') -eq 2 && -e "$aside/head.ckpt" && -e "$aside/metrics.jsonl" ]] ||
+  fail "--fresh did not move the old run aside: $(ls "$aside")"
+[[ ! -e "$run/metrics.jsonl" || $(wc -l < "$run/metrics.jsonl") -eq 0 ]] || fail "old metrics left"
+kill -9 "$learner_pid"
 echo "service two-process test passed"

@@ -1,6 +1,7 @@
 #include "learner/service/checkpoint_dir.h"
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <string>
 
@@ -40,6 +41,32 @@ TEST(CheckpointDirTest, NeverWritesNonFiniteWeightsOrMoments) {
   absl::StatusOr<v1::LearnerCheckpoint> newest = d.Newest(&path);
   ASSERT_TRUE(newest.ok()) << newest.status();
   EXPECT_EQ(newest->iteration(), 5);
+}
+
+TEST(CheckpointDirTest, RotationCountsReadableCheckpointsOnly) {
+  const std::string dir = testing::TempDir() + "/ckpt_dir_rotation";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  CheckpointDir d(dir, 2);
+  std::string path;
+  EXPECT_TRUE(absl::IsNotFound(d.Newest(&path).status()));
+  // Files with checkpoint names that are not checkpoints, numbered above the run.
+  for (const char* junk : {"/ckpt-000090.ckpt", "/ckpt-000091.ckpt"}) {
+    std::FILE* f = std::fopen((dir + junk).c_str(), "w");
+    std::fputs("not a checkpoint", f);
+    std::fclose(f);
+  }
+  EXPECT_TRUE(absl::IsDataLoss(d.Newest(&path).status()));  // files, none readable
+  for (int it : {1, 2, 3}) ASSERT_TRUE(d.Write(Checkpoint(it, 1.0f)).ok());
+  // The two newest valid ones stay; the junk neither counts nor is deleted.
+  EXPECT_FALSE(fs::exists(dir + "/ckpt-000001.ckpt"));
+  EXPECT_TRUE(fs::exists(dir + "/ckpt-000002.ckpt"));
+  EXPECT_TRUE(fs::exists(dir + "/ckpt-000003.ckpt"));
+  EXPECT_TRUE(fs::exists(dir + "/ckpt-000090.ckpt"));
+  EXPECT_EQ(d.Files().size(), 4u);
+  absl::StatusOr<v1::LearnerCheckpoint> newest = d.Newest(&path);
+  ASSERT_TRUE(newest.ok()) << newest.status();
+  EXPECT_EQ(newest->iteration(), 3);
 }
 
 }  // namespace
