@@ -141,6 +141,10 @@ absl::Status Run() {
   const bool async = mode == "async";
   const int max_lag = async ? absl::GetFlag(FLAGS_max_policy_lag) : 0;
   if (max_lag < 0) return absl::InvalidArgumentError("--max_policy_lag must be >= 0");
+  if (absl::GetFlag(FLAGS_port) < 0 || absl::GetFlag(FLAGS_port) > 65535) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--port must be in 0..65535 (0: any free port), got ", absl::GetFlag(FLAGS_port)));
+  }
   if (absl::GetFlag(FLAGS_actor_timeout_s) <= 0) {
     return absl::InvalidArgumentError("--actor_timeout_s must be > 0");
   }

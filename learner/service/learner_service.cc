@@ -157,10 +157,17 @@ grpc::ServerUnaryReactor* LearnerService::Register(grpc::CallbackServerContext* 
                      req->action_dim(), "/", req->horizon(), ", the learner has ", shape.obs_dim,
                      "/", shape.action_dim, "/", shape.horizon));
   } else if (req->base_policy_crc32c() != options_.base_policy_crc32c) {
-    s = absl::FailedPreconditionError(absl::StrFormat(
-        "actor '%s' loaded a different base policy (CRC32C %08x) than the learner (%08x): "
-        "start both with the same --policy file",
-        req->actor_id(), req->base_policy_crc32c(), options_.base_policy_crc32c));
+    // The learner's own CRC only to authenticated callers: it is what a
+    // stranger would need to send to pass this check.
+    s = absl::FailedPreconditionError(
+        options_.client_auth
+            ? absl::StrFormat("actor '%s' loaded a different base policy (CRC32C %08x) than the "
+                              "learner (%08x): start both with the same --policy file",
+                              req->actor_id(), req->base_policy_crc32c(),
+                              options_.base_policy_crc32c)
+            : absl::StrFormat("actor '%s' loaded a different base policy (CRC32C %08x) than the "
+                              "learner: start both with the same --policy file",
+                              req->actor_id(), req->base_policy_crc32c()));
   }
   if (s.ok()) {
     buffer_->Register(req->actor_id(), req->incarnation_id(), ctx->peer());

@@ -1,5 +1,9 @@
 #include "learner/service/server_security.h"
 
+#include <sys/stat.h>
+
+#include <cstdio>
+
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/strip.h"
@@ -34,6 +38,14 @@ absl::StatusOr<std::string> ReadTokenFile(const std::string& path) {
   absl::StatusOr<std::string> s = ReadFile(path);
   if (!s.ok())
     return absl::Status(s.status().code(), absl::StrCat("token file: ", s.status().message()));
+  struct stat st;
+  if (::stat(path.c_str(), &st) == 0 && (st.st_mode & 077) != 0) {
+    // As ssh does for a private key: say so, but go on.
+    std::fprintf(stderr,
+                 "warning: token file '%s' is readable by group or others (mode %04o); "
+                 "chmod 600 it\n",
+                 path.c_str(), static_cast<unsigned>(st.st_mode & 07777));
+  }
   const std::string token(absl::StripAsciiWhitespace(*s));
   if (token.empty())
     return absl::InvalidArgumentError(absl::StrCat("token file '", path, "' is empty"));

@@ -35,6 +35,13 @@ fi
 grep -q "refusing to listen on '0.0.0.0' without client authentication" "$work/open.log" ||
   fail "no clear error for an unauthenticated public address"
 
+# a port outside 0..65535 is refused (it used to wrap modulo 65536)
+if "$learner" "${common[@]}" --host=127.0.0.1 --port=115587 --out="$work/r_port" \
+    > "$work/port.log" 2>&1; then
+  fail "learner accepted --port=115587"
+fi
+grep -q "port must be in 0..65535" "$work/port.log" || fail "unclear refusal of a bad port"
+
 # 2. bearer token
 head -c 24 /dev/urandom | base64 > "$work/token"
 port=$(free_port)
@@ -46,6 +53,10 @@ token_pid=$!
 wait_for 20 "$dehp" status --learner="$addr" --token_file="$work/token" ||
   fail "token learner did not come up"
 grep -q "plaintext + token" "$work/learner_token.log" || fail "start-up line lacks the security mode"
+if [[ $(( 0$(stat -c %a "$work/token") & 077 )) -ne 0 ]]; then  # made with the default umask
+  grep -q "token file '$work/token' is readable by group or others" "$work/learner_token.log" ||
+    fail "no warning for a world-readable token file"
+fi
 "$probe" "$addr" "$work/policy.ckpt" auth "$(cat "$work/token")" | tee "$work/probe_auth.txt" ||
   fail "token checks gave the wrong codes"
 if "$dehp" status --learner="$addr" > "$work/status_noauth.txt" 2>&1; then
