@@ -88,6 +88,20 @@ sw=(sweep --task=point_insert --policy="$policy" --hs=2,8 --noises=0,0.1 --episo
 [[ $(wc -l < "$work/sweep.csv") -eq 9 ]]
 [[ $(awk -F, '$5 == 5' "$work/sweep.csv" | wc -l) -eq 4 ]]
 
+# the two-phase oracle: a radius covering the whole table executes h_near only, a
+# vanishing one h_far only (its own CSV, keyed h_near,h_far,radius_mm; resumable)
+or=(sweep --task=point_insert --policy="$policy" --hs=2,8 --noises=0 --episodes=2 --seeds=1
+    --oracle_radii_mm=0.001,5000 --out="$work/oracle.csv")
+"$dehp" "${or[@]}" > /dev/null
+$py - "$work/oracle.csv" <<'PY'
+import csv, sys
+rows = {(r["h_near"], r["h_far"], r["radius_mm"]): float(r["mean_executed_h"]) for r in csv.DictReader(open(sys.argv[1]))}
+assert len(rows) == 8, rows
+assert rows[("2", "8", "5000")] == 2.0 and rows[("8", "2", "5000")] == 8.0, rows
+assert rows[("2", "8", "0.001")] == 8.0 and rows[("8", "2", "0.001")] == 2.0, rows
+PY
+"$dehp" "${or[@]}" | grep -c "already in" | grep -q 8
+
 # the policy records its task: another point_insert layout is refused (and so
 # is pretraining on demos of another layout), unless asked for explicitly
 printf 'name: "point_insert"\npoint_insert { clearance_mm: 3 }\n' > "$work/other.textproto"

@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <set>
 #include <sstream>
 
@@ -12,6 +13,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "actor/run_setup.h"
 #include "actor/task.h"
@@ -31,6 +33,10 @@ ABSL_FLAG(std::string, binary_action, "",
           "eval/sweep: DIM:THRESHOLD, e.g. 6:-0.5: action component DIM of every sampled "
           "chunk becomes +1 above THRESHOLD, else -1, instead of the policy's own setting "
           "(sampler.binary_actions); 'none' makes every channel continuous");
+ABSL_FLAG(std::string, oracle_radii_mm, "",
+          "sweep: instead of fixed h, the two-phase oracle (h_near within R mm of the current "
+          "target hole, h_far elsewhere, from the privileged state) for every (h_near, h_far) "
+          "pair of --hs at each radius R of this list");
 ABSL_FLAG(bool, greedy, false,
           "eval --head: execute the head's most likely h (argmax) instead of sampling it");
 ABSL_FLAG(bool, allow_task_mismatch, false,
@@ -233,11 +239,48 @@ absl::Status RunSweep(const std::vector<std::string>&) {
   const std::string out = absl::GetFlag(FLAGS_out).empty() ? "sweep.csv" : absl::GetFlag(FLAGS_out);
   const EvalOptions o = OptionsFromFlags();
 
-  // Resumable: rows already in the CSV for the same cell (h, noise), count
+  // The cells: every fixed h of --hs, or with --oracle_radii_mm every
+  // (h_near, h_far) pair of --hs at every radius (issue 13 item 4).
+  struct Cell {
+    std::vector<std::string> key;  // the CSV's leading columns
+    std::function<std::unique_ptr<actor::HorizonPolicy>()> make;
+  };
+  std::vector<std::string> key_names = {"h"};
+  std::vector<Cell> cells;
+  if (absl::GetFlag(FLAGS_oracle_radii_mm).empty()) {
+    for (double hd : *hs) {
+      const int h = static_cast<int>(hd);
+      cells.push_back({{absl::StrCat(h)}, [h] { return std::make_unique<actor::FixedHorizon>(h); }});
+    }
+  } else {
+    absl::StatusOr<std::vector<double>> radii =
+        ParseList("oracle_radii_mm", absl::GetFlag(FLAGS_oracle_radii_mm));
+    if (!radii.ok()) return radii.status();
+    key_names = {"h_near", "h_far", "radius_mm"};
+    const diffusion::DiffusionPolicy* policy = l->policy.get();
+    const std::string task_name = spec.name;
+    for (double r : *radii) {
+      if (!(r > 0)) return absl::InvalidArgumentError("--oracle_radii_mm: radii must be > 0");
+      for (double hn : *hs) {
+        for (double hf : *hs) {
+          const int near = static_cast<int>(hn), far = static_cast<int>(hf);
+          cells.push_back({{absl::StrCat(near), absl::StrCat(far), absl::StrCat(r)},
+                           [=] {
+                             return std::make_unique<OracleHorizon>(task_name, policy, near, far,
+                                                                    r * 1e-3);
+                           }});
+        }
+      }
+    }
+  }
+  const size_t K = key_names.size();
+
+  // Resumable: rows already in the CSV for the same cell (key, noise), count
   // (episodes, seeds), first seed and base policy (its checkpoint CRC) are
   // not rerun; a row for another seed or policy is kept and rerun beside it.
-  std::set<std::pair<int, std::string>> done;
-  std::string header = "h,noise,episodes,seeds,seed,policy_crc32c,success_mean,success_std";
+  std::set<std::pair<std::string, std::string>> done;
+  std::string header = absl::StrCat(absl::StrJoin(key_names, ","),
+                                    ",noise,episodes,seeds,seed,policy_crc32c,success_mean,success_std");
   for (int k = 0; k < spec.num_stages; ++k) absl::StrAppend(&header, ",stage", k + 1, "_mean");
   for (int k = 0; k < spec.num_stages; ++k) absl::StrAppend(&header, ",stage", k + 1, "_std");
   absl::StrAppend(&header, ",mean_length,mean_executed_h,calls_per_episode");
@@ -248,15 +291,16 @@ absl::Status RunSweep(const std::vector<std::string>&) {
     std::getline(in, line);
     if (line != header) {
       return absl::FailedPreconditionError(absl::StrCat(
-          "'", out, "' exists with a different header (a sweep of another task, or one written ",
-          "before rows carried their seed and policy CRC); move it away or pick another --out"));
+          "'", out, "' exists with a different header (a sweep of another task or kind, or one ",
+          "written before rows carried their seed and policy CRC); move it away or pick another "
+          "--out"));
     }
     while (std::getline(in, line)) {
       std::vector<std::string> f = absl::StrSplit(line, ',');
-      int h;
-      if (f.size() > 5 && absl::SimpleAtoi(f[0], &h) && f[2] == absl::StrCat(o.episodes) &&
-          f[3] == absl::StrCat(o.seeds) && f[4] == absl::StrCat(o.seed) && f[5] == crc_text) {
-        done.insert({h, f[1]});
+      if (f.size() > K + 4 && f[K + 1] == absl::StrCat(o.episodes) &&
+          f[K + 2] == absl::StrCat(o.seeds) && f[K + 3] == absl::StrCat(o.seed) &&
+          f[K + 4] == crc_text) {
+        done.insert({absl::StrJoin(f.begin(), f.begin() + K, ","), f[K]});
       }
     }
   } else {
@@ -265,24 +309,25 @@ absl::Status RunSweep(const std::vector<std::string>&) {
   }
   std::printf("sweep %s: %d episodes x %d seeds per cell -> %s\n", spec.name.c_str(), o.episodes,
               o.seeds, out.c_str());
-  std::printf("  %6s %4s %16s%s %8s %8s %8s\n", "noise", "h", "success %", "", "length", "exec h",
-              "calls");
+  const std::string key_title = absl::StrJoin(key_names, "/");
+  std::printf("  %6s %12s %16s%s %8s %8s %8s\n", "noise", key_title.c_str(), "success %", "",
+              "length", "exec h", "calls");
   for (double noise : *noises) {
     v1::TaskConfig config = l->task->config();
     config.set_action_noise(noise);
     absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(config);
     if (!task.ok()) return task.status();
-    for (double hd : *hs) {
-      const int h = static_cast<int>(hd);
+    for (const Cell& cell : cells) {
+      const std::string key = absl::StrJoin(cell.key, ",");
+      const std::string label = absl::StrJoin(cell.key, "/");
       const std::string noise_text = absl::StrCat(noise);
-      if (done.count({h, noise_text})) {
-        std::printf("  %6s %4d   (already in %s)\n", noise_text.c_str(), h, out.c_str());
+      if (done.count({key, noise_text})) {
+        std::printf("  %6s %12s   (already in %s)\n", noise_text.c_str(), label.c_str(), out.c_str());
         continue;
       }
-      const EvalResult r = Evaluate(
-          **task, *l->policy, [h] { return std::make_unique<actor::FixedHorizon>(h); }, o);
+      const EvalResult r = Evaluate(**task, *l->policy, cell.make, o);
       std::string row =
-          absl::StrFormat("%d,%s,%d,%d,%d,%s,%.4f,%.4f", h, noise_text, o.episodes, o.seeds,
+          absl::StrFormat("%s,%s,%d,%d,%d,%s,%.4f,%.4f", key, noise_text, o.episodes, o.seeds,
                           o.seed, crc_text, r.success_mean, r.success_std);
       for (double m : r.stage_mean) absl::StrAppendFormat(&row, ",%.4f", m);
       for (double m : r.stage_std) absl::StrAppendFormat(&row, ",%.4f", m);
@@ -292,9 +337,9 @@ absl::Status RunSweep(const std::vector<std::string>&) {
       app << row;
       app.flush();
       if (!app) return absl::DataLossError(absl::StrCat("cannot append to '", out, "'"));
-      std::printf("  %6s %4d %7.1f ± %5.1f%s %8.1f %8.2f %8.1f\n", noise_text.c_str(), h,
-                  100 * r.success_mean, 100 * r.success_std, StageText(r).c_str(), r.length_mean,
-                  r.executed_h_mean, r.calls_mean);
+      std::printf("  %6s %12s %7.1f ± %5.1f%s %8.1f %8.2f %8.1f\n", noise_text.c_str(),
+                  label.c_str(), 100 * r.success_mean, 100 * r.success_std, StageText(r).c_str(),
+                  r.length_mean, r.executed_h_mean, r.calls_mean);
       std::fflush(stdout);
     }
   }
@@ -347,7 +392,11 @@ rerunning with the same --out, --episodes, --seeds, --seed and --policy skips th
 already there (rows record the first seed and the policy checkpoint's CRC), so an
 interrupted sweep resumes. Default --hs: every h from 1 to H when H <= 8, else
 1,2,3,4,6,8,12,16,20,24,28,32 up to H. Flags as `dehp eval` (--seed, --threads,
---ddim_steps, --allow_task_mismatch).
+--ddim_steps, --binary_action, --allow_task_mismatch).
+
+--oracle_radii_mm=R1,R2 sweeps the two-phase oracle instead (issue 13 item 4): h_near while
+the current peg is within R mm of its hole (xy, from the privileged state), h_far elsewhere,
+for every (h_near, h_far) pair of --hs; the CSV's leading columns are h_near,h_far,radius_mm.
 )",
     RunSweep,
 };

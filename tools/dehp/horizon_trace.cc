@@ -74,6 +74,20 @@ DecisionContext ClassifyDecision(const std::string& task, const std::vector<floa
   return d;
 }
 
+void OracleHorizon::Choose(const nn::MatrixF& obs_n, const nn::MatrixF&, const std::vector<Rng*>&,
+                           std::vector<int>* h, std::vector<double>* logp) {
+  policy_->obs_normalizer().Unnormalize(obs_n, &raw_);
+  const auto n = raw_.rows();
+  h->resize(n);
+  logp->assign(n, 0.0);
+  std::vector<float> obs(raw_.cols());
+  for (Eigen::Index b = 0; b < n; ++b) {
+    for (Eigen::Index j = 0; j < raw_.cols(); ++j) obs[j] = raw_(b, j);
+    const DecisionContext d = ClassifyDecision(task_, obs);
+    (*h)[b] = !d.done && d.target_distance < radius_ ? h_near_ : h_far_;
+  }
+}
+
 HorizonTrace::HorizonTrace(const actor::TaskSpec& spec, const ExecutionHorizonHead<float>* head,
                            const diffusion::DiffusionPolicy* policy)
     : spec_(spec), head_(head), policy_(policy) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "actor/rollout.h"
 #include "actor/task.h"
 #include "common/dehp/chunk_transition.h"
 #include "common/dehp/execution_horizon_head.h"
@@ -28,6 +29,27 @@ struct DecisionContext {
   bool done = false;             // every stage already complete
 };
 DecisionContext ClassifyDecision(const std::string& task, const std::vector<float>& obs);
+
+// The two-phase oracle of issue 13 item 4: h_near while the current target
+// (ClassifyDecision's target_distance) is within radius of the current peg's
+// hole, h_far elsewhere; it reads the privileged state in the observation,
+// which a deployable head does not get. What a horizon alone can give on a
+// frozen policy.
+class OracleHorizon : public actor::HorizonPolicy {
+ public:
+  OracleHorizon(const std::string& task, const diffusion::DiffusionPolicy* policy, int h_near,
+                int h_far, double radius_m)
+      : task_(task), policy_(policy), h_near_(h_near), h_far_(h_far), radius_(radius_m) {}
+  void Choose(const nn::MatrixF& obs_n, const nn::MatrixF& chunk_n, const std::vector<Rng*>& rngs,
+              std::vector<int>* h, std::vector<double>* logp) override;
+
+ private:
+  std::string task_;
+  const diffusion::DiffusionPolicy* policy_;
+  int h_near_, h_far_;
+  double radius_;
+  nn::MatrixF raw_;
+};
 
 class HorizonTrace {
  public:
