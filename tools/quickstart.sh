@@ -14,21 +14,25 @@ mkdir -p "$out"
 step() { echo; echo "== $*"; }
 start=$SECONDS
 
-step "1/3 collect 1000 expert demonstrations (action noise 0.05)"
+step "1/4 collect 1000 expert demonstrations (action noise 0.05)"
 [[ -f $out/demos.h5 ]] || "$dehp" collect --task=$task --episodes=1000 --noise=0.05 --out=$out/demos.h5
-step "2/3 pretrain the diffusion base policy ([512]x3, 12000 steps)"
+step "2/4 pretrain the diffusion base policy ([512]x3, 12000 steps)"
 if [[ ! -f $out/policy.done ]]; then
   resume=(); [[ -f $out/policy.ckpt ]] && resume=(--resume)
   "$dehp" pretrain --task=$task --demos=$out/demos.h5 --config=configs/point_insert_policy.textproto \
     --steps=12000 --out=$out/policy.ckpt --force "${resume[@]}"
   touch $out/policy.done
 fi
-step "3/3 DEHP: learner + actor processes (200 PPO iterations at action noise 0.1), then"
-echo "    fixed h = 1, 2, 4, 8 and the trained head on held-out seeds (100 episodes x 2 seeds)"
+step "3/4 DEHP: learner + actor processes (200 PPO iterations at action noise 0.1), then"
+echo "    every fixed h = 1..8 and the trained head on held-out seeds (100 episodes x 2 seeds)"
 "$dehp" train --task=$task --noise=0.1 --policy=$out/policy.ckpt \
   --config=configs/point_insert_train.textproto --out=$out/dehp --actors=1 --actor_threads=2 \
-  --compare_hs=1,2,4,8 --episodes=100 --seeds=2
+  --compare_hs=1,2,3,4,5,6,7,8 --episodes=100 --seeds=2
+step "4/4 what the head chose: pi_len over one episode, and h by phase and distance"
+"$dehp" eval --task=$task --noise=0.1 --policy=$out/policy.ckpt --head=$out/dehp/run/head.ckpt \
+  --episodes=50 --seeds=1 --seed=101 --out=$out/dehp/head.json | tail -n 12
 echo
 echo "quickstart: done in $((SECONDS - start)) s. Table: $out/dehp/comparison.txt (.json);"
+echo "heatmaps: $out/dehp/head_heatmap.png, $out/dehp/head_phases.png;"
 echo "learner metrics: $out/dehp/run/metrics.jsonl; logs: $out/dehp/logs/."
 echo "Full experiments: tools/experiments/point_insert.sh"
