@@ -146,13 +146,18 @@ absl::Status ValidateSummary(const v1::IterationSummary& s, const TransitionShap
 }  // namespace
 
 void SetValueBounds(const v1::NormStats& norm, double margin, TransitionShape* shape) {
+  // Raw units (m, rad, m/s). The demonstrations can span a sliver of what a
+  // rollout reaches: a quaternion component that is -0.99 in every demo is
+  // +0.4 after a sign flip, a tumbling peg spins fast. Only the absurd is
+  // refused.
+  constexpr double kObsSlack = 100.0;
   const int n = norm.obs_min_size();
   shape->obs_lo.resize(n);
   shape->obs_hi.resize(n);
   for (int i = 0; i < n; ++i) {
     const double lo = norm.obs_min(i), hi = norm.obs_max(i), range = hi - lo;
-    shape->obs_lo[i] = static_cast<float>(lo - margin * range - 1.0);
-    shape->obs_hi[i] = static_cast<float>(hi + margin * range + 1.0);
+    shape->obs_lo[i] = static_cast<float>(lo - margin * range - kObsSlack);
+    shape->obs_hi[i] = static_cast<float>(hi + margin * range + kObsSlack);
   }
   shape->chunk_bound = 4.0f;
 }

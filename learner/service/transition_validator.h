@@ -32,10 +32,11 @@ struct TransitionShape {
 };
 
 // Per-dimension observation bounds from a policy's normaliser (the demos'
-// min/max): [min - margin * range - 1, max + margin * range + 1]. A rollout
-// may leave the demonstrations' range (a knocked peg moves fast), so the
-// margin is generous (10 ranges plus 1 in raw units); what it refuses is
-// absurd. The normalised chunk is bounded by 4 (the sampler clips x0 to 1).
+// min/max): [min - margin * range - 100, max + margin * range + 100]. A
+// rollout leaves the demonstrations' range (a quaternion changes sign, a
+// knocked peg moves fast), so the bounds are generous (margin ranges plus
+// 100 raw units); what they refuse is absurd (1e30). The normalised chunk is
+// bounded by 4 (the sampler clips x0 to 1).
 void SetValueBounds(const v1::NormStats& norm, double margin, TransitionShape* shape);
 
 // INVALID_ARGUMENT unless every transition has the run's shapes, finite

@@ -92,7 +92,7 @@ TransitionShape BoundedShape() {
   shape.reward_max = 1.0;
   v1::NormStats norm;
   for (int i = 0; i < 3; ++i) norm.add_obs_min(-1.0f), norm.add_obs_max(1.0f);
-  SetValueBounds(norm, 10.0, &shape);  // [-23, 23]
+  SetValueBounds(norm, 10.0, &shape);  // [-121, 121]
   return shape;
 }
 
@@ -105,7 +105,7 @@ TEST(TransitionValidatorTest, RefusesFiniteButAbsurdValues) {
   };
   const std::vector<Case> cases = {
       {[](auto* t) { t->set_obs(1, 1e30f); }, "obs[1] = 1e+30"},
-      {[](auto* t) { t->set_next_obs(2, -24.0f); }, "next_obs[2]"},
+      {[](auto* t) { t->set_next_obs(2, -122.0f); }, "next_obs[2]"},
       {[](auto* t) { t->set_chunk(5, 3e38f); }, "chunk[5]"},
       {[](auto* t) { t->set_reward_disc(2.5); }, "reward_disc = 2.5"},
       {[](auto* t) { t->set_reward_disc(-0.1); }, "reward_disc"},
@@ -123,8 +123,18 @@ TEST(TransitionValidatorTest, RefusesFiniteButAbsurdValues) {
   // Two steps of reward 1 are fine; a value inside the widened range too.
   v1::TransitionBatch ok = OneGoodTransition();
   ok.mutable_transitions(0)->set_reward_disc(2.0);
-  ok.mutable_transitions(0)->set_obs(0, 22.0f);
+  ok.mutable_transitions(0)->set_obs(0, 120.0f);
   EXPECT_TRUE(ValidateBatch(ok, shape, 3).ok());
+  // A dimension the demos barely moved (a hand quaternion component at -0.99
+  // throughout) still takes a rollout's sign-flipped +0.9: seen in a real run.
+  TransitionShape narrow = kShape;
+  v1::NormStats norm;
+  for (int i = 0; i < 3; ++i) norm.add_obs_min(-1.0f), norm.add_obs_max(-0.98f);
+  SetValueBounds(norm, 10.0, &narrow);
+  v1::TransitionBatch flipped = OneGoodTransition();
+  flipped.mutable_transitions(0)->set_obs(0, 0.9f);
+  flipped.mutable_transitions(0)->set_next_obs(0, 0.9f);
+  EXPECT_TRUE(ValidateBatch(flipped, narrow, 3).ok());
 }
 
 TEST(TransitionValidatorTest, RefusesInconsistentEpisodeSummaries) {
