@@ -49,6 +49,9 @@ ABSL_FLAG(std::string, learner_bin, "",
           "to dehp, in the build tree or on PATH)");
 ABSL_FLAG(std::string, actor_bin, "", "train: dehp-actor executable (default: as --learner_bin)");
 ABSL_FLAG(int, max_restarts, 5, "train: give up after a process crashed this many times");
+ABSL_FLAG(bool, fresh, false,
+          "train: if every checkpoint in DIR/run/ is unreadable, move them aside and start a new "
+          "run (dehp-learner --fresh) instead of refusing");
 
 namespace dehp::cli {
 namespace {
@@ -241,6 +244,7 @@ absl::Status Run(const std::vector<std::string>&) {
                   absl::StrCat("--actors=", mode == "sync" ? n_actors : 0),
                   absl::StrCat("--mode=", mode),
                   absl::StrCat("--max_policy_lag=", absl::GetFlag(FLAGS_max_policy_lag))};
+  if (absl::GetFlag(FLAGS_fresh)) learner.argv.push_back("--fresh");
   std::vector<Child> actors(n_actors);
 
   struct sigaction sa = {};
@@ -489,6 +493,8 @@ usage: dehp train --task=NAME|FILE --policy=policy.ckpt --config=train.textproto
   --out=DIR         task.textproto, train.textproto, logs/, run/ (checkpoints, metrics.jsonl,
                     head.ckpt), comparison.txt/json
   --actors=N        actor processes (default 1);  --actor_threads=T threads each (default 1)
+  --fresh           if every checkpoint in DIR/run/ is unreadable, move them aside and start
+                    over (without it the learner refuses, keeping head.ckpt and metrics)
   --mode=sync|async learner mode (async: --max_policy_lag=K, default 2)
   --compare_hs=LIST fixed horizons for the final table (default 1,2,4,8; '' = none)
   --episodes=N --seeds=S  evaluation size of each table row (default 100 x 3)
