@@ -78,6 +78,7 @@ ABSL_FLAG(int64_t, max_chunks_per_actor, 0,
           "per-actor buffer bound (0 = only --max_buffered_chunks); that actor's stream stops "
           "being read while it is at its bound");
 ABSL_FLAG(int, max_message_mb, 64, "largest gRPC message, MiB");
+ABSL_FLAG(int, max_actors, 256, "registered actors at most; a new one beyond is refused");
 ABSL_FLAG(bool, fresh, false,
           "start a new run even though --out holds checkpoints none of which is readable: "
           "they, head.ckpt and metrics.jsonl are moved to --out/corrupt-<time>/ first");
@@ -259,6 +260,8 @@ absl::Status Run() {
   bo.max_chunks = absl::GetFlag(FLAGS_max_buffered_chunks);
   bo.max_chunks_per_actor = absl::GetFlag(FLAGS_max_chunks_per_actor);
   bo.envs_per_actor = tc.envs();
+  bo.max_actors = absl::GetFlag(FLAGS_max_actors);
+  if (bo.max_actors < 1) return absl::InvalidArgumentError("--max_actors must be >= 1");
   service::IterationBuffer buffer(bo, (*learner)->iteration());
   service::WeightsPublisher publisher;
   service::TrainingLoop loop(lo, learner->get(), &buffer, &publisher);

@@ -44,6 +44,12 @@ void UpdateRate(absl::Time now, int64_t added, absl::Time* start, int64_t* count
 IterationBuffer::IterationBuffer(const IterationBufferOptions& options, int64_t version)
     : options_(options), version_(version), window_start_(absl::Now()) {}
 
+bool IterationBuffer::CanRegister(const std::string& actor_id) const {
+  absl::MutexLock lock(&mu_);
+  return options_.max_actors <= 0 || actors_.count(actor_id) > 0 ||
+         static_cast<int>(actors_.size()) < options_.max_actors;
+}
+
 void IterationBuffer::Register(const std::string& actor_id, uint64_t incarnation,
                                const std::string& address) {
   absl::MutexLock lock(&mu_);
@@ -137,7 +143,7 @@ absl::StatusOr<IterationBuffer::OfferOutcome> IterationBuffer::Offer(
           "actor '", batch.actor_id(), "' was evicted after ",
           absl::FormatDuration(options_.actor_timeout), " of silence: register again"));
     }
-    return absl::InvalidArgumentError(absl::StrCat("unknown actor '", batch.actor_id(),
+    return absl::InvalidArgumentError(absl::StrCat("unknown actor '", batch.actor_id().substr(0, 128),
                                                    "' incarnation ", batch.incarnation_id(),
                                                    ": register first"));
   }

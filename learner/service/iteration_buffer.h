@@ -48,6 +48,7 @@ struct IterationBufferOptions {
   // a fast actor cannot fill the buffer and starve the others.
   int64_t max_chunks_per_actor = 0;
   int envs_per_actor = 1;  // env ids are remapped to rank * envs_per_actor + env
+  int max_actors = 0;      // registered actors at most (0: unbounded); see CanRegister
 };
 
 // One iteration's data, in a deterministic order: actors sorted by id, each
@@ -89,6 +90,8 @@ class IterationBuffer {
   // Registers actor_id; a new incarnation replaces the old one and drops
   // what the old one buffered (the new process collects that data again).
   void Register(const std::string& actor_id, uint64_t incarnation, const std::string& address = "");
+  // False when actor_id is new and max_actors are registered already.
+  bool CanRegister(const std::string& actor_id) const;
   // An actor's stream opened or closed: an actor with an open stream is
   // alive however long it stays silent (sync actors wait for weights).
   void StreamOpened(const std::string& actor_id);

@@ -144,8 +144,16 @@ grpc::ServerUnaryReactor* LearnerService::Register(grpc::CallbackServerContext* 
     reactor->Finish(ToGrpcStatus(s));
     return reactor;
   }
+  constexpr size_t kMaxActorIdBytes = 128;
   if (req->actor_id().empty()) {
     s = absl::InvalidArgumentError("actor_id must not be empty");
+  } else if (req->actor_id().size() > kMaxActorIdBytes) {
+    // Not echoed: a huge id would flood the reply and the log.
+    s = absl::InvalidArgumentError(absl::StrCat("actor_id is ", req->actor_id().size(),
+                                                " bytes; at most ", kMaxActorIdBytes));
+  } else if (!buffer_->CanRegister(req->actor_id())) {
+    s = absl::ResourceExhaustedError(
+        "the learner has as many registered actors as --max_actors allows");
   } else if (req->task() != options_.task) {
     s = absl::FailedPreconditionError(absl::StrCat("actor '", req->actor_id(), "' runs task '",
                                                    req->task(), "', this learner trains '",

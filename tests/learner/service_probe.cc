@@ -75,6 +75,14 @@ int Main(int argc, char** argv) {
     bad.set_actor_id("");
     ok &= Expect(actor::Register(stub.get(), bad, absl::Seconds(5)).status(),
                  absl::StatusCode::kInvalidArgument, "register without an actor id");
+    bad = req;
+    bad.set_actor_id(std::string(200000, 'x'));  // 200 kB: refused without being echoed
+    const absl::Status huge = actor::Register(stub.get(), bad, absl::Seconds(5)).status();
+    ok &= Expect(huge, absl::StatusCode::kInvalidArgument, "register with a 200 kB actor id");
+    if (huge.message().size() > 200) {
+      std::printf("FAIL: the refusal of a 200 kB id is %zu bytes long\n", huge.message().size());
+      ok = false;
+    }
     return ok ? 0 : 1;
   }
   if (mode == "auth") {

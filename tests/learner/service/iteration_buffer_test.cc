@@ -93,6 +93,17 @@ TEST(IterationBufferTest, UnknownIncarnationIsInvalid) {
   EXPECT_TRUE(absl::IsInvalidArgument(Offer(&buf, Batch("z", 1, 1, 0, false)).status()));
 }
 
+TEST(IterationBufferTest, MaxActorsBoundsNewRegistrationsOnly) {
+  IterationBufferOptions o = Sync(1, 0, 1000, 2);
+  o.max_actors = 2;
+  IterationBuffer buf(o, 0);
+  EXPECT_TRUE(buf.CanRegister("a"));
+  buf.Register("a", 1);
+  buf.Register("b", 1);
+  EXPECT_FALSE(buf.CanRegister("c"));  // a third id
+  EXPECT_TRUE(buf.CanRegister("a"));   // a known id re-registers (a restart)
+}
+
 TEST(IterationBufferTest, NewIncarnationDropsWhatTheOldOneSent) {
   IterationBuffer buf(Sync(1, 0, 1000, 2), 0);
   buf.Register("a", 1);
