@@ -80,6 +80,17 @@ pi=$(json_field "$work/status.json" 'd["iteration"]')
 [[ $(json_field "$work/status.json" 'len(d["actors"])') -eq 1 ]] || fail "want one actor"
 [[ $(json_field "$work/status.json" 'd["actors"][0]["actor_id"]') == a ]] || fail "actor id not a"
 echo "python --json: version $pv iteration $pi (dehp status: $cv $ci), actors: a"
+# dehp status --json: numbers as numbers, the same keys as the Python client
+"$dehp" status --learner="$addr" --json > "$work/dehp_status.json" || fail "dehp status --json failed"
+[[ $(json_field "$work/dehp_status.json" 'type(d["version"]).__name__') == int ]] ||
+  fail "dehp status --json: version is not a JSON number"
+[[ $(json_field "$work/dehp_status.json" 'type(d["env_steps"]).__name__') == int ]] ||
+  fail "dehp status --json: env_steps is not a JSON number"
+[[ $(json_field "$work/dehp_status.json" 'all(type(a["chunks"]).__name__ == "int" for a in d["actors"])') == True ]] ||
+  fail "dehp status --json: actor chunks are not JSON numbers"
+[[ "$(json_field "$work/dehp_status.json" 'sorted(d)')" == "$(json_field "$work/status.json" 'sorted(d)')" ]] ||
+  fail "dehp status --json and dehp_status.py --json have different keys"
+echo "dehp status --json: the same keys as dehp_status.py, 64-bit counts as numbers"
 
 # text output: the `dehp status` keys
 "$py" "$client" --learner="$addr" > "$work/status_text.txt" || fail "text output failed"

@@ -2,6 +2,8 @@
 // "key: value" lines (stable for scripts) and one line per actor, or as
 // JSON; --watch repeats every N seconds.
 #include <cstdio>
+#include <set>
+#include <string>
 
 #include "absl/flags/flag.h"
 #include "absl/strings/str_join.h"
@@ -19,6 +21,100 @@ ABSL_FLAG(std::string, reason, "dehp shutdown", "why the learner is asked to dra
 
 namespace dehp::cli {
 namespace {
+
+// Names of the 64-bit integer fields of d and of the messages it holds.
+void Int64FieldNames(const google::protobuf::Descriptor* d, std::set<std::string>* names,
+                     std::set<const google::protobuf::Descriptor*>* seen) {
+  if (!seen->insert(d).second) return;
+  for (int i = 0; i < d->field_count(); ++i) {
+    const google::protobuf::FieldDescriptor* f = d->field(i);
+    switch (f->cpp_type()) {
+      case google::protobuf::FieldDescriptor::CPPTYPE_INT64:
+      case google::protobuf::FieldDescriptor::CPPTYPE_UINT64:
+        names->insert(f->name());
+        break;
+      case google::protobuf::FieldDescriptor::CPPTYPE_MESSAGE:
+        Int64FieldNames(f->message_type(), names, seen);
+        break;
+      default:
+        break;
+    }
+  }
+}
+
+// End of the JSON string starting at json[i] == '"': the index of its closing
+// quote (escapes honoured), or npos.
+size_t StringEnd(const std::string& json, size_t i) {
+  for (size_t k = i + 1; k < json.size(); ++k) {
+    if (json[k] == '\\') {
+      ++k;
+    } else if (json[k] == '"') {
+      return k;
+    }
+  }
+  return std::string::npos;
+}
+
+bool IsInteger(const std::string& v) {
+  size_t k = !v.empty() && v[0] == '-' ? 1 : 0;
+  if (k == v.size()) return false;
+  for (; k < v.size(); ++k) {
+    if (v[k] < '0' || v[k] > '9') return false;
+  }
+  return true;
+}
+
+// Proto3 JSON writes 64-bit integers as strings ("version": "12"); scripts
+// and tools/python/dehp_status.py want numbers. Unquotes the values of those
+// fields (single values and arrays) in JSON printed with proto field names.
+std::string Int64AsNumbers(const google::protobuf::Descriptor* d, const std::string& json) {
+  std::set<std::string> names;
+  std::set<const google::protobuf::Descriptor*> seen;
+  Int64FieldNames(d, &names, &seen);
+  std::string out;
+  out.reserve(json.size());
+  // Copies the string at json[*i]; unquoted when it is an integer and unquote.
+  auto copy_string = [&](size_t* i, bool unquote) {
+    const size_t end = StringEnd(json, *i);
+    if (end == std::string::npos) {
+      out.append(json, *i, std::string::npos);
+      *i = json.size();
+      return;
+    }
+    const std::string body = json.substr(*i + 1, end - *i - 1);
+    out += unquote && IsInteger(body) ? body : json.substr(*i, end + 1 - *i);
+    *i = end + 1;
+  };
+  size_t i = 0;
+  while (i < json.size()) {
+    if (json[i] != '"') {
+      out += json[i++];
+      continue;
+    }
+    const size_t end = StringEnd(json, i);
+    const std::string key = end == std::string::npos ? "" : json.substr(i + 1, end - i - 1);
+    copy_string(&i, false);
+    size_t j = i;
+    while (j < json.size() && json[j] == ' ') ++j;
+    if (j >= json.size() || json[j] != ':' || !names.count(key)) continue;
+    out.append(json, i, j + 1 - i);  // spaces and the colon
+    i = j + 1;
+    while (i < json.size() && json[i] == ' ') out += json[i++];
+    if (i < json.size() && json[i] == '"') {
+      copy_string(&i, true);
+    } else if (i < json.size() && json[i] == '[') {
+      out += json[i++];
+      while (i < json.size() && json[i] != ']') {
+        if (json[i] == '"') {
+          copy_string(&i, true);
+        } else {
+          out += json[i++];
+        }
+      }
+    }
+  }
+  return out;
+}
 
 void PrintText(const std::string& target, const v1::LearnerStatus& s) {
   std::printf("learner: %s\nmode: %s\nmax_policy_lag: %d\nversion: %lld\niteration: %lld of %d\n",
@@ -87,7 +183,7 @@ absl::Status Run(const std::vector<std::string>&) {
       if (!google::protobuf::util::MessageToJsonString(*s, &json, jo).ok()) {
         return absl::InternalError("cannot print the status as JSON");
       }
-      std::printf("%s\n", json.c_str());
+      std::printf("%s\n", Int64AsNumbers(s->GetDescriptor(), json).c_str());
     } else {
       PrintText(target, *s);
     }
