@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <initializer_list>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
@@ -81,27 +82,34 @@ absl::StatusOr<int> ApplyPhysicsConfig(const std::string& task, const v1::Physic
     }
     m->opt.tolerance = physics.tolerance();
   }
-  if (physics.has_solver()) {
-    const std::string& v = physics.solver();
-    if (v == "newton") {
-      m->opt.solver = mjSOL_NEWTON;
-    } else if (v == "cg") {
-      m->opt.solver = mjSOL_CG;
-    } else if (v == "pgs") {
-      m->opt.solver = mjSOL_PGS;
-    } else {
-      return bad(absl::StrCat("solver must be newton, cg or pgs, got '", v, "'"));
+  // A named choice of an mjOption enum field: one table per option.
+  struct Choice {
+    const char* name;
+    int value;
+  };
+  auto pick = [&bad](const std::string& field, const std::string& v,
+                     std::initializer_list<Choice> choices, int* out) -> absl::Status {
+    std::string names;
+    for (const Choice& c : choices) {
+      if (v == c.name) {
+        *out = c.value;
+        return absl::OkStatus();
+      }
+      absl::StrAppend(&names, names.empty() ? "" : ", ", c.name);
     }
+    return bad(absl::StrCat(field, " must be one of ", names, ", got '", v, "'"));
+  };
+  if (physics.has_solver()) {
+    absl::Status s =
+        pick("solver", physics.solver(),
+             {{"newton", mjSOL_NEWTON}, {"cg", mjSOL_CG}, {"pgs", mjSOL_PGS}}, &m->opt.solver);
+    if (!s.ok()) return s;
   }
   if (physics.has_cone()) {
-    const std::string& v = physics.cone();
-    if (v == "pyramidal") {
-      m->opt.cone = mjCONE_PYRAMIDAL;
-    } else if (v == "elliptic") {
-      m->opt.cone = mjCONE_ELLIPTIC;
-    } else {
-      return bad(absl::StrCat("cone must be pyramidal or elliptic, got '", v, "'"));
-    }
+    absl::Status s =
+        pick("cone", physics.cone(),
+             {{"pyramidal", mjCONE_PYRAMIDAL}, {"elliptic", mjCONE_ELLIPTIC}}, &m->opt.cone);
+    if (!s.ok()) return s;
   }
   return static_cast<int>(std::lround(control_dt / m->opt.timestep));
 }

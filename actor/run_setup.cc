@@ -45,8 +45,8 @@ absl::Status CheckSameTask(const v1::TaskConfig& recorded, const v1::TaskConfig&
   for (char& c : recorded_text) c = c == '\n' ? ' ' : c;
   for (char& c : report) c = c == '\n' ? ';' : c;
   return absl::InvalidArgumentError(absl::StrCat(
-      what, " was made for a different task than --task: ", report, " (recorded task: ",
-      recorded_text, "); pass the recorded task, e.g. as a .textproto file"));
+      what, " was made for a different task than --task: ", report,
+      " (recorded task: ", recorded_text, "); pass the recorded task, e.g. as a .textproto file"));
 }
 
 absl::StatusOr<TaskAndPolicy> LoadTaskAndPolicy(const v1::TaskConfig& config,
@@ -76,10 +76,10 @@ absl::StatusOr<TaskAndPolicy> LoadTaskAndPolicy(const v1::TaskConfig& config,
       std::fprintf(stderr, "warning (--allow_task_mismatch): %s\n",
                    std::string(same.message()).c_str());
     }
-  } else if (!raw.task().empty() && raw.task() != r.task->spec().name &&
-             raw.task() != "imported" && raw.task() != "synthetic_reach") {
-    return absl::InvalidArgumentError(absl::StrCat(what, " was trained on task ", raw.task(),
-                                                   ", not ", r.task->spec().name));
+  } else if (!raw.task().empty() && raw.task() != r.task->spec().name && raw.task() != "imported" &&
+             raw.task() != "synthetic_reach") {
+    return absl::InvalidArgumentError(
+        absl::StrCat(what, " was trained on task ", raw.task(), ", not ", r.task->spec().name));
   }
   const TaskSpec& s = r.task->spec();
   if (r.policy->obs_dim() != s.obs_dim || r.policy->action_dim() != s.action_dim ||

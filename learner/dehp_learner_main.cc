@@ -224,8 +224,8 @@ absl::Status Run() {
       for (const std::string& f : moved) {
         fs::rename(f, aside / fs::path(f).filename(), ec);
         if (ec) {
-          return absl::PermissionDeniedError(
-              absl::StrCat("--fresh: cannot move '", f, "' to ", aside.string(), ": ", ec.message()));
+          return absl::PermissionDeniedError(absl::StrCat("--fresh: cannot move '", f, "' to ",
+                                                          aside.string(), ": ", ec.message()));
         }
       }
       std::printf("dehp-learner: %s; --fresh: moved %zu files to %s, starting at version 0\n",

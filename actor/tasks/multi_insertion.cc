@@ -846,8 +846,8 @@ absl::StatusOr<std::unique_ptr<Task>> MakeMultiInsertion(const v1::TaskConfig& c
   }
   auto model = LoadModelFromXml("multi_insertion", BuildXml(c));
   if (!model.ok()) return model.status();
-  auto substeps = ApplyPhysicsConfig("multi_insertion", config.physics(), kSubsteps * kTimestep,
-                                     model->get());
+  auto substeps =
+      ApplyPhysicsConfig("multi_insertion", config.physics(), kSubsteps * kTimestep, model->get());
   if (!substeps.ok()) return substeps.status();
   return std::unique_ptr<Task>(new MultiInsertionTask(config, std::move(*model), *substeps));
 }

@@ -30,8 +30,8 @@ inline v1::TrainConfig ResolveTrainConfig(v1::TrainConfig c) {
 inline absl::Status ValidateTrainConfig(const v1::TrainConfig& c, const std::string& what) {
   auto check = [&what](bool has, int64_t v, int64_t lo, int64_t hi, const char* field) {
     if (!has || (v >= lo && v <= hi)) return absl::OkStatus();
-    return absl::InvalidArgumentError(absl::StrCat(what, ": ", field, " must be in ", lo, "..", hi,
-                                                   ", got ", v));
+    return absl::InvalidArgumentError(
+        absl::StrCat(what, ": ", field, " must be in ", lo, "..", hi, ", got ", v));
   };
   for (const absl::Status& s : {
            check(c.has_envs(), c.envs(), 1, 4096, "envs"),

@@ -84,9 +84,8 @@ v1::NormStats DiffusionPolicy::norm_stats() const {
 }
 
 absl::Status DiffusionPolicy::SetSamplerConfig(const v1::SamplerConfig& sampler) {
-  absl::StatusOr<v1::SamplerConfig> resolved =
-      ResolveSamplerConfig(sampler, model_->config().denoising_steps(),
-                           model_->config().action_dim());
+  absl::StatusOr<v1::SamplerConfig> resolved = ResolveSamplerConfig(
+      sampler, model_->config().denoising_steps(), model_->config().action_dim());
   if (!resolved.ok()) return resolved.status();
   sampler_ = *resolved;
   return absl::OkStatus();

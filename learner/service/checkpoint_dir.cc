@@ -29,10 +29,6 @@ std::vector<std::string> NumberedCheckpoints(const std::string& dir) {
   return names;
 }
 
-}  // namespace
-
-namespace {
-
 // The first tensor of the list holding a NaN or Inf, or nullptr.
 const v1::Tensor* FirstNonFinite(const google::protobuf::RepeatedPtrField<v1::Tensor>& tensors) {
   for (const v1::Tensor& t : tensors) {
@@ -51,9 +47,8 @@ absl::Status CheckpointDir::Write(const v1::LearnerCheckpoint& ckpt) const {
   for (const auto* list : {&ckpt.head(), &ckpt.critic(), &ckpt.head_adam_m(), &ckpt.head_adam_v(),
                            &ckpt.critic_adam_m(), &ckpt.critic_adam_v()}) {
     if (const v1::Tensor* t = FirstNonFinite(*list)) {
-      return absl::DataLossError(absl::StrCat("refusing to checkpoint iteration ",
-                                              ckpt.iteration(), ": tensor '", t->name(),
-                                              "' holds NaN or Inf"));
+      return absl::DataLossError(absl::StrCat("refusing to checkpoint iteration ", ckpt.iteration(),
+                                              ": tensor '", t->name(), "' holds NaN or Inf"));
     }
   }
   const std::string name = absl::StrFormat("ckpt-%06d.ckpt", static_cast<int>(ckpt.iteration()));
@@ -66,8 +61,8 @@ absl::Status CheckpointDir::Write(const v1::LearnerCheckpoint& ckpt) const {
   // a checkpoint's name is neither kept in place of a valid one nor deleted.
   std::vector<std::string> valid;
   for (const std::string& n : NumberedCheckpoints(dir_)) {
-    v1::LearnerCheckpoint c;
-    if (ReadCheckpoint((fs::path(dir_) / n).string(), &c).ok()) valid.push_back(n);
+    v1::LearnerCheckpoint c;  // the file just written is known to be readable
+    if (n == name || ReadCheckpoint((fs::path(dir_) / n).string(), &c).ok()) valid.push_back(n);
   }
   std::error_code ec;
   for (size_t k = 0; k + keep_ < valid.size(); ++k) fs::remove(fs::path(dir_) / valid[k], ec);
@@ -76,7 +71,8 @@ absl::Status CheckpointDir::Write(const v1::LearnerCheckpoint& ckpt) const {
 
 std::vector<std::string> CheckpointDir::Files() const {
   std::vector<std::string> out;
-  for (const std::string& n : NumberedCheckpoints(dir_)) out.push_back((fs::path(dir_) / n).string());
+  for (const std::string& n : NumberedCheckpoints(dir_))
+    out.push_back((fs::path(dir_) / n).string());
   return out;
 }
 
@@ -95,9 +91,9 @@ absl::StatusOr<v1::LearnerCheckpoint> CheckpointDir::Newest(std::string* path) c
                  std::string(s.message()).c_str());
   }
   if (names.empty()) return absl::NotFoundError(absl::StrCat("no checkpoint in '", dir_, "'"));
-  return absl::DataLossError(absl::StrCat(
-      "'", dir_, "' holds ", names.size(), " checkpoint file(s) and none is readable (", names[0],
-      " is the newest)"));
+  return absl::DataLossError(absl::StrCat("'", dir_, "' holds ", names.size(),
+                                          " checkpoint file(s) and none is readable (", names[0],
+                                          " is the newest)"));
 }
 
 }  // namespace dehp::service

@@ -143,9 +143,9 @@ absl::StatusOr<IterationBuffer::OfferOutcome> IterationBuffer::Offer(
           "actor '", batch.actor_id(), "' was evicted after ",
           absl::FormatDuration(options_.actor_timeout), " of silence: register again"));
     }
-    return absl::InvalidArgumentError(absl::StrCat("unknown actor '", batch.actor_id().substr(0, 128),
-                                                   "' incarnation ", batch.incarnation_id(),
-                                                   ": register first"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("unknown actor '", batch.actor_id().substr(0, 128), "' incarnation ",
+                     batch.incarnation_id(), ": register first"));
   }
   PerActor& a = it->second;
   const absl::Time now = absl::Now();

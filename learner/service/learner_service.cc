@@ -149,8 +149,8 @@ grpc::ServerUnaryReactor* LearnerService::Register(grpc::CallbackServerContext* 
     s = absl::InvalidArgumentError("actor_id must not be empty");
   } else if (req->actor_id().size() > kMaxActorIdBytes) {
     // Not echoed: a huge id would flood the reply and the log.
-    s = absl::InvalidArgumentError(absl::StrCat("actor_id is ", req->actor_id().size(),
-                                                " bytes; at most ", kMaxActorIdBytes));
+    s = absl::InvalidArgumentError(
+        absl::StrCat("actor_id is ", req->actor_id().size(), " bytes; at most ", kMaxActorIdBytes));
   } else if (!buffer_->CanRegister(req->actor_id())) {
     s = absl::ResourceExhaustedError(
         "the learner has as many registered actors as --max_actors allows");

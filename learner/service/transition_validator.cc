@@ -61,9 +61,10 @@ absl::Status ValidateOne(const v1::ChunkTransitionProto& t, const TransitionShap
     for (const auto* v : {&t.obs(), &t.next_obs()}) {
       const int i = OutOfBounds(*v, shape.obs_lo, shape.obs_hi);
       if (i >= 0) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            v == &t.obs() ? "obs" : "next_obs", "[", i, "] = ", (*v)[i], " is outside the sane range [",
-            shape.obs_lo[i], ", ", shape.obs_hi[i], "] (the policy's normaliser, widened)"));
+        return absl::InvalidArgumentError(
+            absl::StrCat(v == &t.obs() ? "obs" : "next_obs", "[", i, "] = ", (*v)[i],
+                         " is outside the sane range [", shape.obs_lo[i], ", ", shape.obs_hi[i],
+                         "] (the policy's normaliser, widened)"));
       }
     }
   }
@@ -81,23 +82,22 @@ absl::Status ValidateOne(const v1::ChunkTransitionProto& t, const TransitionShap
     const double lo = std::min(0.0, t.executed() * shape.reward_min) - 1e-6;
     const double hi = std::max(0.0, t.executed() * shape.reward_max) + 1e-6;
     if (!(t.reward_disc() >= lo && t.reward_disc() <= hi)) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("reward_disc = ", t.reward_disc(), " is outside [", lo, ", ", hi, "] (",
-                       t.executed(), " steps of reward in [", shape.reward_min, ", ",
-                       shape.reward_max, "])"));
+      return absl::InvalidArgumentError(absl::StrCat(
+          "reward_disc = ", t.reward_disc(), " is outside [", lo, ", ", hi, "] (", t.executed(),
+          " steps of reward in [", shape.reward_min, ", ", shape.reward_max, "])"));
     }
   }
   if (shape.num_stages > 0 && (t.stages_done() < 0 || t.stages_done() > shape.num_stages)) {
-    return absl::InvalidArgumentError(absl::StrCat("stages_done = ", t.stages_done(),
-                                                   " is outside 0..", shape.num_stages));
+    return absl::InvalidArgumentError(
+        absl::StrCat("stages_done = ", t.stages_done(), " is outside 0..", shape.num_stages));
   }
   if (t.t_start() < 0 || t.chunk_index() < 0 || t.episode_id() < 0) {
     return absl::InvalidArgumentError("t_start, chunk_index and episode_id must be >= 0");
   }
   if (shape.max_steps > 0 && t.t_start() + t.executed() > shape.max_steps) {
-    return absl::InvalidArgumentError(absl::StrCat("t_start + executed = ",
-                                                   t.t_start() + t.executed(),
-                                                   " is past the episode limit ", shape.max_steps));
+    return absl::InvalidArgumentError(
+        absl::StrCat("t_start + executed = ", t.t_start() + t.executed(),
+                     " is past the episode limit ", shape.max_steps));
   }
   if (t.env_id() < 0 || t.env_id() >= shape.envs) {
     return absl::InvalidArgumentError(
@@ -121,23 +121,21 @@ absl::Status ValidateSummary(const v1::IterationSummary& s, const TransitionShap
                                                    " is negative or absurd"));
   }
   if (s.successes() < 0 || s.successes() > s.episodes()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "summary: successes = ", s.successes(), " is outside 0..episodes = ", s.episodes()));
+    return absl::InvalidArgumentError(absl::StrCat("summary: successes = ", s.successes(),
+                                                   " is outside 0..episodes = ", s.episodes()));
   }
   if (!(s.stage_fraction_sum() >= 0 && s.stage_fraction_sum() <= s.episodes() + 1e-6)) {
-    return absl::InvalidArgumentError(absl::StrCat("summary: stage_fraction_sum = ",
-                                                   s.stage_fraction_sum(), " is outside 0..",
-                                                   s.episodes()));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "summary: stage_fraction_sum = ", s.stage_fraction_sum(), " is outside 0..", s.episodes()));
   }
   if (shape.num_stages > 0 && s.stage_episodes_size() > shape.num_stages) {
-    return absl::InvalidArgumentError(absl::StrCat("summary: ", s.stage_episodes_size(),
-                                                   " stage counts for ", shape.num_stages,
-                                                   " stages"));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "summary: ", s.stage_episodes_size(), " stage counts for ", shape.num_stages, " stages"));
   }
   for (int64_t n : s.stage_episodes()) {
     if (n < 0 || n > s.episodes()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "summary: a stage count of ", n, " is outside 0..episodes = ", s.episodes()));
+      return absl::InvalidArgumentError(absl::StrCat("summary: a stage count of ", n,
+                                                     " is outside 0..episodes = ", s.episodes()));
     }
   }
   return absl::OkStatus();
@@ -167,7 +165,8 @@ absl::Status ValidateBatch(const v1::TransitionBatch& batch, const TransitionSha
   if (batch.has_summary()) {
     const absl::Status s = ValidateSummary(batch.summary(), shape);
     if (!s.ok()) {
-      return absl::InvalidArgumentError(absl::StrCat("batch ", batch.sequence(), ", ", s.message()));
+      return absl::InvalidArgumentError(
+          absl::StrCat("batch ", batch.sequence(), ", ", s.message()));
     }
   }
   if (batch.iteration_end() &&

@@ -22,12 +22,12 @@ namespace dehp::service {
 struct TransitionShape {
   int obs_dim = 0;
   int action_dim = 0;
-  int horizon = 0;  // H
-  int envs = 0;     // env ids are 0..envs-1 within an actor
-  int num_stages = 0;                // stages_done in 0..num_stages (0: unchecked)
-  int max_steps = 0;                 // t_start + executed <= max_steps (0: unchecked)
-  std::vector<float> obs_lo, obs_hi;  // per dimension, obs and next_obs (empty: unchecked)
-  float chunk_bound = 0.0f;          // |normalised chunk| <= chunk_bound (0: unchecked)
+  int horizon = 0;                            // H
+  int envs = 0;                               // env ids are 0..envs-1 within an actor
+  int num_stages = 0;                         // stages_done in 0..num_stages (0: unchecked)
+  int max_steps = 0;                          // t_start + executed <= max_steps (0: unchecked)
+  std::vector<float> obs_lo, obs_hi;          // per dimension, obs and next_obs (empty: unchecked)
+  float chunk_bound = 0.0f;                   // |normalised chunk| <= chunk_bound (0: unchecked)
   double reward_min = 0.0, reward_max = 0.0;  // per env step (min == max: unchecked)
 };
 
