@@ -59,11 +59,13 @@ absl::Status Run() {
     o.actor_id = absl::StrCat(host, "-", getpid());
   }
   // A fresh incarnation per process start lets the learner drop what a
-  // crashed predecessor of the same actor id half-sent.
+  // crashed predecessor of the same actor id half-sent. It grows with the
+  // start time (microseconds, 12 random low bits), so a restart has a
+  // higher one: with mTLS the learner lets the same identity take over its
+  // own live id only with a higher incarnation.
   std::random_device rd;
-  o.incarnation = (static_cast<uint64_t>(rd()) << 32) ^ rd() ^
-                  static_cast<uint64_t>(absl::ToUnixNanos(absl::Now())) ^
-                  static_cast<uint64_t>(getpid());
+  o.incarnation = (static_cast<uint64_t>(absl::ToUnixMicros(absl::Now())) << 12) |
+                  (static_cast<uint64_t>(rd()) & 0xfff);
   o.base_policy_crc32c = loaded->policy_crc32c;
   o.batch_size = std::max(1, absl::GetFlag(FLAGS_batch_chunks));
   o.give_up_after = absl::Seconds(absl::GetFlag(FLAGS_give_up_seconds));

@@ -60,8 +60,13 @@ ABSL_FLAG(int64_t, chunks_per_iteration, 0,
           "learn once this many usable chunks are buffered (sync: 0 = whole actor iterations; "
           "async: 0 = about one sync iteration, envs * steps_per_env / 4 per actor)");
 ABSL_FLAG(double, actor_timeout_s, 60,
-          "evict an actor with no open stream after this many silent seconds (its partial "
-          "data is dropped); it may register again");
+          "evict an actor that sent nothing, not even a heartbeat (actors send one every "
+          "timeout/4 s while they collect or wait), for this many seconds; its partial data is "
+          "dropped, it may register again, and until then its id cannot be taken over");
+ABSL_FLAG(double, iteration_timeout_s, 300,
+          "sync: once this many seconds have passed since a version was published and at least "
+          "one actor has delivered its iteration, learn from those that did; the late actors' "
+          "chunks of that version are dropped and counted (0 = wait for every actor)");
 ABSL_FLAG(std::string, tls_cert, "", "PEM server certificate chain (enables TLS)");
 ABSL_FLAG(std::string, tls_key, "", "PEM private key of --tls_cert");
 ABSL_FLAG(std::string, tls_client_ca, "",
@@ -146,8 +151,11 @@ absl::Status Run() {
     return absl::InvalidArgumentError(absl::StrCat(
         "--port must be in 0..65535 (0: any free port), got ", absl::GetFlag(FLAGS_port)));
   }
-  if (absl::GetFlag(FLAGS_actor_timeout_s) <= 0) {
+  if (!(absl::GetFlag(FLAGS_actor_timeout_s) > 0)) {
     return absl::InvalidArgumentError("--actor_timeout_s must be > 0");
+  }
+  if (!(absl::GetFlag(FLAGS_iteration_timeout_s) >= 0)) {
+    return absl::InvalidArgumentError("--iteration_timeout_s must be >= 0 (0: no deadline)");
   }
   service::ServerSecurityOptions sec;
   sec.tls_cert_file = absl::GetFlag(FLAGS_tls_cert);
@@ -251,6 +259,7 @@ absl::Status Run() {
   bo.async = async;
   bo.max_policy_lag = max_lag;
   bo.actor_timeout = absl::Seconds(absl::GetFlag(FLAGS_actor_timeout_s));
+  bo.iteration_timeout = absl::Seconds(absl::GetFlag(FLAGS_iteration_timeout_s));
   bo.expected_actors = absl::GetFlag(FLAGS_actors);
   bo.chunks_per_iteration = absl::GetFlag(FLAGS_chunks_per_iteration);
   if (async && bo.chunks_per_iteration <= 0) {
@@ -282,6 +291,7 @@ absl::Status Run() {
   so.gamma = (*learner)->ppo().gamma();
   so.mode = mode;
   so.max_policy_lag = max_lag;
+  so.heartbeat_seconds = absl::GetFlag(FLAGS_actor_timeout_s) / 4;
   std::random_device rd;
   so.learner_incarnation = (static_cast<uint64_t>(rd()) << 32) ^ rd() ^
                            static_cast<uint64_t>(absl::ToUnixNanos(absl::Now()));

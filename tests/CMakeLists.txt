@@ -43,6 +43,10 @@ dehp_test(learner_test
   learner/step_discounted_gae_test.cc)
 target_link_libraries(learner_test PRIVATE dehp_learner)
 
+dehp_test(tools_test tools/restart_policy_test.cc)
+target_include_directories(tools_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(tools_test PRIVATE absl::time)
+
 dehp_test(actor_test actor/point_insert_test.cc)
 target_link_libraries(actor_test PRIVATE dehp_actor)
 
@@ -102,6 +106,14 @@ add_test(NAME service_security
                  $<TARGET_FILE:dehp-learner> $<TARGET_FILE:dehp-actor>
                  $<TARGET_FILE:service_probe>
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+# Stalled and impersonating peers: SIGSTOPped actor evicted and back, the
+# iteration deadline, a live id not taken over, weights-only subscribers.
+add_test(NAME service_stalls
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/service_stall_test.sh $<TARGET_FILE:dehp>
+                 $<TARGET_FILE:dehp-learner> $<TARGET_FILE:dehp-actor>
+                 $<TARGET_FILE:service_probe>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(service_stalls PROPERTIES TIMEOUT 300)
 # `dehp train`: supervised learner + actors, crash restarts, Ctrl-C and resume.
 add_test(NAME train_two_process
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/train_test.sh $<TARGET_FILE:dehp>

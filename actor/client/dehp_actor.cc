@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "absl/synchronization/notification.h"
 #include "absl/time/clock.h"
 #include "actor/client/iteration_collector.h"
 #include "common/diffusion/policy_checkpoint.h"
@@ -34,7 +36,10 @@ absl::Status DehpActor::Run() {
   while (true) {
     bool registered = false;
     const absl::Status s = Session(&registered);
-    if (s.ok() || !IsRetryable(s)) return s;
+    // ALREADY_EXISTS: our id is held by a live registration (a predecessor
+    // on a half-open connection, say); it is evicted after the learner's
+    // actor timeout, so trying again is right.
+    if (s.ok() || !(IsRetryable(s) || absl::IsAlreadyExists(s))) return s;
     if (registered) {
       backoff = options_.initial_backoff;
       failing_since = absl::Now();
@@ -59,6 +64,13 @@ absl::Status DehpActor::Load(const v1::HeadWeights& w) {
   if (!s.ok()) return s;
   loaded_version_ = w.version();
   return absl::OkStatus();
+}
+
+absl::Status DehpActor::Heartbeat(TransitionStream* stream) {
+  v1::TransitionBatch beat;
+  beat.set_actor_id(options_.actor_id);
+  beat.set_incarnation_id(options_.incarnation);
+  return stream->SendBatch(beat).status();
 }
 
 absl::Status DehpActor::Session(bool* registered) {
@@ -97,6 +109,8 @@ absl::Status DehpActor::Session(bool* registered) {
     envs_.reset();
   }
   learner_incarnation_ = reg->learner_incarnation();
+  heartbeat_ = reg->heartbeat_seconds() > 0 ? absl::Seconds(reg->heartbeat_seconds())
+                                            : options_.default_heartbeat;
   std::printf("dehp-actor %s: registered at version %lld, %s mode (%d envs x %d steps/iteration)\n",
               options_.actor_id.c_str(), static_cast<long long>(reg->version()),
               reg->mode().c_str(), tc.envs(), tc.steps_per_env());
@@ -111,6 +125,10 @@ absl::Status DehpActor::Session(bool* registered) {
   }
   WeightsSubscription weights(stub_.get(), options_.actor_id, options_.token);
   TransitionStream stream(stub_.get(), options_.token);
+  // The first heartbeat opens the stream: from now on the learner counts
+  // this actor as one that delivers.
+  absl::Status hb = Heartbeat(&stream);
+  if (!hb.ok()) return hb;
   if (outbox_.pending() > 0) {
     const size_t n = outbox_.pending();
     absl::Status s = outbox_.Flush(&stream);
@@ -135,8 +153,13 @@ absl::Status DehpActor::SyncLoop(const v1::RegisterResponse& reg, WeightsSubscri
   int64_t target = reg.version();
   if (collected_version_ >= target) target = collected_version_ + 1;
   while (true) {
-    absl::StatusOr<std::shared_ptr<const v1::HeadWeights>> w =
-        weights->Await(target, absl::InfiniteDuration());
+    absl::StatusOr<std::shared_ptr<const v1::HeadWeights>> w;
+    while (true) {  // heartbeats while the learner learns
+      w = weights->Await(target, heartbeat_);
+      if (w.ok() || !absl::IsDeadlineExceeded(w.status())) break;
+      absl::Status s = Heartbeat(stream);
+      if (!s.ok()) return s;
+    }
     if (!w.ok()) return w.status();
     const int64_t version = (*w)->version();
     if ((*w)->training_done()) {
@@ -153,7 +176,20 @@ absl::Status DehpActor::SyncLoop(const v1::RegisterResponse& reg, WeightsSubscri
     co.steps_per_env = tc.steps_per_env();
     co.seed = ActorIterationSeed(tc.seed(), options_.actor_id, version);
     co.gamma = reg.gamma();
-    const CollectedIteration it = CollectIteration(*task_, *policy_, &horizon, pool_, co);
+    // Collect on a worker thread and heartbeat from this one. If a heartbeat
+    // fails the collection still finishes and goes to the outbox, so the
+    // reconnected session re-sends it.
+    CollectedIteration it;
+    absl::Notification collected;
+    std::thread worker([&] {
+      it = CollectIteration(*task_, *policy_, &horizon, pool_, co);
+      collected.Notify();
+    });
+    absl::Status beat;
+    while (beat.ok() && !collected.WaitForNotificationWithTimeout(heartbeat_)) {
+      beat = Heartbeat(stream);
+    }
+    worker.join();
     v1::IterationSummary summary;
     summary.set_episodes(it.episodes);
     summary.set_successes(it.successes);
@@ -162,6 +198,7 @@ absl::Status DehpActor::SyncLoop(const v1::RegisterResponse& reg, WeightsSubscri
     for (int64_t n : it.stage_episodes) summary.add_stage_episodes(n);
     outbox_.Add(it.transitions, options_.batch_size, /*iteration_end=*/true, version, summary);
     collected_version_ = version;
+    if (!beat.ok()) return beat;
     s = outbox_.Flush(stream);
     if (!s.ok()) return s;
     std::printf("dehp-actor %s: sent %zu chunks of version %lld (%lld episodes, %lld successes)\n",
@@ -199,6 +236,7 @@ absl::Status DehpActor::AsyncLoop(const v1::RegisterResponse& reg, WeightsSubscr
   v1::IterationSummary summary;
   int64_t sent_chunks = 0;
   absl::Time last_report = absl::Now();
+  absl::Time last_sent = absl::Now();
   while (true) {
     // New weights are picked up between decisions; a decision in flight
     // keeps the version (and log-probability) it was made with.
@@ -227,7 +265,15 @@ absl::Status DehpActor::AsyncLoop(const v1::RegisterResponse& reg, WeightsSubscr
         summary.set_stage_episodes(k, summary.stage_episodes(k) + 1);
       }
     }
-    if (static_cast<int>(transitions.size()) < options_.batch_size) continue;
+    if (static_cast<int>(transitions.size()) < options_.batch_size) {
+      if (absl::Now() - last_sent >= heartbeat_) {
+        absl::Status s = Heartbeat(stream);
+        if (!s.ok()) return s;
+        last_sent = absl::Now();
+      }
+      continue;
+    }
+    last_sent = absl::Now();
     outbox_.Add(transitions, options_.batch_size, /*iteration_end=*/false, loaded_version_,
                 summary);
     sent_chunks += static_cast<int64_t>(transitions.size());

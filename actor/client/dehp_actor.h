@@ -45,6 +45,8 @@ struct DehpActorOptions {
   // When set, the learner's (resolved) run config must equal it.
   std::optional<v1::TrainConfig> expected_config;
   std::string token;  // bearer token for every call
+  // Heartbeat period when the learner does not say (older learners).
+  absl::Duration default_heartbeat = absl::Seconds(10);
 };
 
 class DehpActor {
@@ -68,6 +70,9 @@ class DehpActor {
                          TransitionStream* stream);
   // Loads w into head_ unless it already holds that version.
   absl::Status Load(const v1::HeadWeights& w);
+  // An empty batch: tells the learner this actor is alive while it has
+  // nothing to send.
+  absl::Status Heartbeat(TransitionStream* stream);
 
   const DehpActorOptions options_;
   const Task* task_;
@@ -81,6 +86,7 @@ class DehpActor {
   int64_t collected_version_ = -1;  // sync: newest version whose iteration is in outbox_ or acked
   std::unique_ptr<ExecutionHorizonHead<float>> head_;
   int64_t loaded_version_ = -1;
+  absl::Duration heartbeat_;  // from the learner's RegisterResponse
   // async: the envs keep running across reconnects.
   std::unique_ptr<BatchedEnvs> envs_;
   std::unique_ptr<Rollout> rollout_;

@@ -42,7 +42,14 @@ void UpdateRate(absl::Time now, int64_t added, absl::Time* start, int64_t* count
 }  // namespace
 
 IterationBuffer::IterationBuffer(const IterationBufferOptions& options, int64_t version)
-    : options_(options), version_(version), window_start_(absl::Now()) {}
+    : options_(options),
+      version_(version),
+      version_start_(absl::Now()),
+      window_start_(absl::Now()) {}
+
+bool IterationBuffer::LiveLocked(const PerActor& a, absl::Time now) const {
+  return a.waiting > 0 || now - a.info.last_seen <= options_.actor_timeout;
+}
 
 bool IterationBuffer::CanRegister(const std::string& actor_id) const {
   absl::MutexLock lock(&mu_);
@@ -50,10 +57,29 @@ bool IterationBuffer::CanRegister(const std::string& actor_id) const {
          static_cast<int>(actors_.size()) < options_.max_actors;
 }
 
-void IterationBuffer::Register(const std::string& actor_id, uint64_t incarnation,
-                               const std::string& address) {
+absl::Status IterationBuffer::Register(const std::string& actor_id, uint64_t incarnation,
+                                       const std::string& address, const std::string& identity) {
   absl::MutexLock lock(&mu_);
-  const bool known = actors_.count(actor_id) > 0;
+  const absl::Time now = absl::Now();
+  auto existing = actors_.find(actor_id);
+  if (existing != actors_.end() && existing->second.info.incarnation != incarnation) {
+    const PerActor& old = existing->second;
+    // A crashed actor's stream is closed at once, so its restart takes over
+    // immediately; a live one (stream open, heard from lately) keeps its id.
+    const bool live = old.info.open_streams > 0 && LiveLocked(old, now);
+    const bool same_identity_newer =
+        !identity.empty() && identity == old.info.identity && incarnation > old.info.incarnation;
+    if (live && !same_identity_newer) {
+      ++counters_.refused_takeovers;
+      return absl::AlreadyExistsError(absl::StrCat(
+          "actor id '", actor_id, "' is registered by a live actor (another incarnation, seen ",
+          absl::FormatDuration(absl::Trunc(now - old.info.last_seen, absl::Milliseconds(1))),
+          " ago); use another --actor_id, or retry after it stops (evicted after ",
+          absl::FormatDuration(options_.actor_timeout), " of silence)"));
+    }
+    superseded_[actor_id] = old.info.incarnation;
+  }
+  const bool known = existing != actors_.end();
   PerActor& a = actors_[actor_id];
   if (!known) {
     a.window_start = absl::Now();
@@ -66,13 +92,18 @@ void IterationBuffer::Register(const std::string& actor_id, uint64_t incarnation
     a.iteration_ended = false;
     a.summary.Clear();
     a.last_sequence = 0;
+    a.streaming = false;
   }
   evicted_.erase(actor_id);
+  auto sup = superseded_.find(actor_id);
+  if (sup != superseded_.end() && sup->second == incarnation) superseded_.erase(sup);
   a.info.id = actor_id;
   a.info.incarnation = incarnation;
+  a.info.identity = identity;
   if (!address.empty()) a.info.address = address;
-  a.info.last_seen = absl::Now();
+  a.info.last_seen = now;
   a.info.alive = true;
+  return absl::OkStatus();
 }
 
 void IterationBuffer::StreamOpened(const std::string& actor_id) {
@@ -107,7 +138,7 @@ int IterationBuffer::EvictSilent() {
     const absl::Time now = absl::Now();
     for (auto it = actors_.begin(); it != actors_.end();) {
       PerActor& a = it->second;
-      if (a.info.open_streams > 0 || now - a.info.last_seen <= options_.actor_timeout) {
+      if (LiveLocked(a, now)) {
         ++it;
         continue;
       }
@@ -137,6 +168,13 @@ absl::StatusOr<IterationBuffer::OfferOutcome> IterationBuffer::Offer(
   if (closed_) return absl::UnavailableError("learner is draining");
   auto it = actors_.find(batch.actor_id());
   if (it == actors_.end() || it->second.info.incarnation != batch.incarnation_id()) {
+    auto sup = superseded_.find(batch.actor_id());
+    if (sup != superseded_.end() && sup->second == batch.incarnation_id()) {
+      return absl::UnavailableError(
+          absl::StrCat("actor '", batch.actor_id(),
+                       "': this incarnation's registration was superseded by a newer one of the "
+                       "same id: register again"));
+    }
     auto ev = evicted_.find(batch.actor_id());
     if (ev != evicted_.end() && ev->second.incarnation == batch.incarnation_id()) {
       return absl::UnavailableError(absl::StrCat(
@@ -150,6 +188,7 @@ absl::StatusOr<IterationBuffer::OfferOutcome> IterationBuffer::Offer(
   PerActor& a = it->second;
   const absl::Time now = absl::Now();
   a.info.last_seen = now;
+  a.streaming = true;
   OfferOutcome out;
   out.version = version_;
   // Sequence 0 means "not sequenced" (no re-send detection).
@@ -166,7 +205,13 @@ absl::StatusOr<IterationBuffer::OfferOutcome> IterationBuffer::Offer(
   const auto mine = static_cast<int64_t>(a.chunks.size());
   if (fresh > 0 && ((buffered_ > 0 && buffered_ + fresh > options_.max_chunks) ||
                     (per_actor > 0 && mine > 0 && mine + fresh > per_actor))) {
-    waiters_[waiter] = std::move(on_space);
+    auto old = waiters_.find(waiter);
+    if (old != waiters_.end()) {
+      auto w = actors_.find(old->second.actor);
+      if (w != actors_.end()) --w->second.waiting;
+    }
+    waiters_[waiter] = Waiter{batch.actor_id(), std::move(on_space)};
+    ++a.waiting;
     out.result = OfferResult::kFull;
     return out;
   }
@@ -204,12 +249,41 @@ absl::StatusOr<IterationBuffer::OfferOutcome> IterationBuffer::Offer(
 
 bool IterationBuffer::CancelWait(const void* waiter) {
   absl::MutexLock lock(&mu_);
-  return waiters_.erase(waiter) > 0;
+  auto it = waiters_.find(waiter);
+  if (it == waiters_.end()) return false;
+  auto a = actors_.find(it->second.actor);
+  if (a != actors_.end()) --a->second.waiting;
+  waiters_.erase(it);
+  return true;
+}
+
+int IterationBuffer::EndedLocked() const {
+  int ended = 0;
+  for (const auto& [id, a] : actors_) ended += a.iteration_ended;
+  return ended;
+}
+
+bool IterationBuffer::AllEndedLocked() const {
+  int ended = 0;
+  int streaming = 0;
+  for (const auto& [id, a] : actors_) {
+    ended += a.iteration_ended;
+    streaming += a.streaming || a.iteration_ended;
+  }
+  const int need = options_.expected_actors > 0 ? options_.expected_actors : streaming;
+  if (need > 0 && ended >= need) return true;
+  // An actor was evicted and has not come back: the ones that are still
+  // here need not wait for it.
+  return !evicted_.empty() && ended > 0 && ended >= streaming;
 }
 
 bool IterationBuffer::ReadyLocked() const {
   if (closed_) return true;
   if (taken_) return false;
+  return ReadyBeforeDeadlineLocked() || (!options_.async && DeadlinePassedLocked());
+}
+
+bool IterationBuffer::ReadyBeforeDeadlineLocked() const {
   if (options_.chunks_per_iteration > 0 && buffered_ >= options_.chunks_per_iteration) return true;
   if (buffered_ >= options_.max_chunks) return true;
   if (options_.max_chunks_per_actor > 0) {
@@ -217,17 +291,23 @@ bool IterationBuffer::ReadyLocked() const {
       if (static_cast<int64_t>(a.chunks.size()) >= options_.max_chunks_per_actor) return true;
     }
   }
-  if (options_.async) return false;
-  int ended = 0;
-  for (const auto& [id, a] : actors_) ended += a.iteration_ended;
-  const int need =
-      options_.expected_actors > 0 ? options_.expected_actors : static_cast<int>(actors_.size());
-  return need > 0 && ended >= need;
+  return !options_.async && AllEndedLocked();
+}
+
+bool IterationBuffer::DeadlinePassedLocked() const {
+  // absl::Now() is re-read each time TakeIteration's wait, which is bounded
+  // by the deadline, wakes up.
+  return options_.iteration_timeout > absl::ZeroDuration() &&
+         absl::Now() - version_start_ >= options_.iteration_timeout && EndedLocked() > 0;
 }
 
 std::vector<std::function<void()>> IterationBuffer::TakeWaitersLocked() {
   std::vector<std::function<void()>> w;
-  for (auto& [key, f] : waiters_) w.push_back(std::move(f));
+  for (auto& [key, waiter] : waiters_) {
+    auto a = actors_.find(waiter.actor);
+    if (a != actors_.end()) --a->second.waiting;
+    w.push_back(std::move(waiter.on_space));
+  }
   waiters_.clear();
   return w;
 }
@@ -245,16 +325,37 @@ bool IterationBuffer::TakeIteration(absl::Duration timeout, Iteration* out) {
   std::vector<std::function<void()>> wake;
   {
     absl::MutexLock lock(&mu_);
-    if (!mu_.AwaitWithTimeout(absl::Condition(this, &IterationBuffer::ReadyLocked), timeout)) {
-      return false;
+    // Wake at the deadline too: the condition reads the clock but nothing
+    // else would re-evaluate it then.
+    const absl::Time give_up = absl::Now() + timeout;
+    bool ready = false;
+    while (!ready) {
+      absl::Duration wait = give_up - absl::Now();
+      if (wait <= absl::ZeroDuration()) break;
+      if (!options_.async && options_.iteration_timeout > absl::ZeroDuration()) {
+        const absl::Duration to_deadline =
+            version_start_ + options_.iteration_timeout - absl::Now() + absl::Milliseconds(1);
+        if (to_deadline > absl::ZeroDuration()) wait = std::min(wait, to_deadline);
+      }
+      ready = mu_.AwaitWithTimeout(absl::Condition(this, &IterationBuffer::ReadyLocked), wait);
     }
-    if (closed_) return false;
+    if (!ready || closed_) return false;
     out->version = version_;
     out->transitions.clear();
     out->summary.Clear();
     out->actors.clear();
+    out->late_actors.clear();
+    // Sync: taken before every actor ended, i.e. at the deadline. The
+    // actors that had not ended are late; their chunks are dropped.
+    const bool at_deadline = !options_.async && !ReadyBeforeDeadlineLocked();
+    if (at_deadline) ++counters_.deadline_iterations;
     int rank = 0;
     for (auto& [id, a] : actors_) {
+      if (at_deadline && !a.iteration_ended) {
+        if (!a.chunks.empty() || a.streaming) out->late_actors.push_back(id);
+        counters_.late_chunks += static_cast<int64_t>(a.chunks.size());
+        continue;
+      }
       if (a.chunks.empty() && !a.iteration_ended && a.summary.episodes() == 0) continue;
       for (ChunkTransition& c : a.chunks) {
         c.env += rank * options_.envs_per_actor;
@@ -277,6 +378,7 @@ bool IterationBuffer::TakeIteration(absl::Duration timeout, Iteration* out) {
 void IterationBuffer::Advance(int64_t version) {
   absl::MutexLock lock(&mu_);
   version_ = version;
+  version_start_ = absl::Now();
   taken_ = false;
   if (!options_.async) {
     ResetCurrentLocked();
@@ -335,7 +437,7 @@ std::vector<ActorInfo> IterationBuffer::actors() const {
   for (const auto& [id, a] : actors_) {
     ActorInfo info = a.info;
     if (now - a.window_start > 2 * kRateWindow) info.chunks_per_second = 0.0;
-    info.alive = a.info.open_streams > 0 || now - a.info.last_seen <= options_.actor_timeout;
+    info.alive = LiveLocked(a, now);
     out.push_back(info);
   }
   return out;

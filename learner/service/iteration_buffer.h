@@ -13,11 +13,22 @@
 // (also across Advance, which drops those that fall out of the window); an
 // iteration is ready at `chunks_per_iteration` chunks.
 //
+// Sync mode also has a deadline: once `iteration_timeout` (if > 0) has passed
+// since the version was published and at least one actor has ended its
+// iteration, the iteration proceeds with the actors that delivered; what the
+// others buffered for that version is dropped and counted as late.
+//
 // A batch whose sequence is not above the incarnation's last accepted one is
 // a re-send: acked as duplicate, not buffered again. A new incarnation of an
-// actor drops (and counts) what the old one buffered. An actor without an
-// open stream that has not been heard from for `actor_timeout` is evicted
-// the same way. Thread-safe.
+// actor drops (and counts) what the old one buffered, but only once the old
+// one is gone: an id whose incarnation is live (an open transitions stream,
+// heard from within `actor_timeout`) is not taken over, except by a higher
+// incarnation from the same authenticated client identity (mTLS). An actor
+// not heard from for `actor_timeout` (actors send empty heartbeat batches
+// while they collect or wait for weights) is evicted the same way, open
+// stream or not; an actor waiting on buffer space is not silent. Only
+// transitions count: a weights subscriber neither keeps an actor alive nor
+// gates an iteration. Thread-safe.
 #ifndef DEHP_LEARNER_SERVICE_ITERATION_BUFFER_H_
 #define DEHP_LEARNER_SERVICE_ITERATION_BUFFER_H_
 
@@ -40,6 +51,7 @@ struct IterationBufferOptions {
   bool async = false;
   int max_policy_lag = 0;  // async only
   absl::Duration actor_timeout = absl::Seconds(60);
+  absl::Duration iteration_timeout = absl::ZeroDuration();  // sync; 0: wait forever
   int expected_actors = 0;
   int64_t chunks_per_iteration = 0;
   int64_t max_chunks = 1 << 20;
@@ -58,6 +70,9 @@ struct Iteration {
   std::vector<ChunkTransition> transitions;
   v1::IterationSummary summary;  // summed over actors
   std::vector<std::string> actors;
+  // Sync iterations taken at the deadline: the actors that had not ended
+  // theirs (their chunks of this version were dropped).
+  std::vector<std::string> late_actors;
 };
 
 struct ActorInfo {
@@ -69,8 +84,9 @@ struct ActorInfo {
   int64_t last_version = -1;
   int64_t dropped_chunks = 0;  // buffered by incarnations that died
   double chunks_per_second = 0.0;
-  int open_streams = 0;
+  int open_streams = 0;  // StreamTransitions calls
   bool alive = true;
+  std::string identity;  // authenticated client identity of its registration ("" without mTLS)
 };
 
 // Counters over the buffer's lifetime.
@@ -79,6 +95,9 @@ struct BufferCounters {
   int64_t duplicate_chunks = 0;
   int64_t dropped_incarnation_chunks = 0;
   int64_t evicted_actors = 0;
+  int64_t late_chunks = 0;          // of actors that missed an iteration deadline
+  int64_t deadline_iterations = 0;  // iterations taken at the deadline, without every actor
+  int64_t refused_takeovers = 0;    // registrations of a live id, refused
   int64_t accepted_chunks = 0;
   double chunks_per_second = 0.0;  // accepted, over the last ~10 s
 };
@@ -89,15 +108,19 @@ class IterationBuffer {
 
   // Registers actor_id; a new incarnation replaces the old one and drops
   // what the old one buffered (the new process collects that data again).
-  void Register(const std::string& actor_id, uint64_t incarnation, const std::string& address = "");
+  // ALREADY_EXISTS when actor_id's registered incarnation is another, live
+  // one, unless `identity` is non-empty, equals the live one's and the new
+  // incarnation is higher.
+  absl::Status Register(const std::string& actor_id, uint64_t incarnation,
+                        const std::string& address = "", const std::string& identity = "");
   // False when actor_id is new and max_actors are registered already.
   bool CanRegister(const std::string& actor_id) const;
-  // An actor's stream opened or closed: an actor with an open stream is
-  // alive however long it stays silent (sync actors wait for weights).
+  // An actor's StreamTransitions call opened or closed (a live actor holds
+  // one; see Register).
   void StreamOpened(const std::string& actor_id);
   void StreamClosed(const std::string& actor_id);
-  // Evicts actors without open streams unseen for actor_timeout; returns
-  // how many. Their buffered chunks are dropped and counted.
+  // Evicts actors unseen for actor_timeout (unless waiting on buffer space);
+  // returns how many. Their buffered chunks are dropped and counted.
   int EvictSilent();
 
   enum class OfferResult { kAccepted, kFull };
@@ -108,9 +131,10 @@ class IterationBuffer {
     int duplicate = 0;
     int64_t version = 0;
   };
-  // Buffers a validated batch. INVALID_ARGUMENT for an actor or incarnation
-  // that never registered; UNAVAILABLE after Close, or for an evicted actor
-  // (it should register again). kFull takes nothing and keeps `on_space`
+  // Buffers a validated batch (one without transitions is a heartbeat).
+  // INVALID_ARGUMENT for an actor or incarnation that never registered;
+  // UNAVAILABLE after Close, or for an evicted or superseded incarnation (it
+  // should register again). kFull takes nothing and keeps `on_space`
   // (keyed by `waiter`) to be run once, outside any lock, when space frees
   // or the buffer closes; the caller then offers again.
   absl::StatusOr<OfferOutcome> Offer(const v1::TransitionBatch& batch,
@@ -144,11 +168,22 @@ class IterationBuffer {
     v1::IterationSummary summary;
     absl::Time window_start;  // chunks/s window
     int64_t window_chunks = 0;
+    bool streaming = false;  // sent a batch (or heartbeat) since it registered
+    int waiting = 0;         // its offers waiting on buffer space
+  };
+  struct Waiter {
+    std::string actor;
+    std::function<void()> on_space;
   };
 
   bool KeepLocked(int64_t policy_version) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void DropActorChunksLocked(PerActor* a) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   bool ReadyLocked() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  bool ReadyBeforeDeadlineLocked() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  bool DeadlinePassedLocked() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  bool AllEndedLocked() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  int EndedLocked() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  bool LiveLocked(const PerActor& a, absl::Time now) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   std::vector<std::function<void()>> TakeWaitersLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void ResetCurrentLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
@@ -156,6 +191,7 @@ class IterationBuffer {
   mutable absl::Mutex mu_;
   int64_t version_ ABSL_GUARDED_BY(mu_);
   bool taken_ ABSL_GUARDED_BY(mu_) = false;  // sync: the current version's iteration was taken
+  absl::Time version_start_ ABSL_GUARDED_BY(mu_);  // when version_ was published
   bool closed_ ABSL_GUARDED_BY(mu_) = false;
   int64_t buffered_ ABSL_GUARDED_BY(mu_) = 0;
   BufferCounters counters_ ABSL_GUARDED_BY(mu_);
@@ -170,7 +206,10 @@ class IterationBuffer {
     uint64_t last_sequence = 0;
   };
   std::map<std::string, Evicted> evicted_ ABSL_GUARDED_BY(mu_);
-  std::map<const void*, std::function<void()>> waiters_ ABSL_GUARDED_BY(mu_);
+  // Incarnations replaced by a newer one of the same id: their batches get
+  // UNAVAILABLE ("register again"), not INVALID_ARGUMENT.
+  std::map<std::string, uint64_t> superseded_ ABSL_GUARDED_BY(mu_);
+  std::map<const void*, Waiter> waiters_ ABSL_GUARDED_BY(mu_);
 };
 
 }  // namespace dehp::service

@@ -177,14 +177,16 @@ grpc::ServerUnaryReactor* LearnerService::Register(grpc::CallbackServerContext* 
                               "learner: start both with the same --policy file",
                               req->actor_id(), req->base_policy_crc32c()));
   }
+  if (s.ok())
+    s = buffer_->Register(req->actor_id(), req->incarnation_id(), ctx->peer(), PeerIdentity(*ctx));
   if (s.ok()) {
-    buffer_->Register(req->actor_id(), req->incarnation_id(), ctx->peer());
     *resp->mutable_train_config() = options_.train_config;
     resp->set_version(buffer_->version());
     resp->set_mode(options_.mode);
     resp->set_gamma(options_.gamma);
     resp->set_learner_incarnation(options_.learner_incarnation);
     resp->set_max_policy_lag(options_.max_policy_lag);
+    resp->set_heartbeat_seconds(options_.heartbeat_seconds);
     v1::LearnerStatus st;
     if (loop_ != nullptr) loop_->FillStatus(&st);
     resp->set_training_done(st.training_done());
@@ -206,16 +208,12 @@ grpc::ServerBidiReactor<v1::TransitionBatch, v1::TransitionAck>* LearnerService:
 }
 
 grpc::ServerWriteReactor<v1::HeadWeights>* LearnerService::StreamWeights(
-    grpc::CallbackServerContext* ctx, const v1::WeightsRequest* request) {
+    grpc::CallbackServerContext* ctx, const v1::WeightsRequest* /*request*/) {
   const absl::Status s = CheckToken(*ctx, options_.token);
   if (!s.ok()) return new RefusedWeightsWriter(s);
-  std::function<void()> on_done;
-  if (!request->actor_id().empty()) {
-    const std::string id = request->actor_id();
-    buffer_->StreamOpened(id);
-    on_done = [buffer = buffer_, id] { buffer->StreamClosed(id); };
-  }
-  return new WeightsWriter(publisher_, std::move(on_done));
+  // A weights subscriber keeps no actor alive and gates nothing: only
+  // transitions (and heartbeats) do.
+  return new WeightsWriter(publisher_);
 }
 
 grpc::ServerUnaryReactor* LearnerService::GetStatus(grpc::CallbackServerContext* ctx,
@@ -238,6 +236,9 @@ grpc::ServerUnaryReactor* LearnerService::GetStatus(grpc::CallbackServerContext*
   resp->set_duplicate_chunks(counters.duplicate_chunks);
   resp->set_dropped_incarnation_chunks(counters.dropped_incarnation_chunks);
   resp->set_evicted_actors(counters.evicted_actors);
+  resp->set_late_chunks(counters.late_chunks);
+  resp->set_deadline_iterations(counters.deadline_iterations);
+  resp->set_refused_takeovers(counters.refused_takeovers);
   resp->set_chunks_per_second(counters.chunks_per_second);
   resp->set_buffered_chunks(buffer_->buffered_chunks());
   {

@@ -25,6 +25,7 @@ struct LearnerServiceOptions {
   double gamma = 0.0;            // resolved PPO discount
   std::string mode = "sync";
   int max_policy_lag = 0;
+  double heartbeat_seconds = 0.0;    // actors send a heartbeat this often while silent
   uint64_t learner_incarnation = 0;  // random per process start
   std::string token;                 // required on every call if not empty
   bool status_open = false;          // GetStatus without the token

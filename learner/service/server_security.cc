@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/strip.h"
 #include "common/file_io.h"
+#include "grpcpp/security/auth_context.h"
 #include "grpcpp/security/server_credentials.h"
 
 namespace dehp::service {
@@ -97,6 +98,17 @@ absl::StatusOr<ServerSecurity> MakeServerSecurity(const ServerSecurityOptions& o
             : "",
         ": give --token_file and/or --tls_client_ca (mTLS) (deploy/README.md, Security), use "
         "--host=127.0.0.1, or pass --insecure"));
+  }
+  return out;
+}
+
+std::string PeerIdentity(const grpc::CallbackServerContext& ctx) {
+  const std::shared_ptr<const grpc::AuthContext> auth = ctx.auth_context();
+  if (auth == nullptr || !auth->IsPeerAuthenticated()) return "";
+  std::string out;
+  for (const grpc::string_ref& name : auth->GetPeerIdentity()) {
+    if (!out.empty()) out += ',';
+    out.append(name.data(), name.size());
   }
   return out;
 }

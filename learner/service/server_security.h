@@ -53,6 +53,11 @@ bool IsLoopbackPeer(const std::string& peer);
 // token is empty). Constant-time in the token's contents.
 absl::Status CheckToken(const grpc::CallbackServerContext& ctx, const std::string& token);
 
+// The authenticated client identity of the call: the names of its verified
+// client certificate (mTLS), joined by ','; "" without one. A bearer token
+// identifies no one (every holder shares it).
+std::string PeerIdentity(const grpc::CallbackServerContext& ctx);
+
 // Reads a token file: its contents with surrounding whitespace removed;
 // INVALID_ARGUMENT if that is empty.
 absl::StatusOr<std::string> ReadTokenFile(const std::string& path);

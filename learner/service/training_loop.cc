@@ -81,6 +81,13 @@ void TrainingLoop::Loop() {
       if (buffer_->closed()) return;
       continue;
     }
+    if (!it.late_actors.empty()) {
+      std::fprintf(stderr,
+                   "dehp-learner: version %lld: iteration deadline passed; learning from %s "
+                   "without the late actor(s) %s (their chunks of this version are dropped)\n",
+                   static_cast<long long>(it.version), absl::StrJoin(it.actors, ", ").c_str(),
+                   absl::StrJoin(it.late_actors, ", ").c_str());
+    }
     if (it.transitions.empty()) {
       // Every actor ended its iteration without chunks (cannot happen with
       // steps_per_env > 0); learning on nothing is meaningless.

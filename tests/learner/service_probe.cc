@@ -11,6 +11,10 @@
 //   service_probe ADDR POLICY auth TOKEN       no token / wrong token are
 //                                              UNAUTHENTICATED, TOKEN works
 //   service_probe ADDR POLICY shutdown [TOKEN] the Shutdown RPC
+//   service_probe ADDR POLICY takeover ID      registers as the live actor ID:
+//                                              refused with ALREADY_EXISTS
+//   service_probe ADDR POLICY hold_weights ID  registers as ID, then only holds
+//                                              a StreamWeights call for 20 s
 //
 // Exits 0 when every answer carried the expected status code.
 #include <cmath>
@@ -28,6 +32,7 @@ namespace {
 
 bool Expect(const absl::Status& s, absl::StatusCode want, const char* what) {
   std::printf("%s: %s\n", what, s.ToString().c_str());
+  std::fflush(stdout);
   if (s.code() != want) {
     std::fprintf(stderr, "%s: expected %s\n", what, absl::StatusCodeToString(want).c_str());
     return false;
@@ -39,11 +44,13 @@ int Main(int argc, char** argv) {
   if (argc != 4 && argc != 5) {
     std::fprintf(stderr,
                  "usage: service_probe ADDR POLICY bad_crc|bad_transitions|resend|auth|shutdown "
-                 "[TOKEN]\n");
+                 "[TOKEN]\n"
+                 "       service_probe ADDR POLICY takeover|hold_weights ACTOR_ID\n");
     return 2;
   }
   const std::string mode = argv[3];
-  const std::string token = argc == 5 ? argv[4] : "";
+  const bool id_arg = mode == "takeover" || mode == "hold_weights";
+  const std::string token = argc == 5 && !id_arg ? argv[4] : "";
   absl::StatusOr<std::string> bytes = ReadFile(argv[2]);
   absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> policy =
       diffusion::LoadPolicy(argv[2]);
@@ -110,6 +117,24 @@ int Main(int argc, char** argv) {
                    "weights with a wrong token");
     }
     return ok ? 0 : 1;
+  }
+  if (id_arg) {
+    if (argc != 5) return 2;
+    req.set_actor_id(argv[4]);
+    req.set_incarnation_id(~0ull);  // higher than any real incarnation
+    if (mode == "takeover") {
+      return Expect(actor::Register(stub.get(), req, absl::Seconds(5)).status(),
+                    absl::StatusCode::kAlreadyExists, "register with a live actor's id")
+                 ? 0
+                 : 1;
+    }
+    if (!Expect(actor::Register(stub.get(), req, absl::Seconds(5)).status(), absl::StatusCode::kOk,
+                "register")) {
+      return 1;
+    }
+    actor::WeightsSubscription weights(stub.get(), argv[4], "");
+    absl::SleepFor(absl::Seconds(20));
+    return 0;
   }
   if (mode == "shutdown") {
     return Expect(actor::Shutdown(stub.get(), "service_probe", absl::Seconds(5), token),

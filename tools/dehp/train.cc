@@ -36,6 +36,7 @@
 #include "tools/dehp/evaluate.h"
 #include "tools/dehp/flags.h"
 #include "tools/dehp/head_file.h"
+#include "tools/dehp/restart_policy.h"
 #include "tools/dehp/task_flags.h"
 
 ABSL_FLAG(int, actors, 1, "train: actor processes");
@@ -48,7 +49,11 @@ ABSL_FLAG(std::string, learner_bin, "",
           "train: dehp-learner executable (default: found next "
           "to dehp, in the build tree or on PATH)");
 ABSL_FLAG(std::string, actor_bin, "", "train: dehp-actor executable (default: as --learner_bin)");
-ABSL_FLAG(int, max_restarts, 5, "train: give up after a process crashed this many times");
+ABSL_FLAG(int, max_restarts, 5,
+          "train: give up when one process crashed more than this many times within "
+          "--restart_window_s (each restart waits 1 s, doubling per recent crash up to 30 s)");
+ABSL_FLAG(double, restart_window_s, 600,
+          "train: crashes older than this many seconds no longer count toward --max_restarts");
 ABSL_FLAG(bool, fresh, false,
           "train: if every checkpoint in DIR/run/ is unreadable, move them aside and start a new "
           "run (dehp-learner --fresh) instead of refusing");
@@ -101,7 +106,15 @@ struct Child {
   pid_t pid = -1;
   int restarts = 0;
   absl::Time started;
+  RestartPolicy crashes{0, absl::ZeroDuration(), absl::ZeroDuration(), absl::ZeroDuration()};
+  absl::Time restart_at = absl::InfiniteFuture();  // a restart is pending until then
 };
+
+RestartPolicy MakeRestartPolicy() {
+  return RestartPolicy(absl::GetFlag(FLAGS_max_restarts),
+                       absl::Seconds(absl::GetFlag(FLAGS_restart_window_s)), absl::Seconds(1),
+                       absl::Seconds(30));
+}
 
 absl::Status Spawn(Child* c) {
   const pid_t pid = fork();
@@ -245,7 +258,9 @@ absl::Status Run(const std::vector<std::string>&) {
                   absl::StrCat("--mode=", mode),
                   absl::StrCat("--max_policy_lag=", absl::GetFlag(FLAGS_max_policy_lag))};
   if (absl::GetFlag(FLAGS_fresh)) learner.argv.push_back("--fresh");
+  learner.crashes = MakeRestartPolicy();
   std::vector<Child> actors(n_actors);
+  for (Child& a : actors) a.crashes = MakeRestartPolicy();
 
   struct sigaction sa = {};
   sa.sa_handler = OnInterrupt;
@@ -324,13 +339,18 @@ absl::Status Run(const std::vector<std::string>&) {
         done = true;
         break;
       }
-      if (++learner.restarts > absl::GetFlag(FLAGS_max_restarts)) {
-        failure = absl::StrCat("dehp-learner crashed ", learner.restarts,
-                               " times (last: ", Describe(status), "); see ", learner.log);
+      const RestartPolicy::Decision d = learner.crashes.OnCrash(absl::Now());
+      if (d.give_up) {
+        failure = absl::StrCat("dehp-learner crashed ", d.recent, " times within ",
+                               absl::GetFlag(FLAGS_restart_window_s),
+                               " s (last: ", Describe(status), "); see ", learner.log);
         break;
       }
-      std::printf("%strain: dehp-learner stopped (%s); restarting it from its checkpoint\n",
-                  tty ? "\n" : "", Describe(status).c_str());
+      ++learner.restarts;
+      std::printf("%strain: dehp-learner stopped (%s); restarting it from its checkpoint in %s\n",
+                  tty ? "\n" : "", Describe(status).c_str(), absl::FormatDuration(d.delay).c_str());
+      std::fflush(stdout);
+      absl::SleepFor(d.delay);  // the actors wait for it anyway
       s = start_learner();
       if (!s.ok()) {
         failure = std::string(s.message());
@@ -338,17 +358,26 @@ absl::Status Run(const std::vector<std::string>&) {
       }
     }
     for (Child& a : actors) {
+      if (a.pid <= 0 && absl::Now() >= a.restart_at) {  // a backed-off restart is due
+        a.restart_at = absl::InfiniteFuture();
+        ++a.restarts;
+        s = Spawn(&a);
+        if (!s.ok()) return s;
+        continue;
+      }
       if (!Exited(&a, &status)) continue;
       if (WIFEXITED(status) && WEXITSTATUS(status) == 0) continue;  // training done
-      if (++a.restarts > absl::GetFlag(FLAGS_max_restarts)) {
-        failure = absl::StrCat(a.name, " crashed ", a.restarts, " times (last: ", Describe(status),
-                               "); see ", a.log);
+      const RestartPolicy::Decision d = a.crashes.OnCrash(absl::Now());
+      if (d.give_up) {
+        failure = absl::StrCat(a.name, " crashed ", d.recent, " times within ",
+                               absl::GetFlag(FLAGS_restart_window_s),
+                               " s (last: ", Describe(status), "); see ", a.log);
         break;
       }
-      std::printf("%strain: %s stopped (%s); restarting it\n", tty ? "\n" : "", a.name.c_str(),
-                  Describe(status).c_str());
-      s = Spawn(&a);
-      if (!s.ok()) return s;
+      std::printf("%strain: %s stopped (%s); restarting it in %s\n", tty ? "\n" : "",
+                  a.name.c_str(), Describe(status).c_str(), absl::FormatDuration(d.delay).c_str());
+      std::fflush(stdout);
+      a.restart_at = absl::Now() + d.delay;
     }
     if (!failure.empty()) break;
     if (absl::Now() - last_print >= (tty ? absl::Seconds(1) : absl::Seconds(15))) {
@@ -502,7 +531,9 @@ usage: dehp train --task=NAME|FILE --policy=policy.ckpt --config=train.textproto
   --learner_bin, --actor_bin  executables (default: found next to dehp or in the build tree)
 
 The learner listens on 127.0.0.1 only. A crashed actor is restarted; a crashed learner is
-restarted and resumes from its newest checkpoint (actors reconnect). Progress comes from the
+restarted and resumes from its newest checkpoint (actors reconnect). Each restart waits 1 s,
+doubling with every crash of that process in the last --restart_window_s (default 600) up to
+30 s; more than --max_restarts (default 5) crashes of one process inside the window end the run. Progress comes from the
 learner's GetStatus; `dehp status --learner=127.0.0.1:$(cat DIR/run/learner.port)` shows the
 whole status from another terminal. Ctrl-C drains the learner (final checkpoint) and stops the
 actors; the same command again resumes. When training ends, every fixed h of --compare_hs and

@@ -57,8 +57,8 @@ absl::StatusOr<IterationBuffer::OfferOutcome> Offer(IterationBuffer* buf,
 
 TEST(IterationBufferTest, IterationIsReadyOnlyWhenEveryExpectedActorEnded) {
   IterationBuffer buf(Sync(2, 0, 1000, 2), 0);
-  buf.Register("b", 1);
-  buf.Register("a", 2);
+  ASSERT_TRUE(buf.Register("b", 1).ok());
+  ASSERT_TRUE(buf.Register("a", 2).ok());
   ASSERT_TRUE(Offer(&buf, Batch("b", 1, 3, 0, true)).ok());
   Iteration it;
   EXPECT_FALSE(buf.TakeIteration(absl::Milliseconds(10), &it));
@@ -75,7 +75,7 @@ TEST(IterationBufferTest, IterationIsReadyOnlyWhenEveryExpectedActorEnded) {
 
 TEST(IterationBufferTest, OldVersionsAreStaleAndDropped) {
   IterationBuffer buf(Sync(1, 0, 1000, 2), 0);
-  buf.Register("a", 1);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
   buf.Advance(2);
   absl::StatusOr<IterationBuffer::OfferOutcome> r = Offer(&buf, Batch("a", 1, 4, 1, true));
   ASSERT_TRUE(r.ok());
@@ -88,7 +88,7 @@ TEST(IterationBufferTest, OldVersionsAreStaleAndDropped) {
 
 TEST(IterationBufferTest, UnknownIncarnationIsInvalid) {
   IterationBuffer buf(Sync(1, 0, 1000, 2), 0);
-  buf.Register("a", 1);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
   EXPECT_TRUE(absl::IsInvalidArgument(Offer(&buf, Batch("a", 9, 1, 0, false)).status()));
   EXPECT_TRUE(absl::IsInvalidArgument(Offer(&buf, Batch("z", 1, 1, 0, false)).status()));
 }
@@ -98,17 +98,17 @@ TEST(IterationBufferTest, MaxActorsBoundsNewRegistrationsOnly) {
   o.max_actors = 2;
   IterationBuffer buf(o, 0);
   EXPECT_TRUE(buf.CanRegister("a"));
-  buf.Register("a", 1);
-  buf.Register("b", 1);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
+  ASSERT_TRUE(buf.Register("b", 1).ok());
   EXPECT_FALSE(buf.CanRegister("c"));  // a third id
   EXPECT_TRUE(buf.CanRegister("a"));   // a known id re-registers (a restart)
 }
 
 TEST(IterationBufferTest, NewIncarnationDropsWhatTheOldOneSent) {
   IterationBuffer buf(Sync(1, 0, 1000, 2), 0);
-  buf.Register("a", 1);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
   ASSERT_TRUE(Offer(&buf, Batch("a", 1, 3, 0, false)).ok());
-  buf.Register("a", 2);
+  ASSERT_TRUE(buf.Register("a", 2).ok());
   EXPECT_EQ(buf.buffered_chunks(), 0);
   ASSERT_TRUE(Offer(&buf, Batch("a", 2, 1, 0, true)).ok());
   Iteration it;
@@ -118,8 +118,8 @@ TEST(IterationBufferTest, NewIncarnationDropsWhatTheOldOneSent) {
 
 TEST(IterationBufferTest, FullBufferDefersTheBatchUntilSpaceFrees) {
   IterationBuffer buf(Sync(2, 0, 4, 2), 0);
-  buf.Register("a", 1);
-  buf.Register("b", 1);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
+  ASSERT_TRUE(buf.Register("b", 1).ok());
   ASSERT_TRUE(Offer(&buf, Batch("a", 1, 3, 0, false)).ok());
   std::atomic<int> woken{0};
   const v1::TransitionBatch big = Batch("b", 1, 2, 0, false);
@@ -136,7 +136,7 @@ TEST(IterationBufferTest, FullBufferDefersTheBatchUntilSpaceFrees) {
 
 TEST(IterationBufferTest, CancelledWaiterIsNeverWoken) {
   IterationBuffer buf(Sync(2, 0, 1, 2), 0);
-  buf.Register("a", 1);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
   ASSERT_TRUE(Offer(&buf, Batch("a", 1, 1, 0, false)).ok());
   int woken = 0;
   const v1::TransitionBatch b = Batch("a", 1, 1, 0, false);
@@ -149,7 +149,7 @@ TEST(IterationBufferTest, CancelledWaiterIsNeverWoken) {
 
 TEST(IterationBufferTest, ChunkCountEndsAnIterationEarly) {
   IterationBuffer buf(Sync(2, 4, 1000, 2), 0);
-  buf.Register("a", 1);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
   ASSERT_TRUE(Offer(&buf, Batch("a", 1, 5, 0, false)).ok());
   Iteration it;
   ASSERT_TRUE(buf.TakeIteration(absl::Milliseconds(10), &it));
@@ -160,7 +160,7 @@ TEST(IterationBufferTest, ChunkCountEndsAnIterationEarly) {
 
 TEST(IterationBufferTest, ReSentBatchIsAckedAsDuplicateAndNotCountedTwice) {
   IterationBuffer buf(Sync(1, 0, 1000, 2), 0);
-  buf.Register("a", 1);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
   v1::TransitionBatch b = Batch("a", 1, 3, 0, false);
   b.set_sequence(1);
   EXPECT_EQ(Offer(&buf, b)->accepted, 3);
@@ -174,7 +174,7 @@ TEST(IterationBufferTest, ReSentBatchIsAckedAsDuplicateAndNotCountedTwice) {
   next.set_sequence(2);
   EXPECT_EQ(Offer(&buf, next)->accepted, 1);
   // A new incarnation starts its sequence numbers again.
-  buf.Register("a", 2);
+  ASSERT_TRUE(buf.Register("a", 2).ok());
   v1::TransitionBatch fresh = Batch("a", 2, 2, 0, false);
   fresh.set_sequence(1);
   EXPECT_EQ(Offer(&buf, fresh)->accepted, 2);
@@ -182,9 +182,9 @@ TEST(IterationBufferTest, ReSentBatchIsAckedAsDuplicateAndNotCountedTwice) {
 
 TEST(IterationBufferTest, RestartedActorsPartialDataIsDroppedAndCounted) {
   IterationBuffer buf(Sync(0, 0, 1000, 2), 0);
-  buf.Register("a", 1, "ipv4:127.0.0.1:5000");
+  ASSERT_TRUE(buf.Register("a", 1, "ipv4:127.0.0.1:5000").ok());
   ASSERT_TRUE(Offer(&buf, Batch("a", 1, 3, 0, false)).ok());
-  buf.Register("a", 2);
+  ASSERT_TRUE(buf.Register("a", 2).ok());
   const BufferCounters c = buf.counters();
   EXPECT_EQ(c.dropped_incarnation_chunks, 3);
   ASSERT_EQ(buf.actors().size(), 1u);
@@ -196,22 +196,28 @@ TEST(IterationBufferTest, SilentActorIsEvictedSoTheIterationCanEnd) {
   IterationBufferOptions o = Sync(0, 0, 1000, 2);
   o.actor_timeout = absl::Milliseconds(50);
   IterationBuffer buf(o, 0);
-  buf.Register("a", 1);
-  buf.Register("dead", 1);
-  buf.StreamOpened("a");  // a waits on an open stream; "dead" has none
+  ASSERT_TRUE(buf.Register("a", 1).ok());
+  ASSERT_TRUE(buf.Register("dead", 1).ok());
+  buf.StreamOpened("a");  // both hold open streams
+  buf.StreamOpened("dead");
   ASSERT_TRUE(Offer(&buf, Batch("dead", 1, 2, 0, false)).ok());
   ASSERT_TRUE(Offer(&buf, Batch("a", 1, 3, 0, true)).ok());
   Iteration it;
   EXPECT_FALSE(buf.TakeIteration(absl::Milliseconds(10), &it));  // waits for "dead"
   absl::SleepFor(absl::Milliseconds(80));
+  // a heartbeats while it waits for weights; "dead" (say SIGSTOPped, its
+  // stream still open) sends nothing and is evicted.
+  ASSERT_TRUE(Offer(&buf, Batch("a", 1, 0, 0, false)).ok());
   EXPECT_EQ(buf.EvictSilent(), 1);
+  ASSERT_EQ(buf.actors().size(), 1u);
+  EXPECT_EQ(buf.actors()[0].id, "a");
   ASSERT_TRUE(buf.TakeIteration(absl::Milliseconds(10), &it));
   EXPECT_EQ(it.transitions.size(), 3u);
   EXPECT_EQ(buf.counters().evicted_actors, 1);
   EXPECT_EQ(buf.counters().dropped_incarnation_chunks, 2);
   // The evicted actor is told to register again (retryable), not refused.
   EXPECT_TRUE(absl::IsUnavailable(Offer(&buf, Batch("dead", 1, 1, 1, false)).status()));
-  buf.Register("dead", 1);
+  ASSERT_TRUE(buf.Register("dead", 1).ok());
   EXPECT_TRUE(Offer(&buf, Batch("dead", 1, 1, 0, false)).ok());
 }
 
@@ -219,7 +225,7 @@ TEST(IterationBufferTest, AnEvictedActorsReSendIsStillADuplicate) {
   IterationBufferOptions o = Sync(0, 0, 1000, 2);
   o.actor_timeout = absl::Milliseconds(20);
   IterationBuffer buf(o, 0);
-  buf.Register("a", 7);
+  ASSERT_TRUE(buf.Register("a", 7).ok());
   v1::TransitionBatch b = Batch("a", 7, 2, 0, true);
   b.set_sequence(3);
   ASSERT_EQ(Offer(&buf, b)->accepted, 2);
@@ -227,7 +233,7 @@ TEST(IterationBufferTest, AnEvictedActorsReSendIsStillADuplicate) {
   ASSERT_TRUE(buf.TakeIteration(absl::Milliseconds(10), &it));  // learned
   absl::SleepFor(absl::Milliseconds(40));
   ASSERT_EQ(buf.EvictSilent(), 1);
-  buf.Register("a", 7);  // the same process comes back and re-sends batch 3
+  ASSERT_TRUE(buf.Register("a", 7).ok());  // the same process comes back and re-sends batch 3
   absl::StatusOr<IterationBuffer::OfferOutcome> again = Offer(&buf, b);
   ASSERT_TRUE(again.ok());
   EXPECT_EQ(again->duplicate, 2);
@@ -236,7 +242,7 @@ TEST(IterationBufferTest, AnEvictedActorsReSendIsStillADuplicate) {
 
 TEST(IterationBufferTest, AsyncKeepsChunksWithinTheLagAndDropsOlderOnes) {
   IterationBuffer buf(Async(/*max_policy_lag=*/1, /*chunks_per_iteration=*/4), 3);
-  buf.Register("a", 1);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
   absl::StatusOr<IterationBuffer::OfferOutcome> r = Offer(&buf, Batch("a", 1, 2, 1, false));
   EXPECT_EQ(r->stale, 2);                                           // lag 2 > 1
   EXPECT_EQ(Offer(&buf, Batch("a", 1, 2, 2, false))->accepted, 2);  // lag 1
@@ -260,8 +266,8 @@ TEST(IterationBufferTest, PerActorBoundHoldsBackOnlyThatActor) {
   IterationBufferOptions o = Async(2, 1000);
   o.max_chunks_per_actor = 3;
   IterationBuffer buf(o, 0);
-  buf.Register("fast", 1);
-  buf.Register("slow", 1);
+  ASSERT_TRUE(buf.Register("fast", 1).ok());
+  ASSERT_TRUE(buf.Register("slow", 1).ok());
   ASSERT_TRUE(Offer(&buf, Batch("fast", 1, 3, 0, false)).ok());
   int woken = 0;
   const v1::TransitionBatch more = Batch("fast", 1, 1, 0, false);
@@ -276,7 +282,7 @@ TEST(IterationBufferTest, PerActorBoundHoldsBackOnlyThatActor) {
 
 TEST(IterationBufferTest, AsyncSumsEpisodeSummariesOfEveryBatch) {
   IterationBuffer buf(Async(2, 2), 0);
-  buf.Register("a", 1);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
   v1::TransitionBatch b = Batch("a", 1, 1, 0, false);
   b.mutable_summary()->set_episodes(3);
   b.mutable_summary()->add_stage_episodes(2);
@@ -287,6 +293,111 @@ TEST(IterationBufferTest, AsyncSumsEpisodeSummariesOfEveryBatch) {
   EXPECT_EQ(it.summary.episodes(), 6);
   ASSERT_EQ(it.summary.stage_episodes_size(), 1);
   EXPECT_EQ(it.summary.stage_episodes(0), 4);
+}
+
+TEST(IterationBufferTest, ALiveActorsIdIsNotTakenOver) {
+  IterationBuffer buf(Sync(0, 0, 1000, 2), 0);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
+  buf.StreamOpened("a");
+  ASSERT_TRUE(Offer(&buf, Batch("a", 1, 2, 0, false)).ok());
+  // Another client (or a second process started with the same --actor_id).
+  const absl::Status s = buf.Register("a", 2);
+  EXPECT_TRUE(absl::IsAlreadyExists(s)) << s;
+  EXPECT_EQ(buf.counters().refused_takeovers, 1);
+  EXPECT_EQ(buf.buffered_chunks(), 2);  // the real actor's data is kept
+  ASSERT_TRUE(Offer(&buf, Batch("a", 1, 1, 0, true)).ok());
+  // The real actor crashes (its stream closes): its restart takes over.
+  buf.StreamClosed("a");
+  ASSERT_TRUE(buf.Register("a", 2).ok());
+  EXPECT_EQ(buf.buffered_chunks(), 0);
+  // A late batch of the old incarnation is told to register again.
+  const absl::Status old = Offer(&buf, Batch("a", 1, 1, 0, false)).status();
+  EXPECT_TRUE(absl::IsUnavailable(old)) << old;
+  EXPECT_NE(old.message().find("superseded"), absl::string_view::npos) << old;
+}
+
+TEST(IterationBufferTest, OnlyTheSameIdentityWithAHigherIncarnationTakesOverALiveId) {
+  IterationBuffer buf(Sync(0, 0, 1000, 2), 0);
+  ASSERT_TRUE(buf.Register("a", 5, "", "actor-a.example").ok());
+  buf.StreamOpened("a");
+  ASSERT_TRUE(Offer(&buf, Batch("a", 5, 1, 0, false)).ok());
+  EXPECT_TRUE(absl::IsAlreadyExists(buf.Register("a", 4, "", "actor-a.example")));
+  EXPECT_TRUE(absl::IsAlreadyExists(buf.Register("a", 6, "", "intruder.example")));
+  EXPECT_TRUE(absl::IsAlreadyExists(buf.Register("a", 6)));  // token only: no identity
+  ASSERT_TRUE(buf.Register("a", 6, "", "actor-a.example").ok());
+  EXPECT_TRUE(absl::IsUnavailable(Offer(&buf, Batch("a", 5, 1, 0, false)).status()));
+  ASSERT_TRUE(Offer(&buf, Batch("a", 6, 1, 0, false)).ok());
+}
+
+TEST(IterationBufferTest, AWeightsOnlySubscriberDoesNotGateTheIteration) {
+  IterationBuffer buf(Sync(0, 0, 1000, 2), 0);
+  ASSERT_TRUE(buf.Register("real", 1).ok());
+  ASSERT_TRUE(buf.Register("fake", 1).ok());  // registers, then only holds StreamWeights
+  ASSERT_TRUE(Offer(&buf, Batch("real", 1, 3, 0, true)).ok());
+  Iteration it;
+  ASSERT_TRUE(buf.TakeIteration(absl::Milliseconds(10), &it));
+  EXPECT_EQ(it.actors, (std::vector<std::string>{"real"}));
+}
+
+TEST(IterationBufferTest, TheDeadlineLearnsFromTheActorsThatDelivered) {
+  IterationBufferOptions o = Sync(2, 0, 1000, 2);
+  o.iteration_timeout = absl::Milliseconds(60);
+  IterationBuffer buf(o, 0);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
+  ASSERT_TRUE(buf.Register("slow", 1).ok());
+  ASSERT_TRUE(Offer(&buf, Batch("a", 1, 2, 0, true)).ok());
+  ASSERT_TRUE(Offer(&buf, Batch("slow", 1, 3, 0, false)).ok());
+  Iteration it;
+  EXPECT_FALSE(buf.TakeIteration(absl::Milliseconds(5), &it));
+  const absl::Time t0 = absl::Now();
+  ASSERT_TRUE(buf.TakeIteration(absl::Seconds(5), &it));  // wakes at the deadline
+  EXPECT_LT(absl::Now() - t0, absl::Seconds(4));
+  EXPECT_EQ(it.transitions.size(), 2u);
+  EXPECT_EQ(it.actors, (std::vector<std::string>{"a"}));
+  EXPECT_EQ(it.late_actors, (std::vector<std::string>{"slow"}));
+  EXPECT_EQ(buf.counters().late_chunks, 3);
+  EXPECT_EQ(buf.counters().deadline_iterations, 1);
+  // The late actor's end of that version, arriving now, is stale.
+  buf.Advance(1);
+  absl::StatusOr<IterationBuffer::OfferOutcome> r = Offer(&buf, Batch("slow", 1, 1, 0, true));
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->stale, 1);
+  // Both deliver version 1 in time: no deadline involved.
+  ASSERT_TRUE(Offer(&buf, Batch("a", 1, 1, 1, true)).ok());
+  ASSERT_TRUE(Offer(&buf, Batch("slow", 1, 1, 1, true)).ok());
+  ASSERT_TRUE(buf.TakeIteration(absl::Milliseconds(10), &it));
+  EXPECT_TRUE(it.late_actors.empty());
+  EXPECT_EQ(buf.counters().deadline_iterations, 1);
+}
+
+TEST(IterationBufferTest, TheDeadlineNeedsOneActorThatDelivered) {
+  IterationBufferOptions o = Sync(2, 0, 1000, 2);
+  o.iteration_timeout = absl::Milliseconds(10);
+  IterationBuffer buf(o, 0);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
+  ASSERT_TRUE(Offer(&buf, Batch("a", 1, 2, 0, false)).ok());
+  Iteration it;
+  EXPECT_FALSE(buf.TakeIteration(absl::Milliseconds(50), &it));
+}
+
+TEST(IterationBufferTest, AnActorWaitingForBufferSpaceIsNotSilent) {
+  IterationBufferOptions o = Sync(2, 0, 4, 2);
+  o.actor_timeout = absl::Milliseconds(30);
+  IterationBuffer buf(o, 0);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
+  ASSERT_TRUE(buf.Register("b", 1).ok());
+  ASSERT_TRUE(Offer(&buf, Batch("a", 1, 4, 0, false)).ok());
+  int woken = 0;
+  v1::TransitionBatch big = Batch("b", 1, 2, 0, false);
+  ASSERT_EQ(buf.Offer(big, Decoded(big), &woken, [&woken] { ++woken; })->result,
+            IterationBuffer::OfferResult::kFull);
+  absl::SleepFor(absl::Milliseconds(50));
+  ASSERT_TRUE(Offer(&buf, Batch("a", 1, 0, 0, false)).ok());  // a heartbeat
+  EXPECT_EQ(buf.EvictSilent(), 0);
+  EXPECT_TRUE(buf.CancelWait(&woken));
+  absl::SleepFor(absl::Milliseconds(50));
+  ASSERT_TRUE(Offer(&buf, Batch("a", 1, 0, 0, false)).ok());
+  EXPECT_EQ(buf.EvictSilent(), 1);  // b, no longer waiting and silent
 }
 
 }  // namespace
