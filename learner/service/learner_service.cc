@@ -7,17 +7,36 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
+#include "grpcpp/impl/codegen/proto_utils.h"
 #include "learner/service/server_security.h"
 #include "proto/grpc_status.h"
 
 namespace dehp::service {
 namespace {
 
+// Decodes bytes into msg; false when they are no encoding of its type.
+template <typename T>
+bool Decode(const grpc::ByteBuffer& bytes, T* msg) {
+  grpc::ByteBuffer copy(bytes);  // Deserialize consumes its buffer (shares the slices)
+  return grpc::SerializationTraits<T>::Deserialize(&copy, msg).ok();
+}
+
+template <typename T>
+void Encode(const T& msg, grpc::ByteBuffer* bytes) {
+  bool own = false;
+  static_cast<void>(grpc::SerializationTraits<T>::Serialize(msg, bytes, &own));
+}
+
+grpc::Status Undecodable(const char* type) {
+  return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                      absl::StrCat("the request is not a valid dehp.v1.", type, " message"));
+}
+
 // The reactor of one StreamTransitions call. Exactly one operation (read or
 // write) is outstanding at a time, or none while the buffer is full and the
 // reactor waits for IterationBuffer's on_space; so every path to Finish is
 // taken by a single thread at a time.
-class TransitionsReactor : public grpc::ServerBidiReactor<v1::TransitionBatch, v1::TransitionAck> {
+class TransitionsReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
  public:
   TransitionsReactor(LearnerService* service, grpc::CallbackServerContext* ctx)
       : service_(service), ctx_(ctx) {
@@ -26,12 +45,18 @@ class TransitionsReactor : public grpc::ServerBidiReactor<v1::TransitionBatch, v
       Finish(ToGrpcStatus(auth));
       return;
     }
-    StartRead(&batch_);
+    StartRead(&in_);
   }
 
   void OnReadDone(bool ok) override {
     if (!ok) {  // the actor closed its side (or the call broke)
       Finish(grpc::Status::OK);
+      return;
+    }
+    batch_.Clear();
+    if (!Decode(in_, &batch_)) {
+      service_->CountUndecodable();
+      Finish(Undecodable("TransitionBatch"));
       return;
     }
     if (actor_id_.empty()) {
@@ -64,7 +89,7 @@ class TransitionsReactor : public grpc::ServerBidiReactor<v1::TransitionBatch, v
       Finish(grpc::Status(grpc::StatusCode::CANCELLED, "ack could not be written"));
       return;
     }
-    StartRead(&batch_);
+    StartRead(&in_);
   }
 
   void OnCancel() override {
@@ -99,21 +124,25 @@ class TransitionsReactor : public grpc::ServerBidiReactor<v1::TransitionBatch, v
     ack_.set_stale(r->stale);
     ack_.set_duplicate(r->duplicate);
     ack_.set_version(r->version);
-    StartWrite(&ack_);
+    out_.Clear();
+    Encode(ack_, &out_);
+    StartWrite(&out_);
   }
 
   LearnerService* service_;
   grpc::CallbackServerContext* ctx_;
   std::string actor_id_;
+  grpc::ByteBuffer in_;
+  grpc::ByteBuffer out_;
   v1::TransitionBatch batch_;
   std::vector<ChunkTransition> decoded_;
   v1::TransitionAck ack_;
 };
 
 // A StreamWeights call refused before it starts (bad token).
-class RefusedWeightsWriter : public grpc::ServerWriteReactor<v1::HeadWeights> {
+class RefusedWeightsWriter : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
  public:
-  explicit RefusedWeightsWriter(const absl::Status& s) { Finish(ToGrpcStatus(s)); }
+  explicit RefusedWeightsWriter(const grpc::Status& s) { Finish(s); }
   void OnDone() override { delete this; }
 };
 
@@ -132,18 +161,53 @@ void LearnerService::CountRejected() {
   ++rejected_;
 }
 
-grpc::ServerUnaryReactor* LearnerService::Register(grpc::CallbackServerContext* ctx,
-                                                   const v1::RegisterRequest* req,
-                                                   v1::RegisterResponse* resp) {
+void LearnerService::CountUndecodable() {
+  absl::MutexLock lock(&mu_);
+  ++undecodable_;
+}
+
+template <typename Req, typename Resp, typename Handler>
+grpc::ServerUnaryReactor* LearnerService::Unary(grpc::CallbackServerContext* ctx,
+                                                const grpc::ByteBuffer* request,
+                                                grpc::ByteBuffer* response, Handler handler) {
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
-  const TransitionShape& shape = options_.shape;
-  absl::Status s = CheckToken(*ctx, options_.token);
-  if (!s.ok()) {
-    std::fprintf(stderr, "dehp-learner: refused a Register from %s: %s\n", ctx->peer().c_str(),
-                 std::string(s.message()).c_str());
-    reactor->Finish(ToGrpcStatus(s));
+  Req req;
+  if (!Decode(*request, &req)) {
+    CountUndecodable();
+    reactor->Finish(Undecodable(Req::descriptor()->name().c_str()));
     return reactor;
   }
+  Resp resp;
+  const grpc::Status s = handler(req, &resp);
+  if (s.ok()) Encode(resp, response);
+  reactor->Finish(s);
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* LearnerService::Register(grpc::CallbackServerContext* ctx,
+                                                   const grpc::ByteBuffer* request,
+                                                   grpc::ByteBuffer* response) {
+  const absl::Status auth = CheckToken(*ctx, options_.token);
+  if (!auth.ok()) {  // before decoding: strangers learn nothing about the payload
+    std::fprintf(stderr, "dehp-learner: refused a Register from %s: %s\n", ctx->peer().c_str(),
+                 std::string(auth.message()).c_str());
+    grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+    reactor->Finish(ToGrpcStatus(auth));
+    return reactor;
+  }
+  return Unary<v1::RegisterRequest, v1::RegisterResponse>(
+      ctx, request, response,
+      [this, ctx](const v1::RegisterRequest& req, v1::RegisterResponse* resp) {
+        return DoRegister(ctx, req, resp);
+      });
+}
+
+grpc::Status LearnerService::DoRegister(grpc::CallbackServerContext* ctx,
+                                        const v1::RegisterRequest& request,
+                                        v1::RegisterResponse* resp) {
+  const v1::RegisterRequest* req = &request;
+  const TransitionShape& shape = options_.shape;
+  absl::Status s;
   constexpr size_t kMaxActorIdBytes = 128;
   if (req->actor_id().empty()) {
     s = absl::InvalidArgumentError("actor_id must not be empty");
@@ -198,35 +262,45 @@ grpc::ServerUnaryReactor* LearnerService::Register(grpc::CallbackServerContext* 
     std::fprintf(stderr, "dehp-learner: refused registration: %s\n",
                  std::string(s.message()).c_str());
   }
-  reactor->Finish(ToGrpcStatus(s));
-  return reactor;
+  return ToGrpcStatus(s);
 }
 
-grpc::ServerBidiReactor<v1::TransitionBatch, v1::TransitionAck>* LearnerService::StreamTransitions(
+grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* LearnerService::StreamTransitions(
     grpc::CallbackServerContext* ctx) {
   return new TransitionsReactor(this, ctx);
 }
 
-grpc::ServerWriteReactor<v1::HeadWeights>* LearnerService::StreamWeights(
-    grpc::CallbackServerContext* ctx, const v1::WeightsRequest* /*request*/) {
+grpc::ServerWriteReactor<grpc::ByteBuffer>* LearnerService::StreamWeights(
+    grpc::CallbackServerContext* ctx, const grpc::ByteBuffer* request) {
   const absl::Status s = CheckToken(*ctx, options_.token);
-  if (!s.ok()) return new RefusedWeightsWriter(s);
+  if (!s.ok()) return new RefusedWeightsWriter(ToGrpcStatus(s));
+  v1::WeightsRequest req;  // its actor_id is informational only
+  if (!Decode(*request, &req)) {
+    CountUndecodable();
+    return new RefusedWeightsWriter(Undecodable("WeightsRequest"));
+  }
   // A weights subscriber keeps no actor alive and gates nothing: only
   // transitions (and heartbeats) do.
   return new WeightsWriter(publisher_);
 }
 
 grpc::ServerUnaryReactor* LearnerService::GetStatus(grpc::CallbackServerContext* ctx,
-                                                    const v1::StatusRequest*,
-                                                    v1::LearnerStatus* resp) {
-  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+                                                    const grpc::ByteBuffer* request,
+                                                    grpc::ByteBuffer* response) {
   if (!options_.status_open) {
     const absl::Status s = CheckToken(*ctx, options_.token);
     if (!s.ok()) {
+      grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
       reactor->Finish(ToGrpcStatus(s));
       return reactor;
     }
   }
+  return Unary<v1::StatusRequest, v1::LearnerStatus>(
+      ctx, request, response,
+      [this](const v1::StatusRequest&, v1::LearnerStatus* resp) { return DoGetStatus(resp); });
+}
+
+grpc::Status LearnerService::DoGetStatus(v1::LearnerStatus* resp) {
   if (loop_ != nullptr) loop_->FillStatus(resp);
   resp->set_mode(options_.mode);
   const absl::Time now = absl::Now();
@@ -244,6 +318,7 @@ grpc::ServerUnaryReactor* LearnerService::GetStatus(grpc::CallbackServerContext*
   {
     absl::MutexLock lock(&mu_);
     resp->set_rejected_batches(rejected_);
+    resp->set_rejected_requests(undecodable_);
   }
   for (const ActorInfo& a : buffer_->actors()) {
     v1::ActorStatus* s = resp->add_actors();
@@ -258,34 +333,39 @@ grpc::ServerUnaryReactor* LearnerService::GetStatus(grpc::CallbackServerContext*
     s->set_alive(a.alive);
     s->set_dropped_chunks(a.dropped_chunks);
   }
-  reactor->Finish(grpc::Status::OK);
-  return reactor;
+  return grpc::Status::OK;
 }
 
 grpc::ServerUnaryReactor* LearnerService::Shutdown(grpc::CallbackServerContext* ctx,
-                                                   const v1::ShutdownRequest* req,
-                                                   v1::ShutdownResponse*) {
-  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+                                                   const grpc::ByteBuffer* request,
+                                                   grpc::ByteBuffer* response) {
   const absl::Status s = CheckToken(*ctx, options_.token);
   if (!s.ok()) {
+    grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
     reactor->Finish(ToGrpcStatus(s));
     return reactor;
   }
+  return Unary<v1::ShutdownRequest, v1::ShutdownResponse>(
+      ctx, request, response, [this, ctx](const v1::ShutdownRequest& req, v1::ShutdownResponse*) {
+        return DoShutdown(ctx, req);
+      });
+}
+
+grpc::Status LearnerService::DoShutdown(grpc::CallbackServerContext* ctx,
+                                        const v1::ShutdownRequest& req) {
   if (!options_.client_auth && !IsLoopbackPeer(ctx->peer())) {
     // Without client authentication (a learner started with --insecure, or
     // with server-only TLS) only this machine may stop the run.
     std::fprintf(stderr, "dehp-learner: refused Shutdown from %s (no client authentication)\n",
                  ctx->peer().c_str());
-    reactor->Finish(grpc::Status(grpc::StatusCode::PERMISSION_DENIED,
-                                 "Shutdown needs client authentication (a token or mTLS) or a "
-                                 "caller on the learner's machine"));
-    return reactor;
+    return grpc::Status(grpc::StatusCode::PERMISSION_DENIED,
+                        "Shutdown needs client authentication (a token or mTLS) or a "
+                        "caller on the learner's machine");
   }
   std::printf("dehp-learner: Shutdown requested by %s\n", ctx->peer().c_str());
   std::fflush(stdout);
-  options_.request_drain(req->reason().empty() ? "Shutdown RPC" : req->reason());
-  reactor->Finish(grpc::Status::OK);
-  return reactor;
+  options_.request_drain(req.reason().empty() ? "Shutdown RPC" : req.reason());
+  return grpc::Status::OK;
 }
 
 }  // namespace dehp::service

@@ -2,6 +2,12 @@
 // block: a batch is validated and handed to the IterationBuffer (a short
 // critical section); learning happens on the TrainingLoop thread. Every call
 // is checked for the bearer token first (server_security.h).
+//
+// Every method is registered as a raw-bytes method and decodes its own
+// requests: gRPC's generated callback handlers answer an undecodable request
+// with UNIMPLEMENTED (unary) or end the stream with OK, which tells a client
+// nothing. Here an undecodable request gets INVALID_ARGUMENT and is counted
+// (LearnerStatus.rejected_requests).
 #ifndef DEHP_LEARNER_SERVICE_LEARNER_SERVICE_H_
 #define DEHP_LEARNER_SERVICE_LEARNER_SERVICE_H_
 
@@ -36,7 +42,13 @@ struct LearnerServiceOptions {
   std::function<void(const std::string& reason)> request_drain;
 };
 
-class LearnerService final : public v1::Learner::CallbackService {
+using RawLearnerService = v1::Learner::WithRawCallbackMethod_Register<
+    v1::Learner::WithRawCallbackMethod_StreamTransitions<
+        v1::Learner::WithRawCallbackMethod_StreamWeights<
+            v1::Learner::WithRawCallbackMethod_GetStatus<
+                v1::Learner::WithRawCallbackMethod_Shutdown<v1::Learner::Service>>>>>;
+
+class LearnerService final : public RawLearnerService {
  public:
   // Pointers are borrowed and must outlive the server. loop may be null
   // (benchmarks that only ingest): status then has no learning fields.
@@ -44,24 +56,36 @@ class LearnerService final : public v1::Learner::CallbackService {
                  WeightsPublisher* publisher, const TrainingLoop* loop);
 
   grpc::ServerUnaryReactor* Register(grpc::CallbackServerContext* ctx,
-                                     const v1::RegisterRequest* request,
-                                     v1::RegisterResponse* response) override;
-  grpc::ServerBidiReactor<v1::TransitionBatch, v1::TransitionAck>* StreamTransitions(
+                                     const grpc::ByteBuffer* request,
+                                     grpc::ByteBuffer* response) override;
+  grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* StreamTransitions(
       grpc::CallbackServerContext* ctx) override;
-  grpc::ServerWriteReactor<v1::HeadWeights>* StreamWeights(
-      grpc::CallbackServerContext* ctx, const v1::WeightsRequest* request) override;
+  grpc::ServerWriteReactor<grpc::ByteBuffer>* StreamWeights(
+      grpc::CallbackServerContext* ctx, const grpc::ByteBuffer* request) override;
   grpc::ServerUnaryReactor* GetStatus(grpc::CallbackServerContext* ctx,
-                                      const v1::StatusRequest* request,
-                                      v1::LearnerStatus* response) override;
+                                      const grpc::ByteBuffer* request,
+                                      grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* Shutdown(grpc::CallbackServerContext* ctx,
-                                     const v1::ShutdownRequest* request,
-                                     v1::ShutdownResponse* response) override;
+                                     const grpc::ByteBuffer* request,
+                                     grpc::ByteBuffer* response) override;
 
   const LearnerServiceOptions& options() const { return options_; }
   IterationBuffer* buffer() const { return buffer_; }
-  void CountRejected();
+  void CountRejected();     // a well-formed but invalid batch or request
+  void CountUndecodable();  // bytes that are no message of the method's type
 
  private:
+  // The typed handlers behind the raw methods.
+  grpc::Status DoRegister(grpc::CallbackServerContext* ctx, const v1::RegisterRequest& req,
+                          v1::RegisterResponse* resp);
+  grpc::Status DoGetStatus(v1::LearnerStatus* resp);
+  grpc::Status DoShutdown(grpc::CallbackServerContext* ctx, const v1::ShutdownRequest& req);
+  // Decodes `request`, runs `handler(decoded, &response)` and encodes the
+  // response; INVALID_ARGUMENT (counted) when `request` does not decode.
+  template <typename Req, typename Resp, typename Handler>
+  grpc::ServerUnaryReactor* Unary(grpc::CallbackServerContext* ctx, const grpc::ByteBuffer* request,
+                                  grpc::ByteBuffer* response, Handler handler);
+
   const LearnerServiceOptions options_;
   IterationBuffer* buffer_;
   WeightsPublisher* publisher_;
@@ -69,6 +93,7 @@ class LearnerService final : public v1::Learner::CallbackService {
   const absl::Time start_;
   absl::Mutex mu_;
   int64_t rejected_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t undecodable_ ABSL_GUARDED_BY(mu_) = 0;
 };
 
 }  // namespace dehp::service

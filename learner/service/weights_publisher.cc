@@ -3,6 +3,8 @@
 #include <utility>
 #include <vector>
 
+#include "grpcpp/impl/codegen/proto_utils.h"
+
 namespace dehp::service {
 
 WeightsWriter::WeightsWriter(WeightsPublisher* publisher, std::function<void()> on_done)
@@ -22,6 +24,7 @@ WeightsPublisher::Next WeightsPublisher::NextLocked(WeightsWriter* w) {
   if (w->finished_ || w->sending_ != nullptr) return Next::kNothing;
   if (latest_ != nullptr && latest_->version() > w->sent_version_) {
     w->sending_ = latest_;
+    w->sending_bytes_ = latest_bytes_;
     return Next::kWrite;
   }
   if (closed_) {
@@ -31,10 +34,11 @@ WeightsPublisher::Next WeightsPublisher::NextLocked(WeightsWriter* w) {
   return Next::kNothing;
 }
 
-void WeightsPublisher::Apply(WeightsWriter* w, Next next, const v1::HeadWeights* msg) {
+void WeightsPublisher::Apply(WeightsWriter* w, Next next) {
   switch (next) {
     case Next::kWrite:
-      w->StartWrite(msg);
+      // sending_bytes_ stays untouched until this write's OnWriteDone.
+      w->StartWrite(&w->sending_bytes_);
       break;
     case Next::kFinishOk:
       w->Finish(grpc::Status::OK);
@@ -49,33 +53,30 @@ void WeightsPublisher::Apply(WeightsWriter* w, Next next, const v1::HeadWeights*
 
 void WeightsPublisher::Attach(WeightsWriter* w) {
   Next next;
-  const v1::HeadWeights* msg = nullptr;
   {
     absl::MutexLock lock(&mu_);
     writers_.insert(w);
     next = NextLocked(w);
-    if (next == Next::kWrite) msg = w->sending_.get();
   }
-  Apply(w, next, msg);
+  Apply(w, next);
 }
 
 void WeightsPublisher::WriteDone(WeightsWriter* w, bool ok) {
   Next next;
-  const v1::HeadWeights* msg = nullptr;
   {
     absl::MutexLock lock(&mu_);
     if (ok) w->sent_version_ = w->sending_->version();
     w->sending_.reset();
+    w->sending_bytes_.Clear();
     if (!ok) {
       // The client went away; nothing more can be written.
       next = w->finished_ ? Next::kNothing : Next::kFinishOk;
       w->finished_ = true;
     } else {
       next = NextLocked(w);
-      if (next == Next::kWrite) msg = w->sending_.get();
     }
   }
-  Apply(w, next, msg);
+  Apply(w, next);
 }
 
 void WeightsPublisher::Cancelled(WeightsWriter* w) {
@@ -97,29 +98,30 @@ void WeightsPublisher::Detach(WeightsWriter* w) {
 }
 
 void WeightsPublisher::Publish(std::shared_ptr<const v1::HeadWeights> weights) {
+  grpc::ByteBuffer bytes;
+  bool own = false;
+  // Serialising a message this service built cannot fail.
+  static_cast<void>(grpc::SerializationTraits<v1::HeadWeights>::Serialize(*weights, &bytes, &own));
   std::vector<std::pair<WeightsWriter*, Next>> todo;
-  std::shared_ptr<const v1::HeadWeights> keep;
   {
     absl::MutexLock lock(&mu_);
     latest_ = std::move(weights);
-    keep = latest_;
+    latest_bytes_ = std::move(bytes);
     for (WeightsWriter* w : writers_) todo.emplace_back(w, NextLocked(w));
   }
-  // A writer with kWrite keeps `sending_` alive until its OnWriteDone, and
-  // cannot reach OnDone before that, so the pointers stay valid here.
-  for (auto& [w, next] : todo) Apply(w, next, keep.get());
+  // A writer with kWrite keeps its `sending_bytes_` until its OnWriteDone,
+  // and cannot reach OnDone before that, so the pointers stay valid here.
+  for (auto& [w, next] : todo) Apply(w, next);
 }
 
 void WeightsPublisher::Close() {
   std::vector<std::pair<WeightsWriter*, Next>> todo;
-  std::shared_ptr<const v1::HeadWeights> keep;
   {
     absl::MutexLock lock(&mu_);
     closed_ = true;
-    keep = latest_;
     for (WeightsWriter* w : writers_) todo.emplace_back(w, NextLocked(w));
   }
-  for (auto& [w, next] : todo) Apply(w, next, keep.get());
+  for (auto& [w, next] : todo) Apply(w, next);
 }
 
 bool WeightsPublisher::AwaitAllFinished(absl::Duration timeout) {

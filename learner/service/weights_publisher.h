@@ -3,6 +3,8 @@
 // gRPC operations are started only after it is released (a reaction may run
 // on the starting thread). A writer always catches up to the newest version:
 // versions published while a write is in flight are skipped, not queued.
+// Each version is serialised once, at Publish, whatever the subscriber count
+// (the call is a raw-bytes method; see learner_service.h).
 #ifndef DEHP_LEARNER_SERVICE_WEIGHTS_PUBLISHER_H_
 #define DEHP_LEARNER_SERVICE_WEIGHTS_PUBLISHER_H_
 
@@ -19,7 +21,7 @@ namespace dehp::service {
 class WeightsPublisher;
 
 // The reactor of one StreamWeights call; deletes itself in OnDone.
-class WeightsWriter : public grpc::ServerWriteReactor<v1::HeadWeights> {
+class WeightsWriter : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
  public:
   // on_done (optional) runs when the call has ended.
   explicit WeightsWriter(WeightsPublisher* publisher, std::function<void()> on_done = nullptr);
@@ -34,6 +36,7 @@ class WeightsWriter : public grpc::ServerWriteReactor<v1::HeadWeights> {
   std::function<void()> on_done_;
   // Guarded by publisher_->mu_ (not expressible as an annotation here).
   std::shared_ptr<const v1::HeadWeights> sending_;
+  grpc::ByteBuffer sending_bytes_;  // sending_, serialised (a reference to latest_bytes_)
   int64_t sent_version_ = -1;
   bool finished_ = false;
 };
@@ -62,10 +65,11 @@ class WeightsPublisher {
   enum class Next { kNothing, kWrite, kFinishOk, kFinishUnavailable };
   Next NextLocked(WeightsWriter* w) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   bool NoWritersLocked() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return writers_.empty(); }
-  static void Apply(WeightsWriter* w, Next next, const v1::HeadWeights* msg);
+  static void Apply(WeightsWriter* w, Next next);
 
   mutable absl::Mutex mu_;
   std::shared_ptr<const v1::HeadWeights> latest_ ABSL_GUARDED_BY(mu_);
+  grpc::ByteBuffer latest_bytes_ ABSL_GUARDED_BY(mu_);
   std::set<WeightsWriter*> writers_ ABSL_GUARDED_BY(mu_);
   bool closed_ ABSL_GUARDED_BY(mu_) = false;
 };

@@ -81,6 +81,31 @@ reply = next(iter(call(iter([b"\x3a\x00"]), timeout=5)))
 sys.exit(0 if b"dehp.v1.Learner" in reply and b"grpc.health.v1.Health" in reply else 1)
 PY
   echo "server reflection lists dehp.v1.Learner and grpc.health.v1.Health"
+  # bytes that are no message of the method's type: INVALID_ARGUMENT on every
+  # method (gRPC's generated handlers would say UNIMPLEMENTED, or OK on the
+  # stream), counted in status
+  /usr/bin/python3 - "$addr" > "$work/garbage.txt" 2>&1 << 'PY' || fail "garbage payloads: $(cat "$work/garbage.txt")"
+import sys, grpc
+ch = grpc.insecure_channel(sys.argv[1])
+raw = dict(request_serializer=lambda b: b, response_deserializer=lambda b: b)
+garbage = b"\xff\xff\xff\xff\x0f\x01\x02garbage\x8a"
+bad = []
+def check(name, fn):
+    try:
+        fn()
+        bad.append(f"{name}: OK")
+    except grpc.RpcError as e:
+        if e.code() != grpc.StatusCode.INVALID_ARGUMENT:
+            bad.append(f"{name}: {e.code()}")
+for m in ["Register", "GetStatus", "Shutdown"]:
+    check(m, lambda: ch.unary_unary(f"/dehp.v1.Learner/{m}", **raw)(garbage, timeout=5))
+check("StreamWeights", lambda: next(iter(ch.unary_stream("/dehp.v1.Learner/StreamWeights", **raw)(garbage, timeout=5))))
+check("StreamTransitions", lambda: list(ch.stream_stream("/dehp.v1.Learner/StreamTransitions", **raw)(iter([garbage]), timeout=5)))
+print("\n".join(bad) if bad else "all five methods: INVALID_ARGUMENT")
+sys.exit(1 if bad else 0)
+PY
+  [[ $(status_field rejected_requests) -ge 5 ]] || fail "undecodable requests not counted"
+  echo "undecodable requests: INVALID_ARGUMENT on every method, counted"
 fi
 
 # malformed transitions are refused; the actors keep training

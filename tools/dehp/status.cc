@@ -143,11 +143,13 @@ void PrintText(const std::string& target, const v1::LearnerStatus& s) {
   std::printf(
       "buffered_chunks: %lld\nstale_chunks: %lld\nduplicate_chunks: %lld\n"
       "dropped_incarnation_chunks: %lld\nrejected_batches: %lld\nevicted_actors: %lld\n"
-      "deadline_iterations: %lld\nlate_chunks: %lld\nrefused_takeovers: %lld\nactors: %d\n",
+      "rejected_requests: %lld\ndeadline_iterations: %lld\nlate_chunks: %lld\n"
+      "refused_takeovers: %lld\nactors: %d\n",
       static_cast<long long>(s.buffered_chunks()), static_cast<long long>(s.stale_chunks()),
       static_cast<long long>(s.duplicate_chunks()),
       static_cast<long long>(s.dropped_incarnation_chunks()),
       static_cast<long long>(s.rejected_batches()), static_cast<long long>(s.evicted_actors()),
+      static_cast<long long>(s.rejected_requests()),
       static_cast<long long>(s.deadline_iterations()), static_cast<long long>(s.late_chunks()),
       static_cast<long long>(s.refused_takeovers()), s.actors_size());
   for (const v1::ActorStatus& a : s.actors()) {
