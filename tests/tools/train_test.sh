@@ -77,4 +77,19 @@ stopped=$(sed -n 's/^dehp-learner: stopped at version //p' "$work/b/logs/learner
 "${train[@]}" --out="$work/b" > "$work/train_b2.log" 2>&1 || fail "resumed run failed"
 grep -q "resumed from .* at version $stopped" "$work/b/logs/learner.log" || fail "no resume"
 grep -q "DEHP head" "$work/b/comparison.txt" || fail "resumed run has no table"
+
+# 3. a run directory of another base policy is refused before anything is
+# written (the config and task files stay as they were)
+"$dehp" pretrain --task=point_insert --config=tests/data/point_insert_tiny_policy.textproto \
+    --demos="$work/demos.h5" --out="$work/other.ckpt" --threads=1 --steps=50 > "$work/other.log" 2>&1 ||
+  fail "second pretrain failed"
+before=$(cat "$work/b/train.textproto" "$work/b/task.textproto" | md5sum)
+touch -d '2001-01-01' "$work/b/train.textproto"
+if "${train[@]}" --out="$work/b" --policy="$work/other.ckpt" --steps=999 > "$work/train_b3.log" 2>&1; then
+  fail "a run of another base policy was resumed"
+fi
+grep -q "holds a run of another base policy" "$work/train_b3.log" || fail "unclear refusal: $(cat "$work/train_b3.log")"
+[[ $(cat "$work/b/train.textproto" "$work/b/task.textproto" | md5sum) == "$before" ]] ||
+  fail "the refused run rewrote the run's config"
+[[ $(stat -c %Y "$work/b/train.textproto") -lt 1000000000 ]] || fail "the refused run touched train.textproto"
 echo "dehp train test passed"

@@ -32,6 +32,7 @@
 #include "common/file_io.h"
 #include "common/text_config.h"
 #include "google/protobuf/text_format.h"
+#include "learner/service/checkpoint_dir.h"
 #include "tools/dehp/command.h"
 #include "tools/dehp/evaluate.h"
 #include "tools/dehp/flags.h"
@@ -228,6 +229,24 @@ absl::Status Run(const std::vector<std::string>&) {
       FindBinary(absl::GetFlag(FLAGS_actor_bin), "dehp-actor", "actor");
   if (!actor_bin.ok()) return actor_bin.status();
 
+  // A run directory that holds checkpoints is resumed: refuse here, before
+  // anything is written, if they belong to another base policy or task, or
+  // if none is readable (unless --fresh).
+  {
+    const service::CheckpointDir dir((fs::path(out) / "run").string(), 1);
+    std::string from;
+    absl::StatusOr<v1::LearnerCheckpoint> c = dir.Newest(&from);
+    if (c.ok() && (c->base_policy_crc32c() != loaded->policy_crc32c || c->task() != spec.name)) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "'", out, "' holds a run of another base policy or task (", from, "), not of '",
+          policy_path, "': pass another --out, or the policy that run was trained on"));
+    }
+    if (absl::IsDataLoss(c.status()) && !absl::GetFlag(FLAGS_fresh)) {
+      return absl::DataLossError(
+          absl::StrCat("every checkpoint in '", dir.dir(),
+                       "' is unreadable; pass --fresh to move them aside and start over"));
+    }
+  }
   std::error_code ec;
   fs::create_directories(fs::path(out) / "logs", ec);
   if (ec) return absl::PermissionDeniedError(absl::StrCat("cannot create '", out, "/logs'"));
