@@ -43,6 +43,9 @@ dehp_test(learner_test
   learner/step_discounted_gae_test.cc)
 target_link_libraries(learner_test PRIVATE dehp_learner)
 
+dehp_test(common_dataset_test common/dataset/demo_file_test.cc)
+target_link_libraries(common_dataset_test PRIVATE dehp_dataset)
+
 dehp_test(tools_test tools/restart_policy_test.cc)
 target_include_directories(tools_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(tools_test PRIVATE absl::time)

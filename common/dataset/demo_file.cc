@@ -9,9 +9,76 @@
 #include <filesystem>
 
 #include "absl/strings/str_cat.h"
+#include "common/crc32c.h"
 
 namespace dehp {
 namespace {
+
+// Values a demo may hold: actions are normalised to [-1, 1] (a little
+// slack for rounding); observations and rewards of any task are far below
+// kMaxMagnitude, so a larger value is corruption, not data.
+constexpr float kMaxAbsAction = 1.0001f;
+constexpr float kMaxMagnitude = 1e6f;
+
+template <typename T>
+void AppendBytes(const T& v, std::string* out) {
+  out->append(reinterpret_cast<const char*>(&v), sizeof(v));
+}
+
+// The content checksum of one demo: its shape, seed, success flag and every
+// array, as stored.
+uint32_t DemoCrc(const Demo& d, int obs_dim, int action_dim) {
+  std::string bytes;
+  bytes.reserve(32 + 4 * (d.obs.size() + d.actions.size() + d.rewards.size()) + d.dones.size());
+  AppendBytes(static_cast<int64_t>(d.length), &bytes);
+  AppendBytes(static_cast<int64_t>(obs_dim), &bytes);
+  AppendBytes(static_cast<int64_t>(action_dim), &bytes);
+  AppendBytes(static_cast<uint64_t>(d.seed), &bytes);
+  AppendBytes(static_cast<uint8_t>(d.success ? 1 : 0), &bytes);
+  bytes.append(reinterpret_cast<const char*>(d.obs.data()), 4 * d.obs.size());
+  bytes.append(reinterpret_cast<const char*>(d.actions.data()), 4 * d.actions.size());
+  bytes.append(reinterpret_cast<const char*>(d.rewards.data()), 4 * d.rewards.size());
+  bytes.append(reinterpret_cast<const char*>(d.dones.data()), d.dones.size());
+  return Crc32c(bytes);
+}
+
+// The whole file's checksum: the demo count, every demo's checksum in order
+// and the string attributes of /data (task, env_args, ...).
+uint32_t FileCrc(const std::vector<uint32_t>& demo_crcs,
+                 const std::map<std::string, std::string>& attrs) {
+  std::string bytes;
+  AppendBytes(static_cast<int64_t>(demo_crcs.size()), &bytes);
+  for (uint32_t c : demo_crcs) AppendBytes(c, &bytes);
+  for (const auto& [k, v] : attrs) {
+    AppendBytes(static_cast<int64_t>(k.size()), &bytes);
+    bytes += k;
+    AppendBytes(static_cast<int64_t>(v.size()), &bytes);
+    bytes += v;
+  }
+  return Crc32c(bytes);
+}
+
+// The first value outside [-bound, bound] (NaN included), or -1.
+int64_t FirstOutside(const std::vector<float>& v, float bound) {
+  for (size_t i = 0; i < v.size(); ++i) {
+    if (!(std::fabs(v[i]) <= bound)) return static_cast<int64_t>(i);
+  }
+  return -1;
+}
+
+// 1 and *value if obj has an integer attribute `name`, 0 if it has none, -1
+// if it has one that cannot be read as an integer.
+int ReadInt64Attr(hid_t obj, const char* name, int64_t* value) {
+  if (H5Aexists(obj, name) <= 0) return 0;
+  const hid_t attr = H5Aopen(obj, name, H5P_DEFAULT);
+  if (attr < 0) return -1;
+  const hid_t type = H5Aget_type(attr);
+  int r = -1;
+  if (H5Tget_class(type) == H5T_INTEGER && H5Aread(attr, H5T_NATIVE_INT64, value) >= 0) r = 1;
+  H5Tclose(type);
+  H5Aclose(attr);
+  return r;
+}
 
 // HDF5 prints its error stack to stderr by default; we report our own.
 void SilenceHdf5() {
@@ -105,6 +172,7 @@ absl::StatusOr<std::unique_ptr<DemoWriter>> DemoWriter::Create(
   w->data_ = H5Gcreate2(w->file_, "data", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   bool ok = w->data_ >= 0;
   for (const auto& [k, v] : attrs) ok = ok && WriteStringAttr(w->data_, k, v);
+  w->attrs_ = attrs;
   if (!ok) return absl::InternalError(absl::StrCat("'", w->tmp_path_, "': HDF5 write failed"));
   return w;
 }
@@ -122,6 +190,13 @@ absl::Status DemoWriter::Append(const Demo& demo) {
       demo.dones.size() != T) {
     return absl::InvalidArgumentError("DemoWriter::Append: demo arrays disagree with its length");
   }
+  if (FirstOutside(demo.actions, kMaxAbsAction) >= 0 ||
+      FirstOutside(demo.obs, kMaxMagnitude) >= 0 ||
+      FirstOutside(demo.rewards, kMaxMagnitude) >= 0) {
+    return absl::InvalidArgumentError(
+        "DemoWriter::Append: a value is non-finite or out of range (actions must lie in [-1, 1])");
+  }
+  const uint32_t crc = DemoCrc(demo, obs_dim_, action_dim_);
   const std::string name = absl::StrCat("demo_", num_demos_);
   const hid_t g = H5Gcreate2(data_, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   if (g < 0) return absl::InternalError(absl::StrCat("'", tmp_path_, "': cannot create ", name));
@@ -134,17 +209,19 @@ absl::Status DemoWriter::Append(const Demo& demo) {
       WriteDataset(g, "dones", H5T_STD_U8LE, H5T_NATIVE_UINT8, 1, &T, demo.dones.data()) &&
       WriteInt64Attr(g, "num_samples", demo.length) &&
       WriteInt64Attr(g, "seed", static_cast<int64_t>(demo.seed)) &&
-      WriteInt64Attr(g, "success", demo.success ? 1 : 0);
+      WriteInt64Attr(g, "success", demo.success ? 1 : 0) && WriteInt64Attr(g, "crc32c", crc);
   H5Gclose(g);
   if (!ok) return absl::InternalError(absl::StrCat("'", tmp_path_, "': writing ", name, " failed"));
+  demo_crcs_.push_back(crc);
   ++num_demos_;
   total_ += demo.length;
   return absl::OkStatus();
 }
 
 absl::Status DemoWriter::Finish() {
-  bool ok =
-      WriteInt64Attr(data_, "total", total_) && WriteInt64Attr(data_, "num_demos", num_demos_);
+  bool ok = WriteInt64Attr(data_, "total", total_) &&
+            WriteInt64Attr(data_, "num_demos", num_demos_) &&
+            WriteInt64Attr(data_, "demos_crc32c", FileCrc(demo_crcs_, attrs_));
   ok = H5Gclose(data_) >= 0 && ok;
   data_ = -1;
   ok = H5Fclose(file_) >= 0 && ok;
@@ -220,6 +297,16 @@ absl::StatusOr<DemoSet> ReadDemos(const std::string& path) {
   if (status.ok()) {
     hsize_t idx = 0;
     H5Aiterate2(data, H5_INDEX_NAME, H5_ITER_INC, &idx, CollectAttr, &set.attrs);
+    // Files written by DemoWriter carry checksums; files from elsewhere
+    // (robomimic's own) have none and are read unchecked.
+    int64_t file_crc = 0;
+    const int has_file_crc = ReadInt64Attr(data, "demos_crc32c", &file_crc);
+    if (has_file_crc < 0) {
+      status = absl::DataLossError(
+          absl::StrCat("dataset '", path, "': /data's checksum attribute is unreadable"));
+    }
+    std::vector<uint32_t> demo_crcs;
+    bool any_demo_crc = false;
     H5G_info_t info;
     H5Gget_info(data, &info);
     for (hsize_t i = 0; status.ok(); ++i) {
@@ -264,14 +351,38 @@ absl::StatusOr<DemoSet> ReadDemos(const std::string& path) {
           d.rewards.resize(T);
           std::memcpy(d.rewards.data(), rb.data(), rb.size());
           d.dones.assign(db.begin(), db.end());
-          auto finite = [](const std::vector<float>& v) {
-            return std::all_of(v.begin(), v.end(), [](float x) { return std::isfinite(x); });
+          int64_t v = 0;
+          if (ReadInt64Attr(g, "seed", &v) == 1) d.seed = static_cast<uint64_t>(v);
+          if (ReadInt64Attr(g, "success", &v) == 1) d.success = v != 0;
+          auto outside = [&](const char* what, const std::vector<float>& a, float bound,
+                             int width) {
+            const int64_t i = FirstOutside(a, bound);
+            if (i < 0) return false;
+            status = absl::InvalidArgumentError(absl::StrCat(
+                where, "/", what, "[", i / width, ", ", i % width, "] = ", a[i],
+                std::isfinite(a[i]) ? absl::StrCat(" is outside [-", bound, ", ", bound, "]")
+                                    : std::string(" is not finite"),
+                std::string(what) == "actions" ? " (actions are normalised to [-1, 1])" : ""));
+            return true;
           };
-          if (!finite(d.obs) || !finite(d.actions) || !finite(d.rewards)) {
-            status =
-                absl::InvalidArgumentError(absl::StrCat(where, ": holds NaN or infinite values"));
+          if (outside("actions", d.actions, kMaxAbsAction, set.action_dim) ||
+              outside("obs", d.obs, kMaxMagnitude, set.obs_dim) ||
+              outside("rewards", d.rewards, kMaxMagnitude, 1)) {
+            // status says which value
           } else {
-            set.demos.push_back(std::move(d));
+            const uint32_t crc = DemoCrc(d, set.obs_dim, set.action_dim);
+            int64_t stored = 0;
+            const int has = ReadInt64Attr(g, "crc32c", &stored);
+            if (has < 0 || (has == 0 && has_file_crc == 1)) {
+              status = absl::DataLossError(absl::StrCat(where, ": checksum missing or unreadable"));
+            } else if (has == 1 && static_cast<uint32_t>(stored) != crc) {
+              status = absl::DataLossError(absl::StrCat(
+                  where, ": content checksum mismatch (the file is corrupted; collect it again)"));
+            } else {
+              any_demo_crc = any_demo_crc || has == 1;
+              demo_crcs.push_back(crc);
+              set.demos.push_back(std::move(d));
+            }
           }
         }
       }
@@ -280,6 +391,16 @@ absl::StatusOr<DemoSet> ReadDemos(const std::string& path) {
     if (status.ok() && set.demos.empty()) {
       status = absl::InvalidArgumentError(absl::StrCat(
           "dataset '", path, "': no demos (expected /data/demo_0, /data/demo_1, ...)"));
+    }
+    if (status.ok() && any_demo_crc && has_file_crc != 1) {
+      status = absl::DataLossError(
+          absl::StrCat("dataset '", path, "': the demos carry checksums but /data's is missing"));
+    }
+    if (status.ok() && has_file_crc == 1 &&
+        static_cast<uint32_t>(file_crc) != FileCrc(demo_crcs, set.attrs)) {
+      status = absl::DataLossError(absl::StrCat("dataset '", path,
+                                                "': file checksum mismatch (a demo missing or "
+                                                "reordered, or /data's attributes changed)"));
     }
     H5Gclose(data);
   }

@@ -5,7 +5,13 @@
 //   /data/demo_<i>/actions     float32 (T, action_dim), normalised to [-1, 1]
 //   /data/demo_<i>/rewards     float32 (T)
 //   /data/demo_<i>/dones       uint8 (T)
-//   /data/demo_<i>             attrs: num_samples, seed, success
+//   /data/demo_<i>             attrs: num_samples, seed, success, crc32c
+//   /data                      attrs: demos_crc32c (demo count, demo checksums, string attrs)
+//
+// crc32c is a CRC32C of a demo's shape, seed, success and arrays; a reader
+// refuses a file whose checksums do not match, and values outside their
+// bounds (actions beyond [-1, 1], observations or rewards beyond 1e6)
+// whether the file has checksums or not (robomimic's own files do not).
 //
 // obs[t] is the observation the action actions[t] was chosen from. The writer
 // builds the file under a temporary name and renames it into place only in
@@ -64,11 +70,14 @@ class DemoWriter {
   int num_demos_ = 0;
   int64_t total_ = 0;
   bool finished_ = false;
+  std::map<std::string, std::string> attrs_;
+  std::vector<uint32_t> demo_crcs_;
 };
 
 // Reads and validates a whole dataset: missing groups or datasets, wrong
-// ranks or shapes, lengths that disagree, non-finite values and an empty
-// file all give INVALID_ARGUMENT (or NOT_FOUND) naming the file and demo.
+// ranks or shapes, lengths that disagree, non-finite or out-of-bound values
+// and an empty file all give INVALID_ARGUMENT (or NOT_FOUND), a checksum
+// mismatch DATA_LOSS, naming the file and demo.
 absl::StatusOr<DemoSet> ReadDemos(const std::string& path);
 
 }  // namespace dehp

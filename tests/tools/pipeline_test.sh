@@ -49,9 +49,20 @@ with h5py.File(w + "/empty.h5", "w") as f:
     f.create_group("data")
 with h5py.File(w + "/shape.h5", "w") as f:
     src.copy("data", f); del f["data/demo_2/obs"]; f["data/demo_2/obs"] = np.zeros((5, 7), np.float32)
+with h5py.File(w + "/nudged.h5", "w") as f:  # plausible, in range: only the checksum sees it
+    src.copy("data", f)
+    o = f["data/demo_4/obs"]; x = o[:]; x[3, 0] += 0.01; o[...] = x
+with h5py.File(w + "/huge.h5", "w") as f:
+    src.copy("data", f)
+    a = f["data/demo_1/actions"]; x = a[:]; x[0, 0] = 3e38; a[...] = x
+with h5py.File(w + "/short.h5", "w") as f:  # the last demo dropped
+    src.copy("data", f); del f["data/demo_%d" % (len(src["data"]) - 1)]
 PY
 pre=(pretrain --task=point_insert --config=tests/data/point_insert_tiny_policy.textproto)
-expect_fail "demo_3: holds NaN" "$dehp" "${pre[@]}" --demos="$work/nan.h5" --out="$work/p.ckpt"
+expect_fail "demo_3/actions\[2, 1\] = nan is not finite" "$dehp" "${pre[@]}" --demos="$work/nan.h5" --out="$work/p.ckpt"
+expect_fail "demo_4: content checksum mismatch" "$dehp" "${pre[@]}" --demos="$work/nudged.h5" --out="$work/p.ckpt"
+expect_fail "demo_1/actions\[0, 0\] = 3e+38 is outside" "$dehp" "${pre[@]}" --demos="$work/huge.h5" --out="$work/p.ckpt"
+expect_fail "file checksum mismatch" "$dehp" "${pre[@]}" --demos="$work/short.h5" --out="$work/p.ckpt"
 expect_fail "demo_1: missing dataset 'actions'" "$dehp" "${pre[@]}" --demos="$work/nokey.h5" --out="$work/p.ckpt"
 expect_fail "no demos" "$dehp" "${pre[@]}" --demos="$work/empty.h5" --out="$work/p.ckpt"
 expect_fail "lengths disagree" "$dehp" "${pre[@]}" --demos="$work/shape.h5" --out="$work/p.ckpt"
