@@ -22,6 +22,7 @@ add_library(dehp_learner_service
   service/iteration_buffer.cc
   service/server_security.cc
   service/learner_service.cc
+  service/listener_watchdog.cc
   service/training_loop.cc
   service/transition_validator.cc
   service/weights_publisher.cc

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <thread>
@@ -22,6 +23,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/synchronization/mutex.h"
+#include "absl/synchronization/notification.h"
 #include "absl/time/clock.h"
 #include "actor/run_setup.h"
 #include "actor/task.h"
@@ -38,6 +40,7 @@
 #include "learner/service/checkpoint_dir.h"
 #include "learner/service/iteration_buffer.h"
 #include "learner/service/learner_service.h"
+#include "learner/service/listener_watchdog.h"
 #include "learner/service/server_security.h"
 #include "learner/service/training_loop.h"
 #include "learner/service/weights_publisher.h"
@@ -84,6 +87,9 @@ ABSL_FLAG(int64_t, max_chunks_per_actor, 0,
           "being read while it is at its bound");
 ABSL_FLAG(int, max_message_mb, 64, "largest gRPC message, MiB");
 ABSL_FLAG(int, max_actors, 256, "registered actors at most; a new one beyond is refused");
+ABSL_FLAG(int, max_streams_per_connection, 100, "concurrent calls one client connection may hold");
+ABSL_FLAG(int, max_connection_idle_s, 300,
+          "close a client connection that has held no call for this long (clients reconnect)");
 ABSL_FLAG(bool, fresh, false,
           "start a new run even though --out holds checkpoints none of which is readable: "
           "they, head.ckpt and metrics.jsonl are moved to --out/corrupt-<time>/ first");
@@ -139,6 +145,18 @@ absl::Status Run() {
   const std::string policy_path = absl::GetFlag(FLAGS_policy);
   if (out.empty() || policy_path.empty()) {
     return absl::InvalidArgumentError("--policy=FILE and --out=DIR are required");
+  }
+  if (absl::GetFlag(FLAGS_max_streams_per_connection) < 4) {
+    return absl::InvalidArgumentError("--max_streams_per_connection must be >= 4");
+  }
+  if (absl::GetFlag(FLAGS_max_connection_idle_s) < 1) {
+    return absl::InvalidArgumentError("--max_connection_idle_s must be >= 1");
+  }
+  // Many actors, or a client holding many connections, should meet the hard
+  // limit rather than a low default soft one.
+  const std::string raised = service::RaiseOpenFileLimit();
+  if (!raised.empty()) {
+    std::printf("dehp-learner: open file limit raised %s\n", raised.c_str());
   }
   const std::string mode = absl::GetFlag(FLAGS_mode);
   if (mode != "sync" && mode != "async") {
@@ -303,32 +321,46 @@ absl::Status Run() {
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  grpc::ServerBuilder builder;
-  int port = 0;
   const std::string host = absl::GetFlag(FLAGS_host);
-  const std::string address = absl::StrCat(
-      absl::StrContains(host, ':') && host.front() != '[' ? absl::StrCat("[", host, "]") : host,
-      ":", absl::GetFlag(FLAGS_port));
-  builder.AddListeningPort(address, security->credentials, &port);
-  // Without this a second learner on a busy port would start silently.
-  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
-  // Keepalive, agreed with dehp-actor (which pings every 30 s, also without
-  // calls): pings closer than --keepalive_s are abuse and end the
-  // connection; a peer that stops answering the server's own pings (every
-  // 60 s, 20 s timeout) is dropped, which ends its streams.
-  builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS,
-                             absl::GetFlag(FLAGS_keepalive_s) * 1000);
-  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
-  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, 60 * 1000);
-  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 20 * 1000);
-  const int max_bytes = absl::GetFlag(FLAGS_max_message_mb) << 20;
-  builder.SetMaxReceiveMessageSize(max_bytes);
-  builder.SetMaxSendMessageSize(max_bytes);
-  builder.RegisterService(&service);
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  // Builds and starts the server on `want_port` (0: any free port, then
+  // *bound says which); again with the same port when the watchdog rebuilds it.
+  auto build_server = [&](int want_port, int* bound) {
+    grpc::ServerBuilder builder;
+    const std::string address = absl::StrCat(
+        absl::StrContains(host, ':') && host.front() != '[' ? absl::StrCat("[", host, "]") : host,
+        ":", want_port);
+    builder.AddListeningPort(address, security->credentials, bound);
+    // Without this a second learner on a busy port would start silently.
+    builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+    // Keepalive, agreed with dehp-actor (which pings every 30 s, also without
+    // calls): pings closer than --keepalive_s are abuse and end the
+    // connection; a peer that stops answering the server's own pings (every
+    // 60 s, 20 s timeout) is dropped, which ends its streams.
+    builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS,
+                               absl::GetFlag(FLAGS_keepalive_s) * 1000);
+    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, 60 * 1000);
+    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 20 * 1000);
+    // Bounds on what one client can hold: streams per connection, a
+    // connection that never completes its handshake, one without calls.
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONCURRENT_STREAMS,
+                               absl::GetFlag(FLAGS_max_streams_per_connection));
+    builder.AddChannelArgument(GRPC_ARG_SERVER_HANDSHAKE_TIMEOUT_MS, 10 * 1000);
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_IDLE_MS,
+                               absl::GetFlag(FLAGS_max_connection_idle_s) * 1000);
+    const int max_bytes = absl::GetFlag(FLAGS_max_message_mb) << 20;
+    builder.SetMaxReceiveMessageSize(max_bytes);
+    builder.SetMaxSendMessageSize(max_bytes);
+    builder.RegisterService(&service);
+    return builder.BuildAndStart();
+  };
+  int port = 0;
+  std::unique_ptr<grpc::Server> server = build_server(absl::GetFlag(FLAGS_port), &port);
   if (server == nullptr || port == 0) {
-    return absl::UnavailableError(absl::StrCat("cannot listen on ", address));
+    return absl::UnavailableError(
+        absl::StrCat("cannot listen on ", host, ":", absl::GetFlag(FLAGS_port)));
   }
+  absl::Mutex server_mu;  // guards `server` against the watchdog's rebuild
   absl::Status s =
       WriteFileAtomic((fs::path(out) / "learner.port").string(), absl::StrCat(port, "\n"));
   if (!s.ok()) return s;
@@ -351,16 +383,53 @@ absl::Status Run() {
   }).detach();
   loop.Start();
 
+  // The listener watchdog (listener_watchdog.h): connections that stay in
+  // the accept queue for three checks in a row mean gRPC stopped accepting;
+  // the server is rebuilt on the same port (actors reconnect on their own).
+  absl::Notification stop_watchdog;
+  std::thread watchdog([&] {
+    int stuck = 0;
+    while (!stop_watchdog.WaitForNotificationWithTimeout(absl::Seconds(2))) {
+      const std::optional<int> queued = service::AcceptQueueLength(port);
+      stuck = queued.has_value() && *queued > 0 ? stuck + 1 : 0;
+      if (stuck < 3) continue;
+      stuck = 0;
+      std::fprintf(stderr,
+                   "dehp-learner: %d connection(s) waited over 4 s to be accepted (%d of %ld file "
+                   "descriptors open): gRPC stopped accepting; rebuilding the server on port %d\n",
+                   *queued, service::OpenFileCount(), service::OpenFileLimit(), port);
+      absl::MutexLock lock(&server_mu);
+      server->Shutdown(absl::ToChronoTime(absl::Now() + absl::Seconds(1)));
+      server.reset();
+      for (int attempt = 0; attempt < 50 && server == nullptr; ++attempt) {
+        int again = 0;
+        server = build_server(port, &again);
+        if (server == nullptr || again != port) {
+          server.reset();
+          absl::SleepFor(absl::Milliseconds(200));
+        }
+      }
+      if (server == nullptr) {
+        drain.Request(absl::StrCat("could not listen on port ", port, " again"));
+        return;
+      }
+      service.CountListenerRestart();
+      std::fprintf(stderr, "dehp-learner: listening again on port %d\n", port);
+    }
+  });
+
   const std::string reason = drain.Await();
   std::printf("dehp-learner: draining (%s)\n", reason.c_str());
   std::fflush(stdout);
-  server->GetHealthCheckService()->SetServingStatus(false);
+  stop_watchdog.Notify();
+  watchdog.join();
+  if (server != nullptr) server->GetHealthCheckService()->SetServingStatus(false);
   buffer.Close();
   loop.Join();
   s = loop.FinalCheckpoint();
   publisher.Close();
   publisher.AwaitAllFinished(absl::Seconds(3));
-  server->Shutdown(absl::ToChronoTime(absl::Now() + absl::Seconds(2)));
+  if (server != nullptr) server->Shutdown(absl::ToChronoTime(absl::Now() + absl::Seconds(2)));
   if (!s.ok()) return s;
   std::printf("dehp-learner: stopped at version %lld\n",
               static_cast<long long>((*learner)->iteration()));

@@ -116,7 +116,12 @@ add_test(NAME service_stalls
                  $<TARGET_FILE:dehp-learner> $<TARGET_FILE:dehp-actor>
                  $<TARGET_FILE:service_probe>
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(service_stalls PROPERTIES TIMEOUT 300)
+# Descriptor exhaustion: the listener is rebuilt once gRPC stops accepting.
+add_test(NAME service_fd_exhaustion
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/service_fd_test.sh $<TARGET_FILE:dehp>
+                 $<TARGET_FILE:dehp-learner> $<TARGET_FILE:dehp-actor>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(service_stalls service_fd_exhaustion PROPERTIES TIMEOUT 300)
 # `dehp train`: supervised learner + actors, crash restarts, Ctrl-C and resume.
 add_test(NAME train_two_process
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/train_test.sh $<TARGET_FILE:dehp>
@@ -143,7 +148,8 @@ dehp_test(learner_service_test
   learner/service/iteration_buffer_test.cc
   learner/service/transition_validator_test.cc
   learner/service/checkpoint_dir_test.cc
-  learner/service/server_security_test.cc)
+  learner/service/server_security_test.cc
+  learner/service/listener_watchdog_test.cc)
 target_link_libraries(learner_service_test PRIVATE dehp_learner_service)
 
 # deploy/: the Slurm batch script on a one-node Slurm cluster the test starts

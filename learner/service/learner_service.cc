@@ -166,6 +166,11 @@ void LearnerService::CountUndecodable() {
   ++undecodable_;
 }
 
+void LearnerService::CountListenerRestart() {
+  absl::MutexLock lock(&mu_);
+  ++listener_restarts_;
+}
+
 template <typename Req, typename Resp, typename Handler>
 grpc::ServerUnaryReactor* LearnerService::Unary(grpc::CallbackServerContext* ctx,
                                                 const grpc::ByteBuffer* request,
@@ -319,6 +324,7 @@ grpc::Status LearnerService::DoGetStatus(v1::LearnerStatus* resp) {
     absl::MutexLock lock(&mu_);
     resp->set_rejected_batches(rejected_);
     resp->set_rejected_requests(undecodable_);
+    resp->set_listener_restarts(listener_restarts_);
   }
   for (const ActorInfo& a : buffer_->actors()) {
     v1::ActorStatus* s = resp->add_actors();

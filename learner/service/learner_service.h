@@ -71,8 +71,9 @@ class LearnerService final : public RawLearnerService {
 
   const LearnerServiceOptions& options() const { return options_; }
   IterationBuffer* buffer() const { return buffer_; }
-  void CountRejected();     // a well-formed but invalid batch or request
-  void CountUndecodable();  // bytes that are no message of the method's type
+  void CountRejected();         // a well-formed but invalid batch or request
+  void CountUndecodable();      // bytes that are no message of the method's type
+  void CountListenerRestart();  // the server was rebuilt (listener_watchdog.h)
 
  private:
   // The typed handlers behind the raw methods.
@@ -94,6 +95,7 @@ class LearnerService final : public RawLearnerService {
   absl::Mutex mu_;
   int64_t rejected_ ABSL_GUARDED_BY(mu_) = 0;
   int64_t undecodable_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t listener_restarts_ ABSL_GUARDED_BY(mu_) = 0;
 };
 
 }  // namespace dehp::service

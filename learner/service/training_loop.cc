@@ -185,11 +185,23 @@ void TrainingLoop::Loop() {
         it.actors.size(), 100 * success, sum_h / n, st.value_loss, static_cast<long long>(max_lag));
     std::fflush(stdout);
     const bool last = version >= options_.train_config.iterations();
-    if (version % options_.train_config.checkpoint_every() == 0 || last) {
+    bool retry = false;
+    {
+      absl::MutexLock lock(&mu_);
+      retry = !checkpoint_error_.empty();
+    }
+    // A failed write (disk full, out of file descriptors) is retried after
+    // every iteration until one succeeds.
+    if (version % options_.train_config.checkpoint_every() == 0 || last || retry) {
       const absl::Status s = Checkpoint();
       if (!s.ok()) {
-        std::fprintf(stderr, "dehp-learner: checkpoint failed: %s\n",
-                     std::string(s.message()).c_str());
+        std::fprintf(stderr,
+                     "dehp-learner: checkpoint at version %lld failed (retried after the next "
+                     "iteration): %s\n",
+                     static_cast<long long>(version), std::string(s.message()).c_str());
+      } else if (retry) {
+        std::printf("dehp-learner: checkpoint at version %lld written after earlier failures\n",
+                    static_cast<long long>(version));
       }
     }
     if (last) {
@@ -213,6 +225,13 @@ absl::Status TrainingLoop::Checkpoint() {
   c.set_task(options_.task);
   const absl::Status s = checkpoints_.Write(c);
   if (s.ok()) checkpointed_iteration_ = learner_->iteration();
+  absl::MutexLock lock(&mu_);
+  if (s.ok()) {
+    checkpoint_error_.clear();
+  } else {
+    ++checkpoint_failures_;
+    checkpoint_error_ = std::string(s.message());
+  }
   return s;
 }
 
@@ -254,6 +273,8 @@ void TrainingLoop::FillStatus(v1::LearnerStatus* s) const {
   s->set_explained_variance(last_.explained_variance);
   s->set_training_done(done_);
   s->set_target_iterations(options_.train_config.iterations());
+  s->set_checkpoint_failures(checkpoint_failures_);
+  s->set_checkpoint_error(checkpoint_error_);
 }
 
 }  // namespace dehp::service

@@ -93,6 +93,10 @@ class TrainingLoop {
   double mean_h_ ABSL_GUARDED_BY(mu_) = 0.0;
   UpdateStats last_ ABSL_GUARDED_BY(mu_);
   bool done_ ABSL_GUARDED_BY(mu_) = false;
+  // Failed checkpoint writes (retried after every following iteration until
+  // one succeeds) and the newest failure's message, "" once one succeeded.
+  int64_t checkpoint_failures_ ABSL_GUARDED_BY(mu_) = 0;
+  std::string checkpoint_error_ ABSL_GUARDED_BY(mu_);
 };
 
 }  // namespace dehp::service

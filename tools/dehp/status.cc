@@ -144,14 +144,20 @@ void PrintText(const std::string& target, const v1::LearnerStatus& s) {
       "buffered_chunks: %lld\nstale_chunks: %lld\nduplicate_chunks: %lld\n"
       "dropped_incarnation_chunks: %lld\nrejected_batches: %lld\nevicted_actors: %lld\n"
       "rejected_requests: %lld\ndeadline_iterations: %lld\nlate_chunks: %lld\n"
-      "refused_takeovers: %lld\nactors: %d\n",
+      "refused_takeovers: %lld\ncheckpoint_failures: %lld\nlistener_restarts: %lld\n"
+      "actors: %d\n",
       static_cast<long long>(s.buffered_chunks()), static_cast<long long>(s.stale_chunks()),
       static_cast<long long>(s.duplicate_chunks()),
       static_cast<long long>(s.dropped_incarnation_chunks()),
       static_cast<long long>(s.rejected_batches()), static_cast<long long>(s.evicted_actors()),
       static_cast<long long>(s.rejected_requests()),
       static_cast<long long>(s.deadline_iterations()), static_cast<long long>(s.late_chunks()),
-      static_cast<long long>(s.refused_takeovers()), s.actors_size());
+      static_cast<long long>(s.refused_takeovers()),
+      static_cast<long long>(s.checkpoint_failures()),
+      static_cast<long long>(s.listener_restarts()), s.actors_size());
+  if (!s.checkpoint_error().empty()) {
+    std::printf("checkpoint_error: %s\n", s.checkpoint_error().c_str());
+  }
   for (const v1::ActorStatus& a : s.actors()) {
     std::printf(
         "actor %s: %s, address %s, incarnation %016llx, seen %.1f s ago, chunks %lld "
