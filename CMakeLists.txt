@@ -18,6 +18,7 @@ option(DEHP_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
 option(DEHP_USE_OPENBLAS "Hand large float GEMMs to OpenBLAS (cblas_sgemm)" ON)
 option(DEHP_BUILD_TESTS "Build the test suite" ON)
 option(DEHP_BUILD_BENCHMARKS "Build benchmark binaries" ON)
+option(DEHP_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; see tools/fuzz.sh)" OFF)
 
 if(DEHP_SANITIZE_ADDRESS AND DEHP_SANITIZE_THREAD)
   message(FATAL_ERROR "DEHP_SANITIZE_ADDRESS and DEHP_SANITIZE_THREAD cannot be combined")
@@ -33,7 +34,15 @@ else()
 endif()
 
 set(DEHP_SANITIZER_FLAGS "")
-if(DEHP_SANITIZE_ADDRESS)
+if(DEHP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DEHP_FUZZ needs clang: CC=clang CXX=clang++ (tools/fuzz.sh does this)")
+  endif()
+  # Coverage for libFuzzer on all our code, with ASan and UBSan; the fuzz
+  # targets add -fsanitize=fuzzer (libFuzzer's main) when they link.
+  set(DEHP_SANITIZER_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                           -fno-sanitize-recover=undefined)
+elseif(DEHP_SANITIZE_ADDRESS)
   set(DEHP_SANITIZER_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer
                            -fno-sanitize-recover=undefined)
 elseif(DEHP_SANITIZE_THREAD)
@@ -61,8 +70,13 @@ if(DEHP_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
 
-# Warnings are errors on our code only (generated protobuf code is exempt).
-set(DEHP_WARNINGS -Wall -Wextra -Werror)
+# Warnings are errors on our code only (generated protobuf code is exempt),
+# with the compiler CI uses (GCC); a clang fuzz build only warns.
+if(DEHP_FUZZ)
+  set(DEHP_WARNINGS -Wall -Wextra)
+else()
+  set(DEHP_WARNINGS -Wall -Wextra -Werror)
+endif()
 
 include(GNUInstallDirs)
 set(DEHP_CMAKE_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/dehp)
@@ -76,6 +90,9 @@ add_subdirectory(tools)
 if(DEHP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(DEHP_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Exported package: find_package(dehp) gives dehp::common, dehp::proto, ...

@@ -6,6 +6,7 @@
 #   tools/setup.sh              build + test + benchmark + deploy-test dependencies
 #   tools/setup.sh --build-only only what building needs (deploy/Containerfile)
 #   tools/setup.sh --check      list what is missing, install nothing (exit 1 if any)
+#   tools/setup.sh --fuzz       also clang and libFuzzer for tools/fuzz.sh (opt-in)
 set -euo pipefail
 
 # build: compilers come with the machine; libraries and code generators from Debian.
@@ -30,19 +31,27 @@ deploy_pkgs=(
   slurm-wlm munge iproute2
 )
 
+# fuzzing (tools/fuzz.sh): clang with libFuzzer and the sanitizer runtimes.
+fuzz_pkgs=(
+  clang libclang-rt-14-dev
+)
+
 check_only=0
 build_only=0
+fuzz=0
 for arg in "$@"; do
   case "$arg" in
     --check) check_only=1 ;;
     --build-only) build_only=1 ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    --fuzz) fuzz=1 ;;
+    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
     *) echo "setup.sh: unknown argument '$arg' (try --help)" >&2; exit 2 ;;
   esac
 done
 
 wanted=("${build_pkgs[@]}")
 ((build_only)) || wanted+=("${test_pkgs[@]}" "${deploy_pkgs[@]}")
+((fuzz)) && wanted+=("${fuzz_pkgs[@]}")
 missing=()
 for p in "${wanted[@]}"; do
   status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)

@@ -1,11 +1,16 @@
 #include "common/dataset/demo_file.h"
 
 #include <hdf5.h>
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 
 #include "absl/strings/str_cat.h"
@@ -272,7 +277,7 @@ absl::Status ReadArray(hid_t group, const std::string& where, const char* name, 
 
 }  // namespace
 
-absl::StatusOr<DemoSet> ReadDemos(const std::string& path) {
+absl::StatusOr<DemoSet> ReadDemosInProcess(const std::string& path) {
   SilenceHdf5();
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) {
@@ -407,6 +412,172 @@ absl::StatusOr<DemoSet> ReadDemos(const std::string& path) {
   H5Fclose(file);
   if (!status.ok()) return status;
   return set;
+}
+
+namespace {
+
+// The child's answer over the pipe: a status, then the data.
+template <typename T>
+void Put(const T& v, std::string* out) {
+  out->append(reinterpret_cast<const char*>(&v), sizeof(v));
+}
+void PutString(const std::string& v, std::string* out) {
+  Put<uint64_t>(v.size(), out);
+  out->append(v);
+}
+template <typename T>
+void PutVector(const std::vector<T>& v, std::string* out) {
+  Put<uint64_t>(v.size(), out);
+  out->append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+}
+
+std::string Encode(const absl::StatusOr<DemoSet>& r) {
+  std::string out;
+  Put<int32_t>(static_cast<int32_t>(r.status().code()), &out);
+  if (!r.ok()) {
+    PutString(std::string(r.status().message()), &out);
+    return out;
+  }
+  Put<int32_t>(r->obs_dim, &out);
+  Put<int32_t>(r->action_dim, &out);
+  Put<uint64_t>(r->attrs.size(), &out);
+  for (const auto& [k, v] : r->attrs) {
+    PutString(k, &out);
+    PutString(v, &out);
+  }
+  Put<uint64_t>(r->demos.size(), &out);
+  for (const Demo& d : r->demos) {
+    Put<int32_t>(d.length, &out);
+    Put<uint64_t>(d.seed, &out);
+    Put<uint8_t>(d.success ? 1 : 0, &out);
+    PutVector(d.obs, &out);
+    PutVector(d.actions, &out);
+    PutVector(d.rewards, &out);
+    PutVector(d.dones, &out);
+  }
+  return out;
+}
+
+class Reader {
+ public:
+  explicit Reader(const std::string& s) : s_(s) {}
+  template <typename T>
+  bool Get(T* v) {
+    if (s_.size() - pos_ < sizeof(T)) return false;
+    std::memcpy(v, s_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return true;
+  }
+  bool GetString(std::string* v) {
+    uint64_t n = 0;
+    if (!Get(&n) || s_.size() - pos_ < n) return false;
+    v->assign(s_, pos_, n);
+    pos_ += n;
+    return true;
+  }
+  template <typename T>
+  bool GetVector(std::vector<T>* v) {
+    uint64_t n = 0;
+    if (!Get(&n) || (s_.size() - pos_) / sizeof(T) < n) return false;
+    v->resize(n);
+    std::memcpy(v->data(), s_.data() + pos_, n * sizeof(T));
+    pos_ += n * sizeof(T);
+    return true;
+  }
+  bool done() const { return pos_ == s_.size(); }
+
+ private:
+  const std::string& s_;
+  size_t pos_ = 0;
+};
+
+absl::StatusOr<DemoSet> Decode(const std::string& bytes, const std::string& path) {
+  Reader in(bytes);
+  int32_t code = 0;
+  const absl::Status broken =
+      absl::InternalError(absl::StrCat("dataset '", path, "': the reader process's answer is cut"));
+  if (!in.Get(&code)) return broken;
+  if (code != 0) {
+    std::string message;
+    if (!in.GetString(&message)) return broken;
+    return absl::Status(static_cast<absl::StatusCode>(code), message);
+  }
+  DemoSet set;
+  uint64_t n = 0;
+  if (!in.Get(&set.obs_dim) || !in.Get(&set.action_dim) || !in.Get(&n)) return broken;
+  for (uint64_t i = 0; i < n; ++i) {
+    std::string k, v;
+    if (!in.GetString(&k) || !in.GetString(&v)) return broken;
+    set.attrs[k] = v;
+  }
+  if (!in.Get(&n)) return broken;
+  for (uint64_t i = 0; i < n; ++i) {
+    Demo d;
+    uint8_t success = 0;
+    if (!in.Get(&d.length) || !in.Get(&d.seed) || !in.Get(&success) || !in.GetVector(&d.obs) ||
+        !in.GetVector(&d.actions) || !in.GetVector(&d.rewards) || !in.GetVector(&d.dones)) {
+      return broken;
+    }
+    d.success = success != 0;
+    set.demos.push_back(std::move(d));
+  }
+  if (!in.done()) return broken;
+  return set;
+}
+
+}  // namespace
+
+// libhdf5 is not hardened against hostile files: a corrupted one can crash
+// it (a fuzzer found a SEGV inside H5Aexists within seconds). So the file is
+// read in a child process, which sends back what ReadDemosInProcess
+// returned; a child killed by a signal means the file is corrupt, and the
+// caller gets an error instead of a crash.
+absl::StatusOr<DemoSet> ReadDemos(const std::string& path) {
+  int fds[2];
+  if (pipe(fds) != 0) return ReadDemosInProcess(path);  // no sandbox without a pipe
+  std::fflush(nullptr);
+  const pid_t pid = fork();
+  if (pid < 0) {
+    close(fds[0]);
+    close(fds[1]);
+    return ReadDemosInProcess(path);
+  }
+  if (pid == 0) {
+    close(fds[0]);
+    // Lets a test check that a crashing reader becomes an error.
+    if (std::getenv("DEHP_TEST_DEMO_READER_CRASH") != nullptr) raise(SIGSEGV);
+    const std::string bytes = Encode(ReadDemosInProcess(path));
+    size_t done = 0;
+    while (done < bytes.size()) {
+      const ssize_t w = write(fds[1], bytes.data() + done, bytes.size() - done);
+      if (w < 0 && errno == EINTR) continue;
+      if (w <= 0) _exit(2);
+      done += static_cast<size_t>(w);
+    }
+    _exit(0);
+  }
+  close(fds[1]);
+  std::string bytes;
+  char buf[1 << 16];
+  while (true) {
+    const ssize_t r = read(fds[0], buf, sizeof(buf));
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) break;
+    bytes.append(buf, static_cast<size_t>(r));
+  }
+  close(fds[0]);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (WIFSIGNALED(status)) {
+    return absl::DataLossError(absl::StrCat("dataset '", path,
+                                            "' is corrupted: the HDF5 library crashed reading it (",
+                                            strsignal(WTERMSIG(status)), ")"));
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    return absl::InternalError(absl::StrCat("dataset '", path, "': the reader process failed"));
+  }
+  return Decode(bytes, path);
 }
 
 }  // namespace dehp

@@ -78,7 +78,12 @@ class DemoWriter {
 // ranks or shapes, lengths that disagree, non-finite or out-of-bound values
 // and an empty file all give INVALID_ARGUMENT (or NOT_FOUND), a checksum
 // mismatch DATA_LOSS, naming the file and demo.
+// The file is parsed in a child process: libhdf5 can crash on a hostile
+// file, and that crash becomes DATA_LOSS here.
 absl::StatusOr<DemoSet> ReadDemos(const std::string& path);
+
+// The same, in this process (for the fuzz target and the child).
+absl::StatusOr<DemoSet> ReadDemosInProcess(const std::string& path);
 
 }  // namespace dehp
 

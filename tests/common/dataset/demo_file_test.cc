@@ -120,6 +120,25 @@ TEST(DemoFileTest, TheWriterRefusesOutOfRangeValues) {
   EXPECT_FALSE((*w)->Append(d).ok());
 }
 
+TEST(DemoFileTest, AFileThatCrashesLibhdf5IsRefusedNotFatal) {
+  // Found by tests/fuzz (fuzz_files): one flipped bit in a demo file made
+  // libhdf5 1.10 dereference a null pointer inside H5Aexists (under ASan;
+  // without it the same file reads as a missing dataset). Refused either way.
+  const std::string path = std::string(DEHP_SOURCE_DIR) + "/tests/data/demos_hdf5_crash.h5";
+  absl::StatusOr<DemoSet> s = ReadDemos(path);
+  EXPECT_FALSE(s.ok());
+  // A reader that crashes (forced here) is an error for the caller, which
+  // goes on running.
+  const std::string good = Write("good_for_crash.h5");
+  setenv("DEHP_TEST_DEMO_READER_CRASH", "1", 1);
+  s = ReadDemos(good);
+  unsetenv("DEHP_TEST_DEMO_READER_CRASH");
+  ASSERT_FALSE(s.ok());
+  EXPECT_TRUE(absl::IsDataLoss(s.status())) << s.status();
+  EXPECT_NE(s.status().message().find("HDF5 library crashed"), absl::string_view::npos);
+  EXPECT_TRUE(ReadDemos(good).ok());
+}
+
 TEST(DemoFileTest, RandomCorruptionsAreRefusedOrChangeNothing) {
   const std::string path = Write("fuzz.h5");
   absl::StatusOr<DemoSet> clean = ReadDemos(path);
