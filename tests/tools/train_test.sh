@@ -45,7 +45,7 @@ expect_error "missing.ckpt" "${train[@]}" --out="$work/bad" --policy="$work/miss
 "${train[@]}" --out="$work/a" > "$work/train_a.log" 2>&1 &
 train_pid=$!
 wait_for 60 version_at_least "$work/a" 5 || fail "training did not start"
-pkill -9 -f -- "--actor_id=actor-1" || fail "no actor-1 process"
+pkill -9 -f -- "--policy=$work/.*--actor_id=actor-1" || fail "no actor-1 process"
 wait_for 30 grep -q "actor-1 stopped (signal 9); restarting it" "$work/train_a.log" ||
   fail "killed actor was not restarted"
 v=$(version "$work/a")
