@@ -50,7 +50,7 @@ for p in "${pids[@]}"; do wait "$p"; done
 pids=()
 
 /usr/bin/python3 - "$work" "$actors" << 'PY'
-import glob, re, statistics, sys
+import glob, json, re, statistics, sys
 work, actors = sys.argv[1], int(sys.argv[2])
 train = open(work + "/train.textproto").read()
 publish, learned, chunks, sent = {}, {}, {}, {}
@@ -71,18 +71,29 @@ for f in glob.glob(work + "/actor*.log"):
 envs = int(re.search(r"^envs: (\d+)", train, re.M)[1])
 steps = int(re.search(r"^steps_per_env: (\d+)", train, re.M)[1])
 warmup = int(re.search(r"critic_warmup_iterations: (\d+)", train)[1])
-vs = [v for v in sorted(learned) if v >= max(1, warmup) and v in sent and v in publish]
+# Env steps per iteration as the learner counted them (metrics.jsonl keeps a
+# running total): every env runs at least steps_per_env steps and then to its
+# episode's end, so envs * steps_per_env undercounts (issue 17, item 4).
+env_steps, prev = {}, 0
+for line in open(work + "/run/metrics.jsonl"):
+    m = json.loads(line)
+    env_steps[m["iteration"]] = m["env_steps"] - prev
+    prev = m["env_steps"]
+vs = [v for v in sorted(learned) if v >= max(1, warmup) and v in sent and v in publish
+      and v in env_steps]
 collect = [sent[v] - publish[v] for v in vs]
 learn = [learned[v] - sent[v] for v in vs]
 rate = [chunks[v] / l for v, l in zip(vs, learn)]
 total = [learned[v] - publish[v] for v in vs]
-print(f"actors {actors}, {envs} envs x {steps} steps per actor per iteration, "
-      f"{len(vs)} iterations measured")
+per_it = statistics.median(env_steps[v] for v in vs)
+print(f"actors {actors}, {envs} envs x >= {steps} steps per actor per iteration: "
+      f"{per_it:.0f} env steps per iteration measured, {len(vs)} iterations")
 print(f"  collect  median {statistics.median(collect):.3f} s -> "
-      f"{envs * steps / statistics.median(collect):.0f} env steps/s per actor")
+      f"{per_it / actors / statistics.median(collect):.0f} env steps/s per actor")
 print(f"  learn    median {statistics.median(learn):.3f} s for "
       f"{statistics.median(chunks[v] for v in vs):.0f} chunks -> "
-      f"{statistics.median(rate):.0f} chunks/s learner")
+      f"{statistics.median(rate):.0f} chunks/s learner "
+      f"({statistics.median(chunks[v] / env_steps[v] for v in vs):.3f} chunks per env step)")
 print(f"  iteration median {statistics.median(total):.3f} s -> "
-      f"{actors * envs * steps / statistics.median(total):.0f} env steps/s overall")
+      f"{per_it / statistics.median(total):.0f} env steps/s overall")
 PY
