@@ -1,6 +1,7 @@
 add_executable(dehp
   dehp/bench.cc
   dehp/bench_envs.cc
+  dehp/bench_record.cc
   dehp/bench_service.cc
   dehp/collect.cc
   dehp/demo.cc
@@ -24,7 +25,8 @@ target_compile_options(dehp PRIVATE ${DEHP_WARNINGS})
 # Where `dehp eval --head` finds its heatmap plotter when not run from the
 # repository root (DEHP_PLOT_HEATMAP overrides both).
 target_compile_definitions(dehp PRIVATE
-  DEHP_PLOT_HEATMAP_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/dehp/plot_heatmap.py")
+  DEHP_PLOT_HEATMAP_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/dehp/plot_heatmap.py"
+  DEHP_SOURCE_TREE="${PROJECT_SOURCE_DIR}")
 target_link_libraries(dehp PRIVATE dehp_common dehp_actor dehp_actor_client dehp_dataset dehp_learner dehp_learner_service absl::flags absl::flags_parse absl::flags_usage
                                    absl::str_format absl::time)
 install(TARGETS dehp EXPORT dehpTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -61,4 +61,18 @@ test ! -e "$work/bad.ckpt"
 # bad config: unknown field, with its line
 printf 'model {\n  obs_dim: 4\n  widths: 3\n}\n' > "$work/bad.textproto"
 expect_fail "line 3" "$dehp" demo --config="$work/bad.textproto"
+# bench records: JSON with the CPU, the commit and the figures; compare.py
+# prints ratios (1.00x against itself) and exits 0
+"$dehp" bench envs --tasks=point_insert --seconds=0.2 --record="$work/bench.json" > "$work/bench.txt"
+/usr/bin/python3 - "$work/bench.json" << 'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert r["cpu_model"] and r["git_commit"] and "--record=" in r["command"], r
+names = {f["name"] for f in r["figures"]}
+assert "envs/point_insert/runner_1t_ctl_per_s" in names, names
+assert all(f["value"] > 0 for f in r["figures"]), r["figures"]
+PY
+/usr/bin/python3 tools/bench/compare.py "$work/bench.json" "$work/bench.json" > "$work/compare.txt"
+grep -q "envs/point_insert/runner_1t_ctl_per_s .* 1.00x" "$work/compare.txt" ||
+  { echo "compare.py output:"; cat "$work/compare.txt"; exit 1; }
 echo "cli_test: OK"

@@ -20,6 +20,7 @@
 #include "common/diffusion/diffusion_trainer.h"
 #include "common/nn/gemm.h"
 #include "common/text_config.h"
+#include "tools/dehp/bench_record.h"
 #include "tools/dehp/command.h"
 #include "tools/dehp/flags.h"
 
@@ -28,6 +29,10 @@ ABSL_FLAG(std::string, configs, "configs/policy_1024x3.textproto,configs/policy_
           "bench: policy configs to measure");
 ABSL_FLAG(std::string, torch, "auto", "bench: auto (run if /usr/bin/python3 has torch) | off");
 ABSL_FLAG(std::string, gemm, "auto", "bench: float GEMM backend: auto | eigen | blas");
+ABSL_FLAG(std::string, record, "",
+          "bench: also write the run as a JSON record to this file (CPU model and flags, load "
+          "average before and after, git commit, every figure); compare two with "
+          "tools/bench/compare.py");
 
 namespace dehp::cli {
 namespace {
@@ -162,10 +167,28 @@ void ReexecWithoutBlasLimits(char** argv_for_exec) {
   std::perror("bench: execv");  // fall through and measure as is
 }
 
+absl::Status RunPolicyBench(const std::vector<std::string>& args);
+
 absl::Status Run(const std::vector<std::string>& args) {
-  if (args.size() >= 2 && args[1] == "envs") return RunEnvBench();
-  if (args.size() >= 2 && args[1] == "service") return RunServiceBench();
-  if (args.size() >= 2 && args[1] == "rollout") return RunRolloutBench();
+  BenchRecord::Get().Begin(absl::StrJoin(args, " "));
+  absl::Status s;
+  if (args.size() >= 2 && args[1] == "envs") {
+    s = RunEnvBench();
+  } else if (args.size() >= 2 && args[1] == "service") {
+    s = RunServiceBench();
+  } else if (args.size() >= 2 && args[1] == "rollout") {
+    s = RunRolloutBench();
+  } else {
+    s = RunPolicyBench(args);
+  }
+  if (s.ok() && !absl::GetFlag(FLAGS_record).empty()) {
+    s = BenchRecord::Get().Write(absl::GetFlag(FLAGS_record));
+    if (s.ok()) std::printf("record: %s\n", absl::GetFlag(FLAGS_record).c_str());
+  }
+  return s;
+}
+
+absl::Status RunPolicyBench(const std::vector<std::string>& args) {
   if (args.size() < 2 || args[1] != "policy") {
     return absl::InvalidArgumentError(
         "usage: dehp bench policy|envs|service|rollout [flags] (see dehp bench --help)");
@@ -190,6 +213,7 @@ absl::Status Run(const std::vector<std::string>& args) {
                           std::system("/usr/bin/python3 -c 'import torch' >/dev/null 2>&1") == 0;
 
   const double sgemm = SgemmGflops(seconds);
+  BenchRecord::Get().Add("policy/sgemm_1024_gflops", sgemm, "GFLOP/s");
   std::printf("single-thread sgemm 1024^3 (%s): %.1f GFLOP/s\n",
               nn::HaveBlas() && gemm != "eigen" ? "OpenBLAS" : "Eigen", sgemm);
   std::printf("backend: %s; %s\n\n", gemm.c_str(),
@@ -241,7 +265,12 @@ absl::Status Run(const std::vector<std::string>& args) {
           CallsPerSecond([&] { sampler.SampleDdim(obs, absl::MakeSpan(rngs), &chunks); }, seconds);
       const double gflops = rate * flops / 1e9;
       const auto it = torch.sample.find(b);
+      const std::string key = absl::StrCat("policy/", path, "/batch", b);
+      BenchRecord::Get().Add(key + "/ours_chunks_per_s", rate, "chunks/s");
+      BenchRecord::Get().Add(key + "/of_sgemm", gflops / sgemm, "fraction");
       if (it != torch.sample.end()) {
+        BenchRecord::Get().Add(key + "/torch_chunks_per_s", it->second, "chunks/s");
+        BenchRecord::Get().Add(key + "/ratio_to_torch", rate / it->second, "x");
         std::printf("  %6d %14.1f %14.1f %8.2f %10.1f %9.0f%%\n", b, rate, it->second,
                     rate / it->second, gflops, 100.0 * gflops / sgemm);
       } else {
@@ -258,7 +287,11 @@ absl::Status Run(const std::vector<std::string>& args) {
     MatrixF x0 = MatrixF::Random(tb, m.horizon() * m.action_dim());
     Rng rng(3);
     const double train = tb * CallsPerSecond([&] { (*trainer)->Step(obs_n, x0, &rng); }, seconds);
+    BenchRecord::Get().Add(absl::StrCat("policy/", path, "/train_samples_per_s"), train,
+                           "samples/s");
     if (torch.ok) {
+      BenchRecord::Get().Add(absl::StrCat("policy/", path, "/train_ratio_to_torch"),
+                             train / torch.train, "x");
       std::printf(
           "  train step (batch %d): ours %.0f samples/s, torch %.0f samples/s, ratio %.2f\n\n", tb,
           train, torch.train, train / torch.train);

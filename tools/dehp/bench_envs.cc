@@ -14,6 +14,7 @@
 #include "actor/run_setup.h"
 #include "actor/task.h"
 #include "common/thread_pool.h"
+#include "tools/dehp/bench_record.h"
 #include "tools/dehp/flags.h"
 
 ABSL_FLAG(std::string, tasks, "point_insert,multi_insertion,bimanual_insertion",
@@ -124,6 +125,12 @@ absl::Status RunEnvBench() {
     const double one = RunnerStepsPerSecond(**task, 1, per_thread, false, seconds);
     const double two = RunnerStepsPerSecond(**task, 2, per_thread, false, seconds);
     const double exp1 = RunnerStepsPerSecond(**task, 1, per_thread, true, seconds);
+    const std::string key = absl::StrCat("envs/", name);
+    BenchRecord::Get().Add(key + "/raw_ctl_per_s", raw, "control steps/s");
+    BenchRecord::Get().Add(key + "/direct_ctl_per_s", direct, "control steps/s");
+    BenchRecord::Get().Add(key + "/runner_1t_ctl_per_s", one, "control steps/s");
+    BenchRecord::Get().Add(key + "/runner_2t_ctl_per_s", two, "control steps/s");
+    BenchRecord::Get().Add(key + "/expert_1t_ctl_per_s", exp1, "control steps/s");
     std::printf("%-18s %11.0f %11.0f %11.0f %7.1f%% %7.1f%% %11.0f %7.2fx %11.0f %8.1f\n",
                 std::string(name).c_str(), raw, direct, one, 100.0 * one / raw,
                 100.0 * one / direct, two, two / one, exp1, 1e6 / exp1);

@@ -30,6 +30,7 @@
 #include "learner/service/iteration_buffer.h"
 #include "learner/service/learner_service.h"
 #include "learner/service/weights_publisher.h"
+#include "tools/dehp/bench_record.h"
 #include "tools/dehp/command.h"
 #include "tools/dehp/flags.h"
 #include "tools/dehp/task_flags.h"
@@ -287,6 +288,8 @@ absl::Status RunServiceBench() {
     for (int n : streams) {
       const double rate = Ingest(s, n, batch, seconds);
       if (rate < 0) return absl::InternalError("ingest benchmark: a synthetic actor failed");
+      BenchRecord::Get().Add(absl::StrCat("service/", s.task, "/streams", n, "/transitions_per_s"),
+                             rate, "transitions/s");
       std::printf("%-16s %8d %14.0f %15.2fx %12.1f\n", s.task.c_str(), n, rate, rate / 1e5,
                   static_cast<double>(bytes) / batch);
       std::fflush(stdout);
@@ -300,6 +303,9 @@ absl::Status RunServiceBench() {
   for (const Shape& s : *shapes) {
     for (int n : {1, 4}) {
       const Latency l = WeightPush(s, n, 200);
+      const std::string key = absl::StrCat("service/", s.task, "/push", n);
+      BenchRecord::Get().Add(key + "/p50_ms", l.p50_ms, "ms");
+      BenchRecord::Get().Add(key + "/p99_ms", l.p99_ms, "ms");
       std::printf("%-16s %12d %12zu %10.3f %10.3f %10.3f\n", s.task.c_str(), n, l.bytes, l.p50_ms,
                   l.p99_ms, l.max_ms);
       std::fflush(stdout);
@@ -345,6 +351,9 @@ absl::Status RunRolloutBench() {
     ++iterations;
   }
   const double dt = absl::ToDoubleSeconds(absl::Now() - start);
+  BenchRecord::Get().Add(
+      absl::StrCat("rollout/", spec.name, "/threads", threads, "/env_steps_per_s"),
+      static_cast<double>(steps) / dt, "env steps/s");
   std::printf(
       "bench rollout: %s, %d thread(s), %d envs x %d steps: %d iterations, %.0f env "
       "steps/s\n",
