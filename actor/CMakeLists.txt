@@ -34,6 +34,6 @@ target_link_libraries(dehp_actor_client PUBLIC dehp_actor dehp_service_proto
                       PRIVATE absl::flags absl::time)
 add_executable(dehp-actor dehp_actor_main.cc)
 target_compile_options(dehp-actor PRIVATE ${DEHP_WARNINGS})
-target_link_libraries(dehp-actor PRIVATE dehp_actor_client absl::flags absl::flags_parse
+target_link_libraries(dehp-actor PRIVATE dehp_actor_client absl::flags absl::flags_parse absl::flags_reflection
                       absl::flags_usage absl::time)
 install(TARGETS dehp-actor RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

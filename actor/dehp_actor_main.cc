@@ -25,6 +25,7 @@
 #include "common/dehp/train_config.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/file_io.h"
+#include "common/flag_help.h"
 #include "common/text_config.h"
 #include "common/thread_pool.h"
 
@@ -93,12 +94,24 @@ absl::Status Run() {
 }  // namespace dehp
 
 int main(int argc, char** argv) {
-  absl::SetProgramUsageMessage(
-      "dehp-actor --learner=host:port --policy=policy.ckpt [--task=point_insert] [--actor_id=NAME]"
-      " [--threads=T]\n  [--token_file=F] [--tls_ca=CA [--tls_cert=C --tls_key=K]]\n\n"
+  const std::string help =
+      "usage: dehp-actor --learner=host:port --policy=policy.ckpt [--task=point_insert] "
+      "[--actor_id=NAME]\n"
+      "                  [--threads=T] [--token_file=F] [--tls_ca=CA [--tls_cert=C "
+      "--tls_key=K]]\n\n"
       "Runs the envs of one DEHP actor with the frozen base policy and the learner's head,\n"
       "streaming chunk transitions to dehp-learner. Reconnects with backoff when the learner\n"
-      "is away and re-sends what it had not acknowledged.");
+      "is away and re-sends what it had not acknowledged; heartbeats keep it registered while\n"
+      "it collects or waits.";
+  if (dehp::MaybePrintHelp(
+          argc, argv, help,
+          {{"The run", {"learner", "policy", "task", "config", "actor_id", "threads"}},
+           {"Security", {"token_file", "tls_ca", "tls_cert", "tls_key", "tls_server_name"}},
+           {"Limits", {"batch_chunks", "max_message_mb", "give_up_seconds"}}},
+          {"dehp_actor_main", "security_flags"})) {
+    return 0;
+  }
+  absl::SetProgramUsageMessage(help);
   // --help lists this program's own flags (not only those of a file
   // named like the binary, absl's default).
   absl::FlagsUsageConfig usage;

@@ -31,6 +31,7 @@
 #include "common/dehp/train_config.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/file_io.h"
+#include "common/flag_help.h"
 #include "common/metrics_file.h"
 #include "common/text_config.h"
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
@@ -440,14 +441,32 @@ absl::Status Run() {
 }  // namespace dehp
 
 int main(int argc, char** argv) {
-  absl::SetProgramUsageMessage(
-      "dehp-learner --policy=policy.ckpt --out=run/ [--task=point_insert] "
-      "[--config=train.textproto] [--port=50051] [--actors=N] [--mode=sync|async]\n"
-      "  [--host=0.0.0.0 --token_file=F [--tls_cert=C --tls_key=K [--tls_client_ca=CA]]]\n\n"
+  const std::string help =
+      "usage: dehp-learner --policy=policy.ckpt --out=run/ [--task=point_insert] "
+      "[--config=train.textproto]\n"
+      "                    [--port=50051] [--actors=N] [--mode=sync|async]\n"
+      "                    [--host=0.0.0.0 --token_file=F [--tls_cert=C --tls_key=K "
+      "[--tls_client_ca=CA]]]\n\n"
       "Trains the DEHP head and critic from the chunk transitions dehp-actor processes stream\n"
       "to it, and pushes new head weights back. Restarted with the same --out it resumes from\n"
       "the newest valid checkpoint. `dehp status --learner=HOST:PORT` shows a running job.\n"
-      "Without credentials it listens on loopback only (deploy/README.md, Security).");
+      "Without credentials it listens on loopback only (deploy/README.md, Security).";
+  if (dehp::MaybePrintHelp(
+          argc, argv, help,
+          {{"The run", {"policy", "task", "config", "out", "fresh"}},
+           {"Actors and iterations",
+            {"actors", "mode", "max_policy_lag", "chunks_per_iteration", "iteration_timeout_s",
+             "actor_timeout_s"}},
+           {"Network and security",
+            {"host", "port", "token_file", "tls_cert", "tls_key", "tls_client_ca", "status_open",
+             "insecure", "keepalive_s"}},
+           {"Limits",
+            {"max_actors", "max_buffered_chunks", "max_chunks_per_actor", "max_message_mb",
+             "max_streams_per_connection", "max_connection_idle_s"}}},
+          {"dehp_learner_main"})) {
+    return 0;
+  }
+  absl::SetProgramUsageMessage(help);
   // --help lists this program's own flags (not only those of a file
   // named like the binary, absl's default).
   absl::FlagsUsageConfig usage;

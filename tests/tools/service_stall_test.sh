@@ -26,6 +26,13 @@ fail() {
   exit 1
 }
 
+# curated --help: grouped flags, exit code 0
+"$learner" --help > "$work/learner_help.txt" || fail "dehp-learner --help did not exit 0"
+grep -q "^Actors and iterations:" "$work/learner_help.txt" || fail "dehp-learner --help has no groups"
+grep -q "^  --iteration_timeout_s" "$work/learner_help.txt" || fail "dehp-learner --help lacks a flag"
+"$actor" -h > "$work/actor_help.txt" || fail "dehp-actor -h did not exit 0"
+grep -q "^Security:" "$work/actor_help.txt" || fail "dehp-actor --help has no groups"
+
 make_tiny_policy "$work" || exit 1
 sed 's/^iterations: .*/iterations: 100000/' tests/data/point_insert_tiny_train.textproto \
     > "$work/train.textproto"
