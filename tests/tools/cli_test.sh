@@ -61,6 +61,12 @@ test ! -e "$work/bad.ckpt"
 # bad config: unknown field, with its line
 printf 'model {\n  obs_dim: 4\n  widths: 3\n}\n' > "$work/bad.textproto"
 expect_fail "line 3" "$dehp" demo --config="$work/bad.textproto"
+# flags are per command: another command's flag, or a typo, is refused
+expect_fail "--hs is not a flag of this command" "$dehp" collect --hs=1 --episodes=1 --out="$work/x.h5"
+expect_fail "did you mean --episodes?" "$dehp" collect --episods=1 --out="$work/x.h5"
+expect_fail "--episodes is not a flag of this command" "$dehp" status --episodes=5
+[[ ! -e $work/x.h5 ]] || { echo "a refused collect wrote its file"; exit 1; }
+
 # bench records: JSON with the CPU, the commit and the figures; compare.py
 # prints ratios (1.00x against itself) and exits 0
 "$dehp" bench envs --tasks=point_insert --seconds=0.2 --record="$work/bench.json" > "$work/bench.txt"

@@ -327,7 +327,10 @@ const Command kBenchCommand = {
     "dehp bench rollout --task=T --policy=P [--config=train.textproto] [--threads=T]\n"
     "                   [--seconds=20]\n"
     "  env steps/s of an actor's iteration collection without any service (envs, base\n"
-    "  policy and a freshly initialised head): the simulation-only limit.\n",
+    "  policy and a freshly initialised head): the simulation-only limit.\n\n"
+    "Every bench takes --record=FILE: a JSON record of the run (CPU model and SIMD flags,\n"
+    "cores, load average before and after, git commit, command line, every figure by\n"
+    "name). `tools/bench/compare.py A.json B.json` prints the ratios between two records.\n",
     &Run};
 
 // Called from main() before flag parsing.

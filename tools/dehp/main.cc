@@ -1,12 +1,16 @@
 // dehp: Dynamic Execution Horizon Prediction tools.
 //
 //   dehp <command> [--flags]     dehp help [command]
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <cstring>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "absl/flags/parse.h"
+#include "absl/flags/reflection.h"
 #include "absl/flags/usage.h"
 #include "absl/strings/str_cat.h"
 #include "tools/dehp/command.h"
@@ -30,6 +34,70 @@ void PrintOverview(FILE* out) {
       "usage: dehp <command> [--flag=value ...]\n\ncommands:\n");
   for (const auto* c : kCommands) std::fprintf(out, "  %-15s %s\n", c->name, c->summary);
   std::fprintf(out, "\n`dehp help <command>` or `dehp <command> --help` explains one command.\n");
+}
+
+// The flags a command takes: every --name its usage text mentions.
+std::set<std::string> CommandFlags(const dehp::cli::Command& c) {
+  std::set<std::string> out;
+  const std::string u = c.usage;
+  for (size_t i = u.find("--"); i != std::string::npos; i = u.find("--", i + 2)) {
+    size_t j = i + 2;
+    while (j < u.size() && (std::islower(static_cast<unsigned char>(u[j])) ||
+                            std::isdigit(static_cast<unsigned char>(u[j])) || u[j] == '_')) {
+      ++j;
+    }
+    if (j > i + 2) out.insert(u.substr(i + 2, j - i - 2));
+  }
+  return out;
+}
+
+size_t EditDistance(const std::string& a, const std::string& b) {
+  std::vector<size_t> d(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) d[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t prev = d[0];
+    d[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t cur = d[j];
+      d[j] = std::min({d[j] + 1, d[j - 1] + 1, prev + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      prev = cur;
+    }
+  }
+  return d[b.size()];
+}
+
+// Refuses flags the command does not take, before absl parses them (absl
+// knows every flag of every command and would accept them silently).
+bool CheckFlags(const dehp::cli::Command& c, int argc, char** argv) {
+  const std::set<std::string> mine = CommandFlags(c);
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--") break;
+    if (a.size() < 2 || a[0] != '-') continue;
+    std::string name = a.substr(a[1] == '-' ? 2 : 1);
+    name = name.substr(0, name.find('='));
+    if (name.empty() || mine.count(name) > 0) continue;
+    if (name.rfind("no", 0) == 0 && mine.count(name.substr(2)) > 0) continue;  // --noflag
+    if (absl::FindCommandLineFlag(name) != nullptr) {
+      std::fprintf(stderr, "dehp %s: --%s is not a flag of this command (see `dehp %s --help`)\n",
+                   c.name, name.c_str(), c.name);
+      return false;
+    }
+    std::string best;
+    size_t best_d = 3;
+    for (const std::string& f : mine) {
+      const size_t d = EditDistance(name, f);
+      if (d < best_d) {
+        best_d = d;
+        best = f;
+      }
+    }
+    std::fprintf(stderr, "dehp %s: unknown flag --%s%s (see `dehp %s --help`)\n", c.name,
+                 name.c_str(),
+                 best.empty() ? "" : absl::StrCat("; did you mean --", best, "?").c_str(), c.name);
+    return false;
+  }
+  return true;
 }
 
 const dehp::cli::Command* Find(const char* name) {
@@ -72,6 +140,7 @@ int main(int argc, char** argv) {
       return 0;
     }
   }
+  if (!CheckFlags(*command, argc, argv)) return 2;
   dehp::cli::MaybeReexecBench(argc, argv);
   absl::SetProgramUsageMessage(command->usage);
   // Flags follow the command: parse argv without argv[1] in front of them.

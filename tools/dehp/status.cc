@@ -225,7 +225,9 @@ const Command kShutdownCommand = {
 the iteration it is learning, writes a final checkpoint and exits 0 (like SIGTERM); its
 actors keep retrying until it is back or their --give_up_seconds pass.
 
-usage: dehp shutdown [--learner=host:port] [--reason=TEXT] [credentials as for dehp status]
+usage: dehp shutdown [--learner=host:port] [--reason=TEXT]
+                     [--token_file=F] [--tls_ca=CA [--tls_cert=C --tls_key=K] [--tls_server_name=N]]
+                     (credentials as for dehp status)
 )",
     RunShutdown,
 };
