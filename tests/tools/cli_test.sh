@@ -65,6 +65,7 @@ expect_fail "line 3" "$dehp" demo --config="$work/bad.textproto"
 expect_fail "--hs is not a flag of this command" "$dehp" collect --hs=1 --episodes=1 --out="$work/x.h5"
 expect_fail "did you mean --episodes?" "$dehp" collect --episods=1 --out="$work/x.h5"
 expect_fail "--episodes is not a flag of this command" "$dehp" status --episodes=5
+expect_fail "--episodes must be >= 1, got 0" "$dehp" collect --episodes=0 --out="$work/x.h5"
 [[ ! -e $work/x.h5 ]] || { echo "a refused collect wrote its file"; exit 1; }
 
 # bench records: JSON with the CPU, the commit and the figures; compare.py

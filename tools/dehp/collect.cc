@@ -54,7 +54,9 @@ absl::Status Run(const std::vector<std::string>&) {
   absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(*config);
   if (!task.ok()) return task.status();
   const actor::TaskSpec& spec = (*task)->spec();
-  const int episodes = absl::GetFlag(FLAGS_episodes) > 0 ? absl::GetFlag(FLAGS_episodes) : 100;
+  absl::StatusOr<int> episodes_flag = EpisodesFlag(100);
+  if (!episodes_flag.ok()) return episodes_flag.status();
+  const int episodes = *episodes_flag;
   const std::string out = absl::GetFlag(FLAGS_out).empty() ? "demos.h5" : absl::GetFlag(FLAGS_out);
   const uint64_t seed = absl::GetFlag(FLAGS_seed);
   const int threads = std::max(1, absl::GetFlag(FLAGS_threads));

@@ -52,8 +52,9 @@ absl::Status Run(const std::vector<std::string>&) {
         absl::StrFormat("%s: the synthetic reach data needs obs_dim %d and action_dim %d",
                         config_path, diffusion::kReachObsDim, diffusion::kReachActionDim));
   }
-  if (absl::GetFlag(FLAGS_steps) > 0)
-    spec.mutable_pretrain()->set_total_steps(absl::GetFlag(FLAGS_steps));
+  absl::StatusOr<int> steps = StepsFlag();
+  if (!steps.ok()) return steps.status();
+  if (*steps > 0) spec.mutable_pretrain()->set_total_steps(*steps);
   if (absl::GetFlag(FLAGS_batch) > 0)
     spec.mutable_pretrain()->set_batch_size(absl::GetFlag(FLAGS_batch));
   const std::string out =

@@ -55,9 +55,8 @@ struct Loaded {
 absl::StatusOr<Loaded> LoadTaskAndPolicy() {
   absl::StatusOr<v1::TaskConfig> config = TaskConfigFromFlags();
   if (!config.ok()) return config.status();
-  absl::StatusOr<actor::TaskAndPolicy> tp =
-      actor::LoadTaskAndPolicy(*config, absl::GetFlag(FLAGS_policy),
-                               absl::GetFlag(FLAGS_allow_task_mismatch));
+  absl::StatusOr<actor::TaskAndPolicy> tp = actor::LoadTaskAndPolicy(
+      *config, absl::GetFlag(FLAGS_policy), absl::GetFlag(FLAGS_allow_task_mismatch));
   if (!tp.ok()) return tp.status();
   Loaded l;
   l.task = std::move(tp->task);
@@ -92,9 +91,11 @@ absl::StatusOr<Loaded> LoadTaskAndPolicy() {
   return l;
 }
 
-EvalOptions OptionsFromFlags() {
+absl::StatusOr<EvalOptions> OptionsFromFlags() {
   EvalOptions o;
-  o.episodes = absl::GetFlag(FLAGS_episodes) > 0 ? absl::GetFlag(FLAGS_episodes) : 100;
+  absl::StatusOr<int> episodes = EpisodesFlag(100);
+  if (!episodes.ok()) return episodes.status();
+  o.episodes = *episodes;
   o.seeds = std::max(1, absl::GetFlag(FLAGS_seeds));
   o.seed = absl::GetFlag(FLAGS_seed);
   o.envs = absl::GetFlag(FLAGS_envs) > 0 ? absl::GetFlag(FLAGS_envs) : 32;
@@ -115,7 +116,9 @@ absl::Status RunEval(const std::vector<std::string>&) {
   absl::StatusOr<Loaded> l = LoadTaskAndPolicy();
   if (!l.ok()) return l.status();
   const actor::TaskSpec& spec = l->task->spec();
-  const EvalOptions o = OptionsFromFlags();
+  absl::StatusOr<EvalOptions> options = OptionsFromFlags();
+  if (!options.ok()) return options.status();
+  const EvalOptions o = *options;
   std::unique_ptr<HeadFile> head;
   std::function<std::unique_ptr<actor::HorizonPolicy>()> make;
   std::string what;
@@ -131,7 +134,9 @@ absl::Status RunEval(const std::vector<std::string>&) {
           absl::GetFlag(FLAGS_head), want, absl::GetFlag(FLAGS_policy), l->policy_crc32c));
     }
     const bool greedy = absl::GetFlag(FLAGS_greedy);
-    make = [&head, greedy] { return std::make_unique<actor::HeadHorizon>(head->head.get(), greedy); };
+    make = [&head, greedy] {
+      return std::make_unique<actor::HeadHorizon>(head->head.get(), greedy);
+    };
     what = absl::StrCat(greedy ? "greedy head " : "head ", absl::GetFlag(FLAGS_head));
   } else {
     if (absl::GetFlag(FLAGS_greedy)) {
@@ -168,8 +173,8 @@ absl::Status RunEval(const std::vector<std::string>&) {
   }
   if (trace) {
     std::printf("%s", trace->Table().c_str());
-    json = absl::StrCat(json.substr(0, json.size() - 1), ", \"decisions\": ", trace->AggregateJson(),
-                        "}");
+    json = absl::StrCat(json.substr(0, json.size() - 1),
+                        ", \"decisions\": ", trace->AggregateJson(), "}");
   }
   const std::string out = absl::GetFlag(FLAGS_out);
   if (!out.empty()) {
@@ -189,8 +194,8 @@ absl::Status RunEval(const std::vector<std::string>&) {
       std::printf("  (heatmaps not drawn: no plot_heatmap.py; set DEHP_PLOT_HEATMAP)\n");
       return absl::OkStatus();
     }
-    const std::string cmd = absl::StrCat("/usr/bin/python3 '", script, "' '", trace_path, "' '", out,
-                                         "' '", stem, "'");
+    const std::string cmd =
+        absl::StrCat("/usr/bin/python3 '", script, "' '", trace_path, "' '", out, "' '", stem, "'");
     std::fflush(stdout);
     if (std::system(cmd.c_str()) != 0) {
       std::printf("  (heatmaps not drawn: %s failed; the data is in %s)\n", cmd.c_str(),
@@ -237,7 +242,9 @@ absl::Status RunSweep(const std::vector<std::string>&) {
     }
   }
   const std::string out = absl::GetFlag(FLAGS_out).empty() ? "sweep.csv" : absl::GetFlag(FLAGS_out);
-  const EvalOptions o = OptionsFromFlags();
+  absl::StatusOr<EvalOptions> options = OptionsFromFlags();
+  if (!options.ok()) return options.status();
+  const EvalOptions o = *options;
 
   // The cells: every fixed h of --hs, or with --oracle_radii_mm every
   // (h_near, h_far) pair of --hs at every radius (issue 13 item 4).
@@ -250,7 +257,8 @@ absl::Status RunSweep(const std::vector<std::string>&) {
   if (absl::GetFlag(FLAGS_oracle_radii_mm).empty()) {
     for (double hd : *hs) {
       const int h = static_cast<int>(hd);
-      cells.push_back({{absl::StrCat(h)}, [h] { return std::make_unique<actor::FixedHorizon>(h); }});
+      cells.push_back(
+          {{absl::StrCat(h)}, [h] { return std::make_unique<actor::FixedHorizon>(h); }});
     }
   } else {
     absl::StatusOr<std::vector<double>> radii =
@@ -264,8 +272,7 @@ absl::Status RunSweep(const std::vector<std::string>&) {
       for (double hn : *hs) {
         for (double hf : *hs) {
           const int near = static_cast<int>(hn), far = static_cast<int>(hf);
-          cells.push_back({{absl::StrCat(near), absl::StrCat(far), absl::StrCat(r)},
-                           [=] {
+          cells.push_back({{absl::StrCat(near), absl::StrCat(far), absl::StrCat(r)}, [=] {
                              return std::make_unique<OracleHorizon>(task_name, policy, near, far,
                                                                     r * 1e-3);
                            }});
@@ -279,8 +286,9 @@ absl::Status RunSweep(const std::vector<std::string>&) {
   // (episodes, seeds), first seed and base policy (its checkpoint CRC) are
   // not rerun; a row for another seed or policy is kept and rerun beside it.
   std::set<std::pair<std::string, std::string>> done;
-  std::string header = absl::StrCat(absl::StrJoin(key_names, ","),
-                                    ",noise,episodes,seeds,seed,policy_crc32c,success_mean,success_std");
+  std::string header =
+      absl::StrCat(absl::StrJoin(key_names, ","),
+                   ",noise,episodes,seeds,seed,policy_crc32c,success_mean,success_std");
   for (int k = 0; k < spec.num_stages; ++k) absl::StrAppend(&header, ",stage", k + 1, "_mean");
   for (int k = 0; k < spec.num_stages; ++k) absl::StrAppend(&header, ",stage", k + 1, "_std");
   absl::StrAppend(&header, ",mean_length,mean_executed_h,calls_per_episode");
@@ -322,13 +330,13 @@ absl::Status RunSweep(const std::vector<std::string>&) {
       const std::string label = absl::StrJoin(cell.key, "/");
       const std::string noise_text = absl::StrCat(noise);
       if (done.count({key, noise_text})) {
-        std::printf("  %6s %12s   (already in %s)\n", noise_text.c_str(), label.c_str(), out.c_str());
+        std::printf("  %6s %12s   (already in %s)\n", noise_text.c_str(), label.c_str(),
+                    out.c_str());
         continue;
       }
       const EvalResult r = Evaluate(**task, *l->policy, cell.make, o);
-      std::string row =
-          absl::StrFormat("%s,%s,%d,%d,%d,%s,%.4f,%.4f", key, noise_text, o.episodes, o.seeds,
-                          o.seed, crc_text, r.success_mean, r.success_std);
+      std::string row = absl::StrFormat("%s,%s,%d,%d,%d,%s,%.4f,%.4f", key, noise_text, o.episodes,
+                                        o.seeds, o.seed, crc_text, r.success_mean, r.success_std);
       for (double m : r.stage_mean) absl::StrAppendFormat(&row, ",%.4f", m);
       for (double m : r.stage_std) absl::StrAppendFormat(&row, ",%.4f", m);
       absl::StrAppendFormat(&row, ",%.2f,%.3f,%.2f\n", r.length_mean, r.executed_h_mean,

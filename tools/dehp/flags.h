@@ -7,6 +7,7 @@
 #include <string>
 
 #include "absl/flags/declare.h"
+#include "absl/status/statusor.h"
 
 ABSL_DECLARE_FLAG(std::string, config);
 ABSL_DECLARE_FLAG(std::string, out);
@@ -30,6 +31,13 @@ ABSL_DECLARE_FLAG(int, h);
 ABSL_DECLARE_FLAG(int, stop_after);
 ABSL_DECLARE_FLAG(int, seeds);
 ABSL_DECLARE_FLAG(std::string, head);
+
+namespace dehp::cli {
+// --episodes: the command's default when unset, an error when < 1.
+absl::StatusOr<int> EpisodesFlag(int command_default);
+// --steps: 0 when unset (keep the config's), an error when < 1.
+absl::StatusOr<int> StepsFlag();
+}  // namespace dehp::cli
 ABSL_DECLARE_FLAG(std::string, hs);
 ABSL_DECLARE_FLAG(std::string, noises);
 

@@ -82,8 +82,9 @@ absl::Status Run(const std::vector<std::string>&) {
         config_path, mc.obs_dim(), mc.action_dim(), mc.horizon(), ts.name, ts.obs_dim,
         ts.action_dim, ts.horizon));
   }
-  if (absl::GetFlag(FLAGS_steps) > 0)
-    spec.mutable_pretrain()->set_total_steps(absl::GetFlag(FLAGS_steps));
+  absl::StatusOr<int> steps = StepsFlag();
+  if (!steps.ok()) return steps.status();
+  if (*steps > 0) spec.mutable_pretrain()->set_total_steps(*steps);
   if (absl::GetFlag(FLAGS_batch) > 0)
     spec.mutable_pretrain()->set_batch_size(absl::GetFlag(FLAGS_batch));
 
@@ -103,8 +104,8 @@ absl::Status Run(const std::vector<std::string>&) {
     // The task config the demos were collected on (dehp collect records it).
     v1::TaskConfig collected;
     if (!google::protobuf::TextFormat::ParseFromString(it->second, &collected)) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "dataset '", demos_path, "': its env_args attribute is not a TaskConfig"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("dataset '", demos_path, "': its env_args attribute is not a TaskConfig"));
     }
     absl::Status same =
         actor::CheckSameTask(collected, *task_config, absl::StrCat("dataset '", demos_path, "'"));

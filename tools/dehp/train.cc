@@ -220,7 +220,10 @@ absl::Status Run(const std::vector<std::string>&) {
     s = ValidateTrainConfig(tc, absl::StrCat("train config '", absl::GetFlag(FLAGS_config), "'"));
     if (!s.ok()) return s;
   }
-  if (absl::GetFlag(FLAGS_steps) > 0) tc.set_iterations(absl::GetFlag(FLAGS_steps));
+  absl::StatusOr<int> steps = StepsFlag();
+  if (!steps.ok()) return steps.status();
+  if (absl::StatusOr<int> e = EpisodesFlag(100); !e.ok()) return e.status();
+  if (*steps > 0) tc.set_iterations(*steps);
   tc = ResolveTrainConfig(tc);
   absl::StatusOr<std::string> learner_bin =
       FindBinary(absl::GetFlag(FLAGS_learner_bin), "dehp-learner", "learner");
@@ -452,7 +455,7 @@ absl::Status Run(const std::vector<std::string>&) {
   absl::StatusOr<std::unique_ptr<HeadFile>> head = LoadHeadFile(head_path, spec);
   if (!head.ok()) return head.status();
   EvalOptions eo;
-  eo.episodes = absl::GetFlag(FLAGS_episodes) > 0 ? absl::GetFlag(FLAGS_episodes) : 100;
+  eo.episodes = *EpisodesFlag(100);  // checked before any process started
   eo.seeds = std::max(1, absl::GetFlag(FLAGS_seeds));
   eo.seed = absl::GetFlag(FLAGS_seed);
   eo.threads = std::max(1, absl::GetFlag(FLAGS_threads));

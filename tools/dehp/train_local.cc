@@ -51,7 +51,9 @@ absl::Status Run(const std::vector<std::string>&) {
     if (!s.ok()) return s;
   }
   tc = ResolveTrainConfig(tc);
-  if (absl::GetFlag(FLAGS_steps) > 0) tc.set_iterations(absl::GetFlag(FLAGS_steps));
+  absl::StatusOr<int> steps = StepsFlag();
+  if (!steps.ok()) return steps.status();
+  if (*steps > 0) tc.set_iterations(*steps);
   if (absl::GetFlag(FLAGS_envs) > 0) tc.set_envs(absl::GetFlag(FLAGS_envs));
 
   absl::StatusOr<v1::TaskConfig> task_config = TaskConfigFromFlags();
