@@ -5,6 +5,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/strip.h"
 #include "absl/time/clock.h"
+#include "common/dehp/transition_codec.h"
 #include "common/file_io.h"
 #include "grpcpp/grpcpp.h"
 #include "grpcpp/security/credentials.h"
@@ -89,26 +90,6 @@ absl::StatusOr<LearnerConnection> ConnectLearner(const std::string& target, int 
 
 void AddToken(grpc::ClientContext* ctx, const std::string& token) {
   if (!token.empty()) ctx->AddMetadata("authorization", absl::StrCat("Bearer ", token));
-}
-
-v1::ChunkTransitionProto ToProto(const ChunkTransition& c) {
-  v1::ChunkTransitionProto p;
-  p.set_env_id(c.env);
-  p.set_episode_id(c.episode);
-  p.set_chunk_index(c.chunk_index);
-  p.set_t_start(c.t_start);
-  p.mutable_obs()->Add(c.obs.begin(), c.obs.end());
-  p.mutable_chunk()->Add(c.chunk_n.begin(), c.chunk_n.end());
-  p.set_h(c.h);
-  p.set_executed(c.executed);
-  p.set_logp_old(c.logp);
-  p.set_reward_disc(c.reward);
-  p.set_terminal(c.terminated);
-  p.set_truncated(c.truncated);
-  p.set_stages_done(c.stages_done);
-  p.mutable_next_obs()->Add(c.next_obs.begin(), c.next_obs.end());
-  p.set_policy_version(c.policy_version);
-  return p;
 }
 
 absl::StatusOr<v1::RegisterResponse> Register(v1::Learner::Stub* stub,
@@ -243,7 +224,7 @@ void Outbox::Add(const std::vector<ChunkTransition>& transitions, int batch_size
     batch.set_sequence(++sequence_);
     const size_t end = std::min(transitions.size(), next + static_cast<size_t>(batch_size));
     for (; next < end; ++next) {
-      *batch.add_transitions() = ToProto(transitions[next]);
+      *batch.add_transitions() = EncodeTransition(transitions[next]);
     }
     if (next == transitions.size()) {
       if (iteration_end) {

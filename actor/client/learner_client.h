@@ -46,9 +46,6 @@ absl::StatusOr<LearnerConnection> ConnectLearner(const std::string& target, int 
 // Adds "authorization: Bearer <token>" unless token is empty.
 void AddToken(grpc::ClientContext* ctx, const std::string& token);
 
-// The wire form of a transition (its policy_version included).
-v1::ChunkTransitionProto ToProto(const ChunkTransition& c);
-
 // Fail-fast unary calls: a learner that is down gives UNAVAILABLE at once.
 absl::StatusOr<v1::RegisterResponse> Register(v1::Learner::Stub* stub,
                                               const v1::RegisterRequest& request,

@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
+#include "common/dehp/transition_codec.h"
 #include "grpcpp/impl/codegen/proto_utils.h"
 #include "learner/service/server_security.h"
 #include "proto/grpc_status.h"
@@ -80,7 +81,7 @@ class TransitionsReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc
     }
     decoded_.clear();
     decoded_.reserve(batch_.transitions_size());
-    for (const auto& t : batch_.transitions()) decoded_.push_back(FromProto(t));
+    for (const auto& t : batch_.transitions()) decoded_.push_back(DecodeTransition(t));
     Offer();
   }
 

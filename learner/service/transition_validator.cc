@@ -184,24 +184,4 @@ absl::Status ValidateBatch(const v1::TransitionBatch& batch, const TransitionSha
   return absl::OkStatus();
 }
 
-ChunkTransition FromProto(const v1::ChunkTransitionProto& p) {
-  ChunkTransition c;
-  c.env = p.env_id();
-  c.episode = p.episode_id();
-  c.chunk_index = p.chunk_index();
-  c.t_start = p.t_start();
-  c.obs.assign(p.obs().begin(), p.obs().end());
-  c.chunk_n.assign(p.chunk().begin(), p.chunk().end());
-  c.h = p.h();
-  c.executed = p.executed();
-  c.logp = p.logp_old();
-  c.reward = p.reward_disc();
-  c.terminated = p.terminal();
-  c.truncated = p.truncated();
-  c.stages_done = p.stages_done();
-  c.next_obs.assign(p.next_obs().begin(), p.next_obs().end());
-  c.policy_version = p.policy_version();
-  return c;
-}
-
 }  // namespace dehp::service

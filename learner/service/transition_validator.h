@@ -49,9 +49,6 @@ void SetValueBounds(const v1::NormStats& norm, double margin, TransitionShape* s
 absl::Status ValidateBatch(const v1::TransitionBatch& batch, const TransitionShape& shape,
                            int64_t current_version);
 
-// The wire form of a validated transition.
-ChunkTransition FromProto(const v1::ChunkTransitionProto& p);
-
 }  // namespace dehp::service
 
 #endif  // DEHP_LEARNER_SERVICE_TRANSITION_VALIDATOR_H_

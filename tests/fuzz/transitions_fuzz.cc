@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "common/dehp/transition_codec.h"
 #include "learner/service/iteration_buffer.h"
 #include "learner/service/transition_validator.h"
 #include "tests/fuzz/fuzz_common.h"
@@ -58,7 +59,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!service::ValidateBatch(batch, shape, fuzz::kVersion).ok()) return 0;
   std::vector<ChunkTransition> decoded;
   for (const auto& t : batch.transitions()) {
-    decoded.push_back(service::FromProto(t));
+    decoded.push_back(DecodeTransition(t));
     fuzz::CheckAccepted(decoded.back(), shape);
   }
   // Through the buffer (sync, one actor), then one learning step.

@@ -24,6 +24,7 @@
 #include "absl/time/time.h"
 #include "actor/client/learner_client.h"
 #include "common/crc32c.h"
+#include "common/dehp/transition_codec.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/file_io.h"
 
@@ -164,7 +165,7 @@ int Main(int argc, char** argv) {
     batch.set_incarnation_id(42);
     batch.set_sequence(++sequence);
     c.policy_version = reg->version();
-    for (int k = 0; k < copies; ++k) *batch.add_transitions() = actor::ToProto(c);
+    for (int k = 0; k < copies; ++k) *batch.add_transitions() = EncodeTransition(c);
     actor::TransitionStream stream(stub.get(), token);
     ok &= Expect(stream.SendBatch(batch).status(), want, what);
   };
@@ -177,7 +178,7 @@ int Main(int argc, char** argv) {
     batch.set_incarnation_id(42);
     batch.set_sequence(7);
     good.policy_version = reg->version();
-    for (int k = 0; k < 3; ++k) *batch.add_transitions() = actor::ToProto(good);
+    for (int k = 0; k < 3; ++k) *batch.add_transitions() = EncodeTransition(good);
     actor::TransitionStream stream(stub.get(), token);
     absl::StatusOr<v1::TransitionAck> a1 = stream.SendBatch(batch);
     absl::StatusOr<v1::TransitionAck> a2 = stream.SendBatch(batch);

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "common/dehp/transition_codec.h"
 #include "gtest/gtest.h"
 
 namespace dehp::service {
@@ -171,7 +172,7 @@ TEST(TransitionValidatorTest, FromProtoKeepsEveryField) {
   p.set_reward_disc(0.75);
   p.set_truncated(true);
   p.set_stages_done(1);
-  const ChunkTransition c = FromProto(p);
+  const ChunkTransition c = DecodeTransition(p);
   EXPECT_EQ(c.env, 1);
   EXPECT_EQ(c.h, 2);
   EXPECT_EQ(c.executed, 2);
