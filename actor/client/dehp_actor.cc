@@ -1,5 +1,7 @@
 #include "actor/client/dehp_actor.h"
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <thread>
@@ -201,6 +203,9 @@ absl::Status DehpActor::SyncLoop(const v1::RegisterResponse& reg, WeightsSubscri
     if (!beat.ok()) return beat;
     s = outbox_.Flush(stream);
     if (!s.ok()) return s;
+    // The iteration's buffers were freed on worker threads; hand the memory
+    // back to the system instead of keeping each arena's high-water mark.
+    malloc_trim(0);
     std::printf("dehp-actor %s: sent %zu chunks of version %lld (%lld episodes, %lld successes)\n",
                 options_.actor_id.c_str(), it.transitions.size(), static_cast<long long>(version),
                 static_cast<long long>(it.episodes), static_cast<long long>(it.successes));
