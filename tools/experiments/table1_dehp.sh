@@ -35,6 +35,14 @@ if [[ ! -f $cfg ]]; then
   grep -q "^seed: $run\$" "$cfg" || { echo "no seed line in the train config" >&2; exit 2; }
 fi
 steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
+# A run carried over from an earlier session (its newest learner checkpoint
+# and metrics committed under $out/carry/) continues from there.
+if [[ ! -f $work/train.done ]] && ! ls "$work"/run/ckpt-*.ckpt > /dev/null 2>&1 &&
+    ls "$out"/carry/ckpt-*.ckpt > /dev/null 2>&1; then
+  mkdir -p "$work/run"
+  cp "$out"/carry/ckpt-*.ckpt "$out/carry/metrics.jsonl" "$work/run/"
+  log "resuming from the carried-over $(ls "$out"/carry/ckpt-*.ckpt | tail -n 1)"
+fi
 if [[ ! -f $work/train.done ]]; then
   run "$dehp" train --task=$task --noise="$sigma" --policy="$policy" --config="$cfg" \
     --out="$work" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}"
