@@ -61,6 +61,10 @@ grep -q "DEHP head" "$work/a/comparison.txt" || fail "no comparison table"
 grep -q "fixed h = 4" "$work/a/comparison.txt" || fail "table lacks h = 4"
 grep -q '"name": "DEHP head"' "$work/a/comparison.json" || fail "no comparison JSON"
 cat "$work/a/comparison.txt"
+# dehp inspect reads head and learner checkpoints too
+"$dehp" inspect "$work/a/run/head.ckpt" > "$work/inspect_head.txt" || fail "inspect of head.ckpt failed"
+grep -q "a DEHP learner checkpoint" "$work/inspect_head.txt" || fail "inspect does not know head.ckpt"
+grep -q "all weights finite: yes" "$work/inspect_head.txt" || fail "inspect: $(cat "$work/inspect_head.txt")"
 
 # 2. SIGINT drains; the same command resumes
 "${train[@]}" --out="$work/b" > "$work/train_b1.log" 2>&1 &

@@ -1,11 +1,16 @@
 // dehp inspect / import-weights / export-weights.
 #include <sys/stat.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "absl/flags/flag.h"
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "common/checkpoint.h"
+#include "common/dehp/distributional_critic.h"
+#include "common/dehp/execution_horizon_head.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/text_config.h"
 #include "tools/dehp/command.h"
@@ -20,6 +25,56 @@ bool Exists(const std::string& path) {
   return ::stat(path.c_str(), &st) == 0;
 }
 
+int64_t TensorValues(const google::protobuf::RepeatedPtrField<v1::Tensor>& tensors, bool* finite) {
+  int64_t n = 0;
+  for (const v1::Tensor& t : tensors) {
+    n += t.data_size();
+    for (float x : t.data()) *finite = *finite && std::isfinite(x);
+  }
+  return n;
+}
+
+// A learner checkpoint: a rotation file (ckpt-NNNNNN.ckpt) or head.ckpt.
+absl::Status InspectLearner(const std::string& path) {
+  v1::LearnerCheckpoint c;
+  absl::Status s = ReadCheckpoint(path, &c);
+  if (!s.ok()) return s;
+  // Rebuild head and critic from the recorded configs: every tensor's shape
+  // is checked on import.
+  absl::StatusOr<std::unique_ptr<ExecutionHorizonHead<float>>> head =
+      ExecutionHorizonHead<float>::Create(c.obs_dim(), c.horizon() * c.action_dim(), c.horizon(),
+                                          c.head_config());
+  if (!head.ok()) return head.status();
+  s = diffusion::ImportTensors(c.head(), (*head)->parameters(), absl::StrCat("'", path, "' head"));
+  if (!s.ok()) return s;
+  absl::StatusOr<std::unique_ptr<DistributionalCritic<float>>> critic =
+      DistributionalCritic<float>::Create(c.obs_dim(), c.critic_config());
+  if (!critic.ok()) return critic.status();
+  s = diffusion::ImportTensors(c.critic(), (*critic)->parameters(),
+                               absl::StrCat("'", path, "' critic"));
+  if (!s.ok()) return s;
+  bool finite = true;
+  const int64_t head_n = TensorValues(c.head(), &finite);
+  const int64_t critic_n = TensorValues(c.critic(), &finite);
+  std::printf("checkpoint %s: valid (checksum ok): a DEHP learner checkpoint\n", path.c_str());
+  std::printf(
+      "task: %s\nbase policy CRC32C: %08x\nobs/action/H: %d/%d/%d\niteration: %lld\n"
+      "version: %lld\nenv_steps: %lld\nchunks: %lld\nhead parameters: %lld\n"
+      "critic parameters: %lld\nall weights finite: %s\nresume state (Adam moments): %s\n",
+      c.task().empty() ? "(none)" : c.task().c_str(), c.base_policy_crc32c(), c.obs_dim(),
+      c.action_dim(), c.horizon(), static_cast<long long>(c.iteration()),
+      static_cast<long long>(c.version()), static_cast<long long>(c.env_steps()),
+      static_cast<long long>(c.chunks()), static_cast<long long>(head_n),
+      static_cast<long long>(critic_n), finite ? "yes" : "NO",
+      c.head_adam_m_size() > 0 ? "yes" : "no");
+  std::printf("head:\n%scritic:\n%sppo:\n%s", ToTextConfig(c.head_config()).c_str(),
+              ToTextConfig(c.critic_config()).c_str(), ToTextConfig(c.ppo()).c_str());
+  if (!absl::GetFlag(FLAGS_out).empty()) {
+    return absl::InvalidArgumentError("--out (the frozen copy) applies to policy checkpoints only");
+  }
+  return absl::OkStatus();
+}
+
 absl::Status RunInspect(const std::vector<std::string>& args) {
   std::string path = absl::GetFlag(FLAGS_policy);
   if (path.empty() && args.size() > 1) path = args[1];
@@ -27,6 +82,10 @@ absl::Status RunInspect(const std::vector<std::string>& args) {
   v1::PolicyCheckpoint raw;
   absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> policy =
       diffusion::LoadPolicy(path, &raw);
+  if (!policy.ok() &&
+      absl::StrContains(policy.status().message(), "holds a dehp.v1.LearnerCheckpoint")) {
+    return InspectLearner(path);  // a head or learner checkpoint
+  }
   if (!policy.ok()) return policy.status();
   std::printf("checkpoint %s: valid (checksum ok)\n", path.c_str());
   std::printf("task: %s\ntrain_step: %lld\nparameters: %lld\nresume state: %s\n",
@@ -46,7 +105,8 @@ absl::Status RunInspect(const std::vector<std::string>& args) {
     // The frozen policy: everything evaluation needs, without the optimiser
     // state (a quarter of the size), e.g. to commit next to a result.
     if (Exists(out) && !absl::GetFlag(FLAGS_force)) {
-      return absl::AlreadyExistsError(absl::StrCat("'", out, "' exists; pass --force to replace it"));
+      return absl::AlreadyExistsError(
+          absl::StrCat("'", out, "' exists; pass --force to replace it"));
     }
     raw.clear_training();
     absl::Status s = diffusion::SavePolicy(out, raw);
@@ -100,12 +160,16 @@ absl::Status RunExport(const std::vector<std::string>&) {
 }  // namespace
 
 const Command kInspectCommand = {
-    "inspect", "validate a policy checkpoint and print its configuration",
-    "dehp inspect --policy=FILE.ckpt [--out=FROZEN.ckpt [--force]]   (or: dehp inspect FILE.ckpt)\n\n"
+    "inspect", "validate a checkpoint (policy, head or learner) and print what it holds",
+    "dehp inspect --policy=FILE.ckpt [--out=FROZEN.ckpt [--force]]   (or: dehp inspect "
+    "FILE.ckpt)\n\n"
     "Checks magic, format version and checksum, rebuilds the model and checks every\n"
-    "tensor's shape, then prints task, training step, parameter count, config and the\n"
-    "task config the policy was trained for. --out writes a copy without the resume\n"
-    "state (raw weights, Adam moments): the frozen policy, about a quarter of the size.\n",
+    "tensor's shape. A policy checkpoint (dehp pretrain): prints task, training step,\n"
+    "parameter count, config and the task config the policy was trained for; --out writes\n"
+    "a copy without the resume state (raw weights, Adam moments): the frozen policy, about\n"
+    "a quarter of the size. A head or learner checkpoint (head.ckpt, ckpt-NNNNNN.ckpt of\n"
+    "dehp train / train-local): prints task, base-policy CRC, shapes, iteration, env steps,\n"
+    "parameter counts, whether every weight is finite, and the head/critic/PPO configs.\n",
     &RunInspect};
 
 const Command kImportWeightsCommand = {
