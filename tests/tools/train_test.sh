@@ -61,6 +61,13 @@ grep -q "DEHP head" "$work/a/comparison.txt" || fail "no comparison table"
 grep -q "fixed h = 4" "$work/a/comparison.txt" || fail "table lacks h = 4"
 grep -q '"name": "DEHP head"' "$work/a/comparison.json" || fail "no comparison JSON"
 cat "$work/a/comparison.txt"
+# rerunning the finished run reports it at once: no learner, no actors, no new evaluation
+t0=$SECONDS
+"${train[@]}" --out="$work/a" > "$work/train_a2.log" 2>&1 || fail "rerun of a finished run failed"
+grep -q "already holds a finished run" "$work/train_a2.log" || fail "rerun did not say the run is done"
+grep -q "DEHP head" "$work/train_a2.log" || fail "rerun did not print the stored table"
+grep -q "evaluating on held-out seeds" "$work/train_a2.log" && fail "rerun evaluated again"
+((SECONDS - t0 < 20)) || fail "rerun of a finished run took $((SECONDS - t0)) s"
 # dehp inspect reads head and learner checkpoints too
 "$dehp" inspect "$work/a/run/head.ckpt" > "$work/inspect_head.txt" || fail "inspect of head.ckpt failed"
 grep -q "a DEHP learner checkpoint" "$work/inspect_head.txt" || fail "inspect does not know head.ckpt"

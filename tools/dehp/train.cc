@@ -232,6 +232,7 @@ absl::Status Run(const std::vector<std::string>&) {
       FindBinary(absl::GetFlag(FLAGS_actor_bin), "dehp-actor", "actor");
   if (!actor_bin.ok()) return actor_bin.status();
 
+  bool finished_before = false;  // the run directory's newest checkpoint ends the run
   // A run directory that holds checkpoints is resumed: refuse here, before
   // anything is written, if they belong to another base policy or task, or
   // if none is readable (unless --fresh).
@@ -248,6 +249,17 @@ absl::Status Run(const std::vector<std::string>&) {
       return absl::DataLossError(
           absl::StrCat("every checkpoint in '", dir.dir(),
                        "' is unreadable; pass --fresh to move them aside and start over"));
+    }
+    finished_before = c.ok() && c->iteration() >= tc.iterations();
+    if (finished_before) {
+      std::printf("train: %s already holds a finished run (iteration %lld of %d)\n", out.c_str(),
+                  static_cast<long long>(c->iteration()), tc.iterations());
+      absl::StatusOr<std::string> table = ReadFile((fs::path(out) / "comparison.txt").string());
+      if (compare_hs.empty() || (table.ok() && fs::exists(fs::path(out) / "comparison.json"))) {
+        if (!compare_hs.empty()) std::printf("\n%s\n", table->c_str());
+        std::printf("train: done (pass a larger --steps to train on)\n");
+        return absl::OkStatus();
+      }
     }
   }
   std::error_code ec;
@@ -266,187 +278,193 @@ absl::Status Run(const std::vector<std::string>&) {
   if (!s.ok()) return s;
   const fs::path port_file = fs::path(out) / "run" / "learner.port";
 
-  Child learner;
-  learner.name = "dehp-learner";
-  learner.log = (fs::path(out) / "logs" / "learner.log").string();
-  learner.argv = {*learner_bin,
-                  "--host=127.0.0.1",
-                  "--port=0",
-                  absl::StrCat("--policy=", policy_path),
-                  absl::StrCat("--task=", task_file),
-                  absl::StrCat("--config=", config_file),
-                  absl::StrCat("--out=", (fs::path(out) / "run").string()),
-                  absl::StrCat("--actors=", mode == "sync" ? n_actors : 0),
-                  absl::StrCat("--mode=", mode),
-                  absl::StrCat("--max_policy_lag=", absl::GetFlag(FLAGS_max_policy_lag))};
-  if (absl::GetFlag(FLAGS_fresh)) learner.argv.push_back("--fresh");
-  learner.crashes = MakeRestartPolicy();
-  std::vector<Child> actors(n_actors);
-  for (Child& a : actors) a.crashes = MakeRestartPolicy();
+  // Training, unless a finished run only lacks its comparison.
+  if (!finished_before) {
+    Child learner;
+    learner.name = "dehp-learner";
+    learner.log = (fs::path(out) / "logs" / "learner.log").string();
+    learner.argv = {*learner_bin,
+                    "--host=127.0.0.1",
+                    "--port=0",
+                    absl::StrCat("--policy=", policy_path),
+                    absl::StrCat("--task=", task_file),
+                    absl::StrCat("--config=", config_file),
+                    absl::StrCat("--out=", (fs::path(out) / "run").string()),
+                    absl::StrCat("--actors=", mode == "sync" ? n_actors : 0),
+                    absl::StrCat("--mode=", mode),
+                    absl::StrCat("--max_policy_lag=", absl::GetFlag(FLAGS_max_policy_lag))};
+    if (absl::GetFlag(FLAGS_fresh)) learner.argv.push_back("--fresh");
+    learner.crashes = MakeRestartPolicy();
+    std::vector<Child> actors(n_actors);
+    for (Child& a : actors) a.crashes = MakeRestartPolicy();
 
-  struct sigaction sa = {};
-  sa.sa_handler = OnInterrupt;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+    struct sigaction sa = {};
+    sa.sa_handler = OnInterrupt;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
 
-  std::printf(
-      "train: %s, noise %g, %s mode, 1 learner + %d actor(s) x %d thread(s), "
-      "%d iterations of %d envs x %d steps\n  logs: %s/logs/, checkpoints: %s/run/\n",
-      spec.name.c_str(), task_config->action_noise(), mode.c_str(), n_actors,
-      absl::GetFlag(FLAGS_actor_threads), tc.iterations(), tc.envs(), tc.steps_per_env(),
-      out.c_str(), out.c_str());
-  std::fflush(stdout);
-
-  std::string address;
-  auto start_learner = [&]() -> absl::Status {
-    fs::remove(port_file, ec);
-    absl::Status st = Spawn(&learner);
-    if (!st.ok()) return st;
-    const absl::Time end = absl::Now() + absl::Seconds(120);
-    int status = 0;
-    while (absl::Now() < end && !g_interrupted) {
-      absl::StatusOr<std::string> port = ReadFile(port_file.string());
-      if (port.ok() && !absl::StripAsciiWhitespace(*port).empty()) {
-        const std::string p(absl::StripAsciiWhitespace(*port));
-        address = absl::StrCat("127.0.0.1:", p);
-        // A restarted learner takes the same port, so the actors just
-        // reconnect.
-        learner.argv[2] = absl::StrCat("--port=", p);
-        return absl::OkStatus();
-      }
-      if (Exited(&learner, &status)) {
-        return absl::FailedPreconditionError(absl::StrCat(
-            "dehp-learner stopped at start-up (", Describe(status), "); see ", learner.log));
-      }
-      absl::SleepFor(absl::Milliseconds(100));
-    }
-    return absl::DeadlineExceededError(
-        absl::StrCat("dehp-learner did not start listening; see ", learner.log));
-  };
-  s = start_learner();
-  if (!s.ok()) {
-    Stop(&learner, SIGTERM, absl::Seconds(10));
-    return s;
-  }
-  for (int i = 0; i < n_actors; ++i) {
-    Child& a = actors[i];
-    a.name = absl::StrCat("actor-", i);
-    a.log = (fs::path(out) / "logs" / absl::StrCat(a.name, ".log")).string();
-    a.argv = {*actor_bin,
-              absl::StrCat("--learner=", address),
-              absl::StrCat("--policy=", policy_path),
-              absl::StrCat("--task=", task_file),
-              absl::StrCat("--actor_id=", a.name),
-              absl::StrCat("--threads=", std::max(1, absl::GetFlag(FLAGS_actor_threads))),
-              "--give_up_seconds=120"};
-    s = Spawn(&a);
-    if (!s.ok()) return s;
-  }
-
-  std::printf("train: learner at %s (`dehp status --learner=%s` from another terminal)\n",
-              address.c_str(), address.c_str());
-  std::fflush(stdout);
-  std::unique_ptr<v1::Learner::Stub> stub =
-      v1::Learner::NewStub(actor::MakeLearnerChannel(address, 64));
-  const bool tty = isatty(fileno(stdout));
-  absl::Time last_print = absl::InfinitePast();
-  const absl::Time start = absl::Now();
-  std::string failure;
-  bool done = false;
-  while (!g_interrupted) {
-    int status = 0;
-    if (Exited(&learner, &status)) {
-      if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
-        done = true;
-        break;
-      }
-      const RestartPolicy::Decision d = learner.crashes.OnCrash(absl::Now());
-      if (d.give_up) {
-        failure = absl::StrCat("dehp-learner crashed ", d.recent, " times within ",
-                               absl::GetFlag(FLAGS_restart_window_s),
-                               " s (last: ", Describe(status), "); see ", learner.log);
-        break;
-      }
-      ++learner.restarts;
-      std::printf("%strain: dehp-learner stopped (%s); restarting it from its checkpoint in %s\n",
-                  tty ? "\n" : "", Describe(status).c_str(), absl::FormatDuration(d.delay).c_str());
-      std::fflush(stdout);
-      absl::SleepFor(d.delay);  // the actors wait for it anyway
-      s = start_learner();
-      if (!s.ok()) {
-        failure = std::string(s.message());
-        break;
-      }
-    }
-    for (Child& a : actors) {
-      if (a.pid <= 0 && absl::Now() >= a.restart_at) {  // a backed-off restart is due
-        a.restart_at = absl::InfiniteFuture();
-        ++a.restarts;
-        s = Spawn(&a);
-        if (!s.ok()) return s;
-        continue;
-      }
-      if (!Exited(&a, &status)) continue;
-      if (WIFEXITED(status) && WEXITSTATUS(status) == 0) continue;  // training done
-      const RestartPolicy::Decision d = a.crashes.OnCrash(absl::Now());
-      if (d.give_up) {
-        failure = absl::StrCat(a.name, " crashed ", d.recent, " times within ",
-                               absl::GetFlag(FLAGS_restart_window_s),
-                               " s (last: ", Describe(status), "); see ", a.log);
-        break;
-      }
-      std::printf("%strain: %s stopped (%s); restarting it in %s\n", tty ? "\n" : "",
-                  a.name.c_str(), Describe(status).c_str(), absl::FormatDuration(d.delay).c_str());
-      std::fflush(stdout);
-      a.restart_at = absl::Now() + d.delay;
-    }
-    if (!failure.empty()) break;
-    if (absl::Now() - last_print >= (tty ? absl::Seconds(1) : absl::Seconds(15))) {
-      absl::StatusOr<v1::LearnerStatus> st = actor::GetStatus(stub.get(), absl::Seconds(2));
-      if (st.ok()) {
-        int alive = 0;
-        for (const v1::ActorStatus& a : st->actors()) alive += a.alive();
-        const double secs = absl::ToDoubleSeconds(absl::Now() - start);
-        const std::string line = absl::StrFormat(
-            "train: iteration %lld/%d  env steps %s  success %.1f%%  stages %.2f  mean h %.2f  "
-            "v_loss %.3f  actors %d/%d  %.0fs",
-            static_cast<long long>(st->iteration()), st->target_iterations(),
-            Thousands(st->env_steps()), 100 * st->rolling_success(), st->rolling_stage_success(),
-            st->mean_h(), st->value_loss(), alive, n_actors, secs);
-        if (tty) {
-          std::printf("\r%-120s", line.c_str());
-        } else {
-          std::printf("%s\n", line.c_str());
-        }
-        std::fflush(stdout);
-      }
-      last_print = absl::Now();
-    }
-    absl::SleepFor(absl::Milliseconds(200));
-  }
-  if (tty) std::printf("\n");
-  if (!done) {
-    // Ctrl-C, SIGTERM or a failure: the learner drains (finishes the
-    // iteration it is learning, checkpoints) before the actors go.
-    std::printf("train: %s; stopping the learner (it checkpoints) and the actors\n",
-                failure.empty() ? "interrupted" : failure.c_str());
+    std::printf(
+        "train: %s, noise %g, %s mode, 1 learner + %d actor(s) x %d thread(s), "
+        "%d iterations of %d envs x %d steps\n  logs: %s/logs/, checkpoints: %s/run/\n",
+        spec.name.c_str(), task_config->action_noise(), mode.c_str(), n_actors,
+        absl::GetFlag(FLAGS_actor_threads), tc.iterations(), tc.envs(), tc.steps_per_env(),
+        out.c_str(), out.c_str());
     std::fflush(stdout);
-    Stop(&learner, SIGTERM, absl::Seconds(60));
+
+    std::string address;
+    auto start_learner = [&]() -> absl::Status {
+      fs::remove(port_file, ec);
+      absl::Status st = Spawn(&learner);
+      if (!st.ok()) return st;
+      const absl::Time end = absl::Now() + absl::Seconds(120);
+      int status = 0;
+      while (absl::Now() < end && !g_interrupted) {
+        absl::StatusOr<std::string> port = ReadFile(port_file.string());
+        if (port.ok() && !absl::StripAsciiWhitespace(*port).empty()) {
+          const std::string p(absl::StripAsciiWhitespace(*port));
+          address = absl::StrCat("127.0.0.1:", p);
+          // A restarted learner takes the same port, so the actors just
+          // reconnect.
+          learner.argv[2] = absl::StrCat("--port=", p);
+          return absl::OkStatus();
+        }
+        if (Exited(&learner, &status)) {
+          return absl::FailedPreconditionError(absl::StrCat(
+              "dehp-learner stopped at start-up (", Describe(status), "); see ", learner.log));
+        }
+        absl::SleepFor(absl::Milliseconds(100));
+      }
+      return absl::DeadlineExceededError(
+          absl::StrCat("dehp-learner did not start listening; see ", learner.log));
+    };
+    s = start_learner();
+    if (!s.ok()) {
+      Stop(&learner, SIGTERM, absl::Seconds(10));
+      return s;
+    }
+    for (int i = 0; i < n_actors; ++i) {
+      Child& a = actors[i];
+      a.name = absl::StrCat("actor-", i);
+      a.log = (fs::path(out) / "logs" / absl::StrCat(a.name, ".log")).string();
+      a.argv = {*actor_bin,
+                absl::StrCat("--learner=", address),
+                absl::StrCat("--policy=", policy_path),
+                absl::StrCat("--task=", task_file),
+                absl::StrCat("--actor_id=", a.name),
+                absl::StrCat("--threads=", std::max(1, absl::GetFlag(FLAGS_actor_threads))),
+                "--give_up_seconds=120"};
+      s = Spawn(&a);
+      if (!s.ok()) return s;
+    }
+
+    std::printf("train: learner at %s (`dehp status --learner=%s` from another terminal)\n",
+                address.c_str(), address.c_str());
+    std::fflush(stdout);
+    std::unique_ptr<v1::Learner::Stub> stub =
+        v1::Learner::NewStub(actor::MakeLearnerChannel(address, 64));
+    const bool tty = isatty(fileno(stdout));
+    absl::Time last_print = absl::InfinitePast();
+    const absl::Time start = absl::Now();
+    std::string failure;
+    bool done = false;
+    while (!g_interrupted) {
+      int status = 0;
+      if (Exited(&learner, &status)) {
+        if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+          done = true;
+          break;
+        }
+        const RestartPolicy::Decision d = learner.crashes.OnCrash(absl::Now());
+        if (d.give_up) {
+          failure = absl::StrCat("dehp-learner crashed ", d.recent, " times within ",
+                                 absl::GetFlag(FLAGS_restart_window_s),
+                                 " s (last: ", Describe(status), "); see ", learner.log);
+          break;
+        }
+        ++learner.restarts;
+        std::printf("%strain: dehp-learner stopped (%s); restarting it from its checkpoint in %s\n",
+                    tty ? "\n" : "", Describe(status).c_str(),
+                    absl::FormatDuration(d.delay).c_str());
+        std::fflush(stdout);
+        absl::SleepFor(d.delay);  // the actors wait for it anyway
+        s = start_learner();
+        if (!s.ok()) {
+          failure = std::string(s.message());
+          break;
+        }
+      }
+      for (Child& a : actors) {
+        if (a.pid <= 0 && absl::Now() >= a.restart_at) {  // a backed-off restart is due
+          a.restart_at = absl::InfiniteFuture();
+          ++a.restarts;
+          s = Spawn(&a);
+          if (!s.ok()) return s;
+          continue;
+        }
+        if (!Exited(&a, &status)) continue;
+        if (WIFEXITED(status) && WEXITSTATUS(status) == 0) continue;  // training done
+        const RestartPolicy::Decision d = a.crashes.OnCrash(absl::Now());
+        if (d.give_up) {
+          failure = absl::StrCat(a.name, " crashed ", d.recent, " times within ",
+                                 absl::GetFlag(FLAGS_restart_window_s),
+                                 " s (last: ", Describe(status), "); see ", a.log);
+          break;
+        }
+        std::printf("%strain: %s stopped (%s); restarting it in %s\n", tty ? "\n" : "",
+                    a.name.c_str(), Describe(status).c_str(),
+                    absl::FormatDuration(d.delay).c_str());
+        std::fflush(stdout);
+        a.restart_at = absl::Now() + d.delay;
+      }
+      if (!failure.empty()) break;
+      if (absl::Now() - last_print >= (tty ? absl::Seconds(1) : absl::Seconds(15))) {
+        absl::StatusOr<v1::LearnerStatus> st = actor::GetStatus(stub.get(), absl::Seconds(2));
+        if (st.ok()) {
+          int alive = 0;
+          for (const v1::ActorStatus& a : st->actors()) alive += a.alive();
+          const double secs = absl::ToDoubleSeconds(absl::Now() - start);
+          const std::string line = absl::StrFormat(
+              "train: iteration %lld/%d  env steps %s  success %.1f%%  stages %.2f  mean h %.2f  "
+              "v_loss %.3f  actors %d/%d  %.0fs",
+              static_cast<long long>(st->iteration()), st->target_iterations(),
+              Thousands(st->env_steps()), 100 * st->rolling_success(), st->rolling_stage_success(),
+              st->mean_h(), st->value_loss(), alive, n_actors, secs);
+          if (tty) {
+            std::printf("\r%-120s", line.c_str());
+          } else {
+            std::printf("%s\n", line.c_str());
+          }
+          std::fflush(stdout);
+        }
+        last_print = absl::Now();
+      }
+      absl::SleepFor(absl::Milliseconds(200));
+    }
+    if (tty) std::printf("\n");
+    if (!done) {
+      // Ctrl-C, SIGTERM or a failure: the learner drains (finishes the
+      // iteration it is learning, checkpoints) before the actors go.
+      std::printf("train: %s; stopping the learner (it checkpoints) and the actors\n",
+                  failure.empty() ? "interrupted" : failure.c_str());
+      std::fflush(stdout);
+      Stop(&learner, SIGTERM, absl::Seconds(60));
+      for (Child& a : actors) Stop(&a, SIGTERM, absl::Seconds(5));
+      if (!failure.empty()) return absl::InternalError(failure);
+      std::printf("train: stopped; run the same command again to resume from %s/run/\n",
+                  out.c_str());
+      return absl::OkStatus();
+    }
+    for (Child& a : actors) Stop(&a, 0, absl::Seconds(30));  // they exit on "training done"
     for (Child& a : actors) Stop(&a, SIGTERM, absl::Seconds(5));
-    if (!failure.empty()) return absl::InternalError(failure);
-    std::printf("train: stopped; run the same command again to resume from %s/run/\n", out.c_str());
-    return absl::OkStatus();
+    std::printf("train: training done in %.0f s (learner restarts: %d, actor restarts: %d)\n",
+                absl::ToDoubleSeconds(absl::Now() - start), learner.restarts, [&] {
+                  int n = 0;
+                  for (const Child& a : actors) n += a.restarts;
+                  return n;
+                }());
+    std::fflush(stdout);
   }
-  for (Child& a : actors) Stop(&a, 0, absl::Seconds(30));  // they exit on "training done"
-  for (Child& a : actors) Stop(&a, SIGTERM, absl::Seconds(5));
-  std::printf("train: training done in %.0f s (learner restarts: %d, actor restarts: %d)\n",
-              absl::ToDoubleSeconds(absl::Now() - start), learner.restarts, [&] {
-                int n = 0;
-                for (const Child& a : actors) n += a.restarts;
-                return n;
-              }());
-  std::fflush(stdout);
   if (compare_hs.empty()) return absl::OkStatus();
 
   // The comparison, on evaluation seeds (disjoint from demo and training
