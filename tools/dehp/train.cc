@@ -118,6 +118,13 @@ RestartPolicy MakeRestartPolicy() {
 }
 
 absl::Status Spawn(Child* c) {
+  // Each start of a process begins its section of the (appended) log.
+  {
+    std::ofstream log(c->log, std::ios::app);
+    log << "==== " << absl::FormatTime("%Y-%m-%dT%H:%M:%SZ", absl::Now(), absl::UTCTimeZone())
+        << " dehp train: " << (c->restarts > 0 ? "restarting " : "starting ") << c->name
+        << (c->restarts > 0 ? absl::StrCat(" (restart ", c->restarts, ")") : "") << " ====\n";
+  }
   const pid_t pid = fork();
   if (pid < 0) return absl::InternalError(absl::StrCat("fork failed for ", c->name));
   if (pid == 0) {
