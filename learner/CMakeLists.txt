@@ -3,6 +3,7 @@
 add_library(dehp_learner
   service/checkpoint_dir.cc
   dehp_learner.cc
+  metrics_row.cc
   ppo_loss.cc
   ppo_updater.cc
   step_discounted_gae.cc

@@ -10,6 +10,7 @@
 #include "absl/time/clock.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/metrics_file.h"
+#include "learner/metrics_row.h"
 
 namespace dehp::service {
 
@@ -63,6 +64,7 @@ std::shared_ptr<const v1::HeadWeights> TrainingLoop::Weights() const {
 
 void TrainingLoop::Loop() {
   const int horizon = learner_->head().horizon();
+  const absl::Time loop_start = absl::Now();
   absl::Time last_eviction_check = absl::Now();
   while (true) {
     Iteration it;
@@ -153,23 +155,24 @@ void TrainingLoop::Loop() {
       done_ = version >= options_.train_config.iterations();
     }
     {
+      MetricsRow row;
+      row.iteration = version - 1;
+      row.version = version;
+      row.env_steps = env_steps;
+      row.chunks = static_cast<int64_t>(it.transitions.size());
+      row.episodes = it.summary.episodes();
+      row.success = success;
+      row.stage_success = stages;
+      row.mean_h = sum_h / n;
+      row.horizon_hist = hist;
+      row.stats = st;
+      row.seconds = absl::ToDoubleSeconds(absl::Now() - loop_start);
+      row.time = absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch());
+      row.actors = it.actors;
+      row.max_lag = max_lag;
+      row.lag_hist = lags;
       std::ofstream jl(std::filesystem::path(options_.out_dir) / "metrics.jsonl", std::ios::app);
-      jl << absl::StrFormat(
-          "{\"iteration\": %lld, \"version\": %lld, \"env_steps\": %lld, \"chunks\": %zu, "
-          "\"episodes\": %lld, \"success\": %s, \"stage_success\": %s, \"mean_h\": %s, "
-          "\"horizon_hist\": [%s], \"actors\": [\"%s\"], \"policy_loss\": %s, "
-          "\"value_loss\": %s, \"entropy\": %s, \"approx_kl\": %s, "
-          "\"explained_variance\": %s, \"head_updated\": %s, \"skipped_steps\": %d, "
-          "\"max_lag\": %lld, \"lag_hist\": [%s], \"time\": %.3f}\n",
-          static_cast<long long>(version - 1), static_cast<long long>(version),
-          static_cast<long long>(env_steps), it.transitions.size(),
-          static_cast<long long>(it.summary.episodes()), JsonNumber(success, 4),
-          JsonNumber(stages, 4), JsonNumber(sum_h / n, 3), absl::StrJoin(hist, ", "),
-          absl::StrJoin(it.actors, "\", \""), JsonNumber(st.policy_loss, 6),
-          JsonNumber(st.value_loss, 6), JsonNumber(st.entropy, 4), JsonNumber(st.approx_kl, 6),
-          JsonNumber(st.explained_variance, 4), st.head_updated ? "true" : "false",
-          st.skipped_steps, static_cast<long long>(max_lag), absl::StrJoin(lags, ", "),
-          absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch()));
+      jl << MetricsJsonLine(row);
     }
     if (st.skipped_steps > 0) {
       std::fprintf(stderr,

@@ -25,6 +25,7 @@
 #include "common/metrics_file.h"
 #include "common/text_config.h"
 #include "learner/dehp_learner.h"
+#include "learner/metrics_row.h"
 #include "learner/service/checkpoint_dir.h"
 #include "tools/dehp/command.h"
 #include "tools/dehp/evaluate.h"
@@ -193,19 +194,21 @@ absl::Status Run(const std::vector<std::string>&) {
           st.approx_kl, st.clip_fraction, st.explained_variance, st.head_updated ? 1 : 0, secs);
       for (int c : hist) csv << "," << c;
       csv << "\n";
+      MetricsRow row;
+      row.iteration = it;
+      row.version = it + 1;
+      row.env_steps = env_steps;
+      row.chunks = static_cast<int64_t>(transitions.size());
+      row.episodes = static_cast<int64_t>(n_episodes);
+      row.success = success;
+      row.stage_success = stages;
+      row.mean_h = mean_h;
+      row.horizon_hist.assign(hist.begin(), hist.end());
+      row.stats = st;
+      row.seconds = secs;
+      row.time = absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch());
       std::ofstream jl(jsonl_path, std::ios::app);
-      jl << absl::StrFormat(
-          "{\"iteration\": %lld, \"env_steps\": %lld, \"chunks\": %zu, \"episodes\": %zu, "
-          "\"success\": %s, \"stage_success\": %s, \"mean_h\": %s, \"horizon_hist\": [%s], "
-          "\"policy_loss\": %s, \"value_loss\": %s, \"entropy\": %s, \"approx_kl\": %s, "
-          "\"clip_fraction\": %s, \"explained_variance\": %s, \"head_updated\": %s, "
-          "\"epochs\": %d, \"skipped_steps\": %d, \"seconds\": %.1f}\n",
-          static_cast<long long>(it), static_cast<long long>(env_steps), transitions.size(),
-          n_episodes, JsonNumber(success, 4), JsonNumber(stages, 4), JsonNumber(mean_h, 3),
-          absl::StrJoin(hist, ", "), JsonNumber(st.policy_loss, 6), JsonNumber(st.value_loss, 6),
-          JsonNumber(st.entropy, 4), JsonNumber(st.approx_kl, 6), JsonNumber(st.clip_fraction, 4),
-          JsonNumber(st.explained_variance, 4), st.head_updated ? "true" : "false", st.epochs,
-          st.skipped_steps, secs);
+      jl << MetricsJsonLine(row);
     }
     std::printf("  %5lld %9lld %7zu %7.1f%% %6.2f %8.4f %8.4f %7.4f %6.3f %7.3f\n",
                 static_cast<long long>(it), static_cast<long long>(env_steps), transitions.size(),
