@@ -186,14 +186,9 @@ absl::Status Run() {
   absl::StatusOr<service::ServerSecurity> security =
       service::MakeServerSecurity(sec, absl::GetFlag(FLAGS_host));
   if (!security.ok()) return security.status();
-  v1::TrainConfig tc;
-  if (!absl::GetFlag(FLAGS_config).empty()) {
-    absl::Status s = LoadTextConfig(absl::GetFlag(FLAGS_config), &tc);
-    if (!s.ok()) return s;
-    s = ValidateTrainConfig(tc, absl::StrCat("train config '", absl::GetFlag(FLAGS_config), "'"));
-    if (!s.ok()) return s;
-  }
-  tc = ResolveTrainConfig(tc);
+  absl::StatusOr<v1::TrainConfig> loaded_config = LoadTrainConfig(absl::GetFlag(FLAGS_config));
+  if (!loaded_config.ok()) return loaded_config.status();
+  const v1::TrainConfig tc = *loaded_config;
 
   absl::StatusOr<v1::TaskConfig> task_config = actor::ParseTaskArgument(absl::GetFlag(FLAGS_task));
   if (!task_config.ok()) return task_config.status();

@@ -8,7 +8,9 @@
 #include <string>
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
 #include "absl/strings/str_cat.h"
+#include "common/text_config.h"
 #include "dehp/v1/dehp.pb.h"
 
 namespace dehp {
@@ -44,6 +46,20 @@ inline absl::Status ValidateTrainConfig(const v1::TrainConfig& c, const std::str
     if (!s.ok()) return s;
   }
   return absl::OkStatus();
+}
+
+// The one way a run's config is read: the textproto at `path` ("" = every
+// default), its ranges checked with the file named in any refusal, then
+// resolved. Used by dehp-learner, dehp train, train-local and bench rollout.
+inline absl::StatusOr<v1::TrainConfig> LoadTrainConfig(const std::string& path) {
+  v1::TrainConfig c;
+  if (!path.empty()) {
+    absl::Status s = LoadTextConfig(path, &c);
+    if (!s.ok()) return s;
+    s = ValidateTrainConfig(c, absl::StrCat("train config '", path, "'"));
+    if (!s.ok()) return s;
+  }
+  return ResolveTrainConfig(c);
 }
 
 }  // namespace dehp

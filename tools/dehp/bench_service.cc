@@ -322,12 +322,9 @@ absl::Status RunRolloutBench() {
   absl::StatusOr<actor::TaskAndPolicy> loaded =
       actor::LoadTaskAndPolicy(*config, absl::GetFlag(FLAGS_policy));
   if (!loaded.ok()) return loaded.status();
-  v1::TrainConfig tc;
-  if (!absl::GetFlag(FLAGS_config).empty()) {
-    absl::Status st = LoadTextConfig(absl::GetFlag(FLAGS_config), &tc);
-    if (!st.ok()) return st;
-  }
-  tc = ResolveTrainConfig(tc);
+  absl::StatusOr<v1::TrainConfig> loaded_config = LoadTrainConfig(absl::GetFlag(FLAGS_config));
+  if (!loaded_config.ok()) return loaded_config.status();
+  const v1::TrainConfig tc = *loaded_config;
   const actor::TaskSpec& spec = loaded->task->spec();
   auto head = ExecutionHorizonHead<float>::Create(spec.obs_dim, spec.horizon * spec.action_dim,
                                                   spec.horizon, tc.head());

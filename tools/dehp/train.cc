@@ -220,18 +220,13 @@ absl::Status Run(const std::vector<std::string>&) {
           absl::StrCat("--compare_hs: h = ", h, " exceeds the policy's H = ", spec.horizon));
     }
   }
-  v1::TrainConfig tc;
-  if (!absl::GetFlag(FLAGS_config).empty()) {
-    absl::Status s = LoadTextConfig(absl::GetFlag(FLAGS_config), &tc);
-    if (!s.ok()) return s;
-    s = ValidateTrainConfig(tc, absl::StrCat("train config '", absl::GetFlag(FLAGS_config), "'"));
-    if (!s.ok()) return s;
-  }
+  absl::StatusOr<v1::TrainConfig> loaded_config = LoadTrainConfig(absl::GetFlag(FLAGS_config));
+  if (!loaded_config.ok()) return loaded_config.status();
+  v1::TrainConfig tc = *loaded_config;
   absl::StatusOr<int> steps = StepsFlag();
   if (!steps.ok()) return steps.status();
   if (absl::StatusOr<int> e = EpisodesFlag(100); !e.ok()) return e.status();
   if (*steps > 0) tc.set_iterations(*steps);
-  tc = ResolveTrainConfig(tc);
   absl::StatusOr<std::string> learner_bin =
       FindBinary(absl::GetFlag(FLAGS_learner_bin), "dehp-learner", "learner");
   if (!learner_bin.ok()) return learner_bin.status();

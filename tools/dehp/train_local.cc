@@ -44,14 +44,9 @@ absl::Status Run(const std::vector<std::string>&) {
     return absl::InvalidArgumentError(
         "--policy=FILE and --out=DIR are required (see `dehp train-local --help`)");
   }
-  v1::TrainConfig tc;
-  if (!absl::GetFlag(FLAGS_config).empty()) {
-    absl::Status s = LoadTextConfig(absl::GetFlag(FLAGS_config), &tc);
-    if (!s.ok()) return s;
-    s = ValidateTrainConfig(tc, absl::StrCat("train config '", absl::GetFlag(FLAGS_config), "'"));
-    if (!s.ok()) return s;
-  }
-  tc = ResolveTrainConfig(tc);
+  absl::StatusOr<v1::TrainConfig> loaded_config = LoadTrainConfig(absl::GetFlag(FLAGS_config));
+  if (!loaded_config.ok()) return loaded_config.status();
+  v1::TrainConfig tc = *loaded_config;
   absl::StatusOr<int> steps = StepsFlag();
   if (!steps.ok()) return steps.status();
   if (*steps > 0) tc.set_iterations(*steps);
