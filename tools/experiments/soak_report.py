@@ -25,14 +25,19 @@ def lifetimes(rows):
 
 
 def growth(samples):
-    """(first-fifth median, last-fifth median, growth %) after 60 s warm-up."""
+    """(first-fifth peak, last-fifth peak, growth %, span s) after 60 s warm-up.
+
+    Peaks, not medians: an actor's RSS swings within each iteration (it
+    collects, then hands memory back with malloc_trim after delivering), so a
+    median depends on where the 10 s samples fall; a leak raises the peak.
+    """
     t0 = float(samples[0]["time_s"])
     s = [r for r in samples if float(r["time_s"]) >= t0 + 60]
     if len(s) < 10:
         return None
     k = max(1, len(s) // 5)
-    first = statistics.median(int(r["rss_kb"]) for r in s[:k])
-    last = statistics.median(int(r["rss_kb"]) for r in s[-k:])
+    first = max(int(r["rss_kb"]) for r in s[:k])
+    last = max(int(r["rss_kb"]) for r in s[-k:])
     return first, last, 100.0 * (last - first) / first, float(s[-1]["time_s"]) - float(s[0]["time_s"])
 
 
@@ -54,7 +59,7 @@ def main():
           f"{sum('kill learner' in k for k in kills)} learner SIGKILLs; {kills[-1] if kills else ''}.\n")
 
     print("## Memory (RSS) within each process's last lifetime\n")
-    print("| process | samples | span (s) | RSS first fifth (MB) | RSS last fifth (MB) | growth | goal < 5% |")
+    print("| process | samples | span (s) | peak RSS, first fifth (MB) | peak RSS, last fifth (MB) | growth | goal < 5% |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
     life = lifetimes(rows)
     ok_all = True
@@ -91,6 +96,10 @@ def main():
         print("Too few throughput samples.")
 
     print("\n## Chunk accounting\n")
+    if not os.path.exists(os.path.join(run, "run", "metrics.jsonl")):
+        print(f"(run directory {run} not available)")
+        print(f"\nVerdict: memory goal {'met' if ok_all else 'NOT met'}.")
+        return
     learned = {}
     for line in open(os.path.join(run, "run", "metrics.jsonl")):
         m = json.loads(line)
