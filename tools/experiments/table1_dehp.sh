@@ -41,6 +41,7 @@ if [[ ! -f $work/train.done ]] && ! ls "$work"/run/ckpt-*.ckpt > /dev/null 2>&1 
     ls "$out"/carry/ckpt-*.ckpt > /dev/null 2>&1; then
   mkdir -p "$work/run"
   cp "$out"/carry/ckpt-*.ckpt "$out/carry/metrics.jsonl" "$work/run/"
+  [[ -f $out/carry/head.ckpt ]] && cp "$out/carry/head.ckpt" "$work/run/"
   log "resuming from the carried-over $(ls "$out"/carry/ckpt-*.ckpt | tail -n 1)"
 fi
 if [[ ! -f $work/train.done ]]; then
