@@ -1,6 +1,7 @@
 #include "common/metrics_file.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 
@@ -37,6 +38,23 @@ absl::Status TruncateMetricsFile(const std::string& path, int64_t last, bool csv
 std::string JsonNumber(double v, int decimals) {
   if (!std::isfinite(v)) return "null";
   return absl::StrFormat("%.*f", decimals, v);
+}
+
+std::string JsonString(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof(buf), "\\u%04x", c);
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
 }
 
 }  // namespace dehp

@@ -20,6 +20,9 @@ absl::Status TruncateMetricsFile(const std::string& path, int64_t last, bool csv
 // a metrics line stays valid JSON whatever a loss did.
 std::string JsonNumber(double v, int decimals);
 
+// s as a JSON string literal, quotes and control characters escaped.
+std::string JsonString(const std::string& s);
+
 }  // namespace dehp
 
 #endif  // DEHP_COMMON_METRICS_FILE_H_

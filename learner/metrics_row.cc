@@ -6,26 +6,6 @@
 #include "common/metrics_file.h"
 
 namespace dehp {
-namespace {
-
-// A JSON string literal (actor ids come from peers and may hold anything).
-std::string Quoted(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      out += absl::StrFormat("\\u%04x", c);
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
-
-}  // namespace
-
 std::string MetricsJsonLine(const MetricsRow& r) {
   const UpdateStats& st = r.stats;
   std::string line = absl::StrFormat(
@@ -43,7 +23,7 @@ std::string MetricsJsonLine(const MetricsRow& r) {
       st.head_updated ? "true" : "false", st.epochs, st.skipped_steps);
   if (!r.actors.empty()) {
     std::vector<std::string> quoted;
-    for (const std::string& a : r.actors) quoted.push_back(Quoted(a));
+    for (const std::string& a : r.actors) quoted.push_back(JsonString(a));
     absl::StrAppendFormat(&line, ", \"actors\": [%s], \"max_lag\": %lld, \"lag_hist\": [%s]",
                           absl::StrJoin(quoted, ", "), static_cast<long long>(r.max_lag),
                           absl::StrJoin(r.lag_hist, ", "));

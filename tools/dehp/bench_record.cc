@@ -14,6 +14,7 @@
 #include "absl/strings/strip.h"
 #include "absl/time/clock.h"
 #include "common/file_io.h"
+#include "common/metrics_file.h"
 
 #ifndef DEHP_SOURCE_TREE
 #define DEHP_SOURCE_TREE ""
@@ -21,23 +22,6 @@
 
 namespace dehp::cli {
 namespace {
-
-std::string JsonString(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof(buf), "\\u%04x", c);
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
 
 std::string LoadAverage() {
   std::ifstream f("/proc/loadavg");
