@@ -22,6 +22,7 @@ install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLU
 add_library(dehp_learner_service
   service/iteration_buffer.cc
   service/server_security.cc
+  service/evaluation_board.cc
   service/learner_service.cc
   service/listener_watchdog.cc
   service/training_loop.cc

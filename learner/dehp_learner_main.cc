@@ -213,6 +213,8 @@ absl::Status Run() {
   lo.task = spec.name;
   lo.max_policy_lag = max_lag;
   lo.num_stages = spec.num_stages;
+  service::EvaluationBoard evaluations(spec.horizon);
+  lo.evaluations = &evaluations;
   // A restarted learner continues from the newest readable checkpoint.
   {
     service::CheckpointDir dir(out, tc.keep_checkpoints());
@@ -240,7 +242,7 @@ absl::Status Run() {
       std::error_code ec;
       fs::create_directories(aside, ec);
       std::vector<std::string> moved = dir.Files();
-      for (const char* f : {"head.ckpt", "metrics.jsonl"}) {
+      for (const char* f : {"head.ckpt", "metrics.jsonl", "head_best.ckpt", "eval.jsonl"}) {
         if (fs::exists(fs::path(out) / f)) moved.push_back((fs::path(out) / f).string());
       }
       for (const std::string& f : moved) {
@@ -313,7 +315,7 @@ absl::Status Run() {
   so.status_open = security->status_open;
   so.client_auth = security->client_auth;
   so.request_drain = [&drain](const std::string& reason) { drain.Request(reason); };
-  service::LearnerService service(so, &buffer, &publisher, &loop);
+  service::LearnerService service(so, &buffer, &publisher, &loop, &evaluations);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();

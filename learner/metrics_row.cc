@@ -28,6 +28,17 @@ std::string MetricsJsonLine(const MetricsRow& r) {
                           absl::StrJoin(quoted, ", "), static_cast<long long>(r.max_lag),
                           absl::StrJoin(r.lag_hist, ", "));
   }
+  if (r.has_eval) {
+    for (const auto& [key, e] :
+         {std::pair{"eval", &r.eval}, std::pair{"best_eval", &r.best_eval}}) {
+      absl::StrAppendFormat(&line,
+                            ", \"%s\": {\"version\": %lld, \"episodes\": %lld, \"success\": %s, "
+                            "\"stage_success\": %s, \"mean_h\": %s}",
+                            key, static_cast<long long>(e->version),
+                            static_cast<long long>(e->episodes), JsonNumber(e->success, 4),
+                            JsonNumber(e->stage_success, 4), JsonNumber(e->mean_h, 3));
+    }
+  }
   absl::StrAppendFormat(&line, ", \"seconds\": %.1f, \"time\": %.3f}\n", r.seconds, r.time);
   return line;
 }

@@ -12,6 +12,15 @@
 
 namespace dehp {
 
+// A held-out evaluation of one head version, as reported to the learner.
+struct EvalSummary {
+  int64_t version = 0;
+  int64_t episodes = 0;
+  double success = 0.0;
+  double stage_success = 0.0;
+  double mean_h = 0.0;
+};
+
 struct MetricsRow {
   int64_t iteration = 0;  // the iteration learned (its chunks were sampled by this version)
   int64_t version = 0;    // the head version it produced (iteration + 1)
@@ -29,6 +38,10 @@ struct MetricsRow {
   std::vector<std::string> actors;
   int64_t max_lag = 0;
   std::vector<int64_t> lag_hist;
+  // The distributed learner only: the evaluation reported since the previous
+  // row, if any ("eval" and "best_eval" objects).
+  bool has_eval = false;
+  EvalSummary eval, best_eval;
 };
 
 // The row as one JSON object and a newline.

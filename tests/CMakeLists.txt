@@ -150,7 +150,8 @@ dehp_test(learner_service_test
   learner/service/transition_validator_test.cc
   learner/service/checkpoint_dir_test.cc
   learner/service/server_security_test.cc
-  learner/service/listener_watchdog_test.cc)
+  learner/service/listener_watchdog_test.cc
+  learner/service/evaluation_board_test.cc)
 target_link_libraries(learner_service_test PRIVATE dehp_learner_service)
 
 # deploy/: the Slurm batch script on a one-node Slurm cluster the test starts

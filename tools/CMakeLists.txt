@@ -9,6 +9,7 @@ add_executable(dehp
   dehp/horizon_trace.cc
   dehp/evaluate.cc
   dehp/head_file.cc
+  dehp/live_eval.cc
   dehp/flags.cc
   dehp/main.cc
   dehp/parity_dump.cc

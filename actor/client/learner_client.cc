@@ -126,6 +126,15 @@ absl::Status Shutdown(v1::Learner::Stub* stub, const std::string& reason, absl::
   return FromGrpcStatus(stub->Shutdown(&ctx, request, &response));
 }
 
+absl::Status ReportEvaluation(v1::Learner::Stub* stub, const v1::EvaluationReport& report,
+                              absl::Duration timeout, const std::string& token) {
+  grpc::ClientContext ctx;
+  AddToken(&ctx, token);
+  ctx.set_deadline(absl::ToChronoTime(absl::Now() + timeout));
+  v1::EvaluationAck ack;
+  return FromGrpcStatus(stub->ReportEvaluation(&ctx, report, &ack));
+}
+
 WeightsSubscription::WeightsSubscription(v1::Learner::Stub* stub, const std::string& actor_id,
                                          const std::string& token) {
   AddToken(&ctx_, token);

@@ -56,6 +56,9 @@ absl::StatusOr<v1::LearnerStatus> GetStatus(v1::Learner::Stub* stub, absl::Durat
 absl::Status Shutdown(v1::Learner::Stub* stub, const std::string& reason, absl::Duration timeout,
                       const std::string& token = "");
 
+absl::Status ReportEvaluation(v1::Learner::Stub* stub, const v1::EvaluationReport& report,
+                              absl::Duration timeout, const std::string& token = "");
+
 // A StreamWeights call read by its own thread; the newest weights are kept.
 class WeightsSubscription {
  public:

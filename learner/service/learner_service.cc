@@ -150,11 +150,13 @@ class RefusedWeightsWriter : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
 }  // namespace
 
 LearnerService::LearnerService(LearnerServiceOptions options, IterationBuffer* buffer,
-                               WeightsPublisher* publisher, const TrainingLoop* loop)
+                               WeightsPublisher* publisher, const TrainingLoop* loop,
+                               EvaluationBoard* evaluations)
     : options_(std::move(options)),
       buffer_(buffer),
       publisher_(publisher),
       loop_(loop),
+      evaluations_(evaluations),
       start_(absl::Now()) {}
 
 void LearnerService::CountRejected() {
@@ -308,6 +310,7 @@ grpc::ServerUnaryReactor* LearnerService::GetStatus(grpc::CallbackServerContext*
 
 grpc::Status LearnerService::DoGetStatus(v1::LearnerStatus* resp) {
   if (loop_ != nullptr) loop_->FillStatus(resp);
+  if (evaluations_ != nullptr) evaluations_->FillStatus(resp);
   resp->set_mode(options_.mode);
   const absl::Time now = absl::Now();
   resp->set_uptime_seconds(absl::ToDoubleSeconds(now - start_));
@@ -358,9 +361,13 @@ grpc::ServerUnaryReactor* LearnerService::Shutdown(grpc::CallbackServerContext* 
       });
 }
 
+bool LearnerService::MayControl(grpc::CallbackServerContext* ctx) const {
+  return options_.client_auth || IsLoopbackPeer(ctx->peer());
+}
+
 grpc::Status LearnerService::DoShutdown(grpc::CallbackServerContext* ctx,
                                         const v1::ShutdownRequest& req) {
-  if (!options_.client_auth && !IsLoopbackPeer(ctx->peer())) {
+  if (!MayControl(ctx)) {
     // Without client authentication (a learner started with --insecure, or
     // with server-only TLS) only this machine may stop the run.
     std::fprintf(stderr, "dehp-learner: refused Shutdown from %s (no client authentication)\n",
@@ -372,6 +379,41 @@ grpc::Status LearnerService::DoShutdown(grpc::CallbackServerContext* ctx,
   std::printf("dehp-learner: Shutdown requested by %s\n", ctx->peer().c_str());
   std::fflush(stdout);
   options_.request_drain(req.reason().empty() ? "Shutdown RPC" : req.reason());
+  return grpc::Status::OK;
+}
+
+grpc::ServerUnaryReactor* LearnerService::ReportEvaluation(grpc::CallbackServerContext* ctx,
+                                                           const grpc::ByteBuffer* request,
+                                                           grpc::ByteBuffer* response) {
+  const absl::Status s = CheckToken(*ctx, options_.token);
+  if (!s.ok()) {
+    grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+    reactor->Finish(ToGrpcStatus(s));
+    return reactor;
+  }
+  return Unary<v1::EvaluationReport, v1::EvaluationAck>(
+      ctx, request, response, [this, ctx](const v1::EvaluationReport& req, v1::EvaluationAck*) {
+        return DoReportEvaluation(ctx, req);
+      });
+}
+
+grpc::Status LearnerService::DoReportEvaluation(grpc::CallbackServerContext* ctx,
+                                                const v1::EvaluationReport& req) {
+  if (evaluations_ == nullptr) {
+    return grpc::Status(grpc::StatusCode::UNIMPLEMENTED, "this learner keeps no evaluations");
+  }
+  if (!MayControl(ctx)) {
+    CountRejected();
+    return grpc::Status(grpc::StatusCode::PERMISSION_DENIED,
+                        "ReportEvaluation needs client authentication (a token or mTLS) or a "
+                        "caller on the learner's machine");
+  }
+  const std::shared_ptr<const v1::HeadWeights> w = publisher_->latest();
+  const absl::Status s = evaluations_->Record(req, w == nullptr ? 0 : w->version());
+  if (!s.ok()) {
+    CountRejected();
+    return ToGrpcStatus(s);
+  }
   return grpc::Status::OK;
 }
 

@@ -16,6 +16,7 @@
 
 #include "absl/time/time.h"
 #include "dehp/v1/service.grpc.pb.h"
+#include "learner/service/evaluation_board.h"
 #include "learner/service/iteration_buffer.h"
 #include "learner/service/training_loop.h"
 #include "learner/service/transition_validator.h"
@@ -46,14 +47,17 @@ using RawLearnerService = v1::Learner::WithRawCallbackMethod_Register<
     v1::Learner::WithRawCallbackMethod_StreamTransitions<
         v1::Learner::WithRawCallbackMethod_StreamWeights<
             v1::Learner::WithRawCallbackMethod_GetStatus<
-                v1::Learner::WithRawCallbackMethod_Shutdown<v1::Learner::Service>>>>>;
+                v1::Learner::WithRawCallbackMethod_Shutdown<
+                    v1::Learner::WithRawCallbackMethod_ReportEvaluation<v1::Learner::Service>>>>>>;
 
 class LearnerService final : public RawLearnerService {
  public:
   // Pointers are borrowed and must outlive the server. loop may be null
   // (benchmarks that only ingest): status then has no learning fields.
+  // evaluations may be null: ReportEvaluation is then UNIMPLEMENTED.
   LearnerService(LearnerServiceOptions options, IterationBuffer* buffer,
-                 WeightsPublisher* publisher, const TrainingLoop* loop);
+                 WeightsPublisher* publisher, const TrainingLoop* loop,
+                 EvaluationBoard* evaluations = nullptr);
 
   grpc::ServerUnaryReactor* Register(grpc::CallbackServerContext* ctx,
                                      const grpc::ByteBuffer* request,
@@ -68,6 +72,9 @@ class LearnerService final : public RawLearnerService {
   grpc::ServerUnaryReactor* Shutdown(grpc::CallbackServerContext* ctx,
                                      const grpc::ByteBuffer* request,
                                      grpc::ByteBuffer* response) override;
+  grpc::ServerUnaryReactor* ReportEvaluation(grpc::CallbackServerContext* ctx,
+                                             const grpc::ByteBuffer* request,
+                                             grpc::ByteBuffer* response) override;
 
   const LearnerServiceOptions& options() const { return options_; }
   IterationBuffer* buffer() const { return buffer_; }
@@ -81,6 +88,12 @@ class LearnerService final : public RawLearnerService {
                           v1::RegisterResponse* resp);
   grpc::Status DoGetStatus(v1::LearnerStatus* resp);
   grpc::Status DoShutdown(grpc::CallbackServerContext* ctx, const v1::ShutdownRequest& req);
+  grpc::Status DoReportEvaluation(grpc::CallbackServerContext* ctx,
+                                  const v1::EvaluationReport& req);
+  // Whether ctx's client may change the run (Shutdown, ReportEvaluation):
+  // with client authentication every authenticated caller, without it only
+  // callers on this machine.
+  bool MayControl(grpc::CallbackServerContext* ctx) const;
   // Decodes `request`, runs `handler(decoded, &response)` and encodes the
   // response; INVALID_ARGUMENT (counted) when `request` does not decode.
   template <typename Req, typename Resp, typename Handler>
@@ -91,6 +104,7 @@ class LearnerService final : public RawLearnerService {
   IterationBuffer* buffer_;
   WeightsPublisher* publisher_;
   const TrainingLoop* loop_;
+  EvaluationBoard* evaluations_;
   const absl::Time start_;
   absl::Mutex mu_;
   int64_t rejected_ ABSL_GUARDED_BY(mu_) = 0;

@@ -171,6 +171,18 @@ void TrainingLoop::Loop() {
       row.actors = it.actors;
       row.max_lag = max_lag;
       row.lag_hist = lags;
+      v1::EvaluationReport report;
+      if (options_.evaluations != nullptr && options_.evaluations->TakePending(&report)) {
+        row.has_eval = true;
+        for (const auto& [from, to] :
+             {std::pair{&report.last(), &row.eval}, std::pair{&report.best(), &row.best_eval}}) {
+          to->version = from->version();
+          to->episodes = from->episodes();
+          to->success = from->success();
+          to->stage_success = from->stage_success();
+          to->mean_h = from->mean_h();
+        }
+      }
       std::ofstream jl(std::filesystem::path(options_.out_dir) / "metrics.jsonl", std::ios::app);
       jl << MetricsJsonLine(row);
     }

@@ -23,6 +23,7 @@
 #include "dehp/v1/service.pb.h"
 #include "learner/dehp_learner.h"
 #include "learner/service/checkpoint_dir.h"
+#include "learner/service/evaluation_board.h"
 #include "learner/service/iteration_buffer.h"
 #include "learner/service/weights_publisher.h"
 
@@ -37,6 +38,9 @@ struct TrainingLoopOptions {
   int64_t chunks = 0;
   int max_policy_lag = 0;  // async; sizes the lag histogram
   int num_stages = 1;
+  // Where held-out evaluations arrive (may be null); each new report goes
+  // into the next metrics.jsonl row.
+  EvaluationBoard* evaluations = nullptr;
   // Called on the loop thread after the run's last iteration was published.
   std::function<void()> on_finished;
 };

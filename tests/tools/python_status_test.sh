@@ -97,7 +97,13 @@ echo "dehp status --json: the same keys as dehp_status.py, 64-bit counts as numb
 for k in version iteration mode env_steps chunks actors; do
   grep -q "^$k: " "$work/status_text.txt" || fail "text output lacks '$k: '"
 done
-grep -q "^actor a: incarnation " "$work/status_text.txt" || fail "text output lacks actor a"
+grep -q "^actor a: alive, address " "$work/status_text.txt" || fail "text output lacks actor a"
+# the same keys, in the same order, as `dehp status`
+"$dehp" status --learner="$addr" > "$work/dehp_status2.txt" || fail "dehp status failed"
+keys() { sed -n 's/^\([a-z_]*\):.*/\1/p; s/^actor \([^:]*\):.*/actor \1/p' "$1"; }
+diff <(keys "$work/dehp_status2.txt") <(keys "$work/status_text.txt") > "$work/keys.diff" ||
+  fail "dehp_status.py's text keys differ from dehp status': $(cat "$work/keys.diff")"
+echo "text: the same $(keys "$work/status_text.txt" | wc -l) keys in the same order as dehp status"
 [[ $(sed -n 's/^version: //p' "$work/status_text.txt") -ge $pv ]] || fail "text version went back"
 
 # --watch --count 2: two JSON lines

@@ -19,7 +19,8 @@ fail() {
 }
 
 make_tiny_policy "$work" || exit 1
-sed 's/^iterations: .*/iterations: 120/; s/^checkpoint_every: .*/checkpoint_every: 5/' tests/data/point_insert_tiny_train.textproto \
+sed 's/^iterations: .*/iterations: 120/; s/^checkpoint_every: .*/checkpoint_every: 5/; s/^eval_every: .*/eval_every: 20/' \
+    tests/data/point_insert_tiny_train.textproto \
     > "$work/train.textproto"
 train=("$dehp" train --task=point_insert --policy="$work/policy.ckpt"
        --config="$work/train.textproto" --actors=2 --episodes=10 --seeds=2 --compare_hs=1,4)
@@ -28,6 +29,11 @@ version() {  # version RUN_DIR
     sed -n 's/^version: //p'
 }
 version_at_least() { local v; v=$(version "$1") && [[ -n $v && $v -ge $2 ]]; }
+evaluations_at_least() {  # evaluations_at_least RUN_DIR N: the learner holds N reports
+  local n
+  n=$("$dehp" status --learner="127.0.0.1:$(cat "$1/run/learner.port" 2> /dev/null)" 2> /dev/null |
+      sed -n 's/^evaluations: //p') && [[ -n $n && $n -ge $2 ]]
+}
 
 # 0. bad flags are refused before any process starts
 expect_error() {  # expect_error MESSAGE ARGS...
@@ -61,6 +67,19 @@ grep -q "DEHP head" "$work/a/comparison.txt" || fail "no comparison table"
 grep -q "fixed h = 4" "$work/a/comparison.txt" || fail "table lacks h = 4"
 grep -q '"name": "DEHP head"' "$work/a/comparison.json" || fail "no comparison JSON"
 cat "$work/a/comparison.txt"
+# live evaluation: every 20 versions and the final head, the best head kept
+# and readable, the results in metrics.jsonl
+rows=$(wc -l < "$work/a/run/eval.jsonl")
+((rows >= 6)) || fail "eval.jsonl has $rows rows, want >= 6 (every 20 of 120 versions)"
+tail -n 1 "$work/a/run/eval.jsonl" | grep -q '^{"version": 120, "success": ' ||
+  fail "the final head was not evaluated: $(tail -n 1 "$work/a/run/eval.jsonl")"
+grep -q "train: eval .* (best .*); every evaluation in" "$work/train_a.log" || fail "no evaluation summary"
+grep -q '"eval": {"version": [0-9]*, "episodes": 8, ' "$work/a/run/metrics.jsonl" ||
+  fail "metrics.jsonl carries no evaluation"
+"$dehp" inspect "$work/a/run/head_best.ckpt" > "$work/inspect_best.txt" || fail "inspect of head_best.ckpt failed"
+grep -q "all weights finite: yes" "$work/inspect_best.txt" || fail "head_best: $(cat "$work/inspect_best.txt")"
+"$dehp" eval --task=point_insert --policy="$work/policy.ckpt" --head="$work/a/run/head_best.ckpt" \
+    --episodes=4 --seeds=1 --seed=9 > "$work/eval_best.log" 2>&1 || fail "dehp eval of head_best.ckpt failed"
 # rerunning the finished run reports it at once: no learner, no actors, no new evaluation
 t0=$SECONDS
 "${train[@]}" --out="$work/a" > "$work/train_a2.log" 2>&1 || fail "rerun of a finished run failed"
@@ -77,6 +96,9 @@ grep -q "all weights finite: yes" "$work/inspect_head.txt" || fail "inspect: $(c
 "${train[@]}" --out="$work/b" > "$work/train_b1.log" 2>&1 &
 train_pid=$!
 wait_for 60 version_at_least "$work/b" 3 || fail "second run did not start"
+wait_for 90 evaluations_at_least "$work/b" 1 || fail "dehp status shows no evaluation"
+"$dehp" status --learner="127.0.0.1:$(cat "$work/b/run/learner.port")" | grep -q '^best_evaluation: version 20, ' ||
+  fail "dehp status: no best_evaluation of version 20"
 kill -INT "$train_pid"
 rc=0; wait "$train_pid" || rc=$?
 [[ $rc -eq 0 ]] || fail "interrupted dehp train exit code $rc"
@@ -88,6 +110,7 @@ stopped=$(sed -n 's/^dehp-learner: stopped at version //p' "$work/b/logs/learner
 "${train[@]}" --out="$work/b" > "$work/train_b2.log" 2>&1 || fail "resumed run failed"
 grep -q "resumed from .* at version $stopped" "$work/b/logs/learner.log" || fail "no resume"
 grep -q "DEHP head" "$work/b/comparison.txt" || fail "resumed run has no table"
+head -n 1 "$work/b/run/eval.jsonl" | grep -q '^{"version": 20, ' || fail "the resumed run lost its first evaluation"
 
 # 3. a run directory of another base policy is refused before anything is
 # written (the config and task files stay as they were)

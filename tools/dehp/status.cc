@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <set>
 #include <string>
+#include <utility>
 
 #include "absl/flags/flag.h"
 #include "absl/strings/str_join.h"
@@ -157,6 +158,15 @@ void PrintText(const std::string& target, const v1::LearnerStatus& s) {
       static_cast<long long>(s.listener_restarts()), s.actors_size());
   if (!s.checkpoint_error().empty()) {
     std::printf("checkpoint_error: %s\n", s.checkpoint_error().c_str());
+  }
+  std::printf("evaluations: %lld\n", static_cast<long long>(s.evaluations()));
+  if (s.evaluations() > 0) {
+    for (const auto& [key, e] : {std::pair{"last_evaluation", &s.last_evaluation()},
+                                 std::pair{"best_evaluation", &s.best_evaluation()}}) {
+      std::printf("%s: version %lld, success %.4f, stage_success %.4f, mean_h %.3f, episodes %d\n",
+                  key, static_cast<long long>(e->version()), e->success(), e->stage_success(),
+                  e->mean_h(), e->episodes());
+    }
   }
   for (const v1::ActorStatus& a : s.actors()) {
     std::printf(

@@ -37,6 +37,7 @@
 #include "tools/dehp/evaluate.h"
 #include "tools/dehp/flags.h"
 #include "tools/dehp/head_file.h"
+#include "tools/dehp/live_eval.h"
 #include "tools/dehp/restart_policy.h"
 #include "tools/dehp/task_flags.h"
 
@@ -55,6 +56,8 @@ ABSL_FLAG(int, max_restarts, 5,
           "--restart_window_s (each restart waits 1 s, doubling per recent crash up to 30 s)");
 ABSL_FLAG(double, restart_window_s, 600,
           "train: crashes older than this many seconds no longer count toward --max_restarts");
+ABSL_FLAG(int, eval_threads, 1,
+          "train: threads of the live evaluation (every eval_every iterations of the config)");
 ABSL_FLAG(bool, fresh, false,
           "train: if every checkpoint in DIR/run/ is unreadable, move them aside and start a new "
           "run (dehp-learner --fresh) instead of refusing");
@@ -235,6 +238,7 @@ absl::Status Run(const std::vector<std::string>&) {
   if (!actor_bin.ok()) return actor_bin.status();
 
   bool finished_before = false;  // the run directory's newest checkpoint ends the run
+  bool resumed = false;          // the run directory holds a readable checkpoint
   // A run directory that holds checkpoints is resumed: refuse here, before
   // anything is written, if they belong to another base policy or task, or
   // if none is readable (unless --fresh).
@@ -252,6 +256,7 @@ absl::Status Run(const std::vector<std::string>&) {
           absl::StrCat("every checkpoint in '", dir.dir(),
                        "' is unreadable; pass --fresh to move them aside and start over"));
     }
+    resumed = c.ok();
     finished_before = c.ok() && c->iteration() >= tc.iterations();
     if (finished_before) {
       std::printf("train: %s already holds a finished run (iteration %lld of %d)\n", out.c_str(),
@@ -365,6 +370,25 @@ absl::Status Run(const std::vector<std::string>&) {
     std::fflush(stdout);
     std::unique_ptr<v1::Learner::Stub> stub =
         v1::Learner::NewStub(actor::MakeLearnerChannel(address, 64));
+    // The live evaluation (eval_every, eval_episodes of the config) runs in
+    // this process, beside the actors.
+    std::unique_ptr<LiveEvaluator> evaluator;
+    if (tc.eval_every() > 0) {
+      LiveEvalOptions lo;
+      lo.run_dir = (fs::path(out) / "run").string();
+      lo.eval_every = tc.eval_every();
+      lo.episodes = tc.eval_episodes();
+      lo.seed = tc.seed();
+      lo.threads = std::max(1, absl::GetFlag(FLAGS_eval_threads));
+      lo.head_config = tc.head();
+      lo.base_policy_crc32c = loaded->policy_crc32c;
+      evaluator = std::make_unique<LiveEvaluator>(*loaded->task, *loaded->policy, stub.get(), lo);
+      s = evaluator->Start(resumed);
+      if (!s.ok()) {
+        evaluator.reset();
+        std::printf("train: warning: no live evaluation: %s\n", std::string(s.message()).c_str());
+      }
+    }
     const bool tty = isatty(fileno(stdout));
     absl::Time last_print = absl::InfinitePast();
     const absl::Time start = absl::Now();
@@ -426,12 +450,16 @@ absl::Status Run(const std::vector<std::string>&) {
           int alive = 0;
           for (const v1::ActorStatus& a : st->actors()) alive += a.alive();
           const double secs = absl::ToDoubleSeconds(absl::Now() - start);
-          const std::string line = absl::StrFormat(
+          std::string line = absl::StrFormat(
               "train: iteration %lld/%d  env steps %s  success %.1f%%  stages %.2f  mean h %.2f  "
               "v_loss %.3f  actors %d/%d  %.0fs",
               static_cast<long long>(st->iteration()), st->target_iterations(),
               Thousands(st->env_steps()), 100 * st->rolling_success(), st->rolling_stage_success(),
               st->mean_h(), st->value_loss(), alive, n_actors, secs);
+          if (evaluator != nullptr) {
+            const std::string e = evaluator->Summary();
+            if (!e.empty()) absl::StrAppend(&line, "  ", e);
+          }
           if (tty) {
             std::printf("\r%-120s", line.c_str());
           } else {
@@ -450,6 +478,7 @@ absl::Status Run(const std::vector<std::string>&) {
       std::printf("train: %s; stopping the learner (it checkpoints) and the actors\n",
                   failure.empty() ? "interrupted" : failure.c_str());
       std::fflush(stdout);
+      if (evaluator != nullptr) evaluator->Stop();  // after an evaluation in progress
       Stop(&learner, SIGTERM, absl::Seconds(60));
       for (Child& a : actors) Stop(&a, SIGTERM, absl::Seconds(5));
       if (!failure.empty()) return absl::InternalError(failure);
@@ -459,6 +488,15 @@ absl::Status Run(const std::vector<std::string>&) {
     }
     for (Child& a : actors) Stop(&a, 0, absl::Seconds(30));  // they exit on "training done"
     for (Child& a : actors) Stop(&a, SIGTERM, absl::Seconds(5));
+    if (evaluator != nullptr) {
+      std::printf("train: evaluating the final head (%d episodes)\n", tc.eval_episodes());
+      std::fflush(stdout);
+      evaluator->Finish();
+      std::printf(
+          "train: %s; every evaluation in %s/run/eval.jsonl, the best head in "
+          "%s/run/head_best.ckpt\n",
+          evaluator->Summary().c_str(), out.c_str(), out.c_str());
+    }
     std::printf("train: training done in %.0f s (learner restarts: %d, actor restarts: %d)\n",
                 absl::ToDoubleSeconds(absl::Now() - start), learner.restarts, [&] {
                   int n = 0;
@@ -562,7 +600,8 @@ usage: dehp train --task=NAME|FILE --policy=policy.ckpt --config=train.textproto
   --config=FILE     TrainConfig textproto (head, critic, PPO, envs, iterations, ...)
   --steps=N         override the config's iterations
   --out=DIR         task.textproto, train.textproto, logs/, run/ (checkpoints, metrics.jsonl,
-                    head.ckpt), comparison.txt/json
+                    head.ckpt, eval.jsonl, head_best.ckpt), comparison.txt/json
+  --eval_threads=T  threads of the live evaluation (default 1)
   --actors=N        actor processes (default 1);  --actor_threads=T threads each (default 1)
   --fresh           if every checkpoint in DIR/run/ is unreadable, move them aside and start
                     over (without it the learner refuses, keeping head.ckpt and metrics)
@@ -580,6 +619,14 @@ learner's GetStatus; `dehp status --learner=127.0.0.1:$(cat DIR/run/learner.port
 whole status from another terminal. Ctrl-C drains the learner (final checkpoint) and stops the
 actors; the same command again resumes. When training ends, every fixed h of --compare_hs and
 the trained head are evaluated on held-out seeds and printed as a table.
+
+Live evaluation: every eval_every iterations of the config (default 10; < 0: never) this
+process evaluates the newest head (sampled, eval_episodes episodes, default 100, on evaluation
+seed `seed` of the config, disjoint from training seeds) beside the training, and at the end the
+final head. Each result is a row of run/eval.jsonl, goes to the learner (`dehp status` shows the
+newest and the best, metrics.jsonl rows carry them as "eval" and "best_eval"), and the best head
+so far is kept as run/head_best.ckpt (`dehp eval --head=DIR/run/head_best.ckpt`). A resumed run
+keeps its best so far.
 )",
     Run,
 };

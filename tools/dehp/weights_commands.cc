@@ -47,16 +47,21 @@ absl::Status InspectLearner(const std::string& path) {
   if (!head.ok()) return head.status();
   s = diffusion::ImportTensors(c.head(), (*head)->parameters(), absl::StrCat("'", path, "' head"));
   if (!s.ok()) return s;
-  absl::StatusOr<std::unique_ptr<DistributionalCritic<float>>> critic =
-      DistributionalCritic<float>::Create(c.obs_dim(), c.critic_config());
-  if (!critic.ok()) return critic.status();
-  s = diffusion::ImportTensors(c.critic(), (*critic)->parameters(),
-                               absl::StrCat("'", path, "' critic"));
-  if (!s.ok()) return s;
+  // head_best.ckpt (the live evaluation's best head) holds the head only.
+  const bool head_only = c.critic_size() == 0 && c.head_adam_m_size() == 0;
+  if (!head_only) {
+    absl::StatusOr<std::unique_ptr<DistributionalCritic<float>>> critic =
+        DistributionalCritic<float>::Create(c.obs_dim(), c.critic_config());
+    if (!critic.ok()) return critic.status();
+    s = diffusion::ImportTensors(c.critic(), (*critic)->parameters(),
+                                 absl::StrCat("'", path, "' critic"));
+    if (!s.ok()) return s;
+  }
   bool finite = true;
   const int64_t head_n = TensorValues(c.head(), &finite);
   const int64_t critic_n = TensorValues(c.critic(), &finite);
-  std::printf("checkpoint %s: valid (checksum ok): a DEHP learner checkpoint\n", path.c_str());
+  std::printf("checkpoint %s: valid (checksum ok): a DEHP learner checkpoint%s\n", path.c_str(),
+              head_only ? " (the head only)" : "");
   std::printf(
       "task: %s\nbase policy CRC32C: %08x\nobs/action/H: %d/%d/%d\niteration: %lld\n"
       "version: %lld\nenv_steps: %lld\nchunks: %lld\nhead parameters: %lld\n"

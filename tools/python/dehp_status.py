@@ -258,33 +258,62 @@ def get_status(learner="localhost:50051", token=None, token_file=None, ca=None, 
 
 
 def format_status(s, learner):
-    """The `dehp status` text for a get_status dict."""
+    """The `dehp status` text for a get_status dict: the same keys, in the same order."""
+    def g(v):
+        return f"{float(v):g}"
+
+    def join(xs, fmt=str):
+        return " ".join(fmt(x) for x in xs)
+
     lines = [
         f"learner: {learner}",
         f"mode: {s['mode']}",
+        f"max_policy_lag: {s['max_policy_lag']}",
         f"version: {s['version']}",
         f"iteration: {s['iteration']} of {s['target_iterations']}",
         f"training_done: {'true' if s['training_done'] else 'false'}",
         f"uptime_seconds: {float(s['uptime_seconds']):.1f}",
         f"env_steps: {s['env_steps']}",
         f"chunks: {s['chunks']}",
+        f"episodes: {s['episodes']}",
+        f"env_steps_per_second: {float(s['env_steps_per_second']):.1f}",
+        f"chunks_per_second: {float(s['chunks_per_second']):.1f}",
         f"rolling_success: {float(s['rolling_success']):.4f}",
+        f"rolling_stage_success: {float(s['rolling_stage_success']):.4f}",
+        "stage_success: " + join(s["rolling_stage_success_by_stage"], g),
         f"mean_h: {float(s['mean_h']):.3f}",
-        "horizon_histogram: " + " ".join(str(x) for x in s["horizon_histogram"]),
+        "horizon_histogram: " + join(s["horizon_histogram"]),
         f"policy_loss: {float(s['policy_loss']):.6f}",
         f"value_loss: {float(s['value_loss']):.6f}",
         f"entropy: {float(s['entropy']):.4f}",
         f"approx_kl: {float(s['approx_kl']):.6f}",
         f"explained_variance: {float(s['explained_variance']):.4f}",
-        f"buffered_chunks: {s['buffered_chunks']}",
-        f"stale_chunks: {s['stale_chunks']}",
-        f"rejected_batches: {s['rejected_batches']}",
-        f"actors: {len(s['actors'])}",
+        "used_lag_histogram: " + join(s["used_lag_histogram"]),
     ]
+    for key in ("buffered_chunks", "stale_chunks", "duplicate_chunks",
+                "dropped_incarnation_chunks", "rejected_batches", "evicted_actors",
+                "rejected_requests", "deadline_iterations", "late_chunks", "refused_takeovers",
+                "checkpoint_failures", "listener_restarts"):
+        lines.append(f"{key}: {s[key]}")
+    lines.append(f"actors: {len(s['actors'])}")
+    if s.get("checkpoint_error"):
+        lines.append(f"checkpoint_error: {s['checkpoint_error']}")
+    lines.append(f"evaluations: {s['evaluations']}")
+    if s["evaluations"] > 0:
+        for key in ("last_evaluation", "best_evaluation"):
+            e = s.get(key, {})
+            lines.append(f"{key}: version {e.get('version', 0)}, "
+                         f"success {float(e.get('success', 0)):.4f}, "
+                         f"stage_success {float(e.get('stage_success', 0)):.4f}, "
+                         f"mean_h {float(e.get('mean_h', 0)):.3f}, "
+                         f"episodes {e.get('episodes', 0)}")
     for a in s["actors"]:
-        lines.append(f"actor {a['actor_id']}: incarnation {a['incarnation_id']:016x}, "
-                     f"seen {float(a['seconds_since_seen']):.1f} s ago, chunks {a['chunks']}, "
-                     f"last_version {a['last_version']}, lag {a['lag']}")
+        lines.append(f"actor {a['actor_id']}: {'alive' if a['alive'] else 'silent'}, "
+                     f"address {a['address']}, incarnation {a['incarnation_id']:016x}, "
+                     f"seen {float(a['seconds_since_seen']):.1f} s ago, chunks {a['chunks']} "
+                     f"({float(a['chunks_per_second']):.1f}/s), "
+                     f"last_version {a['last_version']}, lag {a['lag']}, "
+                     f"dropped {a['dropped_chunks']}")
     return "\n".join(lines)
 
 
