@@ -26,6 +26,7 @@
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/file_io.h"
 #include "common/flag_help.h"
+#include "common/log.h"
 #include "common/text_config.h"
 #include "common/thread_pool.h"
 
@@ -123,7 +124,7 @@ int main(int argc, char** argv) {
   absl::ParseCommandLine(argc, argv);
   const absl::Status s = dehp::Run();
   if (!s.ok()) {
-    std::fprintf(stderr, "dehp-actor: %s\n", std::string(s.message()).c_str());
+    dehp::Log(dehp::LogLevel::kError, "dehp-actor: %s\n", std::string(s.message()).c_str());
     return 1;
   }
   return 0;

@@ -9,6 +9,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "common/log.h"
 
 namespace dehp::actor {
 
@@ -18,8 +19,8 @@ void PrintWarning(const char* message) {
   constexpr int kMaxPrinted = 10;
   const int n = warnings_printed.fetch_add(1);
   if (n < kMaxPrinted) {
-    std::fprintf(stderr, "dehp: MuJoCo warning: %s%s\n", message,
-                 n + 1 == kMaxPrinted ? " (further warnings are only counted)" : "");
+    Log(LogLevel::kWarning, "dehp: MuJoCo warning: %s%s\n", message,
+        n + 1 == kMaxPrinted ? " (further warnings are only counted)" : "");
   }
 }
 }  // namespace
@@ -123,7 +124,7 @@ int FatalWarningCount(const mjData* d) {
 int RequireId(const mjModel* m, int type, const char* name) {
   const int id = mj_name2id(m, type, name);
   if (id < 0) {
-    std::fprintf(stderr, "dehp: generated model lacks object '%s'\n", name);
+    Log(LogLevel::kWarning, "dehp: generated model lacks object '%s'\n", name);
     std::abort();
   }
   return id;

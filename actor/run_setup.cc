@@ -8,6 +8,7 @@
 #include "common/crc32c.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/file_io.h"
+#include "common/log.h"
 #include "common/text_config.h"
 #include "google/protobuf/text_format.h"
 #include "google/protobuf/util/message_differencer.h"
@@ -73,8 +74,8 @@ absl::StatusOr<TaskAndPolicy> LoadTaskAndPolicy(const v1::TaskConfig& config,
     absl::Status same = CheckSameTask(raw.task_config(), config, what);
     if (!same.ok() && !allow_task_mismatch) return same;
     if (!same.ok()) {
-      std::fprintf(stderr, "warning (--allow_task_mismatch): %s\n",
-                   std::string(same.message()).c_str());
+      Log(LogLevel::kWarning, "warning (--allow_task_mismatch): %s\n",
+          std::string(same.message()).c_str());
     }
   } else if (!raw.task().empty() && raw.task() != r.task->spec().name && raw.task() != "imported" &&
              raw.task() != "synthetic_reach") {

@@ -2,6 +2,7 @@ add_library(dehp_common
   checkpoint.cc
   crc32c.cc
   file_io.cc
+  log.cc
   metrics_file.cc
   npy.cc
   rng.cc

@@ -55,16 +55,16 @@ work, actors = sys.argv[1], int(sys.argv[2])
 train = open(work + "/train.textproto").read()
 publish, learned, chunks, sent = {}, {}, {}, {}
 for line in open(work + "/learner.log"):
-    m = re.match(r"(\S+) dehp-learner: iteration (\d+) -> version (\d+): (\d+) chunks", line)
+    m = re.match(r"(\S+) .*dehp-learner: iteration (\d+) -> version (\d+): (\d+) chunks", line)
     if m:
         t, it, v, n = float(m[1]), int(m[2]), int(m[3]), int(m[4])
         learned[it], publish[v], chunks[it] = t, t, n
-    m = re.match(r"(\S+) dehp-learner: .*listening", line)
+    m = re.match(r"(\S+) .*dehp-learner: .*listening", line)
     if m:
         publish[0] = float(m[1])
 for f in glob.glob(work + "/actor*.log"):
     for line in open(f):
-        m = re.match(r"(\S+) dehp-actor \S+: sent \d+ chunks of version (\d+)", line)
+        m = re.match(r"(\S+) .*dehp-actor \S+: sent \d+ chunks of version (\d+)", line)
         if m:
             v = int(m[2])
             sent[v] = max(sent.get(v, 0), float(m[1]))

@@ -32,6 +32,7 @@
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/file_io.h"
 #include "common/flag_help.h"
+#include "common/log.h"
 #include "common/metrics_file.h"
 #include "common/text_config.h"
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
@@ -157,7 +158,7 @@ absl::Status Run() {
   // limit rather than a low default soft one.
   const std::string raised = service::RaiseOpenFileLimit();
   if (!raised.empty()) {
-    std::printf("dehp-learner: open file limit raised %s\n", raised.c_str());
+    Log(LogLevel::kInfo, "dehp-learner: open file limit raised %s\n", raised.c_str());
   }
   const std::string mode = absl::GetFlag(FLAGS_mode);
   if (mode != "sync" && mode != "async") {
@@ -233,8 +234,8 @@ absl::Status Run() {
       s = TruncateMetricsFile((fs::path(out) / "metrics.jsonl").string(), c->iteration() - 1,
                               /*csv=*/false);
       if (!s.ok()) return s;
-      std::printf("dehp-learner: resumed from %s at version %lld\n", from.c_str(),
-                  static_cast<long long>(c->iteration()));
+      Log(LogLevel::kInfo, "dehp-learner: resumed from %s at version %lld\n", from.c_str(),
+          static_cast<long long>(c->iteration()));
     } else if (absl::IsDataLoss(c.status()) && absl::GetFlag(FLAGS_fresh)) {
       // Keep the unreadable run for inspection, start over beside it.
       const fs::path aside =
@@ -252,8 +253,9 @@ absl::Status Run() {
                                                           aside.string(), ": ", ec.message()));
         }
       }
-      std::printf("dehp-learner: %s; --fresh: moved %zu files to %s, starting at version 0\n",
-                  std::string(c.status().message()).c_str(), moved.size(), aside.c_str());
+      Log(LogLevel::kInfo,
+          "dehp-learner: %s; --fresh: moved %zu files to %s, starting at version 0\n",
+          std::string(c.status().message()).c_str(), moved.size(), aside.c_str());
     } else if (absl::IsDataLoss(c.status())) {
       return absl::DataLossError(absl::StrCat(
           c.status().message(), ": refusing to start over on top of them (that would overwrite ",
@@ -362,14 +364,15 @@ absl::Status Run() {
   absl::Status s =
       WriteFileAtomic((fs::path(out) / "learner.port").string(), absl::StrCat(port, "\n"));
   if (!s.ok()) return s;
-  std::printf("dehp-learner: %s, %s mode%s, %s, listening on %s port %d, version %lld of %d\n",
-              spec.name.c_str(), mode.c_str(),
-              async ? absl::StrCat(" (max lag ", max_lag, ", ", bo.chunks_per_iteration,
-                                   " chunks per iteration)")
-                          .c_str()
-                    : "",
-              security->description.c_str(), host.c_str(), port,
-              static_cast<long long>((*learner)->iteration()), tc.iterations());
+  Log(LogLevel::kInfo,
+      "dehp-learner: %s, %s mode%s, %s, listening on %s port %d, version %lld of %d\n",
+      spec.name.c_str(), mode.c_str(),
+      async ? absl::StrCat(" (max lag ", max_lag, ", ", bo.chunks_per_iteration,
+                           " chunks per iteration)")
+                  .c_str()
+            : "",
+      security->description.c_str(), host.c_str(), port,
+      static_cast<long long>((*learner)->iteration()), tc.iterations());
   std::fflush(stdout);
 
   // Detached: it may still be blocked in read() when main returns.
@@ -392,10 +395,10 @@ absl::Status Run() {
       stuck = queued.has_value() && *queued > 0 ? stuck + 1 : 0;
       if (stuck < 3) continue;
       stuck = 0;
-      std::fprintf(stderr,
-                   "dehp-learner: %d connection(s) waited over 4 s to be accepted (%d of %ld file "
-                   "descriptors open): gRPC stopped accepting; rebuilding the server on port %d\n",
-                   *queued, service::OpenFileCount(), service::OpenFileLimit(), port);
+      Log(LogLevel::kWarning,
+          "dehp-learner: %d connection(s) waited over 4 s to be accepted (%d of %ld file "
+          "descriptors open): gRPC stopped accepting; rebuilding the server on port %d\n",
+          *queued, service::OpenFileCount(), service::OpenFileLimit(), port);
       absl::MutexLock lock(&server_mu);
       server->Shutdown(absl::ToChronoTime(absl::Now() + absl::Seconds(1)));
       server.reset();
@@ -412,12 +415,12 @@ absl::Status Run() {
         return;
       }
       service.CountListenerRestart();
-      std::fprintf(stderr, "dehp-learner: listening again on port %d\n", port);
+      Log(LogLevel::kWarning, "dehp-learner: listening again on port %d\n", port);
     }
   });
 
   const std::string reason = drain.Await();
-  std::printf("dehp-learner: draining (%s)\n", reason.c_str());
+  Log(LogLevel::kInfo, "dehp-learner: draining (%s)\n", reason.c_str());
   std::fflush(stdout);
   stop_watchdog.Notify();
   watchdog.join();
@@ -429,8 +432,8 @@ absl::Status Run() {
   publisher.AwaitAllFinished(absl::Seconds(3));
   if (server != nullptr) server->Shutdown(absl::ToChronoTime(absl::Now() + absl::Seconds(2)));
   if (!s.ok()) return s;
-  std::printf("dehp-learner: stopped at version %lld\n",
-              static_cast<long long>((*learner)->iteration()));
+  Log(LogLevel::kInfo, "dehp-learner: stopped at version %lld\n",
+      static_cast<long long>((*learner)->iteration()));
   return absl::OkStatus();
 }
 
@@ -476,7 +479,7 @@ int main(int argc, char** argv) {
   absl::Status s = dehp::InstallSignalHandlers();
   if (s.ok()) s = dehp::Run();
   if (!s.ok()) {
-    std::fprintf(stderr, "dehp-learner: %s\n", std::string(s.message()).c_str());
+    dehp::Log(dehp::LogLevel::kError, "dehp-learner: %s\n", std::string(s.message()).c_str());
     return 1;
   }
   return 0;

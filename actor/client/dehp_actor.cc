@@ -11,6 +11,7 @@
 #include "absl/time/clock.h"
 #include "actor/client/iteration_collector.h"
 #include "common/diffusion/policy_checkpoint.h"
+#include "common/log.h"
 #include "common/rng.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "grpcpp/channel.h"
@@ -52,8 +53,8 @@ absl::Status DehpActor::Run() {
                                                  s.message()));
     }
     const absl::Duration wait = backoff * (0.5 + jitter.Uniform());
-    std::fprintf(stderr, "dehp-actor %s: %s; reconnecting in %s\n", options_.actor_id.c_str(),
-                 std::string(s.message()).c_str(), absl::FormatDuration(wait).c_str());
+    Log(LogLevel::kWarning, "dehp-actor %s: %s; reconnecting in %s\n", options_.actor_id.c_str(),
+        std::string(s.message()).c_str(), absl::FormatDuration(wait).c_str());
     absl::SleepFor(wait);
     backoff = std::min(backoff * 2, options_.max_backoff);
   }
@@ -113,9 +114,10 @@ absl::Status DehpActor::Session(bool* registered) {
   learner_incarnation_ = reg->learner_incarnation();
   heartbeat_ = reg->heartbeat_seconds() > 0 ? absl::Seconds(reg->heartbeat_seconds())
                                             : options_.default_heartbeat;
-  std::printf("dehp-actor %s: registered at version %lld, %s mode (%d envs x %d steps/iteration)\n",
-              options_.actor_id.c_str(), static_cast<long long>(reg->version()),
-              reg->mode().c_str(), tc.envs(), tc.steps_per_env());
+  Log(LogLevel::kInfo,
+      "dehp-actor %s: registered at version %lld, %s mode (%d envs x %d steps/iteration)\n",
+      options_.actor_id.c_str(), static_cast<long long>(reg->version()), reg->mode().c_str(),
+      tc.envs(), tc.steps_per_env());
   std::fflush(stdout);
 
   if (head_ == nullptr) {
@@ -135,8 +137,9 @@ absl::Status DehpActor::Session(bool* registered) {
     const size_t n = outbox_.pending();
     absl::Status s = outbox_.Flush(&stream);
     if (!s.ok()) return s;
-    std::printf("dehp-actor %s: re-sent %zu unacknowledged batch(es) (%lld duplicate chunks)\n",
-                options_.actor_id.c_str(), n, static_cast<long long>(outbox_.duplicate()));
+    Log(LogLevel::kInfo,
+        "dehp-actor %s: re-sent %zu unacknowledged batch(es) (%lld duplicate chunks)\n",
+        options_.actor_id.c_str(), n, static_cast<long long>(outbox_.duplicate()));
     std::fflush(stdout);
   }
   if (reg->mode() == "async") return AsyncLoop(*reg, &weights, &stream);
@@ -165,8 +168,8 @@ absl::Status DehpActor::SyncLoop(const v1::RegisterResponse& reg, WeightsSubscri
     if (!w.ok()) return w.status();
     const int64_t version = (*w)->version();
     if ((*w)->training_done()) {
-      std::printf("dehp-actor %s: training done at version %lld\n", options_.actor_id.c_str(),
-                  static_cast<long long>(version));
+      Log(LogLevel::kInfo, "dehp-actor %s: training done at version %lld\n",
+          options_.actor_id.c_str(), static_cast<long long>(version));
       return absl::OkStatus();
     }
     absl::Status s = Load(**w);
@@ -206,9 +209,10 @@ absl::Status DehpActor::SyncLoop(const v1::RegisterResponse& reg, WeightsSubscri
     // The iteration's buffers were freed on worker threads; hand the memory
     // back to the system instead of keeping each arena's high-water mark.
     malloc_trim(0);
-    std::printf("dehp-actor %s: sent %zu chunks of version %lld (%lld episodes, %lld successes)\n",
-                options_.actor_id.c_str(), it.transitions.size(), static_cast<long long>(version),
-                static_cast<long long>(it.episodes), static_cast<long long>(it.successes));
+    Log(LogLevel::kInfo,
+        "dehp-actor %s: sent %zu chunks of version %lld (%lld episodes, %lld successes)\n",
+        options_.actor_id.c_str(), it.transitions.size(), static_cast<long long>(version),
+        static_cast<long long>(it.episodes), static_cast<long long>(it.successes));
     std::fflush(stdout);
     target = version + 1;
   }
@@ -249,8 +253,8 @@ absl::Status DehpActor::AsyncLoop(const v1::RegisterResponse& reg, WeightsSubscr
     if (!w.ok()) return w.status();
     if (*w != nullptr && (*w)->version() > loaded_version_) {
       if ((*w)->training_done()) {
-        std::printf("dehp-actor %s: training done at version %lld\n", options_.actor_id.c_str(),
-                    static_cast<long long>((*w)->version()));
+        Log(LogLevel::kInfo, "dehp-actor %s: training done at version %lld\n",
+            options_.actor_id.c_str(), static_cast<long long>((*w)->version()));
         return absl::OkStatus();
       }
       absl::Status s = Load(**w);
@@ -287,10 +291,10 @@ absl::Status DehpActor::AsyncLoop(const v1::RegisterResponse& reg, WeightsSubscr
     absl::Status s = outbox_.Flush(stream);
     if (!s.ok()) return s;
     if (absl::Now() - last_report > absl::Seconds(10)) {
-      std::printf("dehp-actor %s: %lld chunks sent, weights v%lld, learner at v%lld\n",
-                  options_.actor_id.c_str(), static_cast<long long>(sent_chunks),
-                  static_cast<long long>(loaded_version_),
-                  static_cast<long long>(outbox_.last_ack_version()));
+      Log(LogLevel::kInfo, "dehp-actor %s: %lld chunks sent, weights v%lld, learner at v%lld\n",
+          options_.actor_id.c_str(), static_cast<long long>(sent_chunks),
+          static_cast<long long>(loaded_version_),
+          static_cast<long long>(outbox_.last_ack_version()));
       std::fflush(stdout);
       last_report = absl::Now();
     }

@@ -10,6 +10,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "common/checkpoint.h"
+#include "common/log.h"
 
 namespace dehp::service {
 namespace {
@@ -87,8 +88,8 @@ absl::StatusOr<v1::LearnerCheckpoint> CheckpointDir::Newest(std::string* path) c
       *path = p;
       return c;
     }
-    std::fprintf(stderr, "dehp: warning: skipping %s: %s\n", p.c_str(),
-                 std::string(s.message()).c_str());
+    Log(LogLevel::kWarning, "dehp: warning: skipping %s: %s\n", p.c_str(),
+        std::string(s.message()).c_str());
   }
   if (names.empty()) return absl::NotFoundError(absl::StrCat("no checkpoint in '", dir_, "'"));
   return absl::DataLossError(absl::StrCat("'", dir_, "' holds ", names.size(),

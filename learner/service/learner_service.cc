@@ -8,6 +8,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
 #include "common/dehp/transition_codec.h"
+#include "common/log.h"
 #include "grpcpp/impl/codegen/proto_utils.h"
 #include "learner/service/server_security.h"
 #include "proto/grpc_status.h"
@@ -74,8 +75,8 @@ class TransitionsReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc
         ValidateBatch(batch_, service_->options().shape, service_->buffer()->version());
     if (!s.ok()) {
       service_->CountRejected();
-      std::fprintf(stderr, "dehp-learner: rejected a batch from '%s': %s\n",
-                   batch_.actor_id().c_str(), std::string(s.message()).c_str());
+      Log(LogLevel::kWarning, "dehp-learner: rejected a batch from '%s': %s\n",
+          batch_.actor_id().c_str(), std::string(s.message()).c_str());
       Finish(ToGrpcStatus(s));
       return;
     }
@@ -197,8 +198,8 @@ grpc::ServerUnaryReactor* LearnerService::Register(grpc::CallbackServerContext* 
                                                    grpc::ByteBuffer* response) {
   const absl::Status auth = CheckToken(*ctx, options_.token);
   if (!auth.ok()) {  // before decoding: strangers learn nothing about the payload
-    std::fprintf(stderr, "dehp-learner: refused a Register from %s: %s\n", ctx->peer().c_str(),
-                 std::string(auth.message()).c_str());
+    Log(LogLevel::kWarning, "dehp-learner: refused a Register from %s: %s\n", ctx->peer().c_str(),
+        std::string(auth.message()).c_str());
     grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
     reactor->Finish(ToGrpcStatus(auth));
     return reactor;
@@ -262,13 +263,14 @@ grpc::Status LearnerService::DoRegister(grpc::CallbackServerContext* ctx,
     v1::LearnerStatus st;
     if (loop_ != nullptr) loop_->FillStatus(&st);
     resp->set_training_done(st.training_done());
-    std::printf("dehp-learner: actor '%s' (incarnation %016llx) registered at version %lld\n",
-                req->actor_id().c_str(), static_cast<unsigned long long>(req->incarnation_id()),
-                static_cast<long long>(resp->version()));
+    Log(LogLevel::kInfo,
+        "dehp-learner: actor '%s' (incarnation %016llx) registered at version %lld\n",
+        req->actor_id().c_str(), static_cast<unsigned long long>(req->incarnation_id()),
+        static_cast<long long>(resp->version()));
     std::fflush(stdout);
   } else {
-    std::fprintf(stderr, "dehp-learner: refused registration: %s\n",
-                 std::string(s.message()).c_str());
+    Log(LogLevel::kWarning, "dehp-learner: refused registration: %s\n",
+        std::string(s.message()).c_str());
   }
   return ToGrpcStatus(s);
 }
@@ -370,13 +372,13 @@ grpc::Status LearnerService::DoShutdown(grpc::CallbackServerContext* ctx,
   if (!MayControl(ctx)) {
     // Without client authentication (a learner started with --insecure, or
     // with server-only TLS) only this machine may stop the run.
-    std::fprintf(stderr, "dehp-learner: refused Shutdown from %s (no client authentication)\n",
-                 ctx->peer().c_str());
+    Log(LogLevel::kWarning, "dehp-learner: refused Shutdown from %s (no client authentication)\n",
+        ctx->peer().c_str());
     return grpc::Status(grpc::StatusCode::PERMISSION_DENIED,
                         "Shutdown needs client authentication (a token or mTLS) or a "
                         "caller on the learner's machine");
   }
-  std::printf("dehp-learner: Shutdown requested by %s\n", ctx->peer().c_str());
+  Log(LogLevel::kInfo, "dehp-learner: Shutdown requested by %s\n", ctx->peer().c_str());
   std::fflush(stdout);
   options_.request_drain(req.reason().empty() ? "Shutdown RPC" : req.reason());
   return grpc::Status::OK;

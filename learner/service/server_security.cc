@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/strip.h"
 #include "common/file_io.h"
+#include "common/log.h"
 #include "grpcpp/security/auth_context.h"
 #include "grpcpp/security/server_credentials.h"
 
@@ -42,10 +43,10 @@ absl::StatusOr<std::string> ReadTokenFile(const std::string& path) {
   struct stat st;
   if (::stat(path.c_str(), &st) == 0 && (st.st_mode & 077) != 0) {
     // As ssh does for a private key: say so, but go on.
-    std::fprintf(stderr,
-                 "warning: token file '%s' is readable by group or others (mode %04o); "
-                 "chmod 600 it\n",
-                 path.c_str(), static_cast<unsigned>(st.st_mode & 07777));
+    Log(LogLevel::kWarning,
+        "warning: token file '%s' is readable by group or others (mode %04o); "
+        "chmod 600 it\n",
+        path.c_str(), static_cast<unsigned>(st.st_mode & 07777));
   }
   const std::string token(absl::StripAsciiWhitespace(*s));
   if (token.empty())

@@ -9,6 +9,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/time/clock.h"
 #include "common/diffusion/policy_checkpoint.h"
+#include "common/log.h"
 #include "common/metrics_file.h"
 #include "learner/metrics_row.h"
 
@@ -74,8 +75,8 @@ void TrainingLoop::Loop() {
       last_eviction_check = absl::Now();
       const int evicted = buffer_->EvictSilent();
       if (evicted > 0) {
-        std::printf("dehp-learner: evicted %d silent actor(s); their buffered chunks dropped\n",
-                    evicted);
+        Log(LogLevel::kInfo,
+            "dehp-learner: evicted %d silent actor(s); their buffered chunks dropped\n", evicted);
         std::fflush(stdout);
       }
     }
@@ -84,11 +85,11 @@ void TrainingLoop::Loop() {
       continue;
     }
     if (!it.late_actors.empty()) {
-      std::fprintf(stderr,
-                   "dehp-learner: version %lld: iteration deadline passed; learning from %s "
-                   "without the late actor(s) %s (their chunks of this version are dropped)\n",
-                   static_cast<long long>(it.version), absl::StrJoin(it.actors, ", ").c_str(),
-                   absl::StrJoin(it.late_actors, ", ").c_str());
+      Log(LogLevel::kWarning,
+          "dehp-learner: version %lld: iteration deadline passed; learning from %s "
+          "without the late actor(s) %s (their chunks of this version are dropped)\n",
+          static_cast<long long>(it.version), absl::StrJoin(it.actors, ", ").c_str(),
+          absl::StrJoin(it.late_actors, ", ").c_str());
     }
     if (it.transitions.empty()) {
       // Every actor ended its iteration without chunks (cannot happen with
@@ -187,13 +188,13 @@ void TrainingLoop::Loop() {
       jl << MetricsJsonLine(row);
     }
     if (st.skipped_steps > 0) {
-      std::fprintf(stderr,
-                   "dehp-learner: iteration %lld: %d optimizer steps skipped (non-finite loss "
-                   "or gradient); this iteration's data came from actors %s\n",
-                   static_cast<long long>(version - 1), st.skipped_steps,
-                   absl::StrJoin(it.actors, ", ").c_str());
+      Log(LogLevel::kWarning,
+          "dehp-learner: iteration %lld: %d optimizer steps skipped (non-finite loss "
+          "or gradient); this iteration's data came from actors %s\n",
+          static_cast<long long>(version - 1), st.skipped_steps,
+          absl::StrJoin(it.actors, ", ").c_str());
     }
-    std::printf(
+    Log(LogLevel::kInfo,
         "dehp-learner: iteration %lld -> version %lld: %zu chunks from %zu actors, "
         "success %.1f%%, mean h %.2f, v_loss %.4f, max lag %lld\n",
         static_cast<long long>(version - 1), static_cast<long long>(version), it.transitions.size(),
@@ -210,13 +211,14 @@ void TrainingLoop::Loop() {
     if (version % options_.train_config.checkpoint_every() == 0 || last || retry) {
       const absl::Status s = Checkpoint();
       if (!s.ok()) {
-        std::fprintf(stderr,
-                     "dehp-learner: checkpoint at version %lld failed (retried after the next "
-                     "iteration): %s\n",
-                     static_cast<long long>(version), std::string(s.message()).c_str());
+        Log(LogLevel::kWarning,
+            "dehp-learner: checkpoint at version %lld failed (retried after the next "
+            "iteration): %s\n",
+            static_cast<long long>(version), std::string(s.message()).c_str());
       } else if (retry) {
-        std::printf("dehp-learner: checkpoint at version %lld written after earlier failures\n",
-                    static_cast<long long>(version));
+        Log(LogLevel::kInfo,
+            "dehp-learner: checkpoint at version %lld written after earlier failures\n",
+            static_cast<long long>(version));
       }
     }
     if (last) {

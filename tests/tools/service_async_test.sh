@@ -131,7 +131,7 @@ wait "$learner_pid" 2> /dev/null || true
 learner_pid=$!
 pids+=("$learner_pid")
 wait_for 20 "$dehp" status --learner="$addr" || fail "restarted learner did not come up"
-resumed=$(sed -n 's/^dehp-learner: resumed from .* at version \([0-9]*\)$/\1/p' "$work/learner2.log")
+resumed=$(sed -n 's/^.*dehp-learner: resumed from .* at version \([0-9]*\)$/\1/p' "$work/learner2.log")
 [[ -n $resumed ]] || fail "restarted learner did not resume"
 wait_for 60 version_at_least $((resumed + 3)) || fail "actor b did not rejoin the restarted learner"
 kill -0 "$actor_b_pid" || fail "actor b died across the learner restart"
@@ -142,6 +142,6 @@ echo "learner restarted at version $resumed; actor b rejoined"
 rc=0; wait "$learner_pid" || rc=$?
 [[ $rc -eq 0 ]] || fail "learner exit code $rc"
 grep -q "draining (async test done)" "$work/learner2.log" || fail "no drain"
-stopped=$(sed -n 's/^dehp-learner: stopped at version //p' "$work/learner2.log")
+stopped=$(sed -n 's/^.*dehp-learner: stopped at version //p' "$work/learner2.log")
 [[ -e "$run/$(printf 'ckpt-%06d.ckpt' "$stopped")" ]] || fail "no final checkpoint for v$stopped"
 echo "service async test passed"

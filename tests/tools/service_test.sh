@@ -144,7 +144,7 @@ kill -TERM "$learner_pid"
 rc=0; wait "$learner_pid" || rc=$?
 [[ $rc -eq 0 ]] || fail "SIGTERM exit code $rc"
 grep -q "draining (SIGTERM)" "$work/learner2.log" || fail "no drain on SIGTERM"
-stopped=$(sed -n 's/^dehp-learner: stopped at version //p' "$work/learner2.log")
+stopped=$(sed -n 's/^.*dehp-learner: stopped at version //p' "$work/learner2.log")
 [[ -e "$run/$(printf 'ckpt-%06d.ckpt' "$stopped")" ]] || fail "no final checkpoint for v$stopped"
 
 # the Shutdown RPC drains the same way
@@ -155,7 +155,7 @@ wait_for 60 version_at_least $((stopped + 1)) || fail "no progress after the SIG
 rc=0; wait "$learner_pid" || rc=$?
 [[ $rc -eq 0 ]] || fail "Shutdown exit code $rc"
 grep -q "draining (service_probe)" "$work/learner3.log" || fail "no drain on Shutdown"
-stopped=$(sed -n 's/^dehp-learner: stopped at version //p' "$work/learner3.log")
+stopped=$(sed -n 's/^.*dehp-learner: stopped at version //p' "$work/learner3.log")
 [[ -e "$run/$(printf 'ckpt-%06d.ckpt' "$stopped")" ]] || fail "no final checkpoint for v$stopped"
 
 # the last restart runs to the end; everyone exits 0

@@ -153,7 +153,7 @@ wait_for 90 restarted || fail "job did not restart after requeue ($(job_state "$
 log1=$run/logs/learner-$job-r1.log
 wait_for 30 grep -q "listening on .*port" "$log1" || fail "requeued learner did not start"
 grep -q "draining (SIGTERM)" "$run/logs/learner-$job-r0.log" || fail "requeue did not drain"
-resumed=$(sed -n 's/^dehp-learner: resumed from .* at version \([0-9]*\)$/\1/p' "$log1")
+resumed=$(sed -n 's/^.*dehp-learner: resumed from .* at version \([0-9]*\)$/\1/p' "$log1")
 [[ -n $resumed && $resumed -ge 3 ]] || fail "requeued learner did not resume from a checkpoint"
 echo "requeued job $job resumed at version $resumed"
 wait_for 60 version_at_least $((resumed + 1)) || fail "no training after the requeue"
@@ -167,7 +167,7 @@ grep -q "time limit: draining the learner" "$work/dehp-$job.out" || fail "USR1 t
 grep -q "draining (SIGTERM)" "$log1" || fail "USR1 did not drain the learner"
 log2=$run/logs/learner-$job-r2.log
 wait_for 30 grep -q "listening on .*port" "$log2" || fail "self-requeued learner did not start"
-resumed2=$(sed -n 's/^dehp-learner: resumed from .* at version \([0-9]*\)$/\1/p' "$log2")
+resumed2=$(sed -n 's/^.*dehp-learner: resumed from .* at version \([0-9]*\)$/\1/p' "$log2")
 [[ -n $resumed2 && $resumed2 -gt $resumed ]] || fail "self-requeued learner did not resume"
 echo "self-requeued job $job (time-limit signal) resumed at version $resumed2"
 wait_for 60 version_at_least $((resumed2 + 1)) || fail "no training after the self-requeue"
@@ -176,7 +176,7 @@ wait_for 60 version_at_least $((resumed2 + 1)) || fail "no training after the se
 scancel "$job"
 wait_for 60 job_gone "$job" || fail "job $job did not end after scancel"
 grep -q "draining (SIGTERM)" "$log2" || fail "scancel did not drain the learner"
-stopped=$(sed -n 's/^dehp-learner: stopped at version //p' "$log2")
+stopped=$(sed -n 's/^.*dehp-learner: stopped at version //p' "$log2")
 [[ -n $stopped && $stopped -gt $resumed2 ]] || fail "no clean stop after scancel"
 [[ -e $run/$(printf 'ckpt-%06d.ckpt' "$stopped") ]] || fail "no checkpoint for v$stopped"
 echo "scancel drained job $job at version $stopped"
@@ -188,7 +188,7 @@ wait_for 90 job_gone "$job2" || fail "job $job2 did not finish"
 log3=$run/logs/learner-$job2-r0.log
 grep -q "resumed from .*ckpt-$(printf %06d "$stopped").ckpt at version $stopped" "$log3" ||
   fail "job $job2 did not resume at version $stopped"
-grep -q "^dehp-learner: stopped at version $iterations$" "$log3" || fail "job $job2 did not finish"
+grep -q "dehp-learner: stopped at version $iterations$" "$log3" || fail "job $job2 did not finish"
 grep -q "learner exited with 0" "$work/dehp-$job2.out" || fail "job $job2 learner exit code"
 for i in 0 1; do
   grep -q "training done at version $iterations" "$run/logs/actor-$i-$job2-r0.log" ||

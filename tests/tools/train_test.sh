@@ -105,7 +105,7 @@ rc=0; wait "$train_pid" || rc=$?
 grep -q "run the same command again to resume" "$work/train_b1.log" || fail "no resume hint"
 pgrep -f -- "--out=$work/b/run" > /dev/null && fail "learner still running after SIGINT"
 pgrep -f -- "$work/b/task.textproto" > /dev/null && fail "actors still running after SIGINT"
-stopped=$(sed -n 's/^dehp-learner: stopped at version //p' "$work/b/logs/learner.log")
+stopped=$(sed -n 's/^.*dehp-learner: stopped at version //p' "$work/b/logs/learner.log")
 [[ -n $stopped ]] || fail "learner did not drain"
 "${train[@]}" --out="$work/b" > "$work/train_b2.log" 2>&1 || fail "resumed run failed"
 grep -q "resumed from .* at version $stopped" "$work/b/logs/learner.log" || fail "no resume"
