@@ -12,6 +12,8 @@ constexpr int kPanel = 32;  // output columns per panel (two 16-float vectors)
 constexpr int kRows = 8;    // batch rows per micro-tile
 
 #define DEHP_AVX512 __attribute__((target("avx512f")))
+#define DEHP_AVX2 __attribute__((target("avx2,fma")))
+constexpr int kRowsAvx2 = 6;  // 6 rows x 16 outputs: 12 accumulators of 16 ymm registers
 
 // y[r, 0:valid] (+)= sum_k x[r, k] * panel[k, 0:valid] for r < MR.
 template <int MR>
@@ -22,6 +24,7 @@ DEHP_AVX512 void Tile(const float* x, int ldx, const float* panel, int k, float*
   const __mmask16 m1 =
       rest >= 16 ? 0xFFFF : (rest <= 0 ? 0 : static_cast<__mmask16>((1u << rest) - 1));
   __m512 acc0[MR], acc1[MR];
+#pragma GCC unroll 8
   for (int r = 0; r < MR; ++r) {
     acc0[r] = accumulate ? _mm512_maskz_loadu_ps(m0, y + r * ldy) : _mm512_setzero_ps();
     acc1[r] = accumulate ? _mm512_maskz_loadu_ps(m1, y + r * ldy + 16) : _mm512_setzero_ps();
@@ -29,12 +32,14 @@ DEHP_AVX512 void Tile(const float* x, int ldx, const float* panel, int k, float*
   for (int kk = 0; kk < k; ++kk) {
     const __m512 w0 = _mm512_load_ps(panel + kk * kPanel);
     const __m512 w1 = _mm512_load_ps(panel + kk * kPanel + 16);
+#pragma GCC unroll 8
     for (int r = 0; r < MR; ++r) {
       const __m512 xb = _mm512_set1_ps(x[r * ldx + kk]);
       acc0[r] = _mm512_fmadd_ps(xb, w0, acc0[r]);
       acc1[r] = _mm512_fmadd_ps(xb, w1, acc1[r]);
     }
   }
+#pragma GCC unroll 8
   for (int r = 0; r < MR; ++r) {
     _mm512_mask_storeu_ps(y + r * ldy, m0, acc0[r]);
     _mm512_mask_storeu_ps(y + r * ldy + 16, m1, acc1[r]);
@@ -45,11 +50,95 @@ using TileFn = void (*)(const float*, int, const float*, int, float*, int, int, 
 const TileFn kTiles[kRows + 1] = {nullptr,  &Tile<1>, &Tile<2>, &Tile<3>, &Tile<4>,
                                   &Tile<5>, &Tile<6>, &Tile<7>, &Tile<8>};
 
+// The AVX2 + FMA sibling: one half panel (16 of its 32 columns; `half`
+// points at them, rows kPanel floats apart), MR <= 6 batch rows. Each output
+// is the same chain of FMAs over k as in Tile, so both kernels give
+// bit-identical results.
+template <int MR>
+DEHP_AVX2 void TileAvx2(const float* x, int ldx, const float* half, int k, float* y, int ldy,
+                        int valid, bool accumulate) {
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i m0 = _mm256_cmpgt_epi32(_mm256_set1_epi32(valid), lane);
+  const __m256i m1 = _mm256_cmpgt_epi32(_mm256_set1_epi32(valid - 8), lane);
+  __m256 acc0[MR], acc1[MR];
+#pragma GCC unroll 8
+  for (int r = 0; r < MR; ++r) {
+    acc0[r] = accumulate ? _mm256_maskload_ps(y + r * ldy, m0) : _mm256_setzero_ps();
+    acc1[r] = accumulate ? _mm256_maskload_ps(y + r * ldy + 8, m1) : _mm256_setzero_ps();
+  }
+  for (int kk = 0; kk < k; ++kk) {
+    const __m256 w0 = _mm256_load_ps(half + kk * kPanel);
+    const __m256 w1 = _mm256_load_ps(half + kk * kPanel + 8);
+#pragma GCC unroll 8
+    for (int r = 0; r < MR; ++r) {
+      const __m256 xb = _mm256_broadcast_ss(x + r * ldx + kk);
+      acc0[r] = _mm256_fmadd_ps(xb, w0, acc0[r]);
+      acc1[r] = _mm256_fmadd_ps(xb, w1, acc1[r]);
+    }
+  }
+#pragma GCC unroll 8
+  for (int r = 0; r < MR; ++r) {
+    _mm256_maskstore_ps(y + r * ldy, m0, acc0[r]);
+    _mm256_maskstore_ps(y + r * ldy + 8, m1, acc1[r]);
+  }
+}
+
+const TileFn kTilesAvx2[kRowsAvx2 + 1] = {nullptr,      &TileAvx2<1>, &TileAvx2<2>, &TileAvx2<3>,
+                                          &TileAvx2<4>, &TileAvx2<5>, &TileAvx2<6>};
+
+PackedKernel g_forced = PackedKernel::kAuto;
+
+PackedKernel Detect() {
+  if (__builtin_cpu_supports("avx512f")) return PackedKernel::kAvx512;
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return PackedKernel::kAvx2;
+  return PackedKernel::kPlain;
+}
+
 }  // namespace
 
-bool PackedMatrix::KernelAvailable() {
-  static const bool available = __builtin_cpu_supports("avx512f");
-  return available;
+bool PackedMatrix::KernelAvailable() { return BestKernel() != PackedKernel::kPlain; }
+
+PackedKernel PackedMatrix::BestKernel() {
+  static const PackedKernel best = Detect();
+  return best;
+}
+
+bool PackedMatrix::Supports(PackedKernel kernel) {
+  switch (kernel) {
+    case PackedKernel::kAuto:
+    case PackedKernel::kPlain:
+      return true;
+    case PackedKernel::kAvx2:
+      return BestKernel() != PackedKernel::kPlain;  // AVX-512 CPUs have AVX2 and FMA
+    case PackedKernel::kAvx512:
+      return BestKernel() == PackedKernel::kAvx512;
+  }
+  return false;
+}
+
+bool PackedMatrix::SetKernel(PackedKernel kernel) {
+  if (!Supports(kernel)) return false;
+  g_forced = kernel;
+  return true;
+}
+
+PackedKernel PackedMatrix::ActiveKernel() {
+  if (GetGemmBackend() != GemmBackend::kAuto) return PackedKernel::kPlain;
+  return g_forced == PackedKernel::kAuto ? BestKernel() : g_forced;
+}
+
+const char* PackedKernelName(PackedKernel kernel) {
+  switch (kernel) {
+    case PackedKernel::kAuto:
+      return "auto";
+    case PackedKernel::kAvx512:
+      return "avx512";
+    case PackedKernel::kAvx2:
+      return "avx2";
+    case PackedKernel::kPlain:
+      return "plain";
+  }
+  return "?";
 }
 
 PackedMatrix::PackedMatrix(ConstView<float> w) : n_(w.rows), k_(w.cols) {
@@ -72,10 +161,11 @@ PackedMatrix::PackedMatrix(ConstView<float> w) : n_(w.rows), k_(w.cols) {
 void PackedMatrix::MultiplyTransposed(ConstView<float> x, bool accumulate, MatrixF* y) const {
   const int batch = x.rows;
   if (!accumulate) y->resize(batch, n_);
-  // The packed kernel beat OpenBLAS at every batch from 1 to 256 on the
-  // [1024]x3 and [512]x3 policies (`dehp bench policy`); forcing a backend
-  // (tests, benchmarks) or a CPU without AVX-512 takes the plain path.
-  if (!KernelAvailable() || batch == 0 || GetGemmBackend() != GemmBackend::kAuto) {
+  // The packed kernels beat OpenBLAS at every batch from 1 to 256 on the
+  // [1024]x3 and [512]x3 policies (`dehp bench policy`); forcing a GEMM
+  // backend (tests, benchmarks) or a CPU without AVX2 takes the plain path.
+  const PackedKernel kernel = ActiveKernel();
+  if (kernel == PackedKernel::kPlain || batch == 0) {
     Gemm<float>(x, false, View(plain_), true, 1.0f, accumulate ? 1.0f : 0.0f, y);
     return;
   }
@@ -86,10 +176,22 @@ void PackedMatrix::MultiplyTransposed(ConstView<float> x, bool accumulate, Matri
   for (int p = 0; p < num_panels; ++p) {
     const float* panel = base + static_cast<size_t>(p) * k_ * kPanel;
     const int valid = std::min(kPanel, n_ - p * kPanel);
-    for (int r0 = 0; r0 < batch; r0 += kRows) {
-      const int mr = std::min(kRows, batch - r0);
-      kTiles[mr](x.data + static_cast<size_t>(r0) * x.ld, x.ld, panel, k_,
-                 y->data() + static_cast<size_t>(r0) * ldy + p * kPanel, ldy, valid, accumulate);
+    float* y_panel = y->data() + p * kPanel;
+    if (kernel == PackedKernel::kAvx512) {
+      for (int r0 = 0; r0 < batch; r0 += kRows) {
+        const int mr = std::min(kRows, batch - r0);
+        kTiles[mr](x.data + static_cast<size_t>(r0) * x.ld, x.ld, panel, k_,
+                   y_panel + static_cast<size_t>(r0) * ldy, ldy, valid, accumulate);
+      }
+      continue;
+    }
+    for (int h = 0; h < 2 && 16 * h < valid; ++h) {
+      for (int r0 = 0; r0 < batch; r0 += kRowsAvx2) {
+        const int mr = std::min(kRowsAvx2, batch - r0);
+        kTilesAvx2[mr](x.data + static_cast<size_t>(r0) * x.ld, x.ld, panel + 16 * h, k_,
+                       y_panel + static_cast<size_t>(r0) * ldy + 16 * h, ldy,
+                       std::min(16, valid - 16 * h), accumulate);
+      }
     }
   }
 }

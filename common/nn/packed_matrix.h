@@ -1,10 +1,12 @@
 // A frozen weight matrix repacked for fast small-batch products y = x W^T.
 //
 // W (N, K) is stored as ceil(N / 32) panels, each K rows of 32 consecutive
-// output columns (zero-padded), so one AVX-512 micro-kernel streams a panel
-// while keeping up to 8 batch rows x 32 outputs in registers. The kernel is
-// selected at run time (the binary itself targets x86-64-v3); without
-// AVX-512 products go to Gemm().
+// output columns (zero-padded). The AVX-512 micro-kernel streams a panel
+// while keeping up to 8 batch rows x 32 outputs in registers; its AVX2 + FMA
+// sibling streams half a panel with up to 6 rows x 16 outputs. Both compute
+// every output as the same chain of FMAs, so their results are bit-identical.
+// The kernel is selected at run time; without AVX2 (or with a forced GEMM
+// backend) products go to Gemm().
 //
 // Packing happens once, when the weights are frozen (ChunkSampler). The
 // packed copy does not follow later changes to the source matrix.
@@ -18,10 +20,22 @@
 
 namespace dehp::nn {
 
+enum class PackedKernel { kAuto, kAvx512, kAvx2, kPlain };
+const char* PackedKernelName(PackedKernel kernel);
+
 class PackedMatrix {
  public:
-  // True when the CPU runs the AVX-512 kernel.
+  // True when the CPU runs a packed kernel (AVX-512, or AVX2 + FMA).
   static bool KernelAvailable();
+  // The fastest kernel this CPU runs, and whether it runs `kernel`.
+  static PackedKernel BestKernel();
+  static bool Supports(PackedKernel kernel);
+  // Forces a kernel for every PackedMatrix (tests, benchmarks; kAuto: the
+  // best). False, and nothing changes, if the CPU cannot run it. Not
+  // thread-safe: set it before products run.
+  static bool SetKernel(PackedKernel kernel);
+  // What products use now (kPlain also when a GEMM backend is forced).
+  static PackedKernel ActiveKernel();
 
   PackedMatrix() = default;
   // w is (N, K); a strided view (a column block) is fine.

@@ -19,6 +19,7 @@
 #include "common/diffusion/chunk_sampler.h"
 #include "common/diffusion/diffusion_trainer.h"
 #include "common/nn/gemm.h"
+#include "common/nn/packed_matrix.h"
 #include "common/text_config.h"
 #include "tools/dehp/bench_record.h"
 #include "tools/dehp/command.h"
@@ -29,6 +30,11 @@ ABSL_FLAG(std::string, configs, "configs/policy_1024x3.textproto,configs/policy_
           "bench: policy configs to measure");
 ABSL_FLAG(std::string, torch, "auto", "bench: auto (run if /usr/bin/python3 has torch) | off");
 ABSL_FLAG(std::string, gemm, "auto", "bench: float GEMM backend: auto | eigen | blas");
+ABSL_FLAG(std::string, packed_kernel, "auto",
+          "bench: the sampler's small-batch kernel: auto | avx512 | avx2 | plain");
+ABSL_FLAG(std::string, isa, "auto",
+          "bench policy: auto (every side at its best) | avx2 (an AVX2-only machine emulated: "
+          "our AVX2 kernel, OpenBLAS Haswell kernels, torch ATEN_CPU_CAPABILITY=avx2)");
 ABSL_FLAG(std::string, record, "",
           "bench: also write the run as a JSON record to this file (CPU model and flags, load "
           "average before and after, git commit, every figure); compare two with "
@@ -125,10 +131,12 @@ TorchResult ParseTorchJson(const std::string& text) {
   return r;
 }
 
-TorchResult RunTorch(const v1::DiffusionMlpConfig& m, const std::string& batches, double seconds) {
+TorchResult RunTorch(const v1::DiffusionMlpConfig& m, const std::string& batches, double seconds,
+                     bool avx2) {
   // One thread for torch and for its BLAS; the AVX2-limiting variables are
-  // already unset in this process (see Run).
+  // already unset in this process (see Run), or set for all of it (--isa=avx2).
   const std::string cmd = absl::StrCat(
+      avx2 ? "ATEN_CPU_CAPABILITY=avx2 " : "",
       "OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 /usr/bin/python3 tools/reference/bench_torch.py "
       "--config '",
       ConfigJson(m), "' --batches ", batches, " --seconds ", seconds, " 2>&1");
@@ -155,8 +163,21 @@ TorchResult RunTorch(const v1::DiffusionMlpConfig& m, const std::string& batches
 }
 
 // OpenBLAS reads OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE at load time and they
-// cap it at AVX2 kernels, so the bench re-executes itself without them.
+// cap it at AVX2 kernels, so the bench re-executes itself without them; with
+// --isa=avx2 (an AVX2 machine emulated) it re-executes with the cap instead.
 void ReexecWithoutBlasLimits(char** argv_for_exec) {
+  bool avx2 = false;
+  for (char** a = argv_for_exec; *a != nullptr; ++a)
+    avx2 = avx2 || std::strcmp(*a, "--isa=avx2") == 0;
+  if (avx2) {
+    const char* core = std::getenv("OPENBLAS_CORETYPE");
+    if (core != nullptr && std::strcmp(core, "Haswell") == 0) return;
+    ::setenv("OPENBLAS_CORETYPE", "Haswell", 1);
+    std::fprintf(stderr, "bench: re-running with OPENBLAS_CORETYPE=Haswell (--isa=avx2)\n");
+    ::execv("/proc/self/exe", argv_for_exec);
+    std::perror("bench: execv");
+    return;
+  }
   if (std::getenv("OPENBLAS_CORETYPE") == nullptr && std::getenv("OPENBLAS_L2_SIZE") == nullptr) {
     return;
   }
@@ -200,6 +221,26 @@ absl::Status RunPolicyBench(const std::vector<std::string>& args) {
     nn::SetGemmBackend(nn::GemmBackend::kBlas);
   else if (gemm != "auto")
     return absl::InvalidArgumentError("--gemm must be auto, eigen or blas");
+  const std::string isa = absl::GetFlag(FLAGS_isa);
+  if (isa != "auto" && isa != "avx2")
+    return absl::InvalidArgumentError("--isa must be auto or avx2");
+  const bool avx2 = isa == "avx2";
+  const std::string kernel_flag = absl::GetFlag(FLAGS_packed_kernel);
+  nn::PackedKernel kernel = avx2 ? nn::PackedKernel::kAvx2 : nn::PackedKernel::kAuto;
+  if (kernel_flag == "avx512") {
+    kernel = nn::PackedKernel::kAvx512;
+  } else if (kernel_flag == "avx2") {
+    kernel = nn::PackedKernel::kAvx2;
+  } else if (kernel_flag == "plain") {
+    kernel = nn::PackedKernel::kPlain;
+  } else if (kernel_flag != "auto") {
+    return absl::InvalidArgumentError("--packed_kernel must be auto, avx512, avx2 or plain");
+  }
+  if (!nn::PackedMatrix::SetKernel(kernel)) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("--packed_kernel=", kernel_flag, ": this CPU cannot run it (best: ",
+                     nn::PackedKernelName(nn::PackedMatrix::BestKernel()), ")"));
+  }
   const double seconds = absl::GetFlag(FLAGS_seconds) > 0 ? absl::GetFlag(FLAGS_seconds) : 2.0;
   std::vector<int> batches;
   for (absl::string_view b : absl::StrSplit(absl::GetFlag(FLAGS_batches), ',', absl::SkipEmpty())) {
@@ -216,7 +257,13 @@ absl::Status RunPolicyBench(const std::vector<std::string>& args) {
   BenchRecord::Get().Add("policy/sgemm_1024_gflops", sgemm, "GFLOP/s");
   std::printf("single-thread sgemm 1024^3 (%s): %.1f GFLOP/s\n",
               nn::HaveBlas() && gemm != "eigen" ? "OpenBLAS" : "Eigen", sgemm);
-  std::printf("backend: %s; %s\n\n", gemm.c_str(),
+  if (avx2) {
+    std::printf(
+        "isa: avx2 (an AVX2 machine emulated: our AVX2 kernel, OpenBLAS Haswell kernels for "
+        "sgemm and torch, torch ATEN_CPU_CAPABILITY=avx2)\n");
+  }
+  std::printf("backend: %s; sampler kernel: %s; %s\n\n", gemm.c_str(),
+              nn::PackedKernelName(nn::PackedMatrix::ActiveKernel()),
               want_torch
                   ? "torch: /usr/bin/python3, torch.set_num_threads(1), OPENBLAS_NUM_THREADS=1"
                   : "torch: not measured");
@@ -245,7 +292,7 @@ absl::Status RunPolicyBench(const std::vector<std::string>& args) {
     const double flops = ExecutedFlopsPerChunk(m, k);
 
     TorchResult torch;
-    if (want_torch) torch = RunTorch(m, absl::GetFlag(FLAGS_batches), seconds);
+    if (want_torch) torch = RunTorch(m, absl::GetFlag(FLAGS_batches), seconds, avx2);
     if (want_torch && !torch.ok) std::printf("torch failed: %s\n", torch.error.c_str());
 
     std::printf("== %s: [%d]x%d, obs %d, action %d, H %d, DDIM-%d, %lld parameters\n",
@@ -311,13 +358,17 @@ const Command kBenchCommand = {
     "  env control steps/s through the batched runner vs a raw mj_step loop on the same\n"
     "  model (same run), 1 -> 2 thread scaling, and the expert-driven cost per step.\n\n"
     "dehp bench policy [--configs=a.textproto,b.textproto] [--batches=1,16,64,256]\n"
-    "                  [--seconds=2] [--torch=auto|off] [--gemm=auto|eigen|blas]\n\n"
+    "                  [--seconds=2] [--torch=auto|off] [--gemm=auto|eigen|blas]\n"
+    "                  [--packed_kernel=auto|avx512|avx2|plain] [--isa=auto|avx2]\n\n"
     "Single-threaded DDIM chunk sampling throughput (chunks/s) per batch size and the\n"
     "pretraining step rate (samples/s, batch 256), against tools/reference/bench_torch.py\n"
     "run in the same invocation with torch.set_num_threads(1), plus the machine's\n"
     "single-thread sgemm rate (1024^3). GFLOP/s counts the multiply-adds our sampler\n"
     "executes. OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE are unset for the run (the bench\n"
-    "re-executes itself). Run from the repository root.\n\n"
+    "re-executes itself). Run from the repository root. --isa=avx2 measures an AVX2-only\n"
+    "machine on this one: our AVX2 + FMA kernel, OpenBLAS capped at its Haswell kernels\n"
+    "(OPENBLAS_CORETYPE=Haswell) for the sgemm reference and torch, and torch with\n"
+    "ATEN_CPU_CAPABILITY=avx2.\n\n"
     "dehp bench service [--streams=1,2,4] [--batch=256] [--seconds=3]\n"
     "  the gRPC service on loopback with synthetic actors: chunk transitions/s ingested\n"
     "  (validated, decoded, buffered) per number of concurrent actor streams against the\n"
