@@ -37,6 +37,9 @@ ABSL_FLAG(std::string, oracle_radii_mm, "",
           "sweep: instead of fixed h, the two-phase oracle (h_near within R mm of the current "
           "target hole, h_far elsewhere, from the privileged state) for every (h_near, h_far) "
           "pair of --hs at each radius R of this list");
+ABSL_FLAG(std::string, oracle, "",
+          "eval: the two-phase oracle H_NEAR,H_FAR,RADIUS_MM instead of a fixed h (issue 13 "
+          "item 4): h_near while the current peg is within RADIUS_MM of its hole");
 ABSL_FLAG(bool, greedy, false,
           "eval --head: execute the head's most likely h (argmax) instead of sampling it");
 ABSL_FLAG(bool, allow_task_mismatch, false,
@@ -112,6 +115,8 @@ std::string StageText(const EvalResult& r) {
   return s;
 }
 
+absl::StatusOr<std::vector<double>> ParseList(const std::string& flag, const std::string& text);
+
 absl::Status RunEval(const std::vector<std::string>&) {
   absl::StatusOr<Loaded> l = LoadTaskAndPolicy();
   if (!l.ok()) return l.status();
@@ -138,6 +143,31 @@ absl::Status RunEval(const std::vector<std::string>&) {
       return std::make_unique<actor::HeadHorizon>(head->head.get(), greedy);
     };
     what = absl::StrCat(greedy ? "greedy head " : "head ", absl::GetFlag(FLAGS_head));
+  } else if (!absl::GetFlag(FLAGS_oracle).empty()) {
+    if (absl::GetFlag(FLAGS_greedy) || absl::GetFlag(FLAGS_h) > 0) {
+      return absl::InvalidArgumentError("--oracle replaces --h and --greedy: pass one of them");
+    }
+    absl::StatusOr<std::vector<double>> v = ParseList("oracle", absl::GetFlag(FLAGS_oracle));
+    if (!v.ok()) return v.status();
+    const std::vector<double>& o3 = *v;
+    auto is_h = [&spec](double h) { return h >= 1 && h <= spec.horizon && h == std::floor(h); };
+    if (o3.size() != 3 || !is_h(o3[0]) || !is_h(o3[1]) || !(o3[2] > 0)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--oracle=H_NEAR,H_FAR,RADIUS_MM: two horizons in 1..", spec.horizon,
+                       " and a radius > 0 in mm, e.g. --oracle=2,8,20; got '",
+                       absl::GetFlag(FLAGS_oracle), "'"));
+    }
+    if (spec.name != "multi_insertion" && spec.name != "point_insert") {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--oracle needs the privileged target state of multi_insertion or point_insert, not ",
+          spec.name));
+    }
+    const int near = static_cast<int>(o3[0]), far = static_cast<int>(o3[1]);
+    const double radius = o3[2] * 1e-3;
+    const diffusion::DiffusionPolicy* policy = l->policy.get();
+    const std::string task_name = spec.name;
+    make = [=] { return std::make_unique<OracleHorizon>(task_name, policy, near, far, radius); };
+    what = absl::StrCat("oracle h_near=", near, " h_far=", far, " within ", o3[2], " mm");
   } else {
     if (absl::GetFlag(FLAGS_greedy)) {
       return absl::InvalidArgumentError("--greedy applies to a trained head: pass --head=FILE");
@@ -368,6 +398,8 @@ usage: dehp eval --task=point_insert --policy=policy.ckpt --h=4 [--head=head.ckp
   --h=N             fixed execution horizon 1..H (default H); ignored with --head
   --head=FILE       trained horizon head (dehp train / train-local); samples h from pi_len
   --greedy          with --head: execute the most likely h (argmax of pi_len) instead
+  --oracle=N,F,R    the two-phase oracle instead of a fixed h: h = N while the current peg
+                    is within R mm of its hole (privileged state), F elsewhere
   --noise=SIGMA     action noise at execution (default: the task config's)
   --episodes=N      episodes per seed (default 100);  --seeds=S  seeds (default 3)
   --envs=B          parallel environments (default 32);  --threads=T (default 2)
