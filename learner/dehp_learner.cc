@@ -59,7 +59,7 @@ absl::StatusOr<std::unique_ptr<DehpLearner>> DehpLearner::Create(
   Rng init(spec.seed, 11);
   l->head_->Initialize(&init);
   l->critic_->Initialize(&init);
-  auto updater = PpoUpdater::Create(l->head_.get(), l->critic_.get(), spec.ppo);
+  auto updater = PpoUpdater::Create(l->head_.get(), l->critic_.get(), spec.ppo, spec.threads);
   if (!updater.ok()) return updater.status();
   l->updater_ = std::move(*updater);
   return l;

@@ -28,6 +28,7 @@ struct LearnerSpec {
   v1::CriticConfig critic;
   v1::PpoConfig ppo;
   uint64_t seed = 1;
+  int threads = 1;  // data-parallel PPO minibatch shards (PpoUpdater::Create)
 };
 
 // The learner part of a run config for a task of the given shape.

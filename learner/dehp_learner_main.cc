@@ -60,6 +60,9 @@ ABSL_FLAG(std::string, mode, "sync",
           "sync: each iteration learns only from chunks of the current head version, actors "
           "wait for new weights; async: actors never wait, chunks up to --max_policy_lag "
           "versions old are learned from");
+ABSL_FLAG(int, learner_threads, 1,
+          "threads of each PPO minibatch (data-parallel shards, summed in a fixed order: the "
+          "same thread count gives the same bits; 1 is the unsharded path)");
 ABSL_FLAG(int, max_policy_lag, 2, "async: oldest usable chunk, in versions behind the learner");
 ABSL_FLAG(int64_t, chunks_per_iteration, 0,
           "learn once this many usable chunks are buffered (sync: 0 = whole actor iterations; "
@@ -200,8 +203,10 @@ absl::Status Run() {
   const actor::TaskSpec& spec = task.spec();
   const uint32_t policy_crc = loaded->policy_crc32c;
 
-  absl::StatusOr<std::unique_ptr<DehpLearner>> learner = DehpLearner::Create(
-      LearnerSpecFor(spec.obs_dim, spec.action_dim, spec.horizon, tc), policy.obs_normalizer());
+  LearnerSpec learner_spec = LearnerSpecFor(spec.obs_dim, spec.action_dim, spec.horizon, tc);
+  learner_spec.threads = absl::GetFlag(FLAGS_learner_threads);
+  absl::StatusOr<std::unique_ptr<DehpLearner>> learner =
+      DehpLearner::Create(learner_spec, policy.obs_normalizer());
   if (!learner.ok()) return learner.status();
 
   std::error_code ec;
@@ -453,7 +458,7 @@ int main(int argc, char** argv) {
       "Without credentials it listens on loopback only (deploy/README.md, Security).";
   if (dehp::MaybePrintHelp(
           argc, argv, help,
-          {{"The run", {"policy", "task", "config", "out", "fresh"}},
+          {{"The run", {"policy", "task", "config", "out", "fresh", "learner_threads"}},
            {"Actors and iterations",
             {"actors", "mode", "max_policy_lag", "chunks_per_iteration", "iteration_timeout_s",
              "actor_timeout_s"}},

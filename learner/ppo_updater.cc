@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "absl/types/span.h"
 #include "learner/ppo_loss.h"
 
 namespace dehp {
@@ -43,15 +45,27 @@ absl::StatusOr<v1::PpoConfig> ResolvePpoConfig(const v1::PpoConfig& in) {
 
 absl::StatusOr<std::unique_ptr<PpoUpdater>> PpoUpdater::Create(ExecutionHorizonHead<float>* head,
                                                                DistributionalCritic<float>* critic,
-                                                               const v1::PpoConfig& config) {
+                                                               const v1::PpoConfig& config,
+                                                               int threads) {
   absl::StatusOr<v1::PpoConfig> c = ResolvePpoConfig(config);
   if (!c.ok()) return c.status();
-  return std::unique_ptr<PpoUpdater>(new PpoUpdater(head, critic, *c));
+  if (threads < 1 || threads > 64) {
+    return absl::InvalidArgumentError(absl::StrCat("learner threads must be 1..64, got ", threads));
+  }
+  return std::unique_ptr<PpoUpdater>(new PpoUpdater(head, critic, *c, threads));
 }
 
 PpoUpdater::PpoUpdater(ExecutionHorizonHead<float>* head, DistributionalCritic<float>* critic,
-                       const v1::PpoConfig& config)
-    : head_(head), critic_(critic), config_(config) {
+                       const v1::PpoConfig& config, int threads)
+    : head_(head), critic_(critic), config_(config), threads_(threads) {
+  if (threads_ > 1) {
+    pool_ = std::make_unique<ThreadPool>(threads_);
+    for (int s = 1; s < threads_; ++s) {
+      head_replicas_.push_back(head_->Clone());
+      critic_replicas_.push_back(critic_->Clone());
+    }
+    shards_.resize(threads_);
+  }
   nn::AdamWOptions opt;
   opt.weight_decay = config_.weight_decay();
   head_opt_ = std::make_unique<nn::AdamW<float>>(head_->parameters(), opt);
@@ -77,6 +91,102 @@ double ExplainedVariance(const std::vector<double>& returns, const std::vector<d
 }
 
 }  // namespace
+
+namespace {
+
+// Rows [begin, end) of shard s of T over mb rows: contiguous, fixed by T.
+std::pair<int, int> ShardRows(int s, int shards, int mb) {
+  return {static_cast<int>(static_cast<int64_t>(mb) * s / shards),
+          static_cast<int>(static_cast<int64_t>(mb) * (s + 1) / shards)};
+}
+
+// main.grad += replica.grad, replicas in shard order.
+template <typename List>
+void AddReplicaGrads(const nn::ParameterList<float>& main, const List& replicas) {
+  for (const auto& r : replicas) {
+    const nn::ParameterList<float>& rp = r->parameters();
+    for (size_t i = 0; i < main.size(); ++i) main[i]->grad += rp[i]->grad;
+  }
+}
+
+}  // namespace
+
+void PpoUpdater::SyncReplicas() {
+  for (const auto& r : head_replicas_) {
+    for (size_t i = 0; i < head_->parameters().size(); ++i) {
+      r->parameters()[i]->value = head_->parameters()[i]->value;
+    }
+  }
+  for (const auto& r : critic_replicas_) {
+    for (size_t i = 0; i < critic_->parameters().size(); ++i) {
+      r->parameters()[i]->value = critic_->parameters()[i]->value;
+    }
+  }
+}
+
+double PpoUpdater::ShardedCriticGrad(const nn::MatrixF& cin, const std::vector<double>& ret,
+                                     int mb) {
+  const int shards = std::min(threads_, mb);
+  pool_->ParallelFor(shards, [&](int s, int) {
+    const auto [begin, end] = ShardRows(s, shards, mb);
+    const int m = end - begin;
+    DistributionalCritic<float>* c = s == 0 ? critic_ : critic_replicas_[s - 1].get();
+    Shard& sh = shards_[s];
+    sh.input = cin.middleRows(begin, m);
+    sh.ret.assign(ret.begin() + begin, ret.begin() + end);
+    c->Forward(sh.input, &sh.logits, &sh.cache);
+    // The shard's mean, weighted to its share of the minibatch mean.
+    sh.loss = c->CrossEntropyLossAndGrad(sh.logits, sh.ret, &sh.dlogits) * m / mb;
+    sh.dlogits *= static_cast<float>(m) / static_cast<float>(mb);
+    nn::ZeroGrads(c->parameters());
+    c->Backward(sh.cache, sh.dlogits);
+  });
+  double loss = 0.0;
+  for (int s = 0; s < shards; ++s) loss += shards_[s].loss;
+  if (shards > 1) {
+    AddReplicaGrads(critic_->parameters(),
+                    absl::MakeConstSpan(critic_replicas_).subspan(0, shards - 1));
+  }
+  return loss;
+}
+
+double PpoUpdater::ShardedHeadGrad(const nn::MatrixF& hin, const std::vector<int>& h,
+                                   const std::vector<double>& lp_old,
+                                   const std::vector<double>& adv, int mb, PpoLossStats* ps) {
+  const int shards = std::min(threads_, mb);
+  std::vector<PpoLossStats> stats(shards);
+  pool_->ParallelFor(shards, [&](int s, int) {
+    const auto [begin, end] = ShardRows(s, shards, mb);
+    const int m = end - begin;
+    ExecutionHorizonHead<float>* hd = s == 0 ? head_ : head_replicas_[s - 1].get();
+    Shard& sh = shards_[s];
+    sh.input = hin.middleRows(begin, m);
+    sh.h.assign(h.begin() + begin, h.begin() + end);
+    sh.logp_old.assign(lp_old.begin() + begin, lp_old.begin() + end);
+    sh.adv.assign(adv.begin() + begin, adv.begin() + end);
+    hd->Forward(sh.input, &sh.logits, &sh.cache);
+    stats[s] = PpoLossAndGrad(sh.logits, sh.h, sh.logp_old, sh.adv, config_.clip_epsilon(),
+                              config_.entropy_coef(), &sh.dlogits);
+    sh.dlogits *= static_cast<float>(m) / static_cast<float>(mb);
+    nn::ZeroGrads(hd->parameters());
+    hd->Backward(sh.cache, sh.dlogits);
+  });
+  *ps = PpoLossStats();
+  for (int s = 0; s < shards; ++s) {
+    const auto [begin, end] = ShardRows(s, shards, mb);
+    const double w = static_cast<double>(end - begin) / mb;
+    ps->loss += w * stats[s].loss;
+    ps->policy_loss += w * stats[s].policy_loss;
+    ps->entropy += w * stats[s].entropy;
+    ps->approx_kl += w * stats[s].approx_kl;
+    ps->clip_fraction += w * stats[s].clip_fraction;
+  }
+  if (shards > 1) {
+    AddReplicaGrads(head_->parameters(),
+                    absl::MakeConstSpan(head_replicas_).subspan(0, shards - 1));
+  }
+  return ps->loss;
+}
 
 UpdateStats PpoUpdater::Update(const ChunkBatch& batch, int iteration, Rng* rng) {
   UpdateStats st;
@@ -116,16 +226,22 @@ UpdateStats PpoUpdater::Update(const ChunkBatch& batch, int iteration, Rng* rng)
         ret[j] = batch.returns[r];
       }
       // critic: cross-entropy to the two-hot targets
-      critic_->Forward(cin, &logits, &cache);
-      const double value_loss = critic_->CrossEntropyLossAndGrad(logits, ret, &dlogits);
-      nn::ZeroGrads(critic_->parameters());
-      critic_->Backward(cache, dlogits);
+      double value_loss = 0.0;
+      if (threads_ > 1) {
+        value_loss = ShardedCriticGrad(cin, ret, mb);
+      } else {
+        critic_->Forward(cin, &logits, &cache);
+        value_loss = critic_->CrossEntropyLossAndGrad(logits, ret, &dlogits);
+        nn::ZeroGrads(critic_->parameters());
+        critic_->Backward(cache, dlogits);
+      }
       const double critic_norm = nn::ClipGradNorm(
           critic_->parameters(), config_.max_grad_norm() > 0 ? config_.max_grad_norm() : 1e300);
       // A non-finite loss or gradient (a poisoned input) never reaches the
       // weights or the Adam moments.
       if (std::isfinite(value_loss) && std::isfinite(critic_norm)) {
         critic_opt_->Step(config_.critic_learning_rate());
+        if (threads_ > 1) SyncReplicas();
         st.value_loss += value_loss;
         ++critic_steps;
       } else {
@@ -139,11 +255,16 @@ UpdateStats PpoUpdater::Update(const ChunkBatch& batch, int iteration, Rng* rng)
         const double sd = std::sqrt(sq) + 1e-8;
         for (double& a : adv) a = (a - mean) / sd;
       }
-      head_->Forward(hin, &logits, &cache);
-      const PpoLossStats ps = PpoLossAndGrad(logits, h, lp_old, adv, config_.clip_epsilon(),
-                                             config_.entropy_coef(), &dlogits);
-      nn::ZeroGrads(head_->parameters());
-      head_->Backward(cache, dlogits);
+      PpoLossStats ps;
+      if (threads_ > 1) {
+        ShardedHeadGrad(hin, h, lp_old, adv, mb, &ps);
+      } else {
+        head_->Forward(hin, &logits, &cache);
+        ps = PpoLossAndGrad(logits, h, lp_old, adv, config_.clip_epsilon(),
+                            config_.entropy_coef(), &dlogits);
+        nn::ZeroGrads(head_->parameters());
+        head_->Backward(cache, dlogits);
+      }
       const double head_norm = nn::ClipGradNorm(
           head_->parameters(), config_.max_grad_norm() > 0 ? config_.max_grad_norm() : 1e300);
       if (!std::isfinite(ps.policy_loss) || !std::isfinite(head_norm)) {
@@ -152,6 +273,7 @@ UpdateStats PpoUpdater::Update(const ChunkBatch& batch, int iteration, Rng* rng)
       }
       st.head_grad_norm += head_norm;
       head_opt_->Step(config_.head_learning_rate());
+      if (threads_ > 1) SyncReplicas();
       st.policy_loss += ps.policy_loss;
       st.entropy += ps.entropy;
       st.approx_kl += ps.approx_kl;

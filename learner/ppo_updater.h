@@ -13,7 +13,10 @@
 #include "common/dehp/distributional_critic.h"
 #include "common/dehp/execution_horizon_head.h"
 #include "common/nn/adamw.h"
+#include "common/nn/mlp.h"
 #include "common/rng.h"
+#include "common/thread_pool.h"
+#include "learner/ppo_loss.h"
 #include "dehp/v1/dehp.pb.h"
 
 namespace dehp {
@@ -50,27 +53,56 @@ struct UpdateStats {
 
 class PpoUpdater {
  public:
-  // head and critic must outlive the updater.
+  // head and critic must outlive the updater. threads > 1 splits every
+  // minibatch into that many contiguous row shards, one per thread, each
+  // with its own replica of head and critic; the shards' gradients are
+  // summed in shard order before the one optimizer step, so a given thread
+  // count always gives the same bits (threads = 1 is the unsharded path).
   static absl::StatusOr<std::unique_ptr<PpoUpdater>> Create(ExecutionHorizonHead<float>* head,
                                                             DistributionalCritic<float>* critic,
-                                                            const v1::PpoConfig& config);
+                                                            const v1::PpoConfig& config,
+                                                            int threads = 1);
 
   // `iteration` counts from 0; rng shuffles minibatches.
   UpdateStats Update(const ChunkBatch& batch, int iteration, Rng* rng);
 
   const v1::PpoConfig& config() const { return config_; }
+  int threads() const { return threads_; }
   nn::AdamW<float>& head_optimizer() { return *head_opt_; }
   nn::AdamW<float>& critic_optimizer() { return *critic_opt_; }
 
  private:
   PpoUpdater(ExecutionHorizonHead<float>* head, DistributionalCritic<float>* critic,
-             const v1::PpoConfig& config);
+             const v1::PpoConfig& config, int threads);
+
+  // One shard's inputs and intermediates (threads > 1).
+  struct Shard {
+    nn::MatrixF input, logits, dlogits;
+    nn::Mlp<float>::Cache cache;
+    std::vector<int> h;
+    std::vector<double> logp_old, adv, ret;
+    double loss = 0.0;
+  };
+  // The critic's and the head's loss and summed gradient over `mb` rows of
+  // the minibatch, computed by shards; the gradients land in the main
+  // model's parameters. Returns the minibatch loss (the head's stats in *ps).
+  double ShardedCriticGrad(const nn::MatrixF& cin, const std::vector<double>& ret, int mb);
+  double ShardedHeadGrad(const nn::MatrixF& hin, const std::vector<int>& h,
+                         const std::vector<double>& lp_old, const std::vector<double>& adv, int mb,
+                         PpoLossStats* ps);
+  // Copies the main model's weights into the replicas after a step.
+  void SyncReplicas();
 
   ExecutionHorizonHead<float>* head_;
   DistributionalCritic<float>* critic_;
   v1::PpoConfig config_;
   std::unique_ptr<nn::AdamW<float>> head_opt_;
   std::unique_ptr<nn::AdamW<float>> critic_opt_;
+  int threads_ = 1;
+  std::unique_ptr<ThreadPool> pool_;
+  std::vector<std::unique_ptr<ExecutionHorizonHead<float>>> head_replicas_;    // shards 1..T-1
+  std::vector<std::unique_ptr<DistributionalCritic<float>>> critic_replicas_;  // shards 1..T-1
+  std::vector<Shard> shards_;
 };
 
 }  // namespace dehp

@@ -117,6 +117,15 @@ void DistributionalCritic<T>::Initialize(Rng* rng) {
   InitializeLinearDefault(params_, rng);
 }
 
+template <typename T>
+std::unique_ptr<DistributionalCritic<T>> DistributionalCritic<T>::Clone() const {
+  std::vector<int> dims = {mlp_.in()};
+  for (int i = 0; i < mlp_.num_layers(); ++i) dims.push_back(mlp_.layer(i).out());
+  std::unique_ptr<DistributionalCritic<T>> copy(new DistributionalCritic<T>(dims, support_));
+  for (size_t i = 0; i < params_.size(); ++i) copy->params_[i]->value = params_[i]->value;
+  return copy;
+}
+
 template class DistributionalCritic<float>;
 template class DistributionalCritic<double>;
 

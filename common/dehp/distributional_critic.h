@@ -58,6 +58,10 @@ class DistributionalCritic {
   void Initialize(Rng* rng);
   const nn::ParameterList<T>& parameters() const { return params_; }
 
+  // A copy of the same shape and weights, with its own gradients (a
+  // data-parallel replica of the learner).
+  std::unique_ptr<DistributionalCritic> Clone() const;
+
  private:
   DistributionalCritic(const std::vector<int>& dims, const ValueSupport& support);
 

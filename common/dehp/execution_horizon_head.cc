@@ -73,6 +73,15 @@ void ExecutionHorizonHead<T>::Initialize(Rng* rng) {
   last.bias().value.setZero();
 }
 
+template <typename T>
+std::unique_ptr<ExecutionHorizonHead<T>> ExecutionHorizonHead<T>::Clone() const {
+  std::vector<int> dims = {mlp_.in()};
+  for (int i = 0; i < mlp_.num_layers(); ++i) dims.push_back(mlp_.layer(i).out());
+  std::unique_ptr<ExecutionHorizonHead<T>> copy(new ExecutionHorizonHead<T>(dims, horizon_));
+  for (size_t i = 0; i < params_.size(); ++i) copy->params_[i]->value = params_[i]->value;
+  return copy;
+}
+
 template class ExecutionHorizonHead<float>;
 template class ExecutionHorizonHead<double>;
 template void InitializeLinearDefault<float>(const nn::ParameterList<float>&, Rng*);

@@ -40,6 +40,10 @@ class ExecutionHorizonHead {
 
   const nn::ParameterList<T>& parameters() const { return params_; }
 
+  // A copy of the same shape and weights, with its own gradients (a
+  // data-parallel replica of the learner).
+  std::unique_ptr<ExecutionHorizonHead> Clone() const;
+
  private:
   ExecutionHorizonHead(const std::vector<int>& dims, int horizon);
 

@@ -4,7 +4,9 @@
 // iterations must leave the head untouched.
 #include "learner/ppo_updater.h"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "common/dehp/categorical.h"
 #include "gtest/gtest.h"
@@ -20,7 +22,7 @@ struct Problem {
   std::unique_ptr<PpoUpdater> updater;
 };
 
-Problem MakeProblem(int warmup) {
+Problem MakeProblem(int warmup, int threads = 1, int minibatch = 64) {
   Problem p;
   v1::HeadConfig hc;
   hc.add_hidden_dims(16);
@@ -34,12 +36,12 @@ Problem MakeProblem(int warmup) {
   p.critic->Initialize(&rng);
   v1::PpoConfig pc;
   pc.set_epochs(4);
-  pc.set_minibatch_size(64);
+  pc.set_minibatch_size(minibatch);
   pc.set_head_learning_rate(3e-3);
   pc.set_critic_learning_rate(3e-3);
   pc.set_clip_epsilon(0.2);
   pc.set_critic_warmup_iterations(warmup);
-  p.updater = std::move(*PpoUpdater::Create(p.head.get(), p.critic.get(), pc));
+  p.updater = std::move(*PpoUpdater::Create(p.head.get(), p.critic.get(), pc, threads));
   return p;
 }
 
@@ -168,6 +170,63 @@ TEST(PpoUpdaterTest, RejectsBadConfig) {
   EXPECT_DOUBLE_EQ(d.clip_epsilon(), 0.05);
   EXPECT_DOUBLE_EQ(d.head_learning_rate(), 1e-4);
   EXPECT_DOUBLE_EQ(d.critic_learning_rate(), 1e-3);
+}
+
+// All weights of head and critic, in order.
+std::vector<float> Weights(const Problem& p) {
+  std::vector<float> w;
+  for (const auto* list : {&p.head->parameters(), &p.critic->parameters()}) {
+    for (const nn::Parameter<float>* q : *list) {
+      w.insert(w.end(), q->value.data(), q->value.data() + q->value.size());
+    }
+  }
+  return w;
+}
+
+// Three iterations on the same batches with `threads` learner threads.
+std::vector<float> TrainWith(int threads, int minibatch) {
+  Problem p = MakeProblem(1, threads, minibatch);
+  Rng data(5), shuffle(6);
+  for (int it = 0; it < 3; ++it) p.updater->Update(Collect(p, 300, &data), it, &shuffle);
+  return Weights(p);
+}
+
+TEST(PpoUpdaterTest, ShardedMinibatchesAreDeterministicPerThreadCount) {
+  // 300 rows in minibatches of 100: shards of 50 (2 threads), 33/33/34 (3).
+  const std::vector<float> one = TrainWith(1, 100);
+  for (int threads : {2, 3}) {
+    const std::vector<float> a = TrainWith(threads, 100);
+    const std::vector<float> b = TrainWith(threads, 100);
+    ASSERT_EQ(a, b) << threads << " threads: two runs differ";
+    // The same sums in another order: equal to float rounding.
+    ASSERT_EQ(a.size(), one.size());
+    double max_diff = 0.0;
+    for (size_t i = 0; i < a.size(); ++i) {
+      max_diff = std::max(max_diff, static_cast<double>(std::fabs(a[i] - one[i])));
+    }
+    EXPECT_LT(max_diff, 1e-4) << threads << " threads vs 1";
+    EXPECT_GT(max_diff, 0.0) << "the sharded path was not taken";
+  }
+}
+
+TEST(PpoUpdaterTest, ShardedLearningStillLearns) {
+  Problem p = MakeProblem(0, 2);
+  Rng rng(2);
+  for (int it = 0; it < 40; ++it) p.updater->Update(Collect(p, 512, &rng), it, &rng);
+  EXPECT_GT(RightProbability(p, 1.0f), 0.8);
+  EXPECT_GT(RightProbability(p, -1.0f), 0.8);
+}
+
+TEST(PpoUpdaterTest, MoreThreadsThanMinibatchRows) {
+  const std::vector<float> w = TrainWith(8, 4);  // shards of 1 row, only 4 of 8 threads busy
+  for (float x : w) ASSERT_TRUE(std::isfinite(x));
+}
+
+TEST(PpoUpdaterTest, RefusesBadThreadCounts) {
+  Problem p = MakeProblem(0);
+  v1::PpoConfig pc;
+  EXPECT_FALSE(PpoUpdater::Create(p.head.get(), p.critic.get(), pc, 0).ok());
+  EXPECT_FALSE(PpoUpdater::Create(p.head.get(), p.critic.get(), pc, 65).ok());
 }
 
 }  // namespace

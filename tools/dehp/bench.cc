@@ -199,6 +199,8 @@ absl::Status Run(const std::vector<std::string>& args) {
     s = RunServiceBench();
   } else if (args.size() >= 2 && args[1] == "rollout") {
     s = RunRolloutBench();
+  } else if (args.size() >= 2 && args[1] == "learner") {
+    s = RunLearnerBench();
   } else {
     s = RunPolicyBench(args);
   }
@@ -212,7 +214,7 @@ absl::Status Run(const std::vector<std::string>& args) {
 absl::Status RunPolicyBench(const std::vector<std::string>& args) {
   if (args.size() < 2 || args[1] != "policy") {
     return absl::InvalidArgumentError(
-        "usage: dehp bench policy|envs|service|rollout [flags] (see dehp bench --help)");
+        "usage: dehp bench policy|envs|service|rollout|learner [flags] (see dehp bench --help)");
   }
   const std::string gemm = absl::GetFlag(FLAGS_gemm);
   if (gemm == "eigen")
@@ -375,6 +377,11 @@ const Command kBenchCommand = {
     "  100k/s target, bytes per transition on the wire, and head-weight push latency\n"
     "  (p50/p99 from Publish to arrival at 1 and 4 subscribers). tools/bench/service_e2e.sh\n"
     "  measures dehp train's end-to-end env steps/s against the batched runner alone.\n\n"
+    "dehp bench learner [--threads=2] [--chunks=4714] [--shape=44,7,16] [--config=F]\n"
+    "                   [--seconds=5]\n"
+    "  the learner's PPO iteration (GAE, critic and head epochs; the config's PPO settings,\n"
+    "  default configs/multi_insertion_train.textproto) on synthetic chunks of the given\n"
+    "  shape, at 1 and at --threads learner threads: the data-parallel speed-up.\n\n"
     "dehp bench rollout --task=T --policy=P [--config=train.textproto] [--threads=T]\n"
     "                   [--seconds=20]\n"
     "  env steps/s of an actor's iteration collection without any service (envs, base\n"

@@ -42,6 +42,8 @@ absl::Status RunEnvBench();
 // `dehp bench service` (bench_service.cc).
 absl::Status RunServiceBench();
 absl::Status RunRolloutBench();
+// `dehp bench learner` (bench_learner.cc).
+absl::Status RunLearnerBench();
 
 }  // namespace dehp::cli
 

@@ -56,6 +56,9 @@ ABSL_FLAG(int, max_restarts, 5,
           "--restart_window_s (each restart waits 1 s, doubling per recent crash up to 30 s)");
 ABSL_FLAG(double, restart_window_s, 600,
           "train: crashes older than this many seconds no longer count toward --max_restarts");
+ABSL_FLAG(int, learner_threads, 1,
+          "train: the learner's PPO threads (data-parallel minibatch shards; results depend on "
+          "the count, not on timing)");
 ABSL_FLAG(int, eval_threads, 1,
           "train: threads of the live evaluation (every eval_every iterations of the config)");
 ABSL_FLAG(bool, fresh, false,
@@ -299,7 +302,8 @@ absl::Status Run(const std::vector<std::string>&) {
                     absl::StrCat("--out=", (fs::path(out) / "run").string()),
                     absl::StrCat("--actors=", mode == "sync" ? n_actors : 0),
                     absl::StrCat("--mode=", mode),
-                    absl::StrCat("--max_policy_lag=", absl::GetFlag(FLAGS_max_policy_lag))};
+                    absl::StrCat("--max_policy_lag=", absl::GetFlag(FLAGS_max_policy_lag)),
+                    absl::StrCat("--learner_threads=", absl::GetFlag(FLAGS_learner_threads))};
     if (absl::GetFlag(FLAGS_fresh)) learner.argv.push_back("--fresh");
     learner.crashes = MakeRestartPolicy();
     std::vector<Child> actors(n_actors);
@@ -602,6 +606,8 @@ usage: dehp train --task=NAME|FILE --policy=policy.ckpt --config=train.textproto
   --out=DIR         task.textproto, train.textproto, logs/, run/ (checkpoints, metrics.jsonl,
                     head.ckpt, eval.jsonl, head_best.ckpt), comparison.txt/json
   --eval_threads=T  threads of the live evaluation (default 1)
+  --learner_threads=T  the learner's PPO threads (default 1; in sync mode the actors wait
+                    while it learns, so T = cores is free time; a run's numbers depend on T)
   --actors=N        actor processes (default 1);  --actor_threads=T threads each (default 1)
   --fresh           if every checkpoint in DIR/run/ is unreadable, move them aside and start
                     over (without it the learner refuses, keeping head.ckpt and metrics)
