@@ -260,8 +260,8 @@ UpdateStats PpoUpdater::Update(const ChunkBatch& batch, int iteration, Rng* rng)
         ShardedHeadGrad(hin, h, lp_old, adv, mb, &ps);
       } else {
         head_->Forward(hin, &logits, &cache);
-        ps = PpoLossAndGrad(logits, h, lp_old, adv, config_.clip_epsilon(),
-                            config_.entropy_coef(), &dlogits);
+        ps = PpoLossAndGrad(logits, h, lp_old, adv, config_.clip_epsilon(), config_.entropy_coef(),
+                            &dlogits);
         nn::ZeroGrads(head_->parameters());
         head_->Backward(cache, dlogits);
       }

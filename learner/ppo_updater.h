@@ -16,8 +16,8 @@
 #include "common/nn/mlp.h"
 #include "common/rng.h"
 #include "common/thread_pool.h"
-#include "learner/ppo_loss.h"
 #include "dehp/v1/dehp.pb.h"
+#include "learner/ppo_loss.h"
 
 namespace dehp {
 

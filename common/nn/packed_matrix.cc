@@ -86,6 +86,11 @@ DEHP_AVX2 void TileAvx2(const float* x, int ldx, const float* half, int k, float
 const TileFn kTilesAvx2[kRowsAvx2 + 1] = {nullptr,      &TileAvx2<1>, &TileAvx2<2>, &TileAvx2<3>,
                                           &TileAvx2<4>, &TileAvx2<5>, &TileAvx2<6>};
 
+// Rows of tile t when `batch` rows are cut into `tiles` tiles of near-equal
+// size (e.g. 8 rows -> 4 + 4, not 6 + 2): a small remainder tile has too few
+// independent accumulators to hide the FMA latency.
+int EvenTile(int batch, int tiles, int t) { return batch / tiles + (t < batch % tiles ? 1 : 0); }
+
 PackedKernel g_forced = PackedKernel::kAuto;
 
 PackedKernel Detect() {
@@ -178,19 +183,23 @@ void PackedMatrix::MultiplyTransposed(ConstView<float> x, bool accumulate, Matri
     const int valid = std::min(kPanel, n_ - p * kPanel);
     float* y_panel = y->data() + p * kPanel;
     if (kernel == PackedKernel::kAvx512) {
-      for (int r0 = 0; r0 < batch; r0 += kRows) {
-        const int mr = std::min(kRows, batch - r0);
+      const int tiles = (batch + kRows - 1) / kRows;
+      for (int t = 0, r0 = 0; t < tiles; ++t) {
+        const int mr = EvenTile(batch, tiles, t);
         kTiles[mr](x.data + static_cast<size_t>(r0) * x.ld, x.ld, panel, k_,
                    y_panel + static_cast<size_t>(r0) * ldy, ldy, valid, accumulate);
+        r0 += mr;
       }
       continue;
     }
+    const int tiles = (batch + kRowsAvx2 - 1) / kRowsAvx2;
     for (int h = 0; h < 2 && 16 * h < valid; ++h) {
-      for (int r0 = 0; r0 < batch; r0 += kRowsAvx2) {
-        const int mr = std::min(kRowsAvx2, batch - r0);
+      for (int t = 0, r0 = 0; t < tiles; ++t) {
+        const int mr = EvenTile(batch, tiles, t);
         kTilesAvx2[mr](x.data + static_cast<size_t>(r0) * x.ld, x.ld, panel + 16 * h, k_,
                        y_panel + static_cast<size_t>(r0) * ldy + 16 * h, ldy,
                        std::min(16, valid - 16 * h), accumulate);
+        r0 += mr;
       }
     }
   }
