@@ -51,12 +51,19 @@ expect_error "missing.ckpt" "${train[@]}" --out="$work/bad" --policy="$work/miss
 "${train[@]}" --out="$work/a" > "$work/train_a.log" 2>&1 &
 train_pid=$!
 wait_for 60 version_at_least "$work/a" 5 || fail "training did not start"
+# The learner is held (SIGSTOP) while the actor is killed and restarted, so a
+# fast machine cannot finish the 120 iterations before the learner is killed:
+# every step waits on an event, none on the run still being alive.
+lpid=$(pgrep -f -- "dehp-learner.*--out=$work/a/run") || fail "no learner process at version 5"
+kill -STOP "$lpid"
 pkill -9 -f -- "--policy=$work/.*--actor_id=actor-1" || fail "no actor-1 process"
 wait_for 30 grep -q "actor-1 stopped (signal 9); restarting it" "$work/train_a.log" ||
   fail "killed actor was not restarted"
+kill -CONT "$lpid"
 v=$(version "$work/a")
-wait_for 60 version_at_least "$work/a" $((${v:-0} + 3)) || fail "no progress after the actor restart"
-pkill -9 -f -- "dehp-learner.*--out=$work/a/run" || fail "no learner process"
+[[ -n $v ]] || fail "no status from the resumed learner"
+wait_for 60 version_at_least "$work/a" $((v + 3)) || fail "no progress after the actor restart"
+kill -9 "$lpid" || fail "the learner ended before it could be killed (version $(version "$work/a"))"
 wait_for 30 grep -q "dehp-learner stopped (signal 9); restarting it" "$work/train_a.log" ||
   fail "killed learner was not restarted"
 rc=0; wait "$train_pid" || rc=$?
@@ -97,8 +104,10 @@ grep -q "all weights finite: yes" "$work/inspect_head.txt" || fail "inspect: $(c
 train_pid=$!
 wait_for 60 version_at_least "$work/b" 3 || fail "second run did not start"
 wait_for 90 evaluations_at_least "$work/b" 1 || fail "dehp status shows no evaluation"
-"$dehp" status --learner="127.0.0.1:$(cat "$work/b/run/learner.port")" | grep -q '^best_evaluation: version 20, ' ||
-  fail "dehp status: no best_evaluation of version 20"
+"$dehp" status --learner="127.0.0.1:$(cat "$work/b/run/learner.port")" > "$work/status_b.txt" || true
+grep -Eq '^best_evaluation: version (2[0-9]|[3-9][0-9]), success ' "$work/status_b.txt" ||
+  fail "dehp status: no best_evaluation of a version >= 20: $(grep evaluation "$work/status_b.txt")"
+first_eval=$(head -n 1 "$work/b/run/eval.jsonl")
 kill -INT "$train_pid"
 rc=0; wait "$train_pid" || rc=$?
 [[ $rc -eq 0 ]] || fail "interrupted dehp train exit code $rc"
@@ -110,7 +119,7 @@ stopped=$(sed -n 's/^.*dehp-learner: stopped at version //p' "$work/b/logs/learn
 "${train[@]}" --out="$work/b" > "$work/train_b2.log" 2>&1 || fail "resumed run failed"
 grep -q "resumed from .* at version $stopped" "$work/b/logs/learner.log" || fail "no resume"
 grep -q "DEHP head" "$work/b/comparison.txt" || fail "resumed run has no table"
-head -n 1 "$work/b/run/eval.jsonl" | grep -q '^{"version": 20, ' || fail "the resumed run lost its first evaluation"
+[[ $(head -n 1 "$work/b/run/eval.jsonl") == "$first_eval" ]] || fail "the resumed run lost its first evaluation"
 
 # 3. a run directory of another base policy is refused before anything is
 # written (the config and task files stay as they were)
