@@ -167,3 +167,11 @@ add_test(NAME deploy_k8s_manifests
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/k8s_manifests_test.py
                  ${PROJECT_SOURCE_DIR}/deploy)
 set_tests_properties(deploy_k8s_manifests PROPERTIES TIMEOUT 60)
+
+# Abseil's thread-safety annotations, checked by clang -Wthread-safety over
+# every translation unit that uses them (GCC ignores them).
+add_test(NAME thread_safety_annotations
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/thread_safety_check.py
+                 ${CMAKE_BINARY_DIR}/compile_commands.json ${PROJECT_SOURCE_DIR})
+set_tests_properties(thread_safety_annotations PROPERTIES TIMEOUT 600
+                     SKIP_REGULAR_EXPRESSION "SKIPPED:")
