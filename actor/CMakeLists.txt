@@ -6,6 +6,7 @@ add_library(dehp_actor
   mujoco_util.cc
   task.cc
   rollout.cc
+  speed_cut_horizon.cc
   run_setup.cc
   tasks/arm_util.cc
   tasks/bimanual_insertion.cc

@@ -51,7 +51,7 @@ dehp_test(tools_test tools/restart_policy_test.cc)
 target_include_directories(tools_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(tools_test PRIVATE absl::time)
 
-dehp_test(actor_test actor/point_insert_test.cc)
+dehp_test(actor_test actor/point_insert_test.cc actor/speed_cut_horizon_test.cc)
 target_link_libraries(actor_test PRIVATE dehp_actor)
 
 add_executable(learner_reference_dump learner/reference_dump.cc)

@@ -16,6 +16,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "actor/run_setup.h"
+#include "actor/speed_cut_horizon.h"
 #include "actor/task.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/file_io.h"
@@ -40,6 +41,10 @@ ABSL_FLAG(std::string, oracle_radii_mm, "",
 ABSL_FLAG(std::string, oracle, "",
           "eval: the two-phase oracle H_NEAR,H_FAR,RADIUS_MM instead of a fixed h (issue 13 "
           "item 4): h_near while the current peg is within RADIUS_MM of its hole");
+ABSL_FLAG(std::string, strategy, "",
+          "eval: a training-free horizon strategy instead of a fixed h: speed_cut (issue 14)");
+ABSL_FLAG(std::string, strategy_args, "",
+          "eval: the strategy's knobs as k=v,... (speed_cut: fraction=0.3,min_h=1)");
 ABSL_FLAG(bool, greedy, false,
           "eval --head: execute the head's most likely h (argmax) instead of sampling it");
 ABSL_FLAG(bool, allow_task_mismatch, false,
@@ -143,6 +148,38 @@ absl::Status RunEval(const std::vector<std::string>&) {
       return std::make_unique<actor::HeadHorizon>(head->head.get(), greedy);
     };
     what = absl::StrCat(greedy ? "greedy head " : "head ", absl::GetFlag(FLAGS_head));
+  } else if (!absl::GetFlag(FLAGS_strategy).empty()) {
+    if (absl::GetFlag(FLAGS_strategy) != "speed_cut") {
+      return absl::InvalidArgumentError(absl::StrCat("--strategy=", absl::GetFlag(FLAGS_strategy),
+                                                     ": the strategies are: speed_cut"));
+    }
+    if (absl::GetFlag(FLAGS_greedy) || absl::GetFlag(FLAGS_h) > 0 ||
+        !absl::GetFlag(FLAGS_oracle).empty()) {
+      return absl::InvalidArgumentError("--strategy replaces --h, --oracle and --greedy");
+    }
+    double fraction = 0.3;
+    int min_h = 1;
+    for (absl::string_view kv :
+         absl::StrSplit(absl::GetFlag(FLAGS_strategy_args), ',', absl::SkipEmpty())) {
+      const std::pair<std::string, std::string> p = absl::StrSplit(kv, absl::MaxSplits('=', 1));
+      bool ok = false;
+      if (p.first == "fraction") {
+        ok = absl::SimpleAtod(p.second, &fraction) && fraction >= 0 && fraction <= 1;
+      } else if (p.first == "min_h") {
+        ok = absl::SimpleAtoi(p.second, &min_h) && min_h >= 1 && min_h <= spec.horizon;
+      }
+      if (!ok) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "--strategy_args: '", kv, "': speed_cut takes fraction=F (0..1) and min_h=N (1..",
+            spec.horizon, ")"));
+      }
+    }
+    const diffusion::MinMaxNormalizer* norm = &l->policy->action_normalizer();
+    const int horizon = spec.horizon;
+    make = [=] {
+      return std::make_unique<actor::SpeedCutHorizon>(norm, horizon, 3, fraction, min_h);
+    };
+    what = absl::StrFormat("speed_cut fraction=%g min_h=%d", fraction, min_h);
   } else if (!absl::GetFlag(FLAGS_oracle).empty()) {
     if (absl::GetFlag(FLAGS_greedy) || absl::GetFlag(FLAGS_h) > 0) {
       return absl::InvalidArgumentError("--oracle replaces --h and --greedy: pass one of them");
@@ -400,6 +437,9 @@ usage: dehp eval --task=point_insert --policy=policy.ckpt --h=4 [--head=head.ckp
   --greedy          with --head: execute the most likely h (argmax of pi_len) instead
   --oracle=N,F,R    the two-phase oracle instead of a fixed h: h = N while the current peg
                     is within R mm of its hole (privileged state), F elsewhere
+  --strategy=speed_cut [--strategy_args=fraction=F,min_h=N]  cut each chunk at its first
+                    slow point: a local minimum of the commanded Δposition's norm at most F
+                    (default 0.3) of the chunk's peak, at step >= N (default 1); else all H
   --noise=SIGMA     action noise at execution (default: the task config's)
   --episodes=N      episodes per seed (default 100);  --seeds=S  seeds (default 3)
   --envs=B          parallel environments (default 32);  --threads=T (default 2)
