@@ -10,24 +10,16 @@
 
 #include "absl/status/statusor.h"
 #include "actor/task.h"
+#include "common/dehp/task_setup.h"
 #include "common/diffusion/policy.h"
 #include "dehp/v1/task.pb.h"
 
 namespace dehp::actor {
 
-// A task name ("point_insert") or a path ending in .textproto (a TaskConfig).
-absl::StatusOr<v1::TaskConfig> ParseTaskArgument(const std::string& task);
-
-// The part of a TaskConfig that defines the task a policy is trained for:
-// `config` with action_noise and max_steps cleared (evaluation choices).
-v1::TaskConfig TaskIdentity(const v1::TaskConfig& config);
-
-// OK when `given` defines the same task as `recorded` (TaskIdentity of both
-// equal, unset fields counting as their defaults); otherwise an
-// InvalidArgument error that names `what` (the file that recorded it) and the
-// fields that differ.
-absl::Status CheckSameTask(const v1::TaskConfig& recorded, const v1::TaskConfig& given,
-                           const std::string& what);
+// The MuJoCo-free part (common/dehp/task_setup.h), here under its old names.
+using ::dehp::CheckSameTask;
+using ::dehp::ParseTaskArgument;
+using ::dehp::TaskIdentity;
 
 struct TaskAndPolicy {
   std::unique_ptr<Task> task;

@@ -22,6 +22,7 @@ add_library(dehp_common
   dehp/categorical.cc
   dehp/distributional_critic.cc
   dehp/execution_horizon_head.cc
+  dehp/task_setup.cc
   dehp/transition_codec.cc
   diffusion/chunk_sampler.cc
   diffusion/diffusion_mlp.cc

@@ -34,7 +34,8 @@ target_link_libraries(dehp_learner_service PUBLIC dehp_learner dehp_service_prot
                       PRIVATE absl::str_format absl::time)
 add_executable(dehp-learner dehp_learner_main.cc)
 target_compile_options(dehp-learner PRIVATE ${DEHP_WARNINGS})
-# dehp_actor only for MakeTask (the task's shapes and name).
-target_link_libraries(dehp-learner PRIVATE dehp_learner_service dehp_actor gRPC::grpc++_reflection absl::flags absl::flags_reflection
+# No dehp_actor: the learner never links the simulator (its shapes come from
+# the base policy, the task's facts from common/dehp/task_setup.h).
+target_link_libraries(dehp-learner PRIVATE dehp_learner_service gRPC::grpc++_reflection absl::flags absl::flags_reflection
                       absl::flags_parse absl::flags_usage absl::time)
 install(TARGETS dehp-learner RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

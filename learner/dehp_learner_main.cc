@@ -25,9 +25,8 @@
 #include "absl/synchronization/mutex.h"
 #include "absl/synchronization/notification.h"
 #include "absl/time/clock.h"
-#include "actor/run_setup.h"
-#include "actor/task.h"
 #include "common/crc32c.h"
+#include "common/dehp/task_setup.h"
 #include "common/dehp/train_config.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/file_io.h"
@@ -194,13 +193,22 @@ absl::Status Run() {
   if (!loaded_config.ok()) return loaded_config.status();
   const v1::TrainConfig tc = *loaded_config;
 
-  absl::StatusOr<v1::TaskConfig> task_config = actor::ParseTaskArgument(absl::GetFlag(FLAGS_task));
+  absl::StatusOr<v1::TaskConfig> task_config = ParseTaskArgument(absl::GetFlag(FLAGS_task));
   if (!task_config.ok()) return task_config.status();
-  absl::StatusOr<actor::TaskAndPolicy> loaded = actor::LoadTaskAndPolicy(*task_config, policy_path);
+  // No simulator here: the shapes are the base policy's, the rest the task's
+  // facts (common/dehp/task_setup.h); actors that disagree are refused at
+  // Register.
+  absl::StatusOr<TaskFacts> facts = TaskFactsFor(*task_config);
+  if (!facts.ok()) return facts.status();
+  absl::StatusOr<PolicyForTask> loaded = LoadPolicyForTask(*task_config, policy_path);
   if (!loaded.ok()) return loaded.status();
-  const actor::Task& task = *loaded->task;
   const diffusion::DiffusionPolicy& policy = *loaded->policy;
-  const actor::TaskSpec& spec = task.spec();
+  struct {
+    std::string name;
+    int obs_dim, action_dim, horizon, num_stages, max_steps;
+    double reward_min, reward_max;
+  } const spec = {facts->name,       policy.obs_dim(), policy.action_dim(), policy.horizon(),
+                  facts->num_stages, facts->max_steps, facts->reward_min,   facts->reward_max};
   const uint32_t policy_crc = loaded->policy_crc32c;
 
   LearnerSpec learner_spec = LearnerSpecFor(spec.obs_dim, spec.action_dim, spec.horizon, tc);
@@ -308,7 +316,7 @@ absl::Status Run() {
   so.shape.max_steps = spec.max_steps;
   so.shape.reward_min = spec.reward_min;
   so.shape.reward_max = spec.reward_max;
-  service::SetValueBounds(loaded->policy->norm_stats(), 10.0, &so.shape);
+  service::SetValueBounds(policy.norm_stats(), 10.0, &so.shape);
   so.base_policy_crc32c = policy_crc;
   so.train_config = tc;
   so.gamma = (*learner)->ppo().gamma();

@@ -51,7 +51,8 @@ dehp_test(tools_test tools/restart_policy_test.cc)
 target_include_directories(tools_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(tools_test PRIVATE absl::time)
 
-dehp_test(actor_test actor/point_insert_test.cc actor/speed_cut_horizon_test.cc)
+dehp_test(actor_test actor/point_insert_test.cc actor/speed_cut_horizon_test.cc
+  actor/task_facts_test.cc)
 target_link_libraries(actor_test PRIVATE dehp_actor)
 
 add_executable(learner_reference_dump learner/reference_dump.cc)
@@ -175,3 +176,7 @@ add_test(NAME thread_safety_annotations
                  ${CMAKE_BINARY_DIR}/compile_commands.json ${PROJECT_SOURCE_DIR})
 set_tests_properties(thread_safety_annotations PROPERTIES TIMEOUT 600
                      SKIP_REGULAR_EXPRESSION "SKIPPED:")
+
+# The learner does not link the simulator (issue 19 item 1).
+add_test(NAME learner_links_no_mujoco
+         COMMAND sh -c "! ldd \"$1\" | grep -i mujoco" sh $<TARGET_FILE:dehp-learner>)

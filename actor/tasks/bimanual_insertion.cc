@@ -10,6 +10,7 @@
 #include "absl/strings/str_format.h"
 #include "actor/mujoco_util.h"
 #include "actor/tasks/arm_util.h"
+#include "common/dehp/task_setup.h"
 
 namespace dehp::actor {
 namespace {
@@ -20,7 +21,6 @@ constexpr int kObsDim = kNumArms * kCapsuleArmObsDim + 2 * 7 + 2 * 3;
 constexpr int kActionDim = kNumArms * kCapsuleArmActionDim;
 constexpr double kTimestep = 0.002;
 constexpr int kSubsteps = 20;  // 25 Hz control
-constexpr int kMaxSteps = 300;
 
 // Geometry, metres. Both objects have a square 24 x 24 mm section and lie
 // along their local x axis.
@@ -229,8 +229,11 @@ class BimanualInsertionTask : public Task {
     spec_.obs_dim = kObsDim;
     spec_.action_dim = kActionDim;
     spec_.horizon = 16;
-    spec_.max_steps = config.max_steps() > 0 ? config.max_steps() : kMaxSteps;
-    spec_.num_stages = kNumStages;
+    // Name, stage count and episode limit: one source for every process
+    // (MakeTask has checked the name and max_steps).
+    const TaskFacts facts = *TaskFactsFor(config);
+    spec_.max_steps = facts.max_steps;
+    spec_.num_stages = facts.num_stages;
     spec_.substeps = substeps;
     spec_.control_dt = kSubsteps * kTimestep;
     const mjModel* m = model_.get();

@@ -11,6 +11,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "actor/mujoco_util.h"
+#include "common/dehp/task_setup.h"
 
 namespace dehp::actor {
 namespace {
@@ -338,8 +339,11 @@ class MultiInsertionTask : public Task {
     spec_.obs_dim = kObsDim + (config.multi_insertion().relative_features() ? kRelativeDim : 0);
     spec_.action_dim = kActionDim;
     spec_.horizon = 16;
-    spec_.max_steps = config.max_steps() > 0 ? config.max_steps() : 640;
-    spec_.num_stages = kNumPegs;
+    // Name, stage count and episode limit: one source for every process
+    // (MakeTask has checked the name and max_steps).
+    const TaskFacts facts = *TaskFactsFor(config);
+    spec_.max_steps = facts.max_steps;
+    spec_.num_stages = facts.num_stages;
     spec_.substeps = substeps;
     spec_.control_dt = kSubsteps * kTimestep;
     const v1::MultiInsertionConfig& c = config.multi_insertion();

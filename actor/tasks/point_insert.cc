@@ -9,6 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "actor/mujoco_util.h"
+#include "common/dehp/task_setup.h"
 
 namespace dehp::actor {
 namespace {
@@ -136,8 +137,11 @@ class PointInsertTask : public Task {
     spec_.obs_dim = 13;
     spec_.action_dim = 3;
     spec_.horizon = 8;
-    spec_.max_steps = config.max_steps() > 0 ? config.max_steps() : 200;
-    spec_.num_stages = 1;
+    // Name, stage count and episode limit: one source for every process
+    // (MakeTask has checked the name and max_steps).
+    const TaskFacts facts = *TaskFactsFor(config);
+    spec_.max_steps = facts.max_steps;
+    spec_.num_stages = facts.num_stages;
     spec_.substeps = kSubsteps;
     spec_.control_dt = kSubsteps * kTimestep;
     const v1::PointInsertConfig& c = config.point_insert();
