@@ -122,6 +122,47 @@ std::string StageText(const EvalResult& r) {
 
 absl::StatusOr<std::vector<double>> ParseList(const std::string& flag, const std::string& text);
 
+// A training-free strategy (issue 14) from its name and "k=v,..." knobs.
+struct StrategyCell {
+  std::function<std::unique_ptr<actor::HorizonPolicy>()> make;
+  std::string what;    // for the output
+  std::string params;  // CSV-safe knobs, "fraction=0.3 min_h=1"
+};
+
+absl::StatusOr<StrategyCell> MakeStrategy(const std::string& name, const std::string& args,
+                                          const actor::TaskSpec& spec,
+                                          const diffusion::DiffusionPolicy* policy) {
+  if (name != "speed_cut") {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--strategy=", name, ": the strategies are: speed_cut"));
+  }
+  double fraction = 0.3;
+  int min_h = 1;
+  for (absl::string_view kv : absl::StrSplit(args, ',', absl::SkipEmpty())) {
+    const std::pair<std::string, std::string> p = absl::StrSplit(kv, absl::MaxSplits('=', 1));
+    bool ok = false;
+    if (p.first == "fraction") {
+      ok = absl::SimpleAtod(p.second, &fraction) && fraction >= 0 && fraction <= 1;
+    } else if (p.first == "min_h") {
+      ok = absl::SimpleAtoi(p.second, &min_h) && min_h >= 1 && min_h <= spec.horizon;
+    }
+    if (!ok) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("strategy arguments: '", kv,
+                       "': speed_cut takes fraction=F (0..1) and min_h=N (1..", spec.horizon, ")"));
+    }
+  }
+  const diffusion::MinMaxNormalizer* norm = &policy->action_normalizer();
+  const int horizon = spec.horizon;
+  StrategyCell c;
+  c.make = [=] {
+    return std::make_unique<actor::SpeedCutHorizon>(norm, horizon, 3, fraction, min_h);
+  };
+  c.params = absl::StrFormat("fraction=%g min_h=%d", fraction, min_h);
+  c.what = absl::StrCat("speed_cut ", c.params);
+  return c;
+}
+
 absl::Status RunEval(const std::vector<std::string>&) {
   absl::StatusOr<Loaded> l = LoadTaskAndPolicy();
   if (!l.ok()) return l.status();
@@ -149,37 +190,15 @@ absl::Status RunEval(const std::vector<std::string>&) {
     };
     what = absl::StrCat(greedy ? "greedy head " : "head ", absl::GetFlag(FLAGS_head));
   } else if (!absl::GetFlag(FLAGS_strategy).empty()) {
-    if (absl::GetFlag(FLAGS_strategy) != "speed_cut") {
-      return absl::InvalidArgumentError(absl::StrCat("--strategy=", absl::GetFlag(FLAGS_strategy),
-                                                     ": the strategies are: speed_cut"));
-    }
     if (absl::GetFlag(FLAGS_greedy) || absl::GetFlag(FLAGS_h) > 0 ||
         !absl::GetFlag(FLAGS_oracle).empty()) {
       return absl::InvalidArgumentError("--strategy replaces --h, --oracle and --greedy");
     }
-    double fraction = 0.3;
-    int min_h = 1;
-    for (absl::string_view kv :
-         absl::StrSplit(absl::GetFlag(FLAGS_strategy_args), ',', absl::SkipEmpty())) {
-      const std::pair<std::string, std::string> p = absl::StrSplit(kv, absl::MaxSplits('=', 1));
-      bool ok = false;
-      if (p.first == "fraction") {
-        ok = absl::SimpleAtod(p.second, &fraction) && fraction >= 0 && fraction <= 1;
-      } else if (p.first == "min_h") {
-        ok = absl::SimpleAtoi(p.second, &min_h) && min_h >= 1 && min_h <= spec.horizon;
-      }
-      if (!ok) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "--strategy_args: '", kv, "': speed_cut takes fraction=F (0..1) and min_h=N (1..",
-            spec.horizon, ")"));
-      }
-    }
-    const diffusion::MinMaxNormalizer* norm = &l->policy->action_normalizer();
-    const int horizon = spec.horizon;
-    make = [=] {
-      return std::make_unique<actor::SpeedCutHorizon>(norm, horizon, 3, fraction, min_h);
-    };
-    what = absl::StrFormat("speed_cut fraction=%g min_h=%d", fraction, min_h);
+    absl::StatusOr<StrategyCell> cell = MakeStrategy(
+        absl::GetFlag(FLAGS_strategy), absl::GetFlag(FLAGS_strategy_args), spec, l->policy.get());
+    if (!cell.ok()) return cell.status();
+    make = cell->make;
+    what = cell->what;
   } else if (!absl::GetFlag(FLAGS_oracle).empty()) {
     if (absl::GetFlag(FLAGS_greedy) || absl::GetFlag(FLAGS_h) > 0) {
       return absl::InvalidArgumentError("--oracle replaces --h and --greedy: pass one of them");
@@ -321,7 +340,19 @@ absl::Status RunSweep(const std::vector<std::string>&) {
   };
   std::vector<std::string> key_names = {"h"};
   std::vector<Cell> cells;
-  if (absl::GetFlag(FLAGS_oracle_radii_mm).empty()) {
+  if (!absl::GetFlag(FLAGS_strategy).empty()) {
+    // One cell per ';'-separated set of knobs of --strategy_args.
+    key_names = {"strategy", "params"};
+    std::vector<std::string> sets =
+        absl::StrSplit(absl::GetFlag(FLAGS_strategy_args), ';', absl::SkipEmpty());
+    if (sets.empty()) sets.push_back("");
+    for (const std::string& set : sets) {
+      absl::StatusOr<StrategyCell> c =
+          MakeStrategy(absl::GetFlag(FLAGS_strategy), set, spec, l->policy.get());
+      if (!c.ok()) return c.status();
+      cells.push_back({{absl::GetFlag(FLAGS_strategy), c->params}, c->make});
+    }
+  } else if (absl::GetFlag(FLAGS_oracle_radii_mm).empty()) {
     for (double hd : *hs) {
       const int h = static_cast<int>(hd);
       cells.push_back(
@@ -473,6 +504,9 @@ already there (rows record the first seed and the policy checkpoint's CRC), so a
 interrupted sweep resumes. Default --hs: every h from 1 to H when H <= 8, else
 1,2,3,4,6,8,12,16,20,24,28,32 up to H. Flags as `dehp eval` (--seed, --threads,
 --ddim_steps, --binary_action, --allow_task_mismatch).
+
+--strategy=speed_cut --strategy_args='fraction=0.1;fraction=0.2,min_h=2' sweeps a training-free
+strategy instead, one cell per ';'-separated set of knobs (CSV columns strategy,params).
 
 --oracle_radii_mm=R1,R2 sweeps the two-phase oracle instead (issue 13 item 4): h_near while
 the current peg is within R mm of its hole (xy, from the privileged state), h_far elsewhere,
