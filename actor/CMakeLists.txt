@@ -23,6 +23,14 @@ install(TARGETS dehp_actor EXPORT dehpTargets
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/actor
         FILES_MATCHING PATTERN "*.h")
 
+# Headless rendering (EGL on Mesa's surfaceless platform), for the dehp CLI's
+# videos; the actor process does not link it.
+find_library(DEHP_EGL_LIBRARY EGL REQUIRED)
+add_library(dehp_render render/offscreen_renderer.cc)
+target_compile_options(dehp_render PRIVATE ${DEHP_WARNINGS})
+target_link_libraries(dehp_render PUBLIC dehp_common mujoco::mujoco absl::status absl::strings
+                      PRIVATE ${DEHP_EGL_LIBRARY})
+
 # The gRPC actor client (sync and async mode) and the dehp-actor executable.
 add_library(dehp_actor_client
   client/iteration_collector.cc

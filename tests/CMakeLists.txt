@@ -180,3 +180,7 @@ set_tests_properties(thread_safety_annotations PROPERTIES TIMEOUT 600
 # The learner does not link the simulator (issue 19 item 1).
 add_test(NAME learner_links_no_mujoco
          COMMAND sh -c "! ldd \"$1\" | grep -i mujoco" sh $<TARGET_FILE:dehp-learner>)
+
+# Headless rendering (EGL on Mesa) of every task.
+dehp_test(actor_render_test actor/render_test.cc)
+target_link_libraries(actor_render_test PRIVATE dehp_actor dehp_render)

@@ -11,6 +11,7 @@ add_executable(dehp
   dehp/evaluate.cc
   dehp/head_file.cc
   dehp/live_eval.cc
+  dehp/video.cc
   dehp/flags.cc
   dehp/main.cc
   dehp/parity_dump.cc
@@ -29,7 +30,7 @@ target_compile_options(dehp PRIVATE ${DEHP_WARNINGS})
 target_compile_definitions(dehp PRIVATE
   DEHP_PLOT_HEATMAP_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/dehp/plot_heatmap.py"
   DEHP_SOURCE_TREE="${PROJECT_SOURCE_DIR}")
-target_link_libraries(dehp PRIVATE dehp_common dehp_actor dehp_actor_client dehp_dataset dehp_learner dehp_learner_service absl::flags absl::flags_parse absl::flags_reflection absl::flags_usage
+target_link_libraries(dehp PRIVATE dehp_common dehp_actor dehp_render dehp_actor_client dehp_dataset dehp_learner dehp_learner_service absl::flags absl::flags_parse absl::flags_reflection absl::flags_usage
                                    absl::str_format absl::time)
 install(TARGETS dehp EXPORT dehpTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/reference/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dehp/reference

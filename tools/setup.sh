@@ -15,15 +15,17 @@ build_pkgs=(
   libeigen3-dev libmujoco-dev libqhull-dev
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
   libabsl-dev libgtest-dev libgmock-dev libbenchmark-dev libopenblas-dev libhdf5-dev
+  libegl-dev libegl-mesa0
 )
 # tests and benchmarks: the independent PyTorch reference and OpenBLAS for it;
 # gRPC for tools/python/dehp_status.py (its stubs come from protoc and
 # grpc_python_plugin above: Debian's python3-grpc-tools bundles a protoc too
 # old for proto3 `optional`); openssl makes the mTLS test's certificates;
-# clang checks the thread-safety annotations (tests/tools/thread_safety_check.py).
+# clang checks the thread-safety annotations (tests/tools/thread_safety_check.py);
+# ffmpeg encodes `dehp eval --video` (EGL/Mesa, under build, renders it headless).
 test_pkgs=(
   python3 python3-torch python3-numpy python3-h5py python3-matplotlib libopenblas0-pthread
-  python3-yaml python3-grpcio python3-protobuf openssl clang
+  python3-yaml python3-grpcio python3-protobuf openssl clang ffmpeg
 )
 # deploy tests: tests/tools/slurm_test.sh starts its own one-node Slurm cluster
 # (the packages' own services are not used; nothing is enabled by this script);

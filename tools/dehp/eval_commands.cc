@@ -26,6 +26,7 @@
 #include "tools/dehp/head_file.h"
 #include "tools/dehp/horizon_trace.h"
 #include "tools/dehp/task_flags.h"
+#include "tools/dehp/video.h"
 
 ABSL_FLAG(int, ddim_steps, 0,
           "eval/sweep: sample with this many DDIM steps instead of the policy's own (0)");
@@ -45,6 +46,9 @@ ABSL_FLAG(std::string, strategy, "",
           "eval: a training-free horizon strategy instead of a fixed h: speed_cut (issue 14)");
 ABSL_FLAG(std::string, strategy_args, "",
           "eval: the strategy's knobs as k=v,... (speed_cut: fraction=0.3,min_h=1)");
+ABSL_FLAG(int, video, 0,
+          "eval: also film N episodes (MP4 per episode + a contact sheet PNG beside --out)");
+ABSL_FLAG(std::string, video_size, "480x360", "eval --video: frame size WIDTHxHEIGHT");
 ABSL_FLAG(bool, greedy, false,
           "eval --head: execute the head's most likely h (argmax) instead of sampling it");
 ABSL_FLAG(bool, allow_task_mismatch, false,
@@ -170,6 +174,12 @@ absl::Status RunEval(const std::vector<std::string>&) {
   absl::StatusOr<EvalOptions> options = OptionsFromFlags();
   if (!options.ok()) return options.status();
   const EvalOptions o = *options;
+  if (absl::GetFlag(FLAGS_video) < 0 || absl::GetFlag(FLAGS_video) > 100) {
+    return absl::InvalidArgumentError("--video=N films N episodes, 1..100");
+  }
+  if (absl::GetFlag(FLAGS_video) > 0 && absl::GetFlag(FLAGS_out).empty()) {
+    return absl::InvalidArgumentError("--video needs --out=FILE.json: the videos go beside it");
+  }
   std::unique_ptr<HeadFile> head;
   std::function<std::unique_ptr<actor::HorizonPolicy>()> make;
   std::string what;
@@ -266,6 +276,20 @@ absl::Status RunEval(const std::vector<std::string>&) {
   if (!out.empty()) {
     absl::Status s = WriteFileAtomic(out, json + "\n");
     if (!s.ok()) return s;
+  }
+  if (absl::GetFlag(FLAGS_video) > 0) {
+    VideoOptions vo;
+    vo.episodes = absl::GetFlag(FLAGS_video);
+    vo.seed = o.seed;
+    vo.gamma = o.gamma;
+    if (std::sscanf(absl::GetFlag(FLAGS_video_size).c_str(), "%dx%d", &vo.width, &vo.height) != 2) {
+      return absl::InvalidArgumentError("--video_size must be WIDTHxHEIGHT, e.g. 480x360");
+    }
+    vo.stem = (absl::EndsWith(out, ".json") ? out.substr(0, out.size() - 5) : out) + "_video";
+    std::vector<std::string> written;
+    absl::Status s = WriteVideos(*l->task, *l->policy, make, vo, &written);
+    if (!s.ok()) return s;
+    std::printf("  video: %s\n", absl::StrJoin(written, ", ").c_str());
   }
   if (trace && !out.empty()) {
     // Beside the JSON: the traced episode and the two plots (issue 13, item 5).
@@ -468,6 +492,9 @@ usage: dehp eval --task=point_insert --policy=policy.ckpt --h=4 [--head=head.ckp
   --greedy          with --head: execute the most likely h (argmax of pi_len) instead
   --oracle=N,F,R    the two-phase oracle instead of a fixed h: h = N while the current peg
                     is within R mm of its hole (privileged state), F elsewhere
+  --video=N         also film N episodes of one env on seed --seed (headless EGL + ffmpeg):
+                    OUT_video_ep0.mp4 ... and OUT_video_sheet.png beside --out, with the step,
+                    the stages done and the chunk's h (a bar coloured by h) overlaid
   --strategy=speed_cut [--strategy_args=fraction=F,min_h=N]  cut each chunk at its first
                     slow point: a local minimum of the commanded Δposition's norm at most F
                     (default 0.3) of the chunk's peak, at step >= N (default 1); else all H
