@@ -30,9 +30,10 @@ echo "    every fixed h = 1..8 and the trained head on held-out seeds (100 episo
   --compare_hs=1,2,3,4,5,6,7,8 --episodes=100 --seeds=2
 step "4/4 what the head chose: pi_len over one episode, and h by phase and distance"
 "$dehp" eval --task=$task --noise=0.1 --policy=$out/policy.ckpt --head=$out/dehp/run/head.ckpt \
-  --episodes=50 --seeds=1 --seed=101 --out=$out/dehp/head.json | tail -n 12
+  --episodes=50 --seeds=1 --seed=101 --out=$out/dehp/head.json --video=1 | tail -n 13
 echo
 echo "quickstart: done in $((SECONDS - start)) s. Table: $out/dehp/comparison.txt (.json);"
 echo "heatmaps: $out/dehp/head_heatmap.png, $out/dehp/head_phases.png;"
+echo "video of the head: $out/dehp/head_video_ep0.mp4 (contact sheet head_video_sheet.png);"
 echo "learner metrics: $out/dehp/run/metrics.jsonl; logs: $out/dehp/logs/."
 echo "Full experiments: tools/experiments/point_insert.sh"
