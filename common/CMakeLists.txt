@@ -17,11 +17,13 @@ add_library(dehp_common
   nn/mish.cc
   nn/mlp.cc
   nn/packed_matrix.cc
+  nn/tensor_codec.cc
   nn/residual_mlp.cc
   nn/time_embedding.cc
   dehp/categorical.cc
   dehp/distributional_critic.cc
   dehp/execution_horizon_head.cc
+  dehp/head_checkpoint.cc
   dehp/task_setup.cc
   dehp/transition_codec.cc
   diffusion/chunk_sampler.cc

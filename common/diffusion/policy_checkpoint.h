@@ -9,23 +9,16 @@
 #include "absl/status/statusor.h"
 #include "common/diffusion/policy.h"
 #include "common/nn/tensor.h"
+#include "common/nn/tensor_codec.h"
 #include "dehp/v1/checkpoint.pb.h"
 
 namespace dehp::diffusion {
 
-// Copies the named parameters into proto tensors (names and exported shapes).
-void ExportTensors(const nn::ParameterList<float>& params,
-                   google::protobuf::RepeatedPtrField<v1::Tensor>* out);
-// Per-parameter state with the parameters' names and shapes (e.g. Adam
-// moments), values[i] belonging to params[i].
-void ExportMatrices(const nn::ParameterList<float>& params, const std::vector<nn::MatrixF>& values,
-                    google::protobuf::RepeatedPtrField<v1::Tensor>* out);
-
-// Fills params from tensors by name. Every parameter must be present with its
-// exact shape and finite values; extra names are an error. On error params
-// are untouched. `what` prefixes messages (e.g. the file name).
-absl::Status ImportTensors(const google::protobuf::RepeatedPtrField<v1::Tensor>& tensors,
-                           const nn::ParameterList<float>& params, const std::string& what);
+// The tensor codec lives in common/nn/tensor_codec.h; these names stay for
+// the callers that know it from here.
+using nn::ExportMatrices;
+using nn::ExportTensors;
+using nn::ImportTensors;
 
 // The policy's configuration, stats and sampling weights; `training` is
 // optional resume state.

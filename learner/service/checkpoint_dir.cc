@@ -10,6 +10,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "common/checkpoint.h"
+#include "common/dehp/head_checkpoint.h"
 #include "common/log.h"
 
 namespace dehp::service {
@@ -56,7 +57,7 @@ absl::Status CheckpointDir::Write(const v1::LearnerCheckpoint& ckpt) const {
   absl::Status s = WriteCheckpoint((fs::path(dir_) / name).string(), ckpt);
   if (!s.ok()) return s;
   // head.ckpt is what `dehp eval --head` reads.
-  s = WriteCheckpoint((fs::path(dir_) / "head.ckpt").string(), ckpt);
+  s = WriteHeadCheckpoint((fs::path(dir_) / "head.ckpt").string(), ckpt);
   if (!s.ok()) return s;
   // Rotation counts readable checkpoints only: a corrupt or foreign file with
   // a checkpoint's name is neither kept in place of a valid one nor deleted.

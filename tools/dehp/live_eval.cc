@@ -11,7 +11,7 @@
 #include "absl/time/clock.h"
 #include "actor/client/learner_client.h"
 #include "actor/rollout.h"
-#include "common/checkpoint.h"
+#include "common/dehp/head_checkpoint.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/file_io.h"
 #include "tools/dehp/evaluate.h"
@@ -178,18 +178,11 @@ void LiveEvaluator::EvaluateHead(const ExecutionHorizonHead<float>& head, int64_
   if (best) {
     // The best head is written as a head-only learner checkpoint, which
     // `dehp eval --head` and `dehp inspect` read like head.ckpt.
-    v1::LearnerCheckpoint c;
-    c.set_obs_dim(task_.spec().obs_dim);
-    c.set_action_dim(task_.spec().action_dim);
-    c.set_horizon(task_.spec().horizon);
-    *c.mutable_head_config() = options_.head_config;
-    *c.mutable_head() = tensors;
-    c.set_iteration(version);
-    c.set_version(version);
-    c.set_base_policy_crc32c(options_.base_policy_crc32c);
-    c.set_task(task_.spec().name);
+    const v1::LearnerCheckpoint c = HeadOnlyCheckpoint(
+        task_.spec().obs_dim, task_.spec().action_dim, task_.spec().horizon, options_.head_config,
+        tensors, version, options_.base_policy_crc32c, task_.spec().name);
     const absl::Status s =
-        WriteCheckpoint((fs::path(options_.run_dir) / "head_best.ckpt").string(), c);
+        WriteHeadCheckpoint((fs::path(options_.run_dir) / "head_best.ckpt").string(), c);
     if (!s.ok()) {
       std::fprintf(stderr, "dehp train: evaluator: cannot keep the best head: %s\n",
                    std::string(s.message()).c_str());
