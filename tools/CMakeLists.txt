@@ -11,6 +11,8 @@ add_executable(dehp
   dehp/evaluate.cc
   dehp/head_file.cc
   dehp/live_eval.cc
+  dehp/supervisor.cc
+  dehp/train_comparison.cc
   dehp/video.cc
   dehp/flags.cc
   dehp/main.cc

@@ -39,7 +39,9 @@
 #include "tools/dehp/head_file.h"
 #include "tools/dehp/live_eval.h"
 #include "tools/dehp/restart_policy.h"
+#include "tools/dehp/supervisor.h"
 #include "tools/dehp/task_flags.h"
+#include "tools/dehp/train_comparison.h"
 
 ABSL_FLAG(int, actors, 1, "train: actor processes");
 ABSL_FLAG(int, actor_threads, 1, "train: env and sampler threads per actor");
@@ -73,118 +75,10 @@ namespace fs = std::filesystem;
 volatile sig_atomic_t g_interrupted = 0;
 void OnInterrupt(int) { g_interrupted = 1; }
 
-// The directory of this executable, or "" if unknown.
-fs::path SelfDir() {
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? fs::path() : self.parent_path();
-}
-
-// flag if set, else NAME next to dehp (installed), in the build tree
-// (build/tools/dehp -> build/learner, build/actor) or on PATH.
-absl::StatusOr<std::string> FindBinary(const std::string& flag, const std::string& name,
-                                       const std::string& build_subdir) {
-  if (!flag.empty()) {
-    if (access(flag.c_str(), X_OK) != 0) {
-      return absl::NotFoundError(absl::StrCat("'", flag, "' is not an executable"));
-    }
-    return flag;
-  }
-  const fs::path dir = SelfDir();
-  std::vector<fs::path> candidates = {dir / name, dir / ".." / build_subdir / name};
-  if (const char* path = std::getenv("PATH")) {
-    for (absl::string_view p : absl::StrSplit(path, ':'))
-      candidates.push_back(fs::path(std::string(p)) / name);
-  }
-  for (const fs::path& c : candidates) {
-    if (!c.empty() && access(c.c_str(), X_OK) == 0) return fs::weakly_canonical(c).string();
-  }
-  return absl::NotFoundError(absl::StrCat("cannot find ", name,
-                                          " next to dehp, in the build tree "
-                                          "or on PATH; pass --",
-                                          build_subdir, "_bin=PATH"));
-}
-
-// A supervised child process; output appended to its log file.
-struct Child {
-  std::string name;
-  std::vector<std::string> argv;
-  std::string log;
-  pid_t pid = -1;
-  int restarts = 0;
-  absl::Time started;
-  RestartPolicy crashes{0, absl::ZeroDuration(), absl::ZeroDuration(), absl::ZeroDuration()};
-  absl::Time restart_at = absl::InfiniteFuture();  // a restart is pending until then
-};
-
 RestartPolicy MakeRestartPolicy() {
   return RestartPolicy(absl::GetFlag(FLAGS_max_restarts),
                        absl::Seconds(absl::GetFlag(FLAGS_restart_window_s)), absl::Seconds(1),
                        absl::Seconds(30));
-}
-
-absl::Status Spawn(Child* c) {
-  // Each start of a process begins its section of the (appended) log.
-  {
-    std::ofstream log(c->log, std::ios::app);
-    log << "==== " << absl::FormatTime("%Y-%m-%dT%H:%M:%SZ", absl::Now(), absl::UTCTimeZone())
-        << " dehp train: " << (c->restarts > 0 ? "restarting " : "starting ") << c->name
-        << (c->restarts > 0 ? absl::StrCat(" (restart ", c->restarts, ")") : "") << " ====\n";
-  }
-  const pid_t pid = fork();
-  if (pid < 0) return absl::InternalError(absl::StrCat("fork failed for ", c->name));
-  if (pid == 0) {
-    // Own process group: a terminal's Ctrl-C reaches only the supervisor,
-    // which stops the children in order. Die with the supervisor.
-    setpgid(0, 0);
-    prctl(PR_SET_PDEATHSIG, SIGTERM);
-    const int fd = open(c->log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    if (fd >= 0) {
-      dup2(fd, 1);
-      dup2(fd, 2);
-      close(fd);
-    }
-    std::vector<char*> args;
-    for (std::string& a : c->argv) args.push_back(a.data());
-    args.push_back(nullptr);
-    execv(args[0], args.data());
-    std::fprintf(stderr, "dehp train: cannot exec %s\n", args[0]);
-    _exit(127);
-  }
-  c->pid = pid;
-  c->started = absl::Now();
-  return absl::OkStatus();
-}
-
-// Non-blocking: true (and *status) if the child has exited.
-bool Exited(Child* c, int* status) {
-  if (c->pid <= 0) return false;
-  if (waitpid(c->pid, status, WNOHANG) == c->pid) {
-    c->pid = -1;
-    return true;
-  }
-  return false;
-}
-
-std::string Describe(int status) {
-  if (WIFEXITED(status)) return absl::StrCat("exit code ", WEXITSTATUS(status));
-  if (WIFSIGNALED(status)) return absl::StrCat("signal ", WTERMSIG(status));
-  return "unknown status";
-}
-
-// Sends sig and waits up to timeout for the exit; SIGKILL after that.
-void Stop(Child* c, int sig, absl::Duration timeout) {
-  if (c->pid <= 0) return;
-  kill(c->pid, sig);
-  const absl::Time end = absl::Now() + timeout;
-  int status = 0;
-  while (absl::Now() < end) {
-    if (Exited(c, &status)) return;
-    absl::SleepFor(absl::Milliseconds(50));
-  }
-  kill(c->pid, SIGKILL);
-  waitpid(c->pid, &status, 0);
-  c->pid = -1;
 }
 
 std::string Thousands(int64_t n) {
@@ -513,80 +407,12 @@ absl::Status Run(const std::vector<std::string>&) {
 
   // The comparison, on evaluation seeds (disjoint from demo and training
   // seeds): each fixed h and the trained head, same episodes per seed.
-  const std::string head_path = (fs::path(out) / "run" / "head.ckpt").string();
-  absl::StatusOr<std::unique_ptr<HeadFile>> head = LoadHeadFile(head_path, spec);
-  if (!head.ok()) return head.status();
   EvalOptions eo;
   eo.episodes = *EpisodesFlag(100);  // checked before any process started
   eo.seeds = std::max(1, absl::GetFlag(FLAGS_seeds));
   eo.seed = absl::GetFlag(FLAGS_seed);
   eo.threads = std::max(1, absl::GetFlag(FLAGS_threads));
-  std::printf("train: evaluating on held-out seeds (%d episodes x %d seeds each, noise %g)\n",
-              eo.episodes, eo.seeds, task_config->action_noise());
-  std::fflush(stdout);
-  struct Row {
-    std::string name;
-    EvalResult r;
-  };
-  std::vector<Row> rows;
-  for (int h : compare_hs) {
-    rows.push_back({absl::StrCat("fixed h = ", h),
-                    Evaluate(
-                        *loaded->task, *loaded->policy,
-                        [h] { return std::make_unique<actor::FixedHorizon>(h); }, eo)});
-  }
-  const ExecutionHorizonHead<float>* hp = (*head)->head.get();
-  rows.push_back(
-      {"DEHP head", Evaluate(
-                        *loaded->task, *loaded->policy,
-                        [hp] { return std::make_unique<actor::HeadHorizon>(hp, false); }, eo)});
-  size_t best = 0;
-  for (size_t i = 0; i + 1 < rows.size(); ++i) {
-    // Ties (e.g. all 0% on a hard task) go to the row with more stage progress.
-    auto progress = [](const EvalResult& r) {
-      double p = 0;
-      for (double m : r.stage_mean) p += m;
-      return p;
-    };
-    if (rows[i].r.success_mean > rows[best].r.success_mean ||
-        (rows[i].r.success_mean == rows[best].r.success_mean &&
-         progress(rows[i].r) > progress(rows[best].r))) {
-      best = i;
-    }
-  }
-  // Multi-stage tasks also get one column per stage (fraction of episodes
-  // that completed it).
-  const int stages = spec.num_stages > 1 ? spec.num_stages : 0;
-  std::string table = absl::StrFormat("%-14s %16s", "", "success");
-  for (int k = 0; k < stages; ++k) {
-    absl::StrAppendFormat(&table, " %8s", absl::StrCat("stage", k + 1));
-  }
-  absl::StrAppendFormat(&table, " %8s %14s %8s\n", "mean h", "calls/episode", "length");
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const EvalResult& r = rows[i].r;
-    absl::StrAppendFormat(&table, "%-14s %8.1f ± %4.1f%%", rows[i].name, 100 * r.success_mean,
-                          100 * r.success_std);
-    for (int k = 0; k < stages; ++k) {
-      absl::StrAppendFormat(&table, " %7.1f%%",
-                            k < static_cast<int>(r.stage_mean.size()) ? 100 * r.stage_mean[k] : 0);
-    }
-    absl::StrAppendFormat(&table, " %8.2f %14.1f %8.1f%s\n", r.executed_h_mean, r.calls_mean,
-                          r.length_mean, i == best ? "   <- best fixed h" : "");
-  }
-  std::printf("\n%s\n", table.c_str());
-  std::string json = absl::StrFormat("{\"episodes\": %d, \"seeds\": %d, \"noise\": %g, \"rows\": [",
-                                     eo.episodes, eo.seeds, task_config->action_noise());
-  for (size_t i = 0; i < rows.size(); ++i) {
-    absl::StrAppend(&json, i ? ", " : "", "{\"name\": \"", rows[i].name,
-                    "\", \"result\": ", rows[i].r.Json(), "}");
-  }
-  absl::StrAppend(&json, "]}\n");
-  s = WriteFileAtomic((fs::path(out) / "comparison.json").string(), json);
-  if (!s.ok()) return s;
-  s = WriteFileAtomic((fs::path(out) / "comparison.txt").string(), table);
-  if (!s.ok()) return s;
-  std::printf("train: table in %s/comparison.txt and comparison.json\n", out.c_str());
-  return absl::OkStatus();
+  return RunComparison(*loaded, out, compare_hs, eo);
 }
 
 }  // namespace
