@@ -130,6 +130,8 @@ rc=0; timeout 30 "$py" "$client" --learner="$dead" --json > "$work/dead.out" 2> 
 grep -q "learner $dead unreachable" "$work/dead.err" || fail "unclear unreachable message"
 ! grep -q Traceback "$work/dead.err" || fail "traceback for an unreachable learner"
 echo "unreachable: $(cat "$work/dead.err")"
+rc=0; "$dehp" status --learner="$dead" > /dev/null 2>&1 || rc=$?
+[[ $rc -eq 2 ]] || fail "dehp status of an unreachable learner: exit $rc, want 2 (as the Python client)"
 
 # bearer token over mutual TLS, against a learner that wants both
 help=$({ timeout 20 "$learner" --helpfull 2>&1 || true; })
@@ -166,6 +168,10 @@ else
   "$py" "$client" --learner="$addr2" --json --token_file="$work/token" "${tls[@]}" \
       > "$work/tls.json" || fail "dehp_status.py over TLS failed"
   [[ $(json_field "$work/tls.json" 'd["mode"]') == sync ]] || fail "TLS status: mode not sync"
+  # the flag names of `dehp status` work for the Python client too
+  "$py" "$client" --learner="$addr2" --token_file="$work/token" --tls_ca="$pki/ca.pem" \
+      --tls_cert="$pki/client.pem" --tls_key="$pki/client.key" > /dev/null ||
+    fail "dehp_status.py with dehp status' --tls_* flag names failed"
   expect_rc() {  # expect_rc RC TEXT args...: the client exits RC, stderr has TEXT
     local want=$1 text=$2 rc=0; shift 2
     timeout 30 "$py" "$client" --learner="$addr2" "$@" > /dev/null 2> "$work/err.txt" || rc=$?

@@ -153,7 +153,8 @@ int main(int argc, char** argv) {
   const absl::Status s = command->run(args);
   if (!s.ok()) {
     std::fprintf(stderr, "dehp %s: %s\n", command->name, std::string(s.message()).c_str());
-    return 1;
+    // As tools/python/dehp_status.py: 2 when a learner could not be reached.
+    return absl::IsUnavailable(s) || absl::IsDeadlineExceeded(s) ? 2 : 1;
   }
   return 0;
 }

@@ -2,7 +2,8 @@
 """Status of a running dehp-learner (dehp.v1.Learner/GetStatus), for people or scripts.
 
   dehp_status.py [--learner=HOST:PORT] [--json] [--watch SECONDS [--count N]]
-                 [--token_file=PATH] [--ca=PEM] [--cert=PEM --key=PEM] [--server_name=NAME]
+                 [--token_file=PATH] [--tls_ca=PEM] [--tls_cert=PEM --tls_key=PEM]
+                 [--tls_server_name=NAME]
                  [--timeout SECONDS] [--proto_root=DIR]
 
 Prints the same "key: value" lines as `dehp status`, or with --json the
@@ -11,11 +12,12 @@ are JSON numbers, every field present). --watch repeats every SECONDS until
 Ctrl-C (or --count polls); errors during --watch are printed and polling goes on.
 
 --token_file sends gRPC metadata `authorization: Bearer <file contents, stripped>`.
---ca/--cert/--key switch to TLS: --ca is the PEM bundle that signs the learner's
-certificate (default: the system roots), --cert/--key a client certificate
-(mutual TLS). Without any of them the channel is plaintext.
+--tls_ca/--tls_cert/--tls_key switch to TLS (the flag names of `dehp status`;
+--ca/--cert/--key/--server_name still work): --tls_ca is the PEM bundle that
+signs the learner's certificate (default: the system roots), --tls_cert/--tls_key
+a client certificate (mutual TLS). Without any of them the channel is plaintext.
 
-Exit status: 0 ok; 2 the learner is unreachable (UNAVAILABLE or no answer within
+Exit status (the same as `dehp status`): 0 ok; 2 the learner is unreachable (UNAVAILABLE or no answer within
 --timeout) or bad usage; 1 any other failure (the learner refused the call, e.g.
 UNAUTHENTICATED; unreadable token or PEM file; Python stubs could not be made).
 
@@ -328,10 +330,15 @@ def main(argv=None):
     p.add_argument("--timeout", type=float, default=5.0, metavar="SECONDS",
                    help="deadline of one call (default 5)")
     p.add_argument("--token_file", metavar="PATH", help="bearer token file (contents stripped)")
-    p.add_argument("--ca", metavar="PEM", help="TLS: CA bundle for the learner's certificate")
-    p.add_argument("--cert", metavar="PEM", help="TLS: client certificate (with --key)")
-    p.add_argument("--key", metavar="PEM", help="TLS: client private key (with --cert)")
-    p.add_argument("--server_name", metavar="NAME", help="TLS: expected certificate host name")
+    # The flag names of `dehp status` (--tls_*), and the short ones of earlier releases.
+    p.add_argument("--tls_ca", "--ca", dest="ca", metavar="PEM",
+                   help="TLS: CA bundle for the learner's certificate")
+    p.add_argument("--tls_cert", "--cert", dest="cert", metavar="PEM",
+                   help="TLS: client certificate (with --tls_key)")
+    p.add_argument("--tls_key", "--key", dest="key", metavar="PEM",
+                   help="TLS: client private key (with --tls_cert)")
+    p.add_argument("--tls_server_name", "--server_name", dest="server_name", metavar="NAME",
+                   help="TLS: expected certificate host name")
     p.add_argument("--proto_root", metavar="DIR",
                    help="directory holding dehp/v1/*.proto (default: this repository's proto/)")
     args = p.parse_args(argv)
