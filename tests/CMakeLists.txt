@@ -35,7 +35,8 @@ dehp_test(common_dehp_test
   common/dehp/distributional_critic_test.cc
   common/dehp/execution_horizon_head_test.cc
   common/dehp/transition_codec_test.cc
-  common/dehp/head_checkpoint_test.cc)
+  common/dehp/head_checkpoint_test.cc
+  common/dehp/episode_tally_test.cc)
 
 dehp_test(learner_test
   learner/ppo_loss_test.cc

@@ -10,6 +10,7 @@
 #include "absl/synchronization/notification.h"
 #include "absl/time/clock.h"
 #include "actor/client/iteration_collector.h"
+#include "common/dehp/episode_tally.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/log.h"
 #include "common/rng.h"
@@ -195,12 +196,7 @@ absl::Status DehpActor::SyncLoop(const v1::RegisterResponse& reg, WeightsSubscri
       beat = Heartbeat(stream);
     }
     worker.join();
-    v1::IterationSummary summary;
-    summary.set_episodes(it.episodes);
-    summary.set_successes(it.successes);
-    summary.set_stage_fraction_sum(it.stage_fraction_sum);
-    summary.set_env_steps(it.env_steps);
-    for (int64_t n : it.stage_episodes) summary.add_stage_episodes(n);
+    const v1::IterationSummary summary = it.tally.ToProto();
     outbox_.Add(it.transitions, options_.batch_size, /*iteration_end=*/true, version, summary);
     collected_version_ = version;
     if (!beat.ok()) return beat;
@@ -212,7 +208,7 @@ absl::Status DehpActor::SyncLoop(const v1::RegisterResponse& reg, WeightsSubscri
     Log(LogLevel::kInfo,
         "dehp-actor %s: sent %zu chunks of version %lld (%lld episodes, %lld successes)\n",
         options_.actor_id.c_str(), it.transitions.size(), static_cast<long long>(version),
-        static_cast<long long>(it.episodes), static_cast<long long>(it.successes));
+        static_cast<long long>(it.tally.episodes), static_cast<long long>(it.tally.successes));
     std::fflush(stdout);
     target = version + 1;
   }
@@ -242,7 +238,7 @@ absl::Status DehpActor::AsyncLoop(const v1::RegisterResponse& reg, WeightsSubscr
   horizon.set_version(loaded_version_);
   std::vector<ChunkTransition> transitions;
   std::vector<EpisodeSummary> episodes;
-  v1::IterationSummary summary;
+  EpisodeTally tally(spec.num_stages);  // since the last batch sent
   int64_t sent_chunks = 0;
   absl::Time last_report = absl::Now();
   absl::Time last_sent = absl::Now();
@@ -263,16 +259,9 @@ absl::Status DehpActor::AsyncLoop(const v1::RegisterResponse& reg, WeightsSubscr
     }
     episodes.clear();
     rollout_->Step(&horizon, &transitions, &episodes);
-    summary.set_env_steps(summary.env_steps() + envs_->size());
-    while (summary.stage_episodes_size() < spec.num_stages) summary.add_stage_episodes(0);
+    tally.env_steps += envs_->size();
     for (const EpisodeSummary& e : episodes) {
-      summary.set_episodes(summary.episodes() + 1);
-      summary.set_successes(summary.successes() + e.success);
-      summary.set_stage_fraction_sum(summary.stage_fraction_sum() +
-                                     static_cast<double>(e.stages_done) / spec.num_stages);
-      for (int k = 0; k < e.stages_done && k < spec.num_stages; ++k) {
-        summary.set_stage_episodes(k, summary.stage_episodes(k) + 1);
-      }
+      tally.AddEpisode(e.success, e.stages_done, spec.num_stages);
     }
     if (static_cast<int>(transitions.size()) < options_.batch_size) {
       if (absl::Now() - last_sent >= heartbeat_) {
@@ -284,10 +273,10 @@ absl::Status DehpActor::AsyncLoop(const v1::RegisterResponse& reg, WeightsSubscr
     }
     last_sent = absl::Now();
     outbox_.Add(transitions, options_.batch_size, /*iteration_end=*/false, loaded_version_,
-                summary);
+                tally.ToProto());
     sent_chunks += static_cast<int64_t>(transitions.size());
     transitions.clear();
-    summary.Clear();
+    tally = EpisodeTally(spec.num_stages);
     absl::Status s = outbox_.Flush(stream);
     if (!s.ok()) return s;
     if (absl::Now() - last_report > absl::Seconds(10)) {

@@ -25,13 +25,10 @@ CollectedIteration CollectIteration(const Task& task, const diffusion::Diffusion
       if (steps[i] >= o.steps_per_env) envs.SetActive(i, false);
     }
   }
-  out.env_steps = envs.total_steps();
-  out.episodes = static_cast<int64_t>(episodes.size());
-  out.stage_episodes.assign(task.spec().num_stages, 0);
+  out.tally = EpisodeTally(task.spec().num_stages);
+  out.tally.env_steps = envs.total_steps();
   for (const EpisodeSummary& e : episodes) {
-    out.successes += e.success;
-    out.stage_fraction_sum += static_cast<double>(e.stages_done) / task.spec().num_stages;
-    for (int k = 0; k < e.stages_done && k < task.spec().num_stages; ++k) ++out.stage_episodes[k];
+    out.tally.AddEpisode(e.success, e.stages_done, task.spec().num_stages);
   }
   return out;
 }

@@ -13,6 +13,7 @@
 #include "actor/rollout.h"
 #include "actor/task.h"
 #include "common/dehp/chunk_transition.h"
+#include "common/dehp/episode_tally.h"
 #include "common/diffusion/policy.h"
 #include "common/thread_pool.h"
 
@@ -27,11 +28,7 @@ struct CollectOptions {
 
 struct CollectedIteration {
   std::vector<ChunkTransition> transitions;  // each env's chunks in order
-  int64_t episodes = 0;
-  int64_t successes = 0;
-  double stage_fraction_sum = 0.0;      // sum of stages_done / num_stages
-  std::vector<int64_t> stage_episodes;  // [k]: episodes with stages_done > k
-  int64_t env_steps = 0;
+  EpisodeTally tally;                        // the episodes that ended, and every env step
 };
 
 CollectedIteration CollectIteration(const Task& task, const diffusion::DiffusionPolicy& policy,

@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
+#include "common/dehp/episode_tally.h"
 
 namespace dehp::service {
 namespace {
@@ -12,14 +13,9 @@ namespace {
 constexpr absl::Duration kRateWindow = absl::Seconds(10);
 
 void AddSummary(const v1::IterationSummary& s, v1::IterationSummary* sum) {
-  sum->set_episodes(sum->episodes() + s.episodes());
-  sum->set_successes(sum->successes() + s.successes());
-  sum->set_stage_fraction_sum(sum->stage_fraction_sum() + s.stage_fraction_sum());
-  sum->set_env_steps(sum->env_steps() + s.env_steps());
-  while (sum->stage_episodes_size() < s.stage_episodes_size()) sum->add_stage_episodes(0);
-  for (int k = 0; k < s.stage_episodes_size(); ++k) {
-    sum->set_stage_episodes(k, sum->stage_episodes(k) + s.stage_episodes(k));
-  }
+  EpisodeTally t = EpisodeTally::FromProto(*sum);
+  t.Merge(EpisodeTally::FromProto(s));
+  *sum = t.ToProto();
 }
 
 // Chunks per second over a window that restarts every kRateWindow; `rate`

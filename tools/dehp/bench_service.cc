@@ -344,7 +344,8 @@ absl::Status RunRolloutBench() {
     co.steps_per_env = tc.steps_per_env();
     co.seed = actor::ActorIterationSeed(tc.seed(), "bench", iterations);
     co.gamma = 0.99;
-    steps += actor::CollectIteration(*loaded->task, *loaded->policy, &horizon, &pool, co).env_steps;
+    steps += actor::CollectIteration(*loaded->task, *loaded->policy, &horizon, &pool, co)
+                 .tally.env_steps;
     ++iterations;
   }
   const double dt = absl::ToDoubleSeconds(absl::Now() - start);

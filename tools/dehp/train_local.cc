@@ -163,7 +163,7 @@ absl::Status Run(const std::vector<std::string>&) {
     actor::CollectedIteration collected =
         actor::CollectIteration(task, policy, &horizon, &pool, co);
     const std::vector<ChunkTransition>& transitions = collected.transitions;
-    env_steps += collected.env_steps;
+    env_steps += collected.tally.env_steps;
     chunks_total += static_cast<int64_t>(transitions.size());
     const UpdateStats st = (*learner)->Learn(transitions);
 
@@ -173,11 +173,11 @@ absl::Status Run(const std::vector<std::string>&) {
       ++hist[c.h - 1];
       sum_h += c.h;
     }
-    const size_t n_episodes = static_cast<size_t>(collected.episodes);
-    const double success = static_cast<double>(collected.successes) /
+    const size_t n_episodes = static_cast<size_t>(collected.tally.episodes);
+    const double success = static_cast<double>(collected.tally.successes) /
                            static_cast<double>(std::max<size_t>(1, n_episodes));
     const double stages =
-        collected.stage_fraction_sum / static_cast<double>(std::max<size_t>(1, n_episodes));
+        collected.tally.stage_fraction_sum / static_cast<double>(std::max<size_t>(1, n_episodes));
     const double mean_h = sum_h / std::max<size_t>(1, transitions.size());
     const double secs = absl::ToDoubleSeconds(absl::Now() - start);
     {
