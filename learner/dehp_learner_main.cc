@@ -330,7 +330,7 @@ absl::Status Run() {
   so.status_open = security->status_open;
   so.client_auth = security->client_auth;
   so.request_drain = [&drain](const std::string& reason) { drain.Request(reason); };
-  service::LearnerService service(so, &buffer, &publisher, &loop, &evaluations);
+  service::LearnerService service(so, &buffer, &publisher, loop, &evaluations);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();

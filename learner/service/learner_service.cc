@@ -151,12 +151,12 @@ class RefusedWeightsWriter : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
 }  // namespace
 
 LearnerService::LearnerService(LearnerServiceOptions options, IterationBuffer* buffer,
-                               WeightsPublisher* publisher, const TrainingLoop* loop,
+                               WeightsPublisher* publisher, const StatusSource& learning,
                                EvaluationBoard* evaluations)
     : options_(std::move(options)),
       buffer_(buffer),
       publisher_(publisher),
-      loop_(loop),
+      learning_(&learning),
       evaluations_(evaluations),
       start_(absl::Now()) {}
 
@@ -261,7 +261,7 @@ grpc::Status LearnerService::DoRegister(grpc::CallbackServerContext* ctx,
     resp->set_max_policy_lag(options_.max_policy_lag);
     resp->set_heartbeat_seconds(options_.heartbeat_seconds);
     v1::LearnerStatus st;
-    if (loop_ != nullptr) loop_->FillStatus(&st);
+    learning_->FillStatus(&st);
     resp->set_training_done(st.training_done());
     Log(LogLevel::kInfo,
         "dehp-learner: actor '%s' (incarnation %016llx) registered at version %lld\n",
@@ -311,7 +311,7 @@ grpc::ServerUnaryReactor* LearnerService::GetStatus(grpc::CallbackServerContext*
 }
 
 grpc::Status LearnerService::DoGetStatus(v1::LearnerStatus* resp) {
-  if (loop_ != nullptr) loop_->FillStatus(resp);
+  learning_->FillStatus(resp);
   if (evaluations_ != nullptr) evaluations_->FillStatus(resp);
   resp->set_mode(options_.mode);
   const absl::Time now = absl::Now();

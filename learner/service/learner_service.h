@@ -18,6 +18,7 @@
 #include "dehp/v1/service.grpc.pb.h"
 #include "learner/service/evaluation_board.h"
 #include "learner/service/iteration_buffer.h"
+#include "learner/service/status_source.h"
 #include "learner/service/training_loop.h"
 #include "learner/service/transition_validator.h"
 #include "learner/service/weights_publisher.h"
@@ -52,11 +53,12 @@ using RawLearnerService = v1::Learner::WithRawCallbackMethod_Register<
 
 class LearnerService final : public RawLearnerService {
  public:
-  // Pointers are borrowed and must outlive the server. loop may be null
-  // (benchmarks that only ingest): status then has no learning fields.
+  // Pointers and references are borrowed and must outlive the server.
+  // `learning` fills GetStatus's learning fields (the TrainingLoop; a
+  // benchmark that only ingests passes a source that reports nothing).
   // evaluations may be null: ReportEvaluation is then UNIMPLEMENTED.
   LearnerService(LearnerServiceOptions options, IterationBuffer* buffer,
-                 WeightsPublisher* publisher, const TrainingLoop* loop,
+                 WeightsPublisher* publisher, const StatusSource& learning,
                  EvaluationBoard* evaluations = nullptr);
 
   grpc::ServerUnaryReactor* Register(grpc::CallbackServerContext* ctx,
@@ -103,7 +105,7 @@ class LearnerService final : public RawLearnerService {
   const LearnerServiceOptions options_;
   IterationBuffer* buffer_;
   WeightsPublisher* publisher_;
-  const TrainingLoop* loop_;
+  const StatusSource* learning_;
   EvaluationBoard* evaluations_;
   const absl::Time start_;
   absl::Mutex mu_;

@@ -25,6 +25,7 @@
 #include "learner/service/checkpoint_dir.h"
 #include "learner/service/evaluation_board.h"
 #include "learner/service/iteration_buffer.h"
+#include "learner/service/status_source.h"
 #include "learner/service/weights_publisher.h"
 
 namespace dehp::service {
@@ -45,7 +46,7 @@ struct TrainingLoopOptions {
   std::function<void()> on_finished;
 };
 
-class TrainingLoop {
+class TrainingLoop : public StatusSource {
  public:
   // All pointers are borrowed and must outlive the loop. Publishes the
   // learner's current weights at once, so actors can start.
@@ -65,7 +66,7 @@ class TrainingLoop {
   // holds it. Call after Join.
   absl::Status FinalCheckpoint();
 
-  void FillStatus(v1::LearnerStatus* status) const;
+  void FillStatus(v1::LearnerStatus* status) const override;
 
  private:
   void Loop();

@@ -106,7 +106,8 @@ class IngestServer {
     so.gamma = 0.99;
     so.mode = "async";
     so.request_drain = [](const std::string&) {};
-    service_ = std::make_unique<service::LearnerService>(so, buffer_.get(), &publisher_, nullptr);
+    service_ =
+        std::make_unique<service::LearnerService>(so, buffer_.get(), &publisher_, no_learning_);
     grpc::ServerBuilder builder;
     builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port_);
     builder.SetMaxReceiveMessageSize(64 << 20);
@@ -134,6 +135,10 @@ class IngestServer {
  private:
   std::unique_ptr<service::IterationBuffer> buffer_;
   service::WeightsPublisher publisher_;
+  // Ingest only: no learning fields in GetStatus.
+  struct NoLearning : service::StatusSource {
+    void FillStatus(v1::LearnerStatus*) const override {}
+  } no_learning_;
   std::unique_ptr<service::LearnerService> service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
