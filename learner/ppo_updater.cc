@@ -111,12 +111,14 @@ void AddReplicaGrads(const nn::ParameterList<float>& main, const List& replicas)
 
 }  // namespace
 
-void PpoUpdater::SyncReplicas() {
+void PpoUpdater::SyncReplicas(bool head, bool critic) {
   for (const auto& r : head_replicas_) {
+    if (!head) break;
     for (size_t i = 0; i < head_->parameters().size(); ++i) {
       r->parameters()[i]->value = head_->parameters()[i]->value;
     }
   }
+  if (!critic) return;
   for (const auto& r : critic_replicas_) {
     for (size_t i = 0; i < critic_->parameters().size(); ++i) {
       r->parameters()[i]->value = critic_->parameters()[i]->value;
@@ -241,7 +243,7 @@ UpdateStats PpoUpdater::Update(const ChunkBatch& batch, int iteration, Rng* rng)
       // weights or the Adam moments.
       if (std::isfinite(value_loss) && std::isfinite(critic_norm)) {
         critic_opt_->Step(config_.critic_learning_rate());
-        if (threads_ > 1) SyncReplicas();
+        if (threads_ > 1) SyncReplicas(/*head=*/false, /*critic=*/true);
         st.value_loss += value_loss;
         ++critic_steps;
       } else {
@@ -273,7 +275,7 @@ UpdateStats PpoUpdater::Update(const ChunkBatch& batch, int iteration, Rng* rng)
       }
       st.head_grad_norm += head_norm;
       head_opt_->Step(config_.head_learning_rate());
-      if (threads_ > 1) SyncReplicas();
+      if (threads_ > 1) SyncReplicas(/*head=*/true, /*critic=*/false);
       st.policy_loss += ps.policy_loss;
       st.entropy += ps.entropy;
       st.approx_kl += ps.approx_kl;

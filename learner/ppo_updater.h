@@ -90,8 +90,8 @@ class PpoUpdater {
   double ShardedHeadGrad(const nn::MatrixF& hin, const std::vector<int>& h,
                          const std::vector<double>& lp_old, const std::vector<double>& adv, int mb,
                          PpoLossStats* ps);
-  // Copies the main model's weights into the replicas after a step.
-  void SyncReplicas();
+  // Copies the main model's stepped weights into the replicas.
+  void SyncReplicas(bool head, bool critic);
 
   ExecutionHorizonHead<float>* head_;
   DistributionalCritic<float>* critic_;

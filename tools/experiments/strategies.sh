@@ -24,14 +24,7 @@ log "$dehp sweep --task=$task --policy=$policy --strategy=speed_cut --strategy_a
 "$dehp" sweep --task=$task --policy="$policy" --strategy=speed_cut --strategy_args="$grid" \
   --noises=0,0.1 --episodes=300 --seeds=1 --seed=9001 --threads="$threads" --out="$tune"
 for sigma in 0 0.1; do
-  best=$(/usr/bin/python3 - "$tune" "$sigma" << 'PY'
-import csv, sys
-rows = [r for r in csv.DictReader(open(sys.argv[1])) if float(r["noise"]) == float(sys.argv[2])]
-stages = lambda r: sum(float(v) for k, v in r.items() if k.startswith("stage") and k.endswith("_mean"))
-b = max(rows, key=lambda r: (float(r["success_mean"]), stages(r)))
-print(b["params"].replace(" ", ","))
-PY
-)
+  best=$(/usr/bin/python3 tools/experiments/best_cell.py "$tune" "$sigma" params)
   log "best speed_cut at sigma $sigma (seed 9001, 300 x 1): $best"
   log "$dehp sweep --task=$task --policy=$policy --strategy=speed_cut --strategy_args=$best --noises=$sigma --episodes=1000 --seeds=3 --seed=7001 --threads=$threads --out=$out/final_$name.csv"
   "$dehp" sweep --task=$task --policy="$policy" --strategy=speed_cut --strategy_args="$best" \

@@ -25,14 +25,7 @@ log "$dehp sweep --task=$task --policy=$policy --oracle_radii_mm=20,50 --hs=1,2,
 "$dehp" sweep --task=$task --policy="$policy" --oracle_radii_mm=20,50 --hs=1,2,4,8,16 \
   --noises=0,0.1 --episodes=300 --seeds=1 --seed=9001 --threads="$threads" --out="$screen"
 for sigma in 0 0.1; do
-  best=$(/usr/bin/python3 - "$screen" "$sigma" << 'PY'
-import csv, sys
-rows = [r for r in csv.DictReader(open(sys.argv[1])) if float(r["noise"]) == float(sys.argv[2])]
-stages = lambda r: sum(float(v) for k, v in r.items() if k.startswith("stage") and k.endswith("_mean"))
-b = max(rows, key=lambda r: (float(r["success_mean"]), stages(r)))
-print(f'{b["h_near"]},{b["h_far"]},{b["radius_mm"]}')
-PY
-)
+  best=$(/usr/bin/python3 tools/experiments/best_cell.py "$screen" "$sigma" h_near h_far radius_mm)
   final=$out/oracle_best_${name}_s${sigma}.json
   [[ -f $final ]] && continue
   log "best oracle cell at sigma $sigma (seed 9001, 300 x 1): h_near,h_far,radius_mm = $best"
