@@ -20,7 +20,7 @@ target_link_libraries(dehp_actor PUBLIC dehp_common mujoco::mujoco PRIVATE absl:
 install(TARGETS dehp_actor EXPORT dehpTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/actor
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dehp/actor
         FILES_MATCHING PATTERN "*.h")
 
 # Headless rendering (EGL on Mesa's surfaceless platform), for the dehp CLI's

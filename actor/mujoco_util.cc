@@ -1,5 +1,6 @@
 #include "actor/mujoco_util.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -128,6 +129,31 @@ int RequireId(const mjModel* m, int type, const char* name) {
     std::abort();
   }
   return id;
+}
+
+int SimStateSize(const mjModel* m) { return 1 + m->nq + m->nv + m->na + 7 * m->nmocap; }
+
+void GetSimState(const mjModel* m, const mjData* d, double* state) {
+  *state++ = d->time;
+  state = std::copy_n(d->qpos, m->nq, state);
+  state = std::copy_n(d->qvel, m->nv, state);
+  state = std::copy_n(d->act, m->na, state);
+  state = std::copy_n(d->mocap_pos, 3 * m->nmocap, state);
+  std::copy_n(d->mocap_quat, 4 * m->nmocap, state);
+}
+
+void SetSimState(const mjModel* m, mjData* d, const double* state) {
+  d->time = *state++;
+  std::copy_n(state, m->nq, d->qpos);
+  state += m->nq;
+  std::copy_n(state, m->nv, d->qvel);
+  state += m->nv;
+  std::copy_n(state, m->na, d->act);
+  state += m->na;
+  std::copy_n(state, 3 * m->nmocap, d->mocap_pos);
+  state += 3 * m->nmocap;
+  std::copy_n(state, 4 * m->nmocap, d->mocap_quat);
+  mj_forward(m, d);
 }
 
 }  // namespace dehp::actor

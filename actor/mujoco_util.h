@@ -38,6 +38,15 @@ absl::StatusOr<MjModelPtr> LoadModelFromXml(const std::string& task, const std::
 absl::StatusOr<int> ApplyPhysicsConfig(const std::string& task, const v1::PhysicsConfig& physics,
                                        double control_dt, mjModel* m);
 
+// The simulation state a demo records for replay: time, qpos, qvel, act,
+// mocap_pos and mocap_quat (robomimic's flattened MuJoCo state, plus the
+// mocap bodies through which these tasks randomise their fixtures).
+int SimStateSize(const mjModel* m);
+void GetSimState(const mjModel* m, const mjData* d, double* state);
+// Sets a state read by GetSimState and recomputes positions and contacts
+// (mj_forward), e.g. to render it.
+void SetSimState(const mjModel* m, mjData* d, const double* state);
+
 // Sum of the warning counters that end an episode: bad qpos/qvel/qacc/ctrl
 // and a full contact or constraint buffer.
 int FatalWarningCount(const mjData* d);

@@ -14,6 +14,8 @@
 
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "common/rng.h"
@@ -35,6 +37,9 @@ struct TaskSpec {
   // that completes the last stage, else 0); the learner refuses transitions
   // whose discounted chunk reward lies outside what this range can give.
   double reward_min = 0.0, reward_max = 1.0;
+  // Named slices of the observation, in order, sizes summing to obs_dim
+  // (the obs/<key> datasets of a demo file, as robomimic names them).
+  std::vector<std::pair<std::string, int>> obs_keys;
 };
 
 class TaskEnv {

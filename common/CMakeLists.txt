@@ -41,7 +41,7 @@ set_target_properties(dehp_common PROPERTIES EXPORT_NAME common)
 target_compile_options(dehp_common PRIVATE ${DEHP_WARNINGS} PUBLIC ${DEHP_ARCH_FLAGS})
 target_include_directories(dehp_common PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/dehp>)
 target_link_libraries(dehp_common
   PUBLIC dehp_proto Eigen3::Eigen absl::status absl::statusor absl::strings absl::span
          absl::synchronization Threads::Threads
@@ -55,6 +55,6 @@ endif()
 install(TARGETS dehp_common EXPORT dehpTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/common
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dehp/common
         FILES_MATCHING PATTERN "*.h")
 add_subdirectory(dataset)

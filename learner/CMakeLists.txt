@@ -15,7 +15,7 @@ target_link_libraries(dehp_learner PUBLIC dehp_common)
 install(TARGETS dehp_learner EXPORT dehpTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/learner
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dehp/learner
         FILES_MATCHING PATTERN "*.h")
 
 # The gRPC learner service (sync mode) and the dehp-learner executable.

@@ -75,6 +75,9 @@ add_test(NAME cli_end_to_end
 add_test(NAME pipeline_end_to_end
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/pipeline_test.sh $<TARGET_FILE:dehp>
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME robomimic_layout
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/robomimic_layout_test.sh $<TARGET_FILE:dehp>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 add_test(NAME table1_builder
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/table1_test.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(parity_with_pytorch cli_end_to_end pipeline_end_to_end PROPERTIES TIMEOUT 600)
@@ -184,5 +187,5 @@ add_test(NAME learner_links_no_mujoco
          COMMAND sh -c "! ldd \"$1\" | grep -i mujoco" sh $<TARGET_FILE:dehp-learner>)
 
 # Headless rendering (EGL on Mesa) of every task.
-dehp_test(actor_render_test actor/render_test.cc)
+dehp_test(actor_render_test actor/render_test.cc actor/sim_state_test.cc)
 target_link_libraries(actor_render_test PRIVATE dehp_actor dehp_render)

@@ -18,6 +18,7 @@ add_executable(dehp
   dehp/main.cc
   dehp/parity_dump.cc
   dehp/pretrain.cc
+  dehp/replay.cc
   dehp/progress.cc
   dehp/status.cc
   dehp/task_flags.cc

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 
 #include "absl/strings/str_format.h"
 #include "actor/mujoco_util.h"
@@ -141,6 +142,20 @@ void CapsuleArmController::Refresh(const mjData* d) {
 
 double CapsuleArmController::FingerOpening(const mjData* d) const {
   return d->qpos[ids_.dof + kCapsuleArmJoints] + d->qpos[ids_.dof + kCapsuleArmJoints + 1];
+}
+
+void AppendCapsuleArmObsKeys(const std::string& robot,
+                             std::vector<std::pair<std::string, int>>* keys) {
+  for (const auto& [name, size] :
+       std::initializer_list<std::pair<const char*, int>>{{"eef_pos", 3},
+                                                          {"eef_rot6d", 6},
+                                                          {"eef_linvel", 3},
+                                                          {"eef_angvel", 3},
+                                                          {"gripper_opening", 1},
+                                                          {"target_pos_error", 3},
+                                                          {"target_rot_error", 3}}) {
+    keys->emplace_back(robot + "_" + name, size);
+  }
 }
 
 void CapsuleArmController::Observe(const mjData* d, float* obs) const {

@@ -21,6 +21,7 @@
 
 #include <array>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "mujoco/mujoco.h"
@@ -37,6 +38,10 @@ inline constexpr int kCapsuleArmDofs = kCapsuleArmJoints + 2;
 inline constexpr int kCapsuleArmActionDim = 7;
 // Observations per arm, see CapsuleArmController::Observe.
 inline constexpr int kCapsuleArmObsDim = 22;
+// The names and sizes of those observations (robomimic style, e.g.
+// robot0_eef_pos), appended to *keys.
+void AppendCapsuleArmObsKeys(const std::string& robot,
+                             std::vector<std::pair<std::string, int>>* keys);
 // Finger servo target for gripper = -1 (each finger's inner face from the
 // centre, m).
 inline constexpr double kCapsuleArmFingerOpen = 0.025;

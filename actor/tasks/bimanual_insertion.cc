@@ -227,6 +227,10 @@ class BimanualInsertionTask : public Task {
     const v1::BimanualInsertionConfig& c = config.bimanual_insertion();
     spec_.name = "bimanual_insertion";
     spec_.obs_dim = kObsDim;
+    AppendCapsuleArmObsKeys("robot0", &spec_.obs_keys);
+    AppendCapsuleArmObsKeys("robot1", &spec_.obs_keys);
+    spec_.obs_keys.insert(spec_.obs_keys.end(),
+                          {{"objects_pose", 14}, {"mouth_pos", 3}, {"tip_pos", 3}});
     spec_.action_dim = kActionDim;
     spec_.horizon = 16;
     // Name, stage count and episode limit: one source for every process

@@ -11,6 +11,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "actor/mujoco_util.h"
+#include "actor/tasks/arm_util.h"
 #include "common/dehp/task_setup.h"
 
 namespace dehp::actor {
@@ -337,6 +338,13 @@ class MultiInsertionTask : public Task {
       : config_(config), model_(std::move(model)) {
     spec_.name = "multi_insertion";
     spec_.obs_dim = kObsDim + (config.multi_insertion().relative_features() ? kRelativeDim : 0);
+    AppendCapsuleArmObsKeys("robot0", &spec_.obs_keys);
+    spec_.obs_keys.insert(spec_.obs_keys.end(),
+                          {{"pegs_pose", 7 * kNumPegs}, {"holes_xy", 2 * kNumPegs}});
+    if (spec_.obs_dim > kObsDim) {
+      spec_.obs_keys.insert(spec_.obs_keys.end(),
+                            {{"pegs_from_eef", 3 * kNumPegs}, {"holes_from_pegs", 2 * kNumPegs}});
+    }
     spec_.action_dim = kActionDim;
     spec_.horizon = 16;
     // Name, stage count and episode limit: one source for every process

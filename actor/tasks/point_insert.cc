@@ -135,6 +135,8 @@ class PointInsertTask : public Task {
       : config_(config), model_(std::move(model)) {
     spec_.name = "point_insert";
     spec_.obs_dim = 13;
+    spec_.obs_keys = {
+        {"point_pos", 3}, {"point_vel", 3}, {"target_error", 3}, {"hole_xy", 2}, {"post_xy", 2}};
     spec_.action_dim = 3;
     spec_.horizon = 8;
     // Name, stage count and episode limit: one source for every process

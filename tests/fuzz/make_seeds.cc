@@ -76,13 +76,21 @@ int main(int argc, char** argv) {
 
   // Two short demos (kind 3).
   const std::string h5 = (dir / "tmp.h5").string();
-  auto w =
-      DemoWriter::Create(h5, fuzz::kObsDim, fuzz::kActionDim, {{"task", "point_insert"}}, true);
+  DemoLayout layout;
+  layout.obs_dim = fuzz::kObsDim;
+  layout.action_dim = fuzz::kActionDim;
+  layout.obs_keys = {{"a", 1}, {"b", fuzz::kObsDim - 1}};
+  layout.state_dim = 2;
+  layout.attrs = {{"task", "point_insert"}};
+  layout.int_attrs = {{"seed", 1}};
+  auto w = DemoWriter::Create(h5, layout, true);
   if (!w.ok()) return 1;
   for (int k = 0; k < 2; ++k) {
     Demo d;
     d.length = 3;
     d.obs.assign(3 * fuzz::kObsDim, 0.5f * k);
+    d.final_obs.assign(fuzz::kObsDim, 0.25f * k);
+    d.states.assign(3 * 2, 0.125 * k);
     d.actions.assign(3 * fuzz::kActionDim, 0.25f);
     d.rewards = {0, 0, 1};
     d.dones = {0, 0, 1};

@@ -7,7 +7,11 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
 test -x "$work/prefix/bin/dehp"
-test -f "$work/prefix/include/common/diffusion/chunk_sampler.h"
+# Every header under include/dehp/ (issue 16): no top-level common/, actor/ or learner/.
+test -f "$work/prefix/include/dehp/common/diffusion/chunk_sampler.h"
+test -f "$work/prefix/include/dehp/common/dataset/demo_file.h"
+test -f "$work/prefix/include/dehp/actor/task.h"
+[[ $(ls "$work/prefix/include") == dehp ]] || { ls "$work/prefix/include"; exit 1; }
 test -f "$work/prefix/include/dehp/v1/policy.pb.h"
 test -f "$work/prefix/share/dehp/configs/policy_1024x3.textproto"
 src=$(cd "$(dirname "$0")/consumer" && pwd)

@@ -25,8 +25,9 @@ d = f["data"]
 assert d.attrs["task"] == b"point_insert", d.attrs["task"]
 assert len([k for k in d.keys() if k.startswith("demo_")]) == 40
 g = d["demo_0"]
-T = g["obs"].shape[0]
-assert g["obs"].shape == (T, 13) and g["actions"].shape == (T, 3)
+keys = d.attrs["obs_keys"].decode().split(",")
+T = g["actions"].shape[0]
+assert sum(g["obs"][k].shape[1] for k in keys) == 13 and g["actions"].shape == (T, 3)
 assert g["rewards"].shape == (T,) and g["dones"].shape == (T,)
 assert g["rewards"][-1] == 1.0 and g["dones"][-1] == 1 and g.attrs["num_samples"] == T
 assert abs(g["actions"][:]).max() <= 1.0
@@ -48,10 +49,11 @@ with h5py.File(w + "/nokey.h5", "w") as f:
 with h5py.File(w + "/empty.h5", "w") as f:
     f.create_group("data")
 with h5py.File(w + "/shape.h5", "w") as f:
-    src.copy("data", f); del f["data/demo_2/obs"]; f["data/demo_2/obs"] = np.zeros((5, 7), np.float32)
+    src.copy("data", f); del f["data/demo_2/obs/point_pos"]
+    f["data/demo_2/obs/point_pos"] = np.zeros((5, 3), np.float32)
 with h5py.File(w + "/nudged.h5", "w") as f:  # plausible, in range: only the checksum sees it
     src.copy("data", f)
-    o = f["data/demo_4/obs"]; x = o[:]; x[3, 0] += 0.01; o[...] = x
+    o = f["data/demo_4/obs/point_pos"]; x = o[:]; x[0, 0] += 0.01; o[...] = x
 with h5py.File(w + "/huge.h5", "w") as f:
     src.copy("data", f)
     a = f["data/demo_1/actions"]; x = a[:]; x[0, 0] = 3e38; a[...] = x
@@ -65,7 +67,7 @@ expect_fail "demo_1/actions\[0, 0\] = 3e+38 is outside" "$dehp" "${pre[@]}" --de
 expect_fail "file checksum mismatch" "$dehp" "${pre[@]}" --demos="$work/short.h5" --out="$work/p.ckpt"
 expect_fail "demo_1: missing dataset 'actions'" "$dehp" "${pre[@]}" --demos="$work/nokey.h5" --out="$work/p.ckpt"
 expect_fail "no demos" "$dehp" "${pre[@]}" --demos="$work/empty.h5" --out="$work/p.ckpt"
-expect_fail "lengths disagree" "$dehp" "${pre[@]}" --demos="$work/shape.h5" --out="$work/p.ckpt"
+expect_fail "rows, but point_pos has 5" "$dehp" "${pre[@]}" --demos="$work/shape.h5" --out="$work/p.ckpt"
 expect_fail "does not exist" "$dehp" "${pre[@]}" --demos="$work/missing.h5" --out="$work/p.ckpt"
 [[ ! -e "$work/p.ckpt" ]]
 

@@ -8,8 +8,10 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "actor/env.h"
+#include "actor/mujoco_util.h"
 #include "actor/task.h"
 #include "common/dataset/demo_file.h"
+#include "common/metrics_file.h"
 #include "common/thread_pool.h"
 #include "google/protobuf/text_format.h"
 #include "tools/dehp/command.h"
@@ -31,17 +33,22 @@ Demo RunEpisode(const actor::Task& task, uint64_t base_seed, int64_t index) {
   Demo demo;
   demo.seed = static_cast<uint64_t>(index);
   std::vector<float> obs(spec.obs_dim), act(spec.action_dim);
+  const mjModel* m = task.model();
+  std::vector<double> state(actor::SimStateSize(m));
   env.Reset(&rng, obs.data());
   expert->Reset(env.task_env(), &rng);
   for (;;) {
     expert->Act(env.task_env(), act.data());
     demo.obs.insert(demo.obs.end(), obs.begin(), obs.end());
+    actor::GetSimState(m, env.task_env().data(), state.data());
+    demo.states.insert(demo.states.end(), state.begin(), state.end());
     demo.actions.insert(demo.actions.end(), act.begin(), act.end());
     const actor::StepResult r = env.Step(act.data(), &rng, obs.data());
     demo.rewards.push_back(r.reward);
     demo.dones.push_back(r.done() ? 1 : 0);
     ++demo.length;
     if (r.done()) {
+      demo.final_obs = obs;
       demo.success = r.success;
       return demo;
     }
@@ -62,21 +69,37 @@ absl::Status Run(const std::vector<std::string>&) {
   const int threads = std::max(1, absl::GetFlag(FLAGS_threads));
   const bool keep_failed = absl::GetFlag(FLAGS_keep_failed);
 
+  DemoLayout layout;
+  layout.obs_dim = spec.obs_dim;
+  layout.action_dim = spec.action_dim;
+  for (const auto& [name, size] : spec.obs_keys) layout.obs_keys.push_back({name, size});
+  layout.state_dim = actor::SimStateSize((*task)->model());
   std::string config_text;
   google::protobuf::TextFormat::PrintToString(*config, &config_text);
-  std::map<std::string, std::string> attrs = {
+  std::string keys_json;
+  for (const auto& [name, size] : spec.obs_keys) {
+    absl::StrAppend(&keys_json, keys_json.empty() ? "" : ", ", JsonString(name));
+  }
+  // robomimic's env metadata; "type" names this project's MuJoCo tasks,
+  // which robomimic cannot build itself (dehp replay can).
+  const std::string env_args = absl::StrCat(
+      "{\"env_name\": ", JsonString(spec.name), ", \"type\": \"dehp\", \"env_kwargs\": {",
+      "\"task_config\": ", JsonString(config_text),
+      ", \"action_noise\": ", JsonNumber(config->action_noise(), 6),
+      ", \"control_dt\": ", JsonNumber(spec.control_dt, 6), ", \"substeps\": ", spec.substeps,
+      ", \"horizon\": ", spec.horizon, ", \"obs_keys\": [", keys_json, "]}}");
+  layout.attrs = {
       {"task", spec.name},
-      {"env_args", config_text},
-      {"seed", absl::StrCat(seed)},
-      {"action_noise", absl::StrCat(config->action_noise())},
-      {"controller", absl::StrFormat("%d substeps per control step, control dt %g s", spec.substeps,
-                                     spec.control_dt)},
-      {"horizon", absl::StrCat(spec.horizon)},
+      {"env_args", env_args},
+      {"task_config", config_text},
+      {"state_layout", "time, qpos, qvel, act, mocap_pos, mocap_quat (float64)"},
       {"actions", "normalised to [-1, 1]; expert's noise-free action"},
       {"kept", keep_failed ? "all episodes" : "successful episodes only"},
   };
-  auto writer =
-      DemoWriter::Create(out, spec.obs_dim, spec.action_dim, attrs, absl::GetFlag(FLAGS_force));
+  layout.int_attrs = {
+      {"seed", static_cast<int64_t>(seed)}, {"horizon", spec.horizon}, {"substeps", spec.substeps}};
+  layout.float_attrs = {{"action_noise", config->action_noise()}, {"control_dt", spec.control_dt}};
+  auto writer = DemoWriter::Create(out, layout, absl::GetFlag(FLAGS_force));
   if (!writer.ok()) return writer.status();
 
   const uint64_t base = DomainSeed(seed, SeedDomain::kDemo);
@@ -118,7 +141,10 @@ const Command kCollectCommand = {
     "collect",
     "run a task's scripted expert and write demonstrations (HDF5)",
     R"(dehp collect: run the scripted expert of a task in parallel and write the episodes
-to an HDF5 file in robomimic's layout (data/demo_<i>/{obs,actions,rewards,dones}).
+to an HDF5 file in robomimic's layout: data/demo_<i>/obs/<key> and next_obs/<key>
+(named observation keys), actions, rewards, dones and states (the MuJoCo state, which
+`dehp replay` renders); data's env_args as JSON; mask/train and mask/valid (every 10th
+demo is a validation demo).
 
 usage: dehp collect --task=point_insert --episodes=1000 --out=demos.h5 [flags]
 

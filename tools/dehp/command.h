@@ -25,6 +25,7 @@ extern const Command kImportWeightsCommand;
 extern const Command kExportWeightsCommand;
 extern const Command kInspectCommand;
 extern const Command kCollectCommand;
+extern const Command kReplayCommand;
 extern const Command kPretrainCommand;
 extern const Command kEvalCommand;
 extern const Command kSweepCommand;

@@ -46,9 +46,10 @@ ABSL_FLAG(std::string, strategy, "",
           "eval: a training-free horizon strategy instead of a fixed h: speed_cut (issue 14)");
 ABSL_FLAG(std::string, strategy_args, "",
           "eval: the strategy's knobs as k=v,... (speed_cut: fraction=0.3,min_h=1)");
-ABSL_FLAG(int, video, 0,
-          "eval: also film N episodes (MP4 per episode + a contact sheet PNG beside --out)");
-ABSL_FLAG(std::string, video_size, "480x360", "eval --video: frame size WIDTHxHEIGHT");
+ABSL_FLAG(std::string, video, "",
+          "eval: also film N episodes (MP4 per episode + a contact sheet PNG beside --out); "
+          "replay: the MP4 file to write");
+ABSL_FLAG(std::string, video_size, "480x360", "eval/replay --video: frame size WIDTHxHEIGHT");
 ABSL_FLAG(bool, greedy, false,
           "eval --head: execute the head's most likely h (argmax) instead of sampling it");
 ABSL_FLAG(bool, allow_task_mismatch, false,
@@ -174,10 +175,14 @@ absl::Status RunEval(const std::vector<std::string>&) {
   absl::StatusOr<EvalOptions> options = OptionsFromFlags();
   if (!options.ok()) return options.status();
   const EvalOptions o = *options;
-  if (absl::GetFlag(FLAGS_video) < 0 || absl::GetFlag(FLAGS_video) > 100) {
-    return absl::InvalidArgumentError("--video=N films N episodes, 1..100");
+  int video_episodes = 0;
+  if (!absl::GetFlag(FLAGS_video).empty() &&
+      (!absl::SimpleAtoi(absl::GetFlag(FLAGS_video), &video_episodes) || video_episodes < 1 ||
+       video_episodes > 100)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--video=N films N episodes, 1..100, not '", absl::GetFlag(FLAGS_video), "'"));
   }
-  if (absl::GetFlag(FLAGS_video) > 0 && absl::GetFlag(FLAGS_out).empty()) {
+  if (video_episodes > 0 && absl::GetFlag(FLAGS_out).empty()) {
     return absl::InvalidArgumentError("--video needs --out=FILE.json: the videos go beside it");
   }
   std::unique_ptr<HeadFile> head;
@@ -277,9 +282,9 @@ absl::Status RunEval(const std::vector<std::string>&) {
     absl::Status s = WriteFileAtomic(out, json + "\n");
     if (!s.ok()) return s;
   }
-  if (absl::GetFlag(FLAGS_video) > 0) {
+  if (video_episodes > 0) {
     VideoOptions vo;
-    vo.episodes = absl::GetFlag(FLAGS_video);
+    vo.episodes = video_episodes;
     vo.seed = o.seed;
     vo.gamma = o.gamma;
     if (std::sscanf(absl::GetFlag(FLAGS_video_size).c_str(), "%dx%d", &vo.width, &vo.height) != 2) {

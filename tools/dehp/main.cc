@@ -19,12 +19,13 @@ namespace {
 
 const dehp::cli::Command* const kCommands[] = {
     &dehp::cli::kDemoCommand,          &dehp::cli::kCollectCommand,
-    &dehp::cli::kPretrainCommand,      &dehp::cli::kEvalCommand,
-    &dehp::cli::kSweepCommand,         &dehp::cli::kTrainCommand,
-    &dehp::cli::kTrainLocalCommand,    &dehp::cli::kStatusCommand,
-    &dehp::cli::kShutdownCommand,      &dehp::cli::kBenchCommand,
-    &dehp::cli::kInspectCommand,       &dehp::cli::kImportWeightsCommand,
-    &dehp::cli::kExportWeightsCommand, &dehp::cli::kParityDumpCommand,
+    &dehp::cli::kReplayCommand,        &dehp::cli::kPretrainCommand,
+    &dehp::cli::kEvalCommand,          &dehp::cli::kSweepCommand,
+    &dehp::cli::kTrainCommand,         &dehp::cli::kTrainLocalCommand,
+    &dehp::cli::kStatusCommand,        &dehp::cli::kShutdownCommand,
+    &dehp::cli::kBenchCommand,         &dehp::cli::kInspectCommand,
+    &dehp::cli::kImportWeightsCommand, &dehp::cli::kExportWeightsCommand,
+    &dehp::cli::kParityDumpCommand,
 };
 
 void PrintOverview(FILE* out) {

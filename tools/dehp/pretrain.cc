@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "absl/flags/flag.h"
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
@@ -96,16 +97,41 @@ absl::Status Run(const std::vector<std::string>&) {
         "dataset '%s' has obs/action widths %d/%d but task %s needs %d/%d", demos_path,
         set->obs_dim, set->action_dim, ts.name, ts.obs_dim, ts.action_dim));
   }
+  if (!set->obs_keys.empty()) {
+    // Named keys must be the task's, in its order (a file from elsewhere may
+    // hold them in another order, which would scramble the observation).
+    std::vector<std::pair<std::string, int>> keys;
+    for (const ObsKey& k : set->obs_keys) keys.emplace_back(k.name, k.size);
+    if (keys != ts.obs_keys) {
+      auto list = [](const std::vector<std::pair<std::string, int>>& v) {
+        std::string s;
+        for (const auto& [n, w] : v) absl::StrAppend(&s, s.empty() ? "" : ", ", n, "(", w, ")");
+        return s;
+      };
+      return absl::InvalidArgumentError(
+          absl::StrCat("dataset '", demos_path, "' has observation keys ", list(keys), "; task ",
+                       ts.name, " needs ", list(ts.obs_keys)));
+    }
+  }
   if (auto it = set->attrs.find("task"); it != set->attrs.end() && it->second != ts.name) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "dataset '%s' was collected on task %s, not %s", demos_path, it->second, ts.name));
   }
-  if (auto it = set->attrs.find("env_args"); it != set->attrs.end()) {
-    // The task config the demos were collected on (dehp collect records it).
+  // The task config the demos were collected on: dehp collect records it as
+  // task_config; files of the older layout had it as env_args (today
+  // env_args is robomimic's JSON).
+  auto it = set->attrs.find("task_config");
+  const char* attr = "task_config";
+  if (it == set->attrs.end()) {
+    it = set->attrs.find("env_args");
+    attr = "env_args";
+    if (it != set->attrs.end() && absl::StartsWith(it->second, "{")) it = set->attrs.end();
+  }
+  if (it != set->attrs.end()) {
     v1::TaskConfig collected;
     if (!google::protobuf::TextFormat::ParseFromString(it->second, &collected)) {
       return absl::InvalidArgumentError(
-          absl::StrCat("dataset '", demos_path, "': its env_args attribute is not a TaskConfig"));
+          absl::StrCat("dataset '", demos_path, "': its ", attr, " attribute is not a TaskConfig"));
     }
     absl::Status same =
         actor::CheckSameTask(collected, *task_config, absl::StrCat("dataset '", demos_path, "'"));

@@ -45,13 +45,80 @@ std::string Quote(const std::string& s) {
 
 }  // namespace
 
+absl::StatusOr<std::unique_ptr<Mp4Writer>> Mp4Writer::Open(const std::string& path, int width,
+                                                           int height, int fps) {
+  if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0) {
+    return absl::FailedPreconditionError(
+        "writing video needs ffmpeg on the PATH (Debian: apt-get install ffmpeg; tools/setup.sh "
+        "does)");
+  }
+  const std::string cmd = absl::StrFormat(
+      "ffmpeg -y -loglevel error -f rawvideo -pix_fmt rgb24 -s %dx%d -r %d -i - "
+      "-pix_fmt yuv420p -vcodec libx264 %s",
+      width, height, fps, Quote(path));
+  std::unique_ptr<Mp4Writer> w(new Mp4Writer());
+  w->path_ = path;
+  w->frame_bytes_ = static_cast<size_t>(width) * height * 3;
+  w->pipe_ = ::popen(cmd.c_str(), "w");
+  if (w->pipe_ == nullptr) return absl::InternalError(absl::StrCat("cannot start: ", cmd));
+  return w;
+}
+
+Mp4Writer::~Mp4Writer() {
+  if (pipe_ != nullptr) {
+    ::pclose(pipe_);
+    std::remove(path_.c_str());
+  }
+}
+
+absl::Status Mp4Writer::Write(const std::vector<uint8_t>& rgb) {
+  if (rgb.size() != frame_bytes_) return absl::InternalError("Mp4Writer: wrong frame size");
+  ok_ = ok_ && std::fwrite(rgb.data(), 1, rgb.size(), pipe_) == rgb.size();
+  return ok_ ? absl::OkStatus() : absl::InternalError("ffmpeg stopped reading " + path_);
+}
+
+absl::Status Mp4Writer::Close() {
+  const int rc = ::pclose(pipe_);
+  pipe_ = nullptr;
+  if (rc != 0 || !ok_) return absl::InternalError(absl::StrCat("ffmpeg failed to write ", path_));
+  return absl::OkStatus();
+}
+
+absl::Status WritePng(const std::string& path, int width, int height,
+                      const std::vector<uint8_t>& rgb) {
+  const std::string cmd = absl::StrFormat(
+      "ffmpeg -y -loglevel error -f rawvideo -pix_fmt rgb24 -s %dx%d -i - -frames:v 1 %s", width,
+      height, Quote(path));
+  FILE* pipe = ::popen(cmd.c_str(), "w");
+  if (pipe == nullptr) return absl::InternalError(absl::StrCat("cannot start: ", cmd));
+  const bool ok = std::fwrite(rgb.data(), 1, rgb.size(), pipe) == rgb.size();
+  if (::pclose(pipe) != 0 || !ok) return absl::InternalError("ffmpeg failed to write " + path);
+  return absl::OkStatus();
+}
+
+absl::Status WriteContactSheet(const std::string& path, int width, int height,
+                               const std::vector<std::vector<uint8_t>>& frames) {
+  if (frames.empty()) return absl::InvalidArgumentError("no frames for a contact sheet");
+  const int cols = 4, rows = 3, w = width / 2, h = height / 2;
+  std::vector<uint8_t> sheet(static_cast<size_t>(cols) * w * rows * h * 3, 255);
+  for (int k = 0; k < cols * rows; ++k) {
+    const std::vector<uint8_t>& f = frames[k * (frames.size() - 1) / (cols * rows - 1)];
+    const int x0 = (k % cols) * w, y0 = (k / cols) * h;
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        for (int c = 0; c < 3; ++c) {
+          sheet[((static_cast<size_t>(y0 + y) * cols * w) + x0 + x) * 3 + c] =
+              f[((static_cast<size_t>(2 * y) * width) + 2 * x) * 3 + c];
+        }
+      }
+    }
+  }
+  return WritePng(path, cols * w, rows * h, sheet);
+}
+
 absl::Status WriteVideos(const actor::Task& task, const diffusion::DiffusionPolicy& policy,
                          const std::function<std::unique_ptr<actor::HorizonPolicy>()>& make_horizon,
                          const VideoOptions& o, std::vector<std::string>* written) {
-  if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0) {
-    return absl::FailedPreconditionError(
-        "--video needs ffmpeg on the PATH (Debian: apt-get install ffmpeg; tools/setup.sh does)");
-  }
   absl::StatusOr<std::unique_ptr<actor::OffscreenRenderer>> renderer =
       actor::OffscreenRenderer::Create(task.model(), o.width, o.height);
   if (!renderer.ok()) return renderer.status();
@@ -68,13 +135,9 @@ absl::Status WriteVideos(const actor::Task& task, const diffusion::DiffusionPoli
   std::vector<actor::EpisodeSummary> episodes;
   for (int e = 0; e < o.episodes; ++e) {
     const std::string mp4 = absl::StrCat(o.stem, "_ep", e, ".mp4");
-    const std::string cmd = absl::StrFormat(
-        "ffmpeg -y -loglevel error -f rawvideo -pix_fmt rgb24 -s %dx%d -r %d -i - "
-        "-pix_fmt yuv420p -vcodec libx264 %s",
-        o.width, o.height, o.fps, Quote(mp4));
-    FILE* pipe = ::popen(cmd.c_str(), "w");
-    if (pipe == nullptr) return absl::InternalError(absl::StrCat("cannot start: ", cmd));
-    bool ok = true;
+    absl::StatusOr<std::unique_ptr<Mp4Writer>> video =
+        Mp4Writer::Open(mp4, o.width, o.height, o.fps);
+    if (!video.ok()) return video.status();
     for (int step = 0; step < 100000; ++step) {
       episodes.clear();
       rollout.Step(&horizon, &transitions, &episodes);
@@ -88,38 +151,18 @@ absl::Status WriteVideos(const actor::Task& task, const diffusion::DiffusionPoli
       overlay.bar_fraction = static_cast<float>(horizon.last_h) / spec.horizon;
       overlay.bar_rgb = HorizonColour(horizon.last_h, spec.horizon);
       (*renderer)->Render(envs.env(0).task_env().data(), &overlay, &frame);
-      ok = ok && std::fwrite(frame.data(), 1, frame.size(), pipe) == frame.size();
+      absl::Status s = (*video)->Write(frame);
+      if (!s.ok()) return s;
       if (e == 0 && step % 8 == 0) kept.push_back(frame);
     }
-    if (::pclose(pipe) != 0 || !ok) {
-      return absl::InternalError(absl::StrCat("ffmpeg failed to write ", mp4));
-    }
+    absl::Status s = (*video)->Close();
+    if (!s.ok()) return s;
     written->push_back(mp4);
   }
-  // The contact sheet: 12 frames of episode 0, evenly spaced, at half size.
   if (!kept.empty()) {
-    const int cols = 4, rows = 3, w = o.width / 2, h = o.height / 2;
-    std::vector<uint8_t> sheet(static_cast<size_t>(cols) * w * rows * h * 3, 255);
-    for (int k = 0; k < cols * rows; ++k) {
-      const std::vector<uint8_t>& f = kept[k * (kept.size() - 1) / (cols * rows - 1)];
-      const int x0 = (k % cols) * w, y0 = (k / cols) * h;
-      for (int y = 0; y < h; ++y) {
-        for (int x = 0; x < w; ++x) {
-          for (int c = 0; c < 3; ++c) {
-            sheet[((static_cast<size_t>(y0 + y) * cols * w) + x0 + x) * 3 + c] =
-                f[((static_cast<size_t>(2 * y) * o.width) + 2 * x) * 3 + c];
-          }
-        }
-      }
-    }
     const std::string png = o.stem + "_sheet.png";
-    const std::string cmd = absl::StrFormat(
-        "ffmpeg -y -loglevel error -f rawvideo -pix_fmt rgb24 -s %dx%d -i - -frames:v 1 %s",
-        cols * w, rows * h, Quote(png));
-    FILE* pipe = ::popen(cmd.c_str(), "w");
-    if (pipe == nullptr) return absl::InternalError(absl::StrCat("cannot start: ", cmd));
-    const bool ok = std::fwrite(sheet.data(), 1, sheet.size(), pipe) == sheet.size();
-    if (::pclose(pipe) != 0 || !ok) return absl::InternalError("ffmpeg failed to write " + png);
+    absl::Status s = WriteContactSheet(png, o.width, o.height, kept);
+    if (!s.ok()) return s;
     written->push_back(png);
   }
   return absl::OkStatus();

@@ -5,12 +5,14 @@
 #ifndef DEHP_TOOLS_DEHP_VIDEO_H_
 #define DEHP_TOOLS_DEHP_VIDEO_H_
 
+#include <cstdio>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
 #include "actor/rollout.h"
 #include "actor/task.h"
 #include "common/diffusion/policy.h"
@@ -25,6 +27,33 @@ struct VideoOptions {
   double gamma = 0.99;
   std::string stem;  // writes STEM_ep0.mp4 ... and STEM_sheet.png
 };
+
+// An MP4 file encoded by ffmpeg (libx264, yuv420p) from RGB frames piped to
+// it. FAILED_PRECONDITION when ffmpeg is not on the PATH.
+class Mp4Writer {
+ public:
+  static absl::StatusOr<std::unique_ptr<Mp4Writer>> Open(const std::string& path, int width,
+                                                         int height, int fps);
+  ~Mp4Writer();  // without Close(): stops ffmpeg, leaves no file behind
+  // rgb: width * height * 3 bytes, rows top to bottom.
+  absl::Status Write(const std::vector<uint8_t>& rgb);
+  absl::Status Close();
+
+ private:
+  Mp4Writer() = default;
+  std::string path_;
+  FILE* pipe_ = nullptr;
+  size_t frame_bytes_ = 0;
+  bool ok_ = true;
+};
+
+// One RGB image as PNG (through ffmpeg).
+absl::Status WritePng(const std::string& path, int width, int height,
+                      const std::vector<uint8_t>& rgb);
+
+// A contact sheet: 12 of the frames, evenly spaced, at half size, 4 x 3.
+absl::Status WriteContactSheet(const std::string& path, int width, int height,
+                               const std::vector<std::vector<uint8_t>>& frames);
 
 // Appends the written paths to *written.
 absl::Status WriteVideos(const actor::Task& task, const diffusion::DiffusionPolicy& policy,

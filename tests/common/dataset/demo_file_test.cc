@@ -12,17 +12,21 @@
 namespace dehp {
 namespace {
 
-constexpr int kObs = 5, kAct = 3;
+constexpr int kObs = 5, kAct = 3, kState = 4;
+
+float ObsValue(int t, int i, int k) { return 0.01f * (t + 1) * (i + 1) + k; }
 
 Demo MakeDemo(int length, int k) {
   Demo d;
   d.length = length;
   for (int t = 0; t < length; ++t) {
-    for (int i = 0; i < kObs; ++i) d.obs.push_back(0.01f * (t + 1) * (i + 1) + k);
+    for (int i = 0; i < kObs; ++i) d.obs.push_back(ObsValue(t, i, k));
     for (int i = 0; i < kAct; ++i) d.actions.push_back(0.9f * std::sin(0.1f * t + i + k));
+    for (int i = 0; i < kState; ++i) d.states.push_back(0.001 * t + 0.1 * i + k);
     d.rewards.push_back(t == length - 1 ? 1.0f : 0.0f);
     d.dones.push_back(t == length - 1);
   }
+  for (int i = 0; i < kObs; ++i) d.final_obs.push_back(ObsValue(length, i, k));
   d.seed = 1000 + k;
   d.success = k % 2 == 0;
   return d;
@@ -32,17 +36,28 @@ std::string TempPath(const std::string& name) {
   return (std::filesystem::path(::testing::TempDir()) / name).string();
 }
 
+DemoLayout Layout() {
+  DemoLayout l;
+  l.obs_dim = kObs;
+  l.action_dim = kAct;
+  l.obs_keys = {{"pos", 2}, {"vel", 3}};
+  l.state_dim = kState;
+  l.attrs = {{"task", "point_insert"}, {"env_args", "{}"}};
+  l.int_attrs = {{"seed", 7}};
+  l.float_attrs = {{"action_noise", 0.05}};
+  return l;
+}
+
 std::string Write(const std::string& name, float marker_action = 0.0f, float marker_obs = 0.0f) {
   const std::string path = TempPath(name);
   std::filesystem::remove(path);
-  auto w = DemoWriter::Create(path, kObs, kAct, {{"task", "point_insert"}, {"env_args", "x: 1"}},
-                              /*overwrite=*/true);
+  auto w = DemoWriter::Create(path, Layout(), /*overwrite=*/true);
   EXPECT_TRUE(w.ok()) << w.status();
   for (int k = 0; k < 4; ++k) {
     Demo d = MakeDemo(40 + k, k);
     if (k == 2) {
       d.actions[7] = marker_action;
-      d.obs[11] = marker_obs;
+      d.obs[1] = marker_obs;  // obs[0] only: next_obs starts at obs[1]
     }
     EXPECT_TRUE((*w)->Append(d).ok());
   }
@@ -72,11 +87,14 @@ void Patch(const std::string& path, float from, float to) {
 }
 
 bool SameDemos(const DemoSet& a, const DemoSet& b) {
-  if (a.demos.size() != b.demos.size() || a.attrs != b.attrs) return false;
+  if (a.demos.size() != b.demos.size() || a.attrs != b.attrs || a.int_attrs != b.int_attrs ||
+      a.float_attrs != b.float_attrs || a.obs_keys != b.obs_keys || a.state_dim != b.state_dim)
+    return false;
   for (size_t k = 0; k < a.demos.size(); ++k) {
     const Demo &x = a.demos[k], &y = b.demos[k];
     if (x.length != y.length || x.obs != y.obs || x.actions != y.actions ||
-        x.rewards != y.rewards || x.dones != y.dones || x.seed != y.seed || x.success != y.success)
+        x.rewards != y.rewards || x.dones != y.dones || x.seed != y.seed ||
+        x.success != y.success || x.final_obs != y.final_obs || x.states != y.states)
       return false;
   }
   return true;
@@ -91,6 +109,44 @@ TEST(DemoFileTest, RoundTripKeepsEveryField) {
   EXPECT_TRUE(s->demos[2].success);
   EXPECT_FALSE(s->demos[1].success);
   EXPECT_EQ(s->attrs.at("task"), "point_insert");
+  EXPECT_EQ(s->int_attrs.at("seed"), 7);
+  EXPECT_EQ(s->float_attrs.at("action_noise"), 0.05);
+  EXPECT_EQ(s->attrs.count("obs_keys"), 0u);  // the writer's own, returned as obs_keys
+  EXPECT_EQ(s->obs_keys, Layout().obs_keys);
+  EXPECT_EQ(s->obs_dim, kObs);
+  EXPECT_EQ(s->state_dim, kState);
+  // Every array comes back as written, the observation reassembled from its
+  // keys in order and the last next_obs row as final_obs.
+  for (int k = 0; k < 4; ++k) {
+    Demo want = MakeDemo(40 + k, k);
+    if (k == 2) {
+      want.actions[7] = 0.0f;  // Write()'s markers
+      want.obs[1] = 0.0f;
+    }
+    const Demo& got = s->demos[k];
+    EXPECT_EQ(got.obs, want.obs) << k;
+    EXPECT_EQ(got.final_obs, want.final_obs) << k;
+    EXPECT_EQ(got.states, want.states) << k;
+  }
+}
+
+TEST(DemoFileTest, TheWriterRefusesABadLayout) {
+  DemoLayout l = Layout();
+  l.obs_keys = {{"pos", 2}, {"vel", 2}};  // covers 4 of 5
+  EXPECT_FALSE(DemoWriter::Create(TempPath("bad_layout.h5"), l, true).ok());
+  l.obs_keys = {{"pos", 2}, {"pos", 3}};
+  EXPECT_FALSE(DemoWriter::Create(TempPath("bad_layout.h5"), l, true).ok());
+  l = Layout();
+  l.int_attrs["total"] = 3;  // the writer's own
+  EXPECT_FALSE(DemoWriter::Create(TempPath("bad_layout.h5"), l, true).ok());
+  auto w = DemoWriter::Create(TempPath("bad_layout.h5"), Layout(), true);
+  ASSERT_TRUE(w.ok());
+  Demo d = MakeDemo(5, 0);
+  d.final_obs.clear();
+  EXPECT_FALSE((*w)->Append(d).ok());
+  d = MakeDemo(5, 0);
+  d.states.pop_back();
+  EXPECT_FALSE((*w)->Append(d).ok());
 }
 
 TEST(DemoFileTest, AChangedValueFailsTheChecksum) {
@@ -113,7 +169,7 @@ TEST(DemoFileTest, AnAbsurdActionIsRefusedWithItsPlace) {
 }
 
 TEST(DemoFileTest, TheWriterRefusesOutOfRangeValues) {
-  auto w = DemoWriter::Create(TempPath("bad_writer.h5"), kObs, kAct, {}, true);
+  auto w = DemoWriter::Create(TempPath("bad_writer.h5"), Layout(), true);
   ASSERT_TRUE(w.ok());
   Demo d = MakeDemo(5, 0);
   d.actions[0] = 1.5f;
