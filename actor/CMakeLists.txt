@@ -7,6 +7,8 @@ add_library(dehp_actor
   task.cc
   rollout.cc
   speed_cut_horizon.cc
+  horizon_strategy.cc
+  strategies.cc
   run_setup.cc
   tasks/arm_util.cc
   tasks/bimanual_insertion.cc

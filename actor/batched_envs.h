@@ -46,6 +46,11 @@ class BatchedEnvs {
   // Appends `count` actions (count x action_dim floats, row-major) to env i.
   void Enqueue(int i, const float* actions, int count);
   int queued(int i) const { return static_cast<int>(queues_[i].size()); }
+  // Env i's queued actions, oldest first (queued(i) x action_dim floats).
+  void CopyQueue(int i, std::vector<float>* out) const {
+    out->clear();
+    for (const std::vector<float>& a : queues_[i]) out->insert(out->end(), a.begin(), a.end());
+  }
   // Drops whatever env i still has queued.
   void ClearQueue(int i) { queues_[i].clear(); }
 

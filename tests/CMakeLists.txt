@@ -54,6 +54,7 @@ target_include_directories(tools_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(tools_test PRIVATE absl::time)
 
 dehp_test(actor_test actor/point_insert_test.cc actor/speed_cut_horizon_test.cc
+  actor/strategies_test.cc
   actor/task_facts_test.cc)
 target_link_libraries(actor_test PRIVATE dehp_actor)
 

@@ -17,6 +17,7 @@
 #include "absl/strings/str_split.h"
 #include "actor/run_setup.h"
 #include "actor/speed_cut_horizon.h"
+#include "actor/strategies.h"
 #include "actor/task.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/file_io.h"
@@ -43,9 +44,10 @@ ABSL_FLAG(std::string, oracle, "",
           "eval: the two-phase oracle H_NEAR,H_FAR,RADIUS_MM instead of a fixed h (issue 13 "
           "item 4): h_near while the current peg is within RADIUS_MM of its hole");
 ABSL_FLAG(std::string, strategy, "",
-          "eval: a training-free horizon strategy instead of a fixed h: speed_cut (issue 14)");
+          "eval: a training-free horizon strategy instead of a fixed h: speed_cut, "
+          "temporal_ensemble, similarity, entropy, queue, bid (issue 14)");
 ABSL_FLAG(std::string, strategy_args, "",
-          "eval: the strategy's knobs as k=v,... (speed_cut: fraction=0.3,min_h=1)");
+          "eval: the strategy's knobs as k=v,... (see dehp eval --help)");
 ABSL_FLAG(std::string, video, "",
           "eval: also film N episodes (MP4 per episode + a contact sheet PNG beside --out); "
           "replay: the MP4 file to write");
@@ -127,44 +129,138 @@ std::string StageText(const EvalResult& r) {
 
 absl::StatusOr<std::vector<double>> ParseList(const std::string& flag, const std::string& text);
 
-// A training-free strategy (issue 14) from its name and "k=v,..." knobs.
+// A training-free strategy (issue 14) from its name and "k=v,..." knobs:
+// speed_cut as a HorizonPolicy (one chunk per decision), the others as
+// HorizonStrategies (horizon_strategy.h).
 struct StrategyCell {
-  std::function<std::unique_ptr<actor::HorizonPolicy>()> make;
+  std::function<std::unique_ptr<actor::HorizonPolicy>()> make;  // or
+  StrategyFactory make_strategy;
   std::string what;    // for the output
   std::string params;  // CSV-safe knobs, "fraction=0.3 min_h=1"
 };
 
+constexpr char kStrategyNames[] = "speed_cut, temporal_ensemble, similarity, entropy, queue, bid";
+
 absl::StatusOr<StrategyCell> MakeStrategy(const std::string& name, const std::string& args,
                                           const actor::TaskSpec& spec,
                                           const diffusion::DiffusionPolicy* policy) {
-  if (name != "speed_cut") {
+  // Each strategy's knobs, their defaults and their ranges.
+  struct Knob {
+    std::string key;
+    double value, lo, hi;
+    bool integer;
+  };
+  const int H = spec.horizon;
+  std::vector<Knob> knobs;
+  std::string weak_path;
+  if (name == "speed_cut") {
+    knobs = {{"fraction", 0.3, 0, 1, false}, {"min_h", 1, 1, double(H), true}};
+  } else if (name == "temporal_ensemble") {
+    knobs = {{"m", 0.01, 0, 10, false}};
+  } else if (name == "similarity") {
+    knobs = {{"tau", 0.9, -1, 1, false}};
+  } else if (name == "entropy") {
+    knobs = {{"n", 8, 2, 64, true}, {"tau", 0.1, 0, 10, false}};
+  } else if (name == "queue") {
+    knobs = {{"fraction", 0.5, 0, 1, false}};
+  } else if (name == "bid") {
+    knobs = {{"n", 16, 2, 64, true}, {"h", double(H) / 2, 1, double(H), true}};
+  } else {
     return absl::InvalidArgumentError(
-        absl::StrCat("--strategy=", name, ": the strategies are: speed_cut"));
+        absl::StrCat("--strategy=", name, ": the strategies are: ", kStrategyNames));
   }
-  double fraction = 0.3;
-  int min_h = 1;
+  auto usage = [&] {
+    std::string u;
+    for (const Knob& k : knobs) {
+      absl::StrAppend(&u, u.empty() ? "" : ", ", k.key, "=", k.integer ? "N" : "X", " (", k.lo,
+                      "..", k.hi, ")");
+    }
+    if (name == "bid") absl::StrAppend(&u, ", weak=POLICY.ckpt (required)");
+    return u;
+  };
   for (absl::string_view kv : absl::StrSplit(args, ',', absl::SkipEmpty())) {
     const std::pair<std::string, std::string> p = absl::StrSplit(kv, absl::MaxSplits('=', 1));
     bool ok = false;
-    if (p.first == "fraction") {
-      ok = absl::SimpleAtod(p.second, &fraction) && fraction >= 0 && fraction <= 1;
-    } else if (p.first == "min_h") {
-      ok = absl::SimpleAtoi(p.second, &min_h) && min_h >= 1 && min_h <= spec.horizon;
+    if (name == "bid" && p.first == "weak") {
+      weak_path = p.second;
+      ok = !weak_path.empty();
+    }
+    for (Knob& k : knobs) {
+      if (p.first != k.key) continue;
+      double v = 0;
+      ok = absl::SimpleAtod(p.second, &v) && v >= k.lo && v <= k.hi &&
+           (!k.integer || v == std::floor(v));
+      if (ok) k.value = v;
     }
     if (!ok) {
       return absl::InvalidArgumentError(
-          absl::StrCat("strategy arguments: '", kv,
-                       "': speed_cut takes fraction=F (0..1) and min_h=N (1..", spec.horizon, ")"));
+          absl::StrCat("strategy arguments: '", kv, "': ", name, " takes ", usage()));
     }
   }
-  const diffusion::MinMaxNormalizer* norm = &policy->action_normalizer();
-  const int horizon = spec.horizon;
-  StrategyCell c;
-  c.make = [=] {
-    return std::make_unique<actor::SpeedCutHorizon>(norm, horizon, 3, fraction, min_h);
+  auto get = [&](const char* key) {
+    for (const Knob& k : knobs) {
+      if (k.key == key) return k.value;
+    }
+    return 0.0;
   };
-  c.params = absl::StrFormat("fraction=%g min_h=%d", fraction, min_h);
-  c.what = absl::StrCat("speed_cut ", c.params);
+  StrategyCell c;
+  for (const Knob& k : knobs) {
+    absl::StrAppend(&c.params, c.params.empty() ? "" : " ", k.key, "=",
+                    absl::StrFormat("%g", k.value));
+  }
+  const int A = spec.action_dim;
+  const diffusion::MinMaxNormalizer* norm = &policy->action_normalizer();
+  if (name == "speed_cut") {
+    const double fraction = get("fraction");
+    const int min_h = static_cast<int>(get("min_h"));
+    c.make = [=] { return std::make_unique<actor::SpeedCutHorizon>(norm, H, 3, fraction, min_h); };
+  } else if (name == "temporal_ensemble") {
+    const double m = get("m");
+    c.make_strategy = [=](int envs, ThreadPool*, uint64_t) {
+      return std::make_unique<actor::TemporalEnsemble>(envs, H, A, m);
+    };
+  } else if (name == "similarity") {
+    const double tau = get("tau");
+    c.make_strategy = [=](int, ThreadPool*, uint64_t) {
+      return std::make_unique<actor::SimilaritySwitch>(norm, H, A, tau);
+    };
+  } else if (name == "entropy") {
+    const int n = static_cast<int>(get("n"));
+    const double tau = get("tau");
+    c.make_strategy = [=](int, ThreadPool*, uint64_t) {
+      return std::make_unique<actor::EntropyCut>(n, H, A, tau);
+    };
+  } else if (name == "queue") {
+    const double fraction = get("fraction");
+    c.make_strategy = [=](int, ThreadPool*, uint64_t) {
+      return std::make_unique<actor::QueueThreshold>(H, A, fraction);
+    };
+  } else {  // bid
+    if (weak_path.empty()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--strategy=bid needs weak=POLICY.ckpt in --strategy_args: an earlier checkpoint of "
+          "the base policy's pretraining run (the forward-contrast negatives)"));
+    }
+    absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> weak =
+        diffusion::LoadPolicy(weak_path, nullptr);
+    if (!weak.ok()) return weak.status();
+    if ((*weak)->obs_dim() != policy->obs_dim() || (*weak)->action_dim() != A ||
+        (*weak)->horizon() != H) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("weak policy '", weak_path, "' has obs/action/H ", (*weak)->obs_dim(), "/",
+                       (*weak)->action_dim(), "/", (*weak)->horizon(), ", the base policy ",
+                       policy->obs_dim(), "/", A, "/", H));
+    }
+    std::shared_ptr<const diffusion::DiffusionPolicy> shared(std::move(*weak));
+    const int n = static_cast<int>(get("n"));
+    const int h = static_cast<int>(get("h"));
+    c.make_strategy = [=](int envs, ThreadPool* pool, uint64_t seed) {
+      return std::make_unique<actor::Bid>(shared.get(), pool, seed, envs, n, h, H, A);
+    };
+    const std::string base = std::filesystem::path(weak_path).filename().string();
+    absl::StrAppend(&c.params, " weak=", base);
+  }
+  c.what = absl::StrCat(name, " ", c.params);
   return c;
 }
 
@@ -187,6 +283,7 @@ absl::Status RunEval(const std::vector<std::string>&) {
   }
   std::unique_ptr<HeadFile> head;
   std::function<std::unique_ptr<actor::HorizonPolicy>()> make;
+  StrategyFactory make_strategy;  // instead of make, for the multi-sample strategies
   std::string what;
   if (!absl::GetFlag(FLAGS_head).empty()) {
     absl::StatusOr<std::unique_ptr<HeadFile>> h = LoadHeadFile(absl::GetFlag(FLAGS_head), spec);
@@ -213,6 +310,7 @@ absl::Status RunEval(const std::vector<std::string>&) {
         absl::GetFlag(FLAGS_strategy), absl::GetFlag(FLAGS_strategy_args), spec, l->policy.get());
     if (!cell.ok()) return cell.status();
     make = cell->make;
+    make_strategy = cell->make_strategy;
     what = cell->what;
   } else if (!absl::GetFlag(FLAGS_oracle).empty()) {
     if (absl::GetFlag(FLAGS_greedy) || absl::GetFlag(FLAGS_h) > 0) {
@@ -258,13 +356,20 @@ absl::Status RunEval(const std::vector<std::string>&) {
     trace = std::make_unique<HorizonTrace>(spec, head->head.get(), l->policy.get());
     observer = [&trace](int s, const ChunkTransition& c) { trace->Observe(s, c); };
   }
-  const EvalResult r = Evaluate(*l->task, *l->policy, make, o, feature, observer);
+  if (make_strategy && video_episodes > 0) {
+    return absl::InvalidArgumentError(
+        "--video films fixed h, a head, speed_cut or the oracle, not --strategy=" +
+        absl::GetFlag(FLAGS_strategy));
+  }
+  const EvalResult r = make_strategy ? EvaluateStrategy(*l->task, *l->policy, make_strategy, o)
+                                     : Evaluate(*l->task, *l->policy, make, o, feature, observer);
   std::printf(
       "eval %s, %s, noise %g: %d episodes x %d seeds\n  success %.1f ± %.1f%%%s\n"
-      "  mean episode length %.1f, mean executed h %.2f, base-policy calls/episode %.1f\n",
+      "  mean episode length %.1f, mean executed h %.2f, base-policy calls/episode %.1f, "
+      "%.1f ms/episode on %d threads\n",
       spec.name.c_str(), what.c_str(), l->task->config().action_noise(), o.episodes, o.seeds,
       100 * r.success_mean, 100 * r.success_std, StageText(r).c_str(), r.length_mean,
-      r.executed_h_mean, r.calls_mean);
+      r.executed_h_mean, r.calls_mean, r.ms_per_episode, r.threads);
   std::string json = r.Json();
   if (feature) {
     DistanceProfile prof;
@@ -366,6 +471,7 @@ absl::Status RunSweep(const std::vector<std::string>&) {
   struct Cell {
     std::vector<std::string> key;  // the CSV's leading columns
     std::function<std::unique_ptr<actor::HorizonPolicy>()> make;
+    StrategyFactory make_strategy;  // instead of make
   };
   std::vector<std::string> key_names = {"h"};
   std::vector<Cell> cells;
@@ -379,13 +485,13 @@ absl::Status RunSweep(const std::vector<std::string>&) {
       absl::StatusOr<StrategyCell> c =
           MakeStrategy(absl::GetFlag(FLAGS_strategy), set, spec, l->policy.get());
       if (!c.ok()) return c.status();
-      cells.push_back({{absl::GetFlag(FLAGS_strategy), c->params}, c->make});
+      cells.push_back({{absl::GetFlag(FLAGS_strategy), c->params}, c->make, c->make_strategy});
     }
   } else if (absl::GetFlag(FLAGS_oracle_radii_mm).empty()) {
     for (double hd : *hs) {
       const int h = static_cast<int>(hd);
       cells.push_back(
-          {{absl::StrCat(h)}, [h] { return std::make_unique<actor::FixedHorizon>(h); }});
+          {{absl::StrCat(h)}, [h] { return std::make_unique<actor::FixedHorizon>(h); }, nullptr});
     }
   } else {
     absl::StatusOr<std::vector<double>> radii =
@@ -399,10 +505,12 @@ absl::Status RunSweep(const std::vector<std::string>&) {
       for (double hn : *hs) {
         for (double hf : *hs) {
           const int near = static_cast<int>(hn), far = static_cast<int>(hf);
-          cells.push_back({{absl::StrCat(near), absl::StrCat(far), absl::StrCat(r)}, [=] {
+          cells.push_back({{absl::StrCat(near), absl::StrCat(far), absl::StrCat(r)},
+                           [=] {
                              return std::make_unique<OracleHorizon>(task_name, policy, near, far,
                                                                     r * 1e-3);
-                           }});
+                           },
+                           nullptr});
         }
       }
     }
@@ -419,6 +527,10 @@ absl::Status RunSweep(const std::vector<std::string>&) {
   for (int k = 0; k < spec.num_stages; ++k) absl::StrAppend(&header, ",stage", k + 1, "_mean");
   for (int k = 0; k < spec.num_stages; ++k) absl::StrAppend(&header, ",stage", k + 1, "_std");
   absl::StrAppend(&header, ",mean_length,mean_executed_h,calls_per_episode");
+  // Strategy sweeps account wall time too (fixed-h sweeps keep their header,
+  // so that their CSVs resume).
+  const bool timed = !absl::GetFlag(FLAGS_strategy).empty();
+  if (timed) absl::StrAppend(&header, ",ms_per_episode");
   const std::string crc_text = absl::StrFormat("%08x", l->policy_crc32c);
   if (std::filesystem::exists(out)) {
     std::ifstream in(out);
@@ -461,13 +573,17 @@ absl::Status RunSweep(const std::vector<std::string>&) {
                     out.c_str());
         continue;
       }
-      const EvalResult r = Evaluate(**task, *l->policy, cell.make, o);
+      const EvalResult r = cell.make_strategy
+                               ? EvaluateStrategy(**task, *l->policy, cell.make_strategy, o)
+                               : Evaluate(**task, *l->policy, cell.make, o);
       std::string row = absl::StrFormat("%s,%s,%d,%d,%d,%s,%.4f,%.4f", key, noise_text, o.episodes,
                                         o.seeds, o.seed, crc_text, r.success_mean, r.success_std);
       for (double m : r.stage_mean) absl::StrAppendFormat(&row, ",%.4f", m);
       for (double m : r.stage_std) absl::StrAppendFormat(&row, ",%.4f", m);
-      absl::StrAppendFormat(&row, ",%.2f,%.3f,%.2f\n", r.length_mean, r.executed_h_mean,
+      absl::StrAppendFormat(&row, ",%.2f,%.3f,%.2f", r.length_mean, r.executed_h_mean,
                             r.calls_mean);
+      if (timed) absl::StrAppendFormat(&row, ",%.2f", r.ms_per_episode);
+      row += "\n";
       std::ofstream app(out, std::ios::app);
       app << row;
       app.flush();
@@ -500,9 +616,23 @@ usage: dehp eval --task=point_insert --policy=policy.ckpt --h=4 [--head=head.ckp
   --video=N         also film N episodes of one env on seed --seed (headless EGL + ffmpeg):
                     OUT_video_ep0.mp4 ... and OUT_video_sheet.png beside --out, with the step,
                     the stages done and the chunk's h (a bar coloured by h) overlaid
-  --strategy=speed_cut [--strategy_args=fraction=F,min_h=N]  cut each chunk at its first
-                    slow point: a local minimum of the commanded Δposition's norm at most F
-                    (default 0.3) of the chunk's peak, at step >= N (default 1); else all H
+  --strategy=NAME [--strategy_args=k=v,...]  a training-free horizon strategy (issue 14)
+                    instead of --h; each one's source is in actor/strategies.h:
+      speed_cut          fraction=F (0.3), min_h=N (1): cut each chunk at its first slow
+                         point (commanded speed <= F x the chunk's peak, at step >= N)
+      temporal_ensemble  m=X (0.01): ACT; query every step, execute the exp(-m i)-weighted
+                         average of every overlapping chunk's action (i = 0 the oldest)
+      similarity         tau=X (0.9): sample every step, switch to the new chunk when its
+                         cosine similarity to the remaining one falls below tau
+      entropy            n=N (8), tau=X (0.1): sample N chunks, execute up to the first step
+                         whose spread across samples exceeds tau, the most typical sample
+      queue              fraction=F (0.5): LeRobot's async queue; replan when <= F x H actions
+                         remain, blend the overlap 0.3 old + 0.7 new
+      bid                n=N (16), h=N (H/2), weak=POLICY.ckpt (required): bidirectional
+                         decoding; N samples from the policy and N from the weaker one per
+                         decision, backward coherence + forward contrast, execute h
+                    Compute is accounted as base-policy calls per episode (BID counts the weak
+                    policy's too) and wall ms per episode on --threads.
   --noise=SIGMA     action noise at execution (default: the task config's)
   --episodes=N      episodes per seed (default 100);  --seeds=S  seeds (default 3)
   --envs=B          parallel environments (default 32);  --threads=T (default 2)
@@ -537,8 +667,9 @@ interrupted sweep resumes. Default --hs: every h from 1 to H when H <= 8, else
 1,2,3,4,6,8,12,16,20,24,28,32 up to H. Flags as `dehp eval` (--seed, --threads,
 --ddim_steps, --binary_action, --allow_task_mismatch).
 
---strategy=speed_cut --strategy_args='fraction=0.1;fraction=0.2,min_h=2' sweeps a training-free
-strategy instead, one cell per ';'-separated set of knobs (CSV columns strategy,params).
+--strategy=NAME --strategy_args='fraction=0.1;fraction=0.2,min_h=2' sweeps a training-free
+strategy instead (names and knobs: dehp eval --help), one cell per ';'-separated set of
+knobs (CSV columns strategy,params, and ms_per_episode last).
 
 --oracle_radii_mm=R1,R2 sweeps the two-phase oracle instead (issue 13 item 4): h_near while
 the current peg is within R mm of its hole (xy, from the privileged state), h_far elsewhere,

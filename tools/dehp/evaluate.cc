@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "absl/time/clock.h"
 #include "common/thread_pool.h"
 #include "tools/dehp/task_flags.h"
 
@@ -23,12 +24,59 @@ void MeanStd(const std::vector<double>& v, double* mean, double* std) {
   *std = v.size() > 1 ? std::sqrt(s / (v.size() - 1)) : 0.0;
 }
 
+SeedResult Summarize(const actor::TaskSpec& spec,
+                     const std::vector<actor::EpisodeSummary>& episodes, int64_t executed,
+                     int64_t chunks) {
+  SeedResult r;
+  r.stage_success.assign(spec.num_stages, 0.0);
+  for (const auto& e : episodes) {
+    r.success += e.success;
+    for (int k = 0; k < e.stages_done && k < spec.num_stages; ++k) r.stage_success[k] += 1;
+    r.mean_length += e.length;
+    r.calls_per_episode += e.decisions;
+    r.warning_rate += e.warning;
+  }
+  const double n = static_cast<double>(episodes.size());
+  r.success /= n;
+  for (double& x : r.stage_success) x /= n;
+  r.mean_length /= n;
+  r.calls_per_episode /= n;
+  r.warning_rate /= n;
+  r.mean_executed_h = chunks > 0 ? static_cast<double>(executed) / chunks : 0.0;
+  return r;
+}
+
+void Aggregate(const actor::TaskSpec& spec, EvalResult* out) {
+  EvalResult& result = *out;
+  std::vector<double> v;
+  for (const auto& r : result.seeds) v.push_back(r.success);
+  MeanStd(v, &result.success_mean, &result.success_std);
+  result.stage_mean.resize(spec.num_stages);
+  result.stage_std.resize(spec.num_stages);
+  for (int k = 0; k < spec.num_stages; ++k) {
+    v.clear();
+    for (const auto& r : result.seeds) v.push_back(r.stage_success[k]);
+    MeanStd(v, &result.stage_mean[k], &result.stage_std[k]);
+  }
+  double unused;
+  v.clear();
+  for (const auto& r : result.seeds) v.push_back(r.mean_length);
+  MeanStd(v, &result.length_mean, &unused);
+  v.clear();
+  for (const auto& r : result.seeds) v.push_back(r.mean_executed_h);
+  MeanStd(v, &result.executed_h_mean, &unused);
+  v.clear();
+  for (const auto& r : result.seeds) v.push_back(r.calls_per_episode);
+  MeanStd(v, &result.calls_mean, &unused);
+}
+
 }  // namespace
 
 EvalResult Evaluate(const actor::Task& task, const diffusion::DiffusionPolicy& policy,
                     const std::function<std::unique_ptr<actor::HorizonPolicy>()>& make_horizon,
                     const EvalOptions& o, const DecisionFeature& feature,
                     const DecisionObserver& observer) {
+  const absl::Time start = absl::Now();
   const actor::TaskSpec& spec = task.spec();
   ThreadPool pool(o.threads);
   EvalResult result;
@@ -70,44 +118,49 @@ EvalResult Evaluate(const actor::Task& task, const diffusion::DiffusionPolicy& p
         }
       }
     }
-    SeedResult r;
-    r.stage_success.assign(spec.num_stages, 0.0);
-    for (const auto& e : episodes) {
-      r.success += e.success;
-      for (int k = 0; k < e.stages_done && k < spec.num_stages; ++k) r.stage_success[k] += 1;
-      r.mean_length += e.length;
-      r.calls_per_episode += e.decisions;
-      r.warning_rate += e.warning;
+    result.seeds.push_back(Summarize(spec, episodes, executed, chunks));
+  }
+  Aggregate(spec, &result);
+  result.threads = o.threads;
+  result.ms_per_episode = 1e3 * absl::ToDoubleSeconds(absl::Now() - start) / (o.episodes * o.seeds);
+  return result;
+}
+
+EvalResult EvaluateStrategy(const actor::Task& task, const diffusion::DiffusionPolicy& policy,
+                            const StrategyFactory& make_strategy, const EvalOptions& o) {
+  const absl::Time start = absl::Now();
+  const actor::TaskSpec& spec = task.spec();
+  ThreadPool pool(o.threads);
+  EvalResult result;
+  result.episodes_per_seed = o.episodes;
+  result.action_noise = task.config().action_noise();
+  for (int s = 0; s < o.seeds; ++s) {
+    const uint64_t seed = DomainSeed(o.seed + s, SeedDomain::kEval);
+    const int b = std::min(o.envs, o.episodes);
+    actor::BatchedEnvs envs(&task, b, seed, task.config().action_noise(), &pool);
+    std::unique_ptr<actor::HorizonStrategy> strategy = make_strategy(b, &pool, seed);
+    actor::StrategyRollout rollout(&envs, &policy, &pool, seed, strategy.get());
+    rollout.Reset();
+    int started = b;
+    std::vector<actor::EpisodeSummary> episodes;
+    int64_t steps = 0;
+    while (envs.num_active() > 0) {
+      const size_t before = episodes.size();
+      steps += envs.num_active();
+      rollout.Step(&episodes);
+      for (size_t k = before; k < episodes.size(); ++k) {
+        if (started < o.episodes) {
+          ++started;
+        } else {
+          envs.SetActive(episodes[k].env, false);
+        }
+      }
     }
-    const double n = static_cast<double>(episodes.size());
-    r.success /= n;
-    for (double& x : r.stage_success) x /= n;
-    r.mean_length /= n;
-    r.calls_per_episode /= n;
-    r.warning_rate /= n;
-    r.mean_executed_h = chunks > 0 ? static_cast<double>(executed) / chunks : 0.0;
-    result.seeds.push_back(r);
+    result.seeds.push_back(Summarize(spec, episodes, steps, rollout.adopted()));
   }
-  std::vector<double> v;
-  for (const auto& r : result.seeds) v.push_back(r.success);
-  MeanStd(v, &result.success_mean, &result.success_std);
-  result.stage_mean.resize(spec.num_stages);
-  result.stage_std.resize(spec.num_stages);
-  for (int k = 0; k < spec.num_stages; ++k) {
-    v.clear();
-    for (const auto& r : result.seeds) v.push_back(r.stage_success[k]);
-    MeanStd(v, &result.stage_mean[k], &result.stage_std[k]);
-  }
-  double unused;
-  v.clear();
-  for (const auto& r : result.seeds) v.push_back(r.mean_length);
-  MeanStd(v, &result.length_mean, &unused);
-  v.clear();
-  for (const auto& r : result.seeds) v.push_back(r.mean_executed_h);
-  MeanStd(v, &result.executed_h_mean, &unused);
-  v.clear();
-  for (const auto& r : result.seeds) v.push_back(r.calls_per_episode);
-  MeanStd(v, &result.calls_mean, &unused);
+  Aggregate(spec, &result);
+  result.threads = o.threads;
+  result.ms_per_episode = 1e3 * absl::ToDoubleSeconds(absl::Now() - start) / (o.episodes * o.seeds);
   return result;
 }
 
@@ -124,10 +177,10 @@ std::string EvalResult::Json() const {
       "{\"episodes_per_seed\": %d, \"num_seeds\": %zu, \"action_noise\": %g, "
       "\"success_mean\": %.4f, \"success_std\": %.4f, \"stage_mean\": [%s], \"stage_std\": "
       "[%s], \"mean_length\": %.2f, \"mean_executed_h\": %.3f, \"calls_per_episode\": %.2f, "
-      "\"seeds\": [%s]}",
+      "\"ms_per_episode\": %.3f, \"threads\": %d, \"seeds\": [%s]}",
       episodes_per_seed, seeds.size(), action_noise, success_mean, success_std,
       absl::StrJoin(stage_mean, ", "), absl::StrJoin(stage_std, ", "), length_mean, executed_h_mean,
-      calls_mean, absl::StrJoin(seeds_json, ", "));
+      calls_mean, ms_per_episode, threads, absl::StrJoin(seeds_json, ", "));
 }
 
 DecisionFeature DistanceToHoleFeature(const actor::Task& task) {

@@ -8,9 +8,11 @@
 #include <string>
 #include <vector>
 
+#include "actor/horizon_strategy.h"
 #include "actor/rollout.h"
 #include "actor/task.h"
 #include "common/diffusion/policy.h"
+#include "common/thread_pool.h"
 
 namespace dehp::cli {
 
@@ -40,6 +42,9 @@ struct EvalResult {
   double success_mean = 0, success_std = 0;
   std::vector<double> stage_mean, stage_std;
   double length_mean = 0, executed_h_mean = 0, calls_mean = 0;
+  // Wall time of the evaluation per episode, on `threads` threads (ms).
+  double ms_per_episode = 0;
+  int threads = 1;
   // Per-decision (distance feature, h) pairs when a feature is given.
   std::vector<std::pair<double, int>> decisions;
   std::string Json() const;
@@ -57,6 +62,15 @@ EvalResult Evaluate(const actor::Task& task, const diffusion::DiffusionPolicy& p
                     const std::function<std::unique_ptr<actor::HorizonPolicy>()>& make_horizon,
                     const EvalOptions& options, const DecisionFeature& feature = nullptr,
                     const DecisionObserver& observer = nullptr);
+
+// The same for a HorizonStrategy (issue 14), built fresh per seed for the
+// seed's envs, its pool and its rollout seed. calls_per_episode counts
+// denoiser calls (samples per decision included); mean_executed_h is steps
+// per adopted chunk.
+using StrategyFactory = std::function<std::unique_ptr<actor::HorizonStrategy>(
+    int num_envs, ThreadPool* pool, uint64_t seed)>;
+EvalResult EvaluateStrategy(const actor::Task& task, const diffusion::DiffusionPolicy& policy,
+                            const StrategyFactory& make_strategy, const EvalOptions& options);
 
 // point_insert: horizontal distance from the peg to the hole centre (m).
 DecisionFeature DistanceToHoleFeature(const actor::Task& task);

@@ -1,34 +1,63 @@
 #!/usr/bin/env bash
-# Training-free horizon strategies on the frozen Table 1 policy (issue 14): each
-# strategy's knob tuned on the tuning seed 9001 (at most 6 values, 300 x 1 episodes
-# each), then its best value at 1000 x 3 on the final seeds 7001-7003, at sigma 0
-# and 0.1. Today: the speed-profile cut (speed_cut, fraction of the chunk's peak
-# speed). Resumable: the CSVs skip finished cells.
+# Training-free horizon strategies on one frozen multi_insertion policy (issue 14, items 2
+# and 4): each strategy's knob tuned on the tuning seed 9001 (at most 6 values, 300 x 1
+# episodes each, at sigma 0 and 0.1), then its best value at 1000 x 3 on the final seeds
+# 7001-7003. Writes results/horizon_strategies/tune_<strategy>_<policy>.csv and
+# final_<policy>.csv (strategy, params, success, stages, calls and ms per episode).
+# Resumable: the CSVs skip finished cells.
 #
-#   tools/experiments/strategies.sh POLICY_NAME   (results/multi_insertion_t1/checkpoints/NAME.ckpt)
+#   tools/experiments/strategies.sh POLICY_NAME [STRATEGY ...]
 #
-# env: DEHP (binary, default build/tools/dehp), THREADS (default 2).
+#   POLICY_NAME  results/multi_insertion_t1/checkpoints/NAME.ckpt
+#   STRATEGY     default all: speed_cut temporal_ensemble similarity entropy queue bid
+# env: DEHP (binary, default build/tools/dehp), THREADS (default 2),
+#      WEAK (BID's weaker policy, default results/multi_insertion_t1/checkpoints/p512.ckpt:
+#      the 120k-step checkpoint of the run that p512x240k continues).
 set -euo pipefail
 name=$1
+shift
+strategies=("$@")
+[[ ${#strategies[@]} -gt 0 ]] || strategies=(speed_cut temporal_ensemble similarity entropy queue bid)
 dehp=${DEHP:-build/tools/dehp}
 threads=${THREADS:-2}
+weak=${WEAK:-results/multi_insertion_t1/checkpoints/p512.ckpt}
 task=configs/multi_insertion_rack_dt4.textproto
 policy=results/multi_insertion_t1/checkpoints/$name.ckpt
 out=results/horizon_strategies
 [[ -f $policy ]] || { echo "no $policy" >&2; exit 2; }
 mkdir -p "$out"
 log() { echo "[$(date +%T)] $*" | tee -a "$out/commands.log"; }
-tune=$out/speed_cut_tuning_$name.csv
-grid='fraction=0.2;fraction=0.35;fraction=0.5;fraction=0.65;fraction=0.8;fraction=0.95'
-log "$dehp sweep --task=$task --policy=$policy --strategy=speed_cut --strategy_args='$grid' --noises=0,0.1 --episodes=300 --seeds=1 --seed=9001 --threads=$threads --out=$tune"
-"$dehp" sweep --task=$task --policy="$policy" --strategy=speed_cut --strategy_args="$grid" \
-  --noises=0,0.1 --episodes=300 --seeds=1 --seed=9001 --threads="$threads" --out="$tune"
-for sigma in 0 0.1; do
-  best=$(/usr/bin/python3 tools/experiments/best_cell.py "$tune" "$sigma" params)
-  log "best speed_cut at sigma $sigma (seed 9001, 300 x 1): $best"
-  log "$dehp sweep --task=$task --policy=$policy --strategy=speed_cut --strategy_args=$best --noises=$sigma --episodes=1000 --seeds=3 --seed=7001 --threads=$threads --out=$out/final_$name.csv"
-  "$dehp" sweep --task=$task --policy="$policy" --strategy=speed_cut --strategy_args="$best" \
-    --noises="$sigma" --episodes=1000 --seeds=3 --seed=7001 --threads="$threads" \
-    --out="$out/final_$name.csv"
+
+# Each strategy's tuning grid (<= 6 values of its one knob; H = 16 on this task).
+grid() {
+  case $1 in
+    speed_cut) echo 'fraction=0.2;fraction=0.35;fraction=0.5;fraction=0.65;fraction=0.8;fraction=0.95' ;;
+    temporal_ensemble) echo 'm=0;m=0.01;m=0.05;m=0.1;m=0.3;m=1' ;;
+    similarity) echo 'tau=0.5;tau=0.7;tau=0.8;tau=0.9;tau=0.95;tau=0.99' ;;
+    entropy) echo 'n=8,tau=0.02;n=8,tau=0.05;n=8,tau=0.1;n=8,tau=0.2;n=8,tau=0.4;n=8,tau=0.8' ;;
+    queue) echo 'fraction=0.1;fraction=0.25;fraction=0.5;fraction=0.625;fraction=0.75;fraction=0.875' ;;
+    # BID at N = 8 (not the paper's 16): 2 x 8 denoiser calls per decision already make
+    # it the costliest row; the knob is the executed h.
+    bid) echo "n=8,h=2,weak=$weak;n=8,h=3,weak=$weak;n=8,h=4,weak=$weak;n=8,h=6,weak=$weak;n=8,h=8,weak=$weak" ;;
+    *) echo "unknown strategy $1" >&2; exit 2 ;;
+  esac
+}
+
+for s in "${strategies[@]}"; do
+  tune=$out/tune_${s}_$name.csv
+  g=$(grid "$s")
+  log "$dehp sweep --task=$task --policy=$policy --strategy=$s --strategy_args='$g' --noises=0,0.1 --episodes=300 --seeds=1 --seed=9001 --threads=$threads --out=$tune"
+  nice -n 5 "$dehp" sweep --task=$task --policy="$policy" --strategy="$s" --strategy_args="$g" \
+    --noises=0,0.1 --episodes=300 --seeds=1 --seed=9001 --threads="$threads" --out="$tune"
+  for sigma in 0 0.1; do
+    best=$(/usr/bin/python3 tools/experiments/best_cell.py "$tune" "$sigma" params)
+    # the CSV names BID's weak policy by file name; hand it the path again
+    best=$(echo "$best" | sed "s|weak=[^,]*|weak=$weak|")
+    log "best $s at sigma $sigma (seed 9001, 300 x 1): $best"
+    log "$dehp sweep --task=$task --policy=$policy --strategy=$s --strategy_args=$best --noises=$sigma --episodes=1000 --seeds=3 --seed=7001 --threads=$threads --out=$out/final_$name.csv"
+    nice -n 5 "$dehp" sweep --task=$task --policy="$policy" --strategy="$s" --strategy_args="$best" \
+      --noises="$sigma" --episodes=1000 --seeds=3 --seed=7001 --threads="$threads" \
+      --out="$out/final_$name.csv"
+  done
 done
-log "strategies done: $name"
+log "strategies done: $name ${strategies[*]}"
