@@ -170,6 +170,14 @@ add_test(NAME deploy_slurm_requeue_resume
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(deploy_slurm_requeue_resume PROPERTIES TIMEOUT 300
                      SKIP_REGULAR_EXPRESSION "SKIPPED:")
+# Four slurmd nodes in network namespaces, the job on three, one actor node killed:
+# requeue, resume, nothing double-counted (tests/tools/slurm_multinode_test.sh; ~2 min).
+add_test(NAME deploy_slurm_multinode
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/slurm_multinode_test.sh $<TARGET_FILE:dehp>
+                 $<TARGET_FILE:dehp-learner> $<TARGET_FILE:dehp-actor>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(deploy_slurm_multinode PROPERTIES TIMEOUT 600
+                     SKIP_REGULAR_EXPRESSION "SKIPPED:" RUN_SERIAL TRUE)
 add_test(NAME deploy_k8s_manifests
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/k8s_manifests_test.py
                  ${PROJECT_SOURCE_DIR}/deploy)

@@ -125,7 +125,11 @@ for ((i = 0; i < 600; i++)); do
   sleep 0.2
 done
 [[ -s $run/learner.port ]] || { echo "dehp.sbatch: no learner.port after 120 s" >&2; exit 1; }
-addr=$learner_node:$(< "$run/learner.port")
+# Actors dial the node's NodeAddr (what slurmd itself is reached at; it defaults to the
+# NodeName, and differs where node names do not resolve, e.g. nodes in network namespaces).
+learner_host=$(scontrol show node "$learner_node" -o 2> /dev/null |
+  sed -n 's/.* NodeAddr=\([^ ]*\).*/\1/p')
+addr=${learner_host:-$learner_node}:$(< "$run/learner.port")
 echo "$addr" > "$run/learner.addr.tmp" && mv "$run/learner.addr.tmp" "$run/learner.addr"
 echo "dehp.sbatch: learner at $addr"
 
