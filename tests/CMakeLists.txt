@@ -178,6 +178,14 @@ add_test(NAME deploy_slurm_multinode
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(deploy_slurm_multinode PROPERTIES TIMEOUT 600
                      SKIP_REGULAR_EXPRESSION "SKIPPED:" RUN_SERIAL TRUE)
+# The image built for real and trained in containers (tests/tools/container_test.sh):
+# opt-in, DEHP_CONTAINER_TEST=1 (it compiles the project inside the image); otherwise
+# SKIPPED.
+add_test(NAME deploy_container
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/container_test.sh $<TARGET_FILE:dehp>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(deploy_container PROPERTIES TIMEOUT 3600
+                     SKIP_REGULAR_EXPRESSION "SKIPPED:")
 add_test(NAME deploy_k8s_manifests
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/k8s_manifests_test.py
                  ${PROJECT_SOURCE_DIR}/deploy)

@@ -251,7 +251,19 @@ def validate_containerfile(text, learner_port, uids):
         logical.append(cur.strip())
         cur = ""
     instr = [(l.split(None, 1)[0].upper(), l.split(None, 1)[1] if " " in l else "") for l in logical]
+    # the base may be an ARG (deploy/build_image.sh passes a local mmdebstrap base); its
+    # default is what a plain `podman build` uses, and that must be Debian 12
+    defaults = {}
+    for i, a in instr:
+        if i == "FROM":
+            break
+        if i == "ARG" and "=" in a:
+            k, v = a.split("=", 1)
+            defaults[k.strip()] = v.strip()
     first = [i for i in instr if i[0] != "ARG"][:1]
+    if first and first[0][0] == "FROM":
+        base = re.sub(r"\$\{?(\w+)\}?", lambda m: defaults.get(m.group(1), m.group(0)), first[0][1])
+        first = [("FROM", base)]
     if first != [("FROM", "debian:12")]:
         errors.append("Containerfile: the first instruction must be FROM debian:12, got %s" % first)
     users = [a for i, a in instr if i == "USER"]
@@ -321,7 +333,7 @@ def mutations(kustomization, docs):
 
 
 CONTAINERFILE_MUTATIONS = [
-    ("base image", lambda t: t.replace("FROM debian:12", "FROM ubuntu:22.04")),
+    ("base image", lambda t: t.replace("ARG BASE=debian:12", "ARG BASE=ubuntu:22.04")),
     ("root user", lambda t: t.replace("USER 10001:10001", "USER root")),
     ("ADD url", lambda t: t + "\nADD https://example.org/x.tar.gz /x\n"),
     ("no setup.sh", lambda t: t.replace("/src/tools/setup.sh --build-only", "true")),
