@@ -13,7 +13,7 @@
 #
 # Writes build-image/podman_flags: the podman options this host needs to run a container
 # (see podman_flags below), one per line, for deploy/ and tests/tools/container_test.sh.
-# Needs root, podman and mmdebstrap (apt-get install podman mmdebstrap runc).
+# Needs root, podman and mmdebstrap (tools/setup.sh --container).
 set -euo pipefail
 tag=${1:-localhost/dehp:dev}
 base_tag=localhost/dehp-base:bookworm
@@ -24,7 +24,7 @@ mkdir -p "$out"
 say() { echo "[build_image $(date +%T)] $*"; }
 die() { echo "build_image: $*" >&2; exit 1; }
 for c in podman mmdebstrap; do
-  command -v $c > /dev/null || die "$c is missing: apt-get install podman mmdebstrap runc"
+  command -v $c > /dev/null || die "$c is missing: tools/setup.sh --container"
 done
 [[ -f deploy/Containerfile ]] || die "run from the repository root"
 

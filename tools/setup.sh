@@ -7,6 +7,8 @@
 #   tools/setup.sh --build-only only what building needs (deploy/Containerfile)
 #   tools/setup.sh --check      list what is missing, install nothing (exit 1 if any)
 #   tools/setup.sh --fuzz       also clang and libFuzzer for tools/fuzz.sh (opt-in)
+#   tools/setup.sh --container  also podman, runc and mmdebstrap for deploy/build_image.sh and
+#                               the opt-in container test (DEHP_CONTAINER_TEST=1)
 set -euo pipefail
 
 # build: compilers come with the machine; libraries and code generators from Debian.
@@ -34,6 +36,12 @@ deploy_pkgs=(
   slurm-wlm munge iproute2
 )
 
+# the container image (deploy/build_image.sh): podman with runc (crun refuses cgroup v1/v2
+# hybrids), mmdebstrap for the base made from the Debian archive.
+container_pkgs=(
+  podman runc mmdebstrap
+)
+
 # fuzzing (tools/fuzz.sh): clang with libFuzzer and the sanitizer runtimes.
 fuzz_pkgs=(
   clang libclang-rt-14-dev
@@ -42,12 +50,14 @@ fuzz_pkgs=(
 check_only=0
 build_only=0
 fuzz=0
+container=0
 for arg in "$@"; do
   case "$arg" in
     --check) check_only=1 ;;
     --build-only) build_only=1 ;;
     --fuzz) fuzz=1 ;;
-    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    --container) container=1 ;;
+    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
     *) echo "setup.sh: unknown argument '$arg' (try --help)" >&2; exit 2 ;;
   esac
 done
@@ -55,6 +65,7 @@ done
 wanted=("${build_pkgs[@]}")
 ((build_only)) || wanted+=("${test_pkgs[@]}" "${deploy_pkgs[@]}")
 ((fuzz)) && wanted+=("${fuzz_pkgs[@]}")
+((container)) && wanted+=("${container_pkgs[@]}")
 missing=()
 for p in "${wanted[@]}"; do
   status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)

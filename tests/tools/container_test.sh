@@ -21,7 +21,7 @@ skip() { echo "SKIPPED: $*"; exit 0; }
   skip "set DEHP_CONTAINER_TEST=1 to build the image and run the containers (about 10 min)"
 [[ $(id -u) -eq 0 ]] || skip "needs root (rootful podman networks)"
 for c in podman mmdebstrap; do
-  command -v $c > /dev/null || skip "$c is not installed (apt-get install podman mmdebstrap runc)"
+  command -v $c > /dev/null || skip "$c is not installed (tools/setup.sh --container)"
 done
 
 tag=$$
