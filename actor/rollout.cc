@@ -15,7 +15,7 @@ void FixedHorizon::Choose(const nn::MatrixF& obs_n, const nn::MatrixF&, const st
 void HeadHorizon::Choose(const nn::MatrixF& obs_n, const nn::MatrixF& chunk_n,
                          const std::vector<Rng*>& rngs, std::vector<int>* h,
                          std::vector<double>* logp) {
-  ExecutionHorizonHead<float>::MakeInput(obs_n, chunk_n, &input_);
+  head_->MakeInput(obs_n, chunk_n, &input_);
   head_->Forward(input_, &logits_, nullptr);
   LogSoftmax(logits_, &logp_all_);
   const auto n = obs_n.rows();

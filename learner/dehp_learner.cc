@@ -86,7 +86,7 @@ UpdateStats DehpLearner::Learn(const std::vector<ChunkTransition>& transitions) 
   const std::vector<double> v = critic_->Values(logits);
   critic_->Forward(next_n, &logits, nullptr);
   const std::vector<double> v_next = critic_->Values(logits);
-  ExecutionHorizonHead<float>::MakeInput(batch.critic_obs, chunk, &batch.head_input);
+  head_->MakeInput(batch.critic_obs, chunk, &batch.head_input);
 
   batch.horizons.resize(n);
   batch.logp_old.resize(n);

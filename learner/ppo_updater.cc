@@ -138,7 +138,7 @@ double PpoUpdater::ShardedCriticGrad(const nn::MatrixF& cin, const std::vector<d
     sh.ret.assign(ret.begin() + begin, ret.begin() + end);
     c->Forward(sh.input, &sh.logits, &sh.cache);
     // The shard's mean, weighted to its share of the minibatch mean.
-    sh.loss = c->CrossEntropyLossAndGrad(sh.logits, sh.ret, &sh.dlogits) * m / mb;
+    sh.loss = c->LossAndGrad(sh.logits, sh.ret, &sh.dlogits) * m / mb;
     sh.dlogits *= static_cast<float>(m) / static_cast<float>(mb);
     nn::ZeroGrads(c->parameters());
     c->Backward(sh.cache, sh.dlogits);
@@ -233,7 +233,7 @@ UpdateStats PpoUpdater::Update(const ChunkBatch& batch, int iteration, Rng* rng)
         value_loss = ShardedCriticGrad(cin, ret, mb);
       } else {
         critic_->Forward(cin, &logits, &cache);
-        value_loss = critic_->CrossEntropyLossAndGrad(logits, ret, &dlogits);
+        value_loss = critic_->LossAndGrad(logits, ret, &dlogits);
         nn::ZeroGrads(critic_->parameters());
         critic_->Backward(cache, dlogits);
       }

@@ -53,15 +53,21 @@ absl::StatusOr<std::unique_ptr<DistributionalCritic<T>>> DistributionalCritic<T>
       dims.push_back(w);
     }
   }
-  dims.push_back(atoms);
+  if (!v1::CriticConfig::Loss_IsValid(config.loss())) {
+    return absl::InvalidArgumentError(absl::StrCat("critic: unknown loss value ", config.loss()));
+  }
+  const bool mse = config.loss() == v1::CriticConfig::MSE;
+  dims.push_back(mse ? 1 : atoms);
   return std::unique_ptr<DistributionalCritic<T>>(
-      new DistributionalCritic<T>(dims, ValueSupport(v_min, v_max, atoms)));
+      new DistributionalCritic<T>(dims, ValueSupport(v_min, v_max, atoms), mse));
 }
 
 template <typename T>
 DistributionalCritic<T>::DistributionalCritic(const std::vector<int>& dims,
-                                              const ValueSupport& support)
-    : support_(support), mlp_(dims, [](int i) { return absl::StrCat("critic.layers.", i, "."); }) {
+                                              const ValueSupport& support, bool mse)
+    : support_(support),
+      mse_(mse),
+      mlp_(dims, [](int i) { return absl::StrCat("critic.layers.", i, "."); }) {
   mlp_.AppendParameters(&params_);
 }
 
@@ -79,6 +85,11 @@ void DistributionalCritic<T>::Backward(const typename nn::Mlp<T>::Cache& cache,
 
 template <typename T>
 std::vector<double> DistributionalCritic<T>::Values(const nn::Matrix<T>& logits) const {
+  if (mse_) {
+    std::vector<double> v(logits.rows());
+    for (Eigen::Index r = 0; r < logits.rows(); ++r) v[r] = static_cast<double>(logits(r, 0));
+    return v;
+  }
   nn::Matrix<T> logp;
   LogSoftmax(logits, &logp);
   std::vector<double> v(logits.rows(), 0.0);
@@ -113,6 +124,22 @@ double DistributionalCritic<T>::CrossEntropyLossAndGrad(const nn::Matrix<T>& log
 }
 
 template <typename T>
+double DistributionalCritic<T>::LossAndGrad(const nn::Matrix<T>& logits,
+                                            const std::vector<double>& targets,
+                                            nn::Matrix<T>* dlogits) const {
+  if (!mse_) return CrossEntropyLossAndGrad(logits, targets, dlogits);
+  const Eigen::Index batch = logits.rows();
+  dlogits->resize(batch, 1);
+  double loss = 0.0;
+  for (Eigen::Index r = 0; r < batch; ++r) {
+    const double e = static_cast<double>(logits(r, 0)) - targets[r];
+    loss += 0.5 * e * e;
+    (*dlogits)(r, 0) = static_cast<T>(e / static_cast<double>(batch));
+  }
+  return loss / static_cast<double>(batch);
+}
+
+template <typename T>
 void DistributionalCritic<T>::Initialize(Rng* rng) {
   InitializeLinearDefault(params_, rng);
 }
@@ -121,7 +148,7 @@ template <typename T>
 std::unique_ptr<DistributionalCritic<T>> DistributionalCritic<T>::Clone() const {
   std::vector<int> dims = {mlp_.in()};
   for (int i = 0; i < mlp_.num_layers(); ++i) dims.push_back(mlp_.layer(i).out());
-  std::unique_ptr<DistributionalCritic<T>> copy(new DistributionalCritic<T>(dims, support_));
+  std::unique_ptr<DistributionalCritic<T>> copy(new DistributionalCritic<T>(dims, support_, mse_));
   for (size_t i = 0; i < params_.size(); ++i) copy->params_[i]->value = params_[i]->value;
   return copy;
 }

@@ -26,7 +26,22 @@ absl::StatusOr<std::unique_ptr<ExecutionHorizonHead<T>>> ExecutionHorizonHead<T>
                                                    ", chunk_dim ", chunk_dim, " and horizon ",
                                                    horizon, " must all be positive"));
   }
-  std::vector<int> dims = {obs_dim + chunk_dim};
+  const bool sees_chunk = config.inputs() != v1::HeadConfig::OBS_ONLY;
+  if (!v1::HeadConfig::Inputs_IsValid(config.inputs())) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("horizon head: unknown inputs value ", config.inputs()));
+  }
+  const int warm_h = config.warm_start_h();
+  const double warm_prob = config.has_warm_start_prob() ? config.warm_start_prob() : 0.9;
+  if (warm_h < 0 || warm_h > horizon) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "horizon head: warm_start_h must be 0 (uniform prior) or 1..", horizon, ", got ", warm_h));
+  }
+  if (warm_h > 0 && !(warm_prob > 1.0 / horizon && warm_prob < 1.0)) {
+    return absl::InvalidArgumentError(absl::StrCat("horizon head: warm_start_prob must be in (1/",
+                                                   horizon, ", 1), got ", warm_prob));
+  }
+  std::vector<int> dims = {sees_chunk ? obs_dim + chunk_dim : obs_dim};
   if (config.hidden_dims_size() == 0) {
     dims.insert(dims.end(), {256, 256});
   } else {
@@ -36,18 +51,28 @@ absl::StatusOr<std::unique_ptr<ExecutionHorizonHead<T>>> ExecutionHorizonHead<T>
     }
   }
   dims.push_back(horizon);
-  return std::unique_ptr<ExecutionHorizonHead<T>>(new ExecutionHorizonHead<T>(dims, horizon));
+  return std::unique_ptr<ExecutionHorizonHead<T>>(
+      new ExecutionHorizonHead<T>(dims, horizon, sees_chunk, warm_h, warm_prob));
 }
 
 template <typename T>
-ExecutionHorizonHead<T>::ExecutionHorizonHead(const std::vector<int>& dims, int horizon)
-    : horizon_(horizon), mlp_(dims, [](int i) { return absl::StrCat("head.layers.", i, "."); }) {
+ExecutionHorizonHead<T>::ExecutionHorizonHead(const std::vector<int>& dims, int horizon,
+                                              bool sees_chunk, int warm_h, double warm_prob)
+    : horizon_(horizon),
+      sees_chunk_(sees_chunk),
+      warm_h_(warm_h),
+      warm_prob_(warm_prob),
+      mlp_(dims, [](int i) { return absl::StrCat("head.layers.", i, "."); }) {
   mlp_.AppendParameters(&params_);
 }
 
 template <typename T>
 void ExecutionHorizonHead<T>::MakeInput(const nn::Matrix<T>& obs, const nn::Matrix<T>& chunk,
-                                        nn::Matrix<T>* input) {
+                                        nn::Matrix<T>* input) const {
+  if (!sees_chunk_) {
+    *input = obs;
+    return;
+  }
   input->resize(obs.rows(), obs.cols() + chunk.cols());
   input->leftCols(obs.cols()) = obs;
   input->rightCols(chunk.cols()) = chunk;
@@ -71,13 +96,20 @@ void ExecutionHorizonHead<T>::Initialize(Rng* rng) {
   nn::Linear<T>& last = mlp_.layer(mlp_.num_layers() - 1);
   last.weight().value.setZero();
   last.bias().value.setZero();
+  if (warm_h_ > 0) {
+    // softmax(b) with b_h = log(p (H - 1) / (1 - p)) and 0 elsewhere gives
+    // h the probability p and each other horizon (1 - p) / (H - 1).
+    last.bias().value.data()[warm_h_ - 1] =
+        static_cast<T>(std::log(warm_prob_ * (horizon_ - 1) / (1.0 - warm_prob_)));
+  }
 }
 
 template <typename T>
 std::unique_ptr<ExecutionHorizonHead<T>> ExecutionHorizonHead<T>::Clone() const {
   std::vector<int> dims = {mlp_.in()};
   for (int i = 0; i < mlp_.num_layers(); ++i) dims.push_back(mlp_.layer(i).out());
-  std::unique_ptr<ExecutionHorizonHead<T>> copy(new ExecutionHorizonHead<T>(dims, horizon_));
+  std::unique_ptr<ExecutionHorizonHead<T>> copy(
+      new ExecutionHorizonHead<T>(dims, horizon_, sees_chunk_, warm_h_, warm_prob_));
   for (size_t i = 0; i < params_.size(); ++i) copy->params_[i]->value = params_[i]->value;
   return copy;
 }

@@ -2,6 +2,9 @@
 // concat(normalised obs, flattened normalised chunk) giving H logits, one
 // per h in 1..H. The last layer starts at zero, so the initial distribution
 // is exactly uniform (paper: uniform prior, no warm start from a fixed h).
+// Two ablations (issue 14, item 3) are HeadConfig settings: inputs OBS_ONLY
+// (the MLP sees the observation only) and warm_start_h (the output bias
+// starts pi_len at warm_start_prob on that h).
 #ifndef DEHP_COMMON_DEHP_EXECUTION_HORIZON_HEAD_H_
 #define DEHP_COMMON_DEHP_EXECUTION_HORIZON_HEAD_H_
 
@@ -26,16 +29,19 @@ class ExecutionHorizonHead {
 
   int horizon() const { return horizon_; }
   int input_dim() const { return mlp_.in(); }
+  bool sees_chunk() const { return sees_chunk_; }
 
-  // input (B, obs_dim + chunk_dim) = [obs | chunk].
-  static void MakeInput(const nn::Matrix<T>& obs, const nn::Matrix<T>& chunk, nn::Matrix<T>* input);
+  // input (B, obs_dim + chunk_dim) = [obs | chunk], or obs alone when the
+  // head is OBS_ONLY.
+  void MakeInput(const nn::Matrix<T>& obs, const nn::Matrix<T>& chunk, nn::Matrix<T>* input) const;
 
   // logits (B, H); cache may be null for inference.
   void Forward(const nn::Matrix<T>& input, nn::Matrix<T>* logits,
                typename nn::Mlp<T>::Cache* cache) const;
   void Backward(const typename nn::Mlp<T>::Cache& cache, const nn::Matrix<T>& dlogits);
 
-  // PyTorch default init for hidden layers, zeros for the output layer.
+  // PyTorch default init for hidden layers, zeros for the output layer's
+  // weights; its bias zero (uniform prior) or the warm start's.
   void Initialize(Rng* rng);
 
   const nn::ParameterList<T>& parameters() const { return params_; }
@@ -45,9 +51,13 @@ class ExecutionHorizonHead {
   std::unique_ptr<ExecutionHorizonHead> Clone() const;
 
  private:
-  ExecutionHorizonHead(const std::vector<int>& dims, int horizon);
+  ExecutionHorizonHead(const std::vector<int>& dims, int horizon, bool sees_chunk, int warm_h,
+                       double warm_prob);
 
   int horizon_;
+  bool sees_chunk_;
+  int warm_h_;  // 0: uniform
+  double warm_prob_;
   nn::Mlp<T> mlp_;
   nn::ParameterList<T> params_;
 };

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -78,7 +79,7 @@ double SuccessRate(const ExecutionHorizonHead<float>* head, uint64_t seed, int f
       nn::MatrixF o = Eigen::Map<const nn::MatrixF>(obs.data(), 1, kObs);
       nn::MatrixF a = Eigen::Map<const nn::MatrixF>(chunk.data(), 1, kH * kAct);
       nn::MatrixF in, logits, logp;
-      ExecutionHorizonHead<float>::MakeInput(o, a, &in);
+      head->MakeInput(o, a, &in);
       head->Forward(in, &logits, nullptr);
       LogSoftmax(logits, &logp);
       return SampleCategorical(logp, 0, &rng) + 1;
@@ -92,13 +93,15 @@ int GreedyH(const ExecutionHorizonHead<float>& head, int x) {
   const std::vector<float> obs = Chain::Obs(x);
   nn::MatrixF o = Eigen::Map<const nn::MatrixF>(obs.data(), 1, kObs);
   nn::MatrixF a = nn::MatrixF::Zero(1, kH * kAct), in, logits, logp;
-  ExecutionHorizonHead<float>::MakeInput(o, a, &in);
+  head.MakeInput(o, a, &in);
   head.Forward(in, &logits, nullptr);
   LogSoftmax(logits, &logp);
   return ModeCategorical(logp, 0) + 1;
 }
 
-TEST(KnownAnswerTest, LearnsLongHorizonsFarAndShortNearAndBeatsUniform) {
+// Trains on the chain with the test's settings (tweak may change them) and
+// checks that the known-right schedule was learned.
+void TrainAndCheck(const std::function<void(LearnerSpec*)>& tweak, const char* what) {
   LearnerSpec spec;
   spec.obs_dim = kObs;
   spec.action_dim = kAct;
@@ -114,6 +117,7 @@ TEST(KnownAnswerTest, LearnsLongHorizonsFarAndShortNearAndBeatsUniform) {
   spec.ppo.set_epochs(4);
   spec.ppo.set_critic_warmup_iterations(2);
   spec.seed = 4;
+  tweak(&spec);
   // Identity normaliser: the test feeds raw observations to the head.
   auto norm = diffusion::MinMaxNormalizer::Create({-1, -1}, {1, 1});
   ASSERT_TRUE(norm.ok());
@@ -130,7 +134,7 @@ TEST(KnownAnswerTest, LearnsLongHorizonsFarAndShortNearAndBeatsUniform) {
                         double* lp) -> int {
         nn::MatrixF o = Eigen::Map<const nn::MatrixF>(obs.data(), 1, kObs);
         nn::MatrixF a = Eigen::Map<const nn::MatrixF>(chunk.data(), 1, kH * kAct);
-        ExecutionHorizonHead<float>::MakeInput(o, a, &in);
+        (*learner)->head().MakeInput(o, a, &in);
         (*learner)->head().Forward(in, &logits, nullptr);
         LogSoftmax(logits, &logp);
         const int k = SampleCategorical(logp, 0, &rng);
@@ -154,9 +158,9 @@ TEST(KnownAnswerTest, LearnsLongHorizonsFarAndShortNearAndBeatsUniform) {
   double best_fixed = 0.0;
   for (int h = 1; h <= kH; ++h) best_fixed = std::max(best_fixed, SuccessRate(nullptr, 77, h));
   std::printf(
-      "known answer: success uniform %.3f, best fixed h %.3f, learned %.3f; greedy h at "
+      "known answer (%s): success uniform %.3f, best fixed h %.3f, learned %.3f; greedy h at "
       "x=24 %d, x=3 %d\n",
-      uniform, best_fixed, learned, GreedyH((*learner)->head(), kStart),
+      what, uniform, best_fixed, learned, GreedyH((*learner)->head(), kStart),
       GreedyH((*learner)->head(), 3));
   // Uniform h succeeds rarely (about one episode in eight); the known-right
   // schedule (long far away, h = 1 near the goal) about 80% of the time.
@@ -166,6 +170,16 @@ TEST(KnownAnswerTest, LearnsLongHorizonsFarAndShortNearAndBeatsUniform) {
   EXPECT_GE(GreedyH((*learner)->head(), kStart), 5);
   EXPECT_LE(GreedyH((*learner)->head(), 2), 2);
   EXPECT_LE(GreedyH((*learner)->head(), 3), 2);
+}
+
+TEST(KnownAnswerTest, LearnsLongHorizonsFarAndShortNearAndBeatsUniform) {
+  TrainAndCheck([](LearnerSpec*) {}, "distributional critic");
+}
+
+// The ablation's MSE critic (issue 14, item 3) drives the same PPO to the
+// same answer: it is a working critic, not a stub.
+TEST(KnownAnswerTest, TheMseCriticAblationLearnsItToo) {
+  TrainAndCheck([](LearnerSpec* s) { s->critic.set_loss(v1::CriticConfig::MSE); }, "MSE critic");
 }
 
 }  // namespace

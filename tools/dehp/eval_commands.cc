@@ -139,7 +139,8 @@ struct StrategyCell {
   std::string params;  // CSV-safe knobs, "fraction=0.3 min_h=1"
 };
 
-constexpr char kStrategyNames[] = "speed_cut, temporal_ensemble, similarity, entropy, queue, bid";
+constexpr char kStrategyNames[] =
+    "fixed, speed_cut, temporal_ensemble, similarity, entropy, queue, bid";
 
 absl::StatusOr<StrategyCell> MakeStrategy(const std::string& name, const std::string& args,
                                           const actor::TaskSpec& spec,
@@ -153,7 +154,9 @@ absl::StatusOr<StrategyCell> MakeStrategy(const std::string& name, const std::st
   const int H = spec.horizon;
   std::vector<Knob> knobs;
   std::string weak_path;
-  if (name == "speed_cut") {
+  if (name == "fixed") {
+    knobs = {{"h", double(H), 1, double(H), true}};
+  } else if (name == "speed_cut") {
     knobs = {{"fraction", 0.3, 0, 1, false}, {"min_h", 1, 1, double(H), true}};
   } else if (name == "temporal_ensemble") {
     knobs = {{"m", 0.01, 0, 10, false}};
@@ -210,7 +213,10 @@ absl::StatusOr<StrategyCell> MakeStrategy(const std::string& name, const std::st
   }
   const int A = spec.action_dim;
   const diffusion::MinMaxNormalizer* norm = &policy->action_normalizer();
-  if (name == "speed_cut") {
+  if (name == "fixed") {
+    const int h = static_cast<int>(get("h"));
+    c.make = [h] { return std::make_unique<actor::FixedHorizon>(h); };
+  } else if (name == "speed_cut") {
     const double fraction = get("fraction");
     const int min_h = static_cast<int>(get("min_h"));
     c.make = [=] { return std::make_unique<actor::SpeedCutHorizon>(norm, H, 3, fraction, min_h); };
@@ -618,6 +624,8 @@ usage: dehp eval --task=point_insert --policy=policy.ckpt --h=4 [--head=head.ckp
                     the stages done and the chunk's h (a bar coloured by h) overlaid
   --strategy=NAME [--strategy_args=k=v,...]  a training-free horizon strategy (issue 14)
                     instead of --h; each one's source is in actor/strategies.h:
+      fixed              h=N (H): the fixed horizon as a strategy (the same episodes as --h=N;
+                         in a strategy sweep it puts the baseline's wall time beside the others)
       speed_cut          fraction=F (0.3), min_h=N (1): cut each chunk at its first slow
                          point (commanded speed <= F x the chunk's peak, at step >= N)
       temporal_ensemble  m=X (0.01): ACT; query every step, execute the exp(-m i)-weighted

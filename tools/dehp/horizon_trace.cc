@@ -112,7 +112,8 @@ void HorizonTrace::Observe(int seed_index, const ChunkTransition& c) {
     }
     const double mm = 1e3 * d.target_distance;
     for (size_t b = 0; b + 1 < bin_edges_mm_.size(); ++b) {
-      if (mm >= bin_edges_mm_[b] && mm < bin_edges_mm_[b + 1]) bin_sum_[b] += c.h, bin_count_[b] += 1;
+      if (mm >= bin_edges_mm_[b] && mm < bin_edges_mm_[b + 1])
+        bin_sum_[b] += c.h, bin_count_[b] += 1;
     }
   }
   if (seed_index != 0 || c.env != 0) return;
@@ -124,7 +125,7 @@ void HorizonTrace::Observe(int seed_index, const ChunkTransition& c) {
   for (int j = 0; j < spec_.obs_dim; ++j) obs(0, j) = c.obs[j];
   policy_->obs_normalizer().Normalize(obs, &obs_n);
   for (size_t j = 0; j < c.chunk_n.size(); ++j) chunk(0, j) = c.chunk_n[j];
-  ExecutionHorizonHead<float>::MakeInput(obs_n, chunk, &input);
+  head_->MakeInput(obs_n, chunk, &input);
   head_->Forward(input, &logits, nullptr);
   LogSoftmax(logits, &logp);
   Decision dec{c.t_start, c.executed, c.h, c.stages_done, {}};
@@ -141,15 +142,17 @@ std::string HorizonTrace::TraceJson() const {
         "{\"t\": %d, \"executed\": %d, \"h\": %d, \"stages_done\": %d, \"probs\": [%s]}", d.t,
         d.executed, d.h, d.stages_done, absl::StrJoin(p, ", ")));
   }
-  return absl::StrFormat("{\"task\": \"%s\", \"horizon\": %d, \"num_stages\": %d, \"decisions\": [%s]}",
-                         spec_.name, spec_.horizon, spec_.num_stages, absl::StrJoin(ds, ", "));
+  return absl::StrFormat(
+      "{\"task\": \"%s\", \"horizon\": %d, \"num_stages\": %d, \"decisions\": [%s]}", spec_.name,
+      spec_.horizon, spec_.num_stages, absl::StrJoin(ds, ", "));
 }
 
 std::string HorizonTrace::AggregateJson() const {
   std::vector<std::string> phases, bins;
   for (size_t i = 0; i < phase_names_.size(); ++i) {
     phases.push_back(absl::StrFormat(
-        "{\"phase\": \"%s\", \"decisions\": %.0f, \"mean_h\": %s}", phase_names_[i], phase_count_[i],
+        "{\"phase\": \"%s\", \"decisions\": %.0f, \"mean_h\": %s}", phase_names_[i],
+        phase_count_[i],
         phase_count_[i] > 0 ? absl::StrFormat("%.3f", phase_sum_[i] / phase_count_[i]) : "null"));
   }
   for (size_t b = 0; b + 1 < bin_edges_mm_.size(); ++b) {
@@ -175,8 +178,8 @@ std::string HorizonTrace::Table() const {
     if (bin_count_[b] == 0) continue;
     const bool last = b + 2 == bin_edges_mm_.size();
     absl::StrAppendFormat(&t, "    %5g-%-5s mm %6.2f  (%.0f decisions)\n", bin_edges_mm_[b],
-                          last ? "" : absl::StrCat(bin_edges_mm_[b + 1]), bin_sum_[b] / bin_count_[b],
-                          bin_count_[b]);
+                          last ? "" : absl::StrCat(bin_edges_mm_[b + 1]),
+                          bin_sum_[b] / bin_count_[b], bin_count_[b]);
   }
   return t;
 }

@@ -9,7 +9,9 @@
 #   tools/experiments/strategies.sh POLICY_NAME [STRATEGY ...]
 #
 #   POLICY_NAME  results/multi_insertion_t1/checkpoints/NAME.ckpt
-#   STRATEGY     default all: speed_cut temporal_ensemble similarity entropy queue bid
+#   STRATEGY     default all: fixed speed_cut temporal_ensemble similarity entropy queue bid
+#                (fixed: the best fixed h of the Table 1 sweep at each sigma, rerun through the
+#                strategy loop so that its wall time per episode is measured beside the others)
 # env: DEHP (binary, default build/tools/dehp), THREADS (default 2),
 #      WEAK (BID's weaker policy, default results/multi_insertion_t1/checkpoints/p512.ckpt:
 #      the 120k-step checkpoint of the run that p512x240k continues).
@@ -17,7 +19,7 @@ set -euo pipefail
 name=$1
 shift
 strategies=("$@")
-[[ ${#strategies[@]} -gt 0 ]] || strategies=(speed_cut temporal_ensemble similarity entropy queue bid)
+[[ ${#strategies[@]} -gt 0 ]] || strategies=(fixed speed_cut temporal_ensemble similarity entropy queue bid)
 dehp=${DEHP:-build/tools/dehp}
 threads=${THREADS:-2}
 weak=${WEAK:-results/multi_insertion_t1/checkpoints/p512.ckpt}
@@ -43,7 +45,19 @@ grid() {
   esac
 }
 
+sweep=results/multi_insertion_t1/table1_sweep_$name.csv
 for s in "${strategies[@]}"; do
+  if [[ $s == fixed ]]; then
+    for sigma in 0 0.1; do
+      h=$(/usr/bin/python3 tools/experiments/best_cell.py "$sweep" "$sigma" h)
+      log "best fixed h at sigma $sigma (Table 1 sweep, $sweep): $h"
+      log "$dehp sweep --task=$task --policy=$policy --strategy=fixed --strategy_args=h=$h --noises=$sigma --episodes=1000 --seeds=3 --seed=7001 --threads=$threads --out=$out/final_$name.csv"
+      nice -n 5 "$dehp" sweep --task=$task --policy="$policy" --strategy=fixed --strategy_args="h=$h" \
+        --noises="$sigma" --episodes=1000 --seeds=3 --seed=7001 --threads="$threads" \
+        --out="$out/final_$name.csv"
+    done
+    continue
+  fi
   tune=$out/tune_${s}_$name.csv
   g=$(grid "$s")
   log "$dehp sweep --task=$task --policy=$policy --strategy=$s --strategy_args='$g' --noises=0,0.1 --episodes=300 --seeds=1 --seed=9001 --threads=$threads --out=$tune"
@@ -61,3 +75,7 @@ for s in "${strategies[@]}"; do
   done
 done
 log "strategies done: $name ${strategies[*]}"
+shopt -s nullglob
+evals=(results/multi_insertion_t1/dehp/"$name"_s*/eval_{sampled,greedy}.json)
+/usr/bin/python3 tools/experiments/strategies_table.py --sweep "$sweep" \
+  --strategies "$out/final_$name.csv" --seed 7001 --dehp "${evals[@]}" --out "$out"

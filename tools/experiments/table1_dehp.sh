@@ -12,7 +12,12 @@
 #
 #   RUN  1, 2, 3, ...: the training seed (the config's seed is replaced by RUN)
 # env: DEHP (binary, default build/tools/dehp), STEPS (iterations, default the config's),
-#      EVAL_EPISODES / EVAL_SEEDS (default 1000 / 3).
+#      EVAL_EPISODES / EVAL_SEEDS (default 1000 / 3),
+#      ABLATION (issue 14, item 3; the run is tagged NAME_sSIGMA_rRUN_ABLATION):
+#        obs_only    the head sees the observation only, not the chunk
+#        mse_critic  a scalar critic trained by squared error instead of the distributional one
+#        warm_hN     pi_len starts at 0.9 on h = N (the best fixed h) instead of uniform
+#        no_warmup   no critic warm-up (critic_warmup_iterations 0)
 set -euo pipefail
 name=$1
 sigma=$2
@@ -23,6 +28,8 @@ base=results/multi_insertion_t1
 policy=$base/checkpoints/$name.ckpt
 [[ -f $policy ]] || { echo "no $policy" >&2; exit 2; }
 tag=${name}_s${sigma}_r${run}
+ablation=${ABLATION:-}
+[[ -n $ablation ]] && tag=${tag}_$ablation
 out=$base/dehp/$tag
 work=$base/work/dehp_$tag
 mkdir -p "$out" "$base/checkpoints"
@@ -33,6 +40,19 @@ cfg=$out/train.textproto
 if [[ ! -f $cfg ]]; then
   sed "s/^seed: .*/seed: $run/" configs/multi_insertion_train.textproto > "$cfg"
   grep -q "^seed: $run\$" "$cfg" || { echo "no seed line in the train config" >&2; exit 2; }
+  case $ablation in
+    "") ;;
+    obs_only) sed -i 's/^head { hidden_dims: \[256, 256\] }$/head { hidden_dims: [256, 256] inputs: OBS_ONLY }/' "$cfg" ;;
+    mse_critic) sed -i 's/^critic { \(.*\) }$/critic { \1 loss: MSE }/' "$cfg" ;;
+    warm_h[0-9]*) sed -i "s/^head { hidden_dims: \[256, 256\] }\$/head { hidden_dims: [256, 256] warm_start_h: ${ablation#warm_h} }/" "$cfg" ;;
+    no_warmup) sed -i 's/^  critic_warmup_iterations: .*/  critic_warmup_iterations: 0/' "$cfg" ;;
+    *) echo "unknown ABLATION '$ablation'" >&2; rm -f "$cfg"; exit 2 ;;
+  esac
+  if [[ -n $ablation ]] && cmp -s "$cfg" <(sed "s/^seed: .*/seed: $run/" configs/multi_insertion_train.textproto); then
+    echo "ABLATION=$ablation changed nothing in the config (its pattern no longer matches)" >&2
+    rm -f "$cfg"
+    exit 2
+  fi
 fi
 steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
 # A run carried over from an earlier session (its newest learner checkpoint

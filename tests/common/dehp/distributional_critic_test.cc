@@ -76,6 +76,57 @@ TEST(DistributionalCriticTest, ValueIsExpectationAndCrossEntropyGradientChecks) 
   }
 }
 
+// The ablation's plain critic: one output read as V, 0.5 (V - t)^2 whose
+// gradient checks against finite differences, and LossAndGrad dispatching.
+TEST(DistributionalCriticTest, MseCriticIsOneOutputWithASquaredLoss) {
+  v1::CriticConfig cfg;
+  cfg.add_hidden_dims(6);
+  cfg.set_loss(v1::CriticConfig::MSE);
+  auto critic = DistributionalCritic<double>::Create(3, cfg);
+  ASSERT_TRUE(critic.ok()) << critic.status();
+  EXPECT_TRUE((*critic)->mse());
+  Rng rng(4);
+  (*critic)->Initialize(&rng);
+  const nn::MatrixD obs = nn::RandomMatrix(4, 3, &rng);
+  nn::MatrixD logits;
+  nn::Mlp<double>::Cache cache;
+  (*critic)->Forward(obs, &logits, &cache);
+  ASSERT_EQ(logits.cols(), 1);
+  const std::vector<double> v = (*critic)->Values(logits);
+  for (int r = 0; r < 4; ++r) EXPECT_EQ(v[r], logits(r, 0));
+  const std::vector<double> targets = {0.13, 0.5, 1.7, -0.2};
+  nn::MatrixD dlogits;
+  double want = 0;
+  for (int r = 0; r < 4; ++r) want += 0.5 * (v[r] - targets[r]) * (v[r] - targets[r]) / 4;
+  EXPECT_NEAR((*critic)->LossAndGrad(logits, targets, &dlogits), want, 1e-12);
+  auto loss = [&] {
+    nn::MatrixD lg, unused;
+    (*critic)->Forward(obs, &lg, &cache);
+    return (*critic)->LossAndGrad(lg, targets, &unused);
+  };
+  (*critic)->Forward(obs, &logits, &cache);
+  (*critic)->LossAndGrad(logits, targets, &dlogits);
+  nn::ZeroGrads((*critic)->parameters());
+  (*critic)->Backward(cache, dlogits);
+  for (nn::Parameter<double>* p : (*critic)->parameters()) {
+    const nn::MatrixD analytic = p->grad;
+    EXPECT_LT(nn::MaxGradientError(&p->value, analytic, loss), 1e-6) << p->name;
+  }
+  // the default critic's LossAndGrad is its cross-entropy
+  auto dist = DistributionalCritic<double>::Create(3, {});
+  ASSERT_TRUE(dist.ok());
+  EXPECT_FALSE((*dist)->mse());
+  (*dist)->Initialize(&rng);
+  (*dist)->Forward(obs, &logits, nullptr);
+  nn::MatrixD d1, d2;
+  EXPECT_EQ((*dist)->LossAndGrad(logits, targets, &d1),
+            (*dist)->CrossEntropyLossAndGrad(logits, targets, &d2));
+  EXPECT_EQ(d1, d2);
+  v1::CriticConfig bad;
+  bad.set_loss(static_cast<v1::CriticConfig::Loss>(9));
+  EXPECT_FALSE(DistributionalCritic<double>::Create(3, bad).ok());
+}
+
 TEST(DistributionalCriticTest, DefaultsAreThePapersAndBadSupportIsRejected) {
   auto critic = DistributionalCritic<float>::Create(5, {});
   ASSERT_TRUE(critic.ok());
