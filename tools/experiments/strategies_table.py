@@ -26,18 +26,13 @@ import re
 import statistics
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from table1 import attempts  # noqa: E402  (one definition of the per-attempt rates)
+
 # The columns, in its order (training runs and mean h are in table.md).
 COLUMNS = ["sigma", "strategy", "params", "episodes", "eval_seeds", "success_mean", "success_std",
            "stage1_attempt", "stage2_attempt", "stage3_attempt", "calls_per_episode",
            "ms_per_episode"]
-
-
-def attempts(stage_means):
-    out, prev = [], 1.0
-    for m in stage_means:
-        out.append(m / prev if prev > 0 else 0.0)
-        prev = m
-    return out
 
 
 def sweep_rows(path, seed, key):
