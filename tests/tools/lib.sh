@@ -24,3 +24,26 @@ make_tiny_policy() {
       --demos="$1/demos.h5" --out="$1/policy.ckpt" --threads=1 > "$1/pretrain.out" 2>&1 ||
     { echo "FAIL: dehp pretrain"; cat "$1/pretrain.out"; return 1; }
 }
+
+# start_munge DIR: a munged of its own under DIR/munge (own key and socket, so a system
+# munge is left alone). munged wants the key and its state in owner-only dirs but the
+# socket's dir open to everyone (clients connect). Sets munge_sock, appends the pid file
+# to daemon_pidfiles, calls fail (the caller's) when it cannot start.
+start_munge() {
+  local m=$1/munge
+  mkdir -p "$m/run" "$m/key"
+  chown -R munge: "$m"
+  chmod 755 "$m" "$m/run"
+  chmod 700 "$m/key"
+  munge_sock=$m/run/munge.socket
+  local key=$m/key/munge.key
+  runuser -u munge -- mungekey --create --keyfile="$key" > /dev/null 2>&1 ||
+    runuser -u munge -- dd if=/dev/urandom of="$key" bs=1 count=1024 2> /dev/null
+  chmod 600 "$key"
+  daemon_pidfiles+=("$m/run/munged.pid")
+  runuser -u munge -- munged --socket="$munge_sock" --key-file="$key" \
+    --pid-file="$m/run/munged.pid" --log-file="$m/key/munged.log" \
+    --seed-file="$m/key/munged.seed" ||
+    fail "munged did not start: $(tail -n 3 "$m/key/munged.log" 2> /dev/null)"
+  wait_for 10 test -S "$munge_sock" || fail "no munge socket"
+}

@@ -88,22 +88,9 @@ for n in "${nodes[@]}"; do
   attach "$(ns_of "$n")" "$net.1$k" "p-$n"
 done
 
-# --- munge (own key and socket; the file system is shared by every namespace) ---
-mkdir -p "$work"/munge/run "$work"/munge/key "$work"/etc "$work"/log "$work"/state "$work"/spool
-chown -R munge: "$work/munge"
-chmod 755 "$work/munge" "$work/munge/run"
-chmod 700 "$work/munge/key"
-munge_sock=$work/munge/run/munge.socket
-key=$work/munge/key/munge.key
-runuser -u munge -- mungekey --create --keyfile="$key" > /dev/null 2>&1 ||
-  runuser -u munge -- dd if=/dev/urandom of="$key" bs=1 count=1024 2> /dev/null
-chmod 600 "$key"
-daemon_pidfiles+=("$work/munge/run/munged.pid")
-runuser -u munge -- munged --socket="$munge_sock" --key-file="$key" \
-  --pid-file="$work/munge/run/munged.pid" --log-file="$work/munge/key/munged.log" \
-  --seed-file="$work/munge/key/munged.seed" ||
-  fail "munged did not start: $(tail -n 3 "$work/munge/key/munged.log" 2> /dev/null)"
-wait_for 10 test -S "$munge_sock" || fail "no munge socket"
+# --- munge: its own daemon, key and socket (lib.sh) ---
+mkdir -p "$work"/etc "$work"/log "$work"/state "$work"/spool
+start_munge "$work"
 
 # --- slurm: four nodes of 2 CPUs, each its own NodeName and NodeAddr --------------
 node_lines=""

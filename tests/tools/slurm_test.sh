@@ -47,23 +47,9 @@ fail() {
 }
 source "$(dirname "$0")/lib.sh"  # wait_for, free_port
 
-# --- munge: own key and socket. munged wants the key and its state in
-# owner-only dirs but the socket's dir open to everyone (clients connect).
-mkdir -p "$work"/munge "$work"/munge/run "$work"/munge/key "$work"/etc "$work"/log "$work"/state "$work"/spool
-chown -R munge: "$work/munge"
-chmod 755 "$work/munge" "$work/munge/run"
-chmod 700 "$work/munge/key"
-munge_sock=$work/munge/run/munge.socket
-key=$work/munge/key/munge.key
-runuser -u munge -- mungekey --create --keyfile="$key" > /dev/null 2>&1 ||
-  runuser -u munge -- dd if=/dev/urandom of="$key" bs=1 count=1024 2> /dev/null
-chmod 600 "$key"
-daemon_pidfiles+=("$work/munge/run/munged.pid")
-runuser -u munge -- munged --socket="$munge_sock" --key-file="$key" \
-    --pid-file="$work/munge/run/munged.pid" --log-file="$work/munge/key/munged.log" \
-    --seed-file="$work/munge/key/munged.seed" ||
-  fail "munged did not start: $(tail -n 3 "$work/munge/key/munged.log" 2> /dev/null)"
-wait_for 10 test -S "$munge_sock" || fail "no munge socket"
+# --- munge: its own daemon, key and socket (lib.sh) ---
+mkdir -p "$work"/etc "$work"/log "$work"/state "$work"/spool
+start_munge "$work"
 
 # --- slurm: one node named like this host, 2 CPUs, no cgroups ------------
 host=$(hostname -s)
