@@ -96,6 +96,13 @@ target_link_libraries(policy_probe PRIVATE dehp_actor)
 dehp_test(actor_multi_insertion_test actor/multi_insertion_test.cc)
 target_link_libraries(actor_multi_insertion_test PRIVATE dehp_actor)
 
+# The arm experts' golden traces hold for the default x86-64-v3 build only.
+dehp_test(actor_golden_trace_test actor/golden_trace_test.cc)
+target_link_libraries(actor_golden_trace_test PRIVATE dehp_actor)
+if(DEHP_ARCH_FLAGS STREQUAL "-march=x86-64-v3")
+  target_compile_definitions(actor_golden_trace_test PRIVATE DEHP_GOLDEN_TRACES_HOLD=1)
+endif()
+
 # Two-process actor-learner test over gRPC on localhost.
 add_executable(service_probe learner/service_probe.cc)
 target_compile_options(service_probe PRIVATE ${DEHP_WARNINGS})
