@@ -7,8 +7,9 @@
 //
 // The builds are -march=x86-64-v3 (AVX2 + FMA) on every machine, so the
 // traces hold across x86-64 CPUs; other builds (-DDEHP_NATIVE=ON, other
-// architectures) may round differently and skip the test. When a change of the numerics is intended (and the results
-// it invalidates are recorded), regenerate the file with
+// architectures) may round differently and skip the test. When a change of
+// the numerics is intended (and the results it invalidates are recorded),
+// regenerate the file with
 //   DEHP_GOLDEN_WRITE=1 build/tests/actor_golden_trace_test
 // and say so in the commit.
 #include <gtest/gtest.h>
