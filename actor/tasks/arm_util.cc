@@ -3,10 +3,12 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <initializer_list>
 
 #include "absl/strings/str_format.h"
 #include "actor/mujoco_util.h"
+#include "common/log.h"
 
 namespace dehp::actor {
 namespace {
@@ -32,8 +34,18 @@ constexpr double kLeadRot = 0.3;
 void AppendCapsuleArmBodies(const CapsuleArmSpec& s, std::string* x) {
   const char* p = s.prefix.c_str();
   const int ct = s.contype, ca = s.conaffinity;
-  absl::StrAppendFormat(x, R"(    <body name="%sbase" pos="%g %g 0" quat="%g 0 0 %g">
-      <geom type="cylinder" contype="0" conaffinity="0" pos="0 0 0.05" size="0.07 0.05"/>
+  if (s.base_body) {
+    absl::StrAppendFormat(x, "    <body name=\"%sbase\" pos=\"%g %g 0\" quat=\"%g 0 0 %g\">\n", p,
+                          s.base_x, s.base_y, std::cos(s.base_yaw / 2), std::sin(s.base_yaw / 2));
+  } else {
+    if (s.base_x != 0.0 || s.base_y != 0.0 || s.base_yaw != 0.0) {
+      Log(LogLevel::kWarning, "dehp: an arm without a base body must stand at the origin\n");
+      std::abort();  // a programming error in the task
+    }
+  }
+  absl::StrAppendFormat(
+      x,
+      R"(      <geom type="cylinder" contype="0" conaffinity="0" pos="0 0 0.05" size="0.07 0.05"/>
       <body name="%slink1" pos="0 0 0.1">
         <joint name="%sj1" axis="0 0 1" range="-2.9 2.9" armature="0.05" damping="0.5"/>
         <geom contype="0" conaffinity="0" type="capsule" fromto="0 0 0 0 0 0.25" size="0.06" mass="3"/>
@@ -57,9 +69,7 @@ void AppendCapsuleArmBodies(const CapsuleArmSpec& s, std::string* x) {
                     <geom contype="%d" conaffinity="%d" type="box" pos="0 0 0.03" size="0.02 0.045 0.01" mass="0.4"/>
                     <site name="%sgrip" pos="0 0 0.075"/>
 )",
-                        p, s.base_x, s.base_y, std::cos(s.base_yaw / 2), std::sin(s.base_yaw / 2),
-                        p, p, p, p, ct, ca, p, p, ct, ca, p, p, ct, ca, p, p, ct, ca, p, p, ct, ca,
-                        p, p, ct, ca, p);
+      p, p, p, p, ct, ca, p, p, ct, ca, p, p, ct, ca, p, p, ct, ca, p, p, ct, ca, p, p, ct, ca, p);
   for (const auto& [side, sign] : {std::pair<const char*, int>{"l", 1}, {"r", -1}}) {
     absl::StrAppendFormat(x, R"(                    <body name="%sfinger_%s" pos="0 0 0.04">
                       <joint name="%sfinger_%s" type="slide" axis="0 %d 0" range="0 %g" damping="15"/>
@@ -76,8 +86,8 @@ void AppendCapsuleArmBodies(const CapsuleArmSpec& s, std::string* x) {
           </body>
         </body>
       </body>
-    </body>
 )";
+  if (s.base_body) *x += "    </body>\n";
 }
 
 void AppendCapsuleArmActuators(const CapsuleArmSpec& s, std::string* x) {

@@ -1,6 +1,11 @@
 // The 7-DoF capsule arm with a parallel-jaw gripper of multi_insertion, as a
 // reusable part for tasks with several arms (bimanual_insertion): its MJCF
-// and its operational-space controller. multi_insertion keeps its own copy.
+// and its operational-space controller. multi_insertion builds its arm from
+// this MJCF and uses the rotation helpers below, but keeps its own copy of
+// the controller: the same formulas compiled here round a few torques
+// differently in the last bit (the compiler fuses multiply-adds by context),
+// which changes its golden traces and so every published multi_insertion
+// number. It moves here when those results are regenerated (issue 19 item 5).
 //
 // Arm: joint axes z-y-z-y-z-y-z (yaw, shoulder pitch, upper-arm roll, elbow,
 // forearm roll, wrist pitch, flange roll), shoulder 0.35 m above the table,
@@ -55,6 +60,12 @@ struct CapsuleArmSpec {
   // Collision bits of links, hand and fingers (the pedestal and first link
   // collide with nothing).
   int contype = 4, conaffinity = 1;
+  // False: the pedestal and the first link go straight into the enclosing
+  // body, without a <prefix>base body (base_x, base_y and base_yaw must then
+  // be 0). multi_insertion's model has always been built this way; an extra
+  // static body would renumber its bodies and change its contact order, and
+  // so its numbers at the last bit (tests/actor/golden_trace_test.cc).
+  bool base_body = true;
 };
 
 // Appends the arm's bodies (inside <worldbody>) and its 7 torque motors and 2

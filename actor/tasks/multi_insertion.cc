@@ -35,8 +35,7 @@ constexpr double kPegMass = 0.05;
 constexpr double kFixtureHalf = 0.035;
 constexpr double kFixtureHeight = 0.025;  // = hole depth
 constexpr double kInsertDepth = 0.015;
-constexpr double kFingerRange = 0.030;  // each finger's inner face from the centre
-constexpr double kFingerOpen = 0.025;   // servo target for gripper = -1
+constexpr double kFingerOpen = 0.025;  // servo target for gripper = -1
 // Nominal layout in front of the arm; pegs and holes in reversed order so
 // every transport crosses the workspace.
 constexpr double kPegNominal[kNumPegs][2] = {{0.40, 0.15}, {0.40, 0.0}, {0.40, -0.15}};
@@ -59,9 +58,6 @@ constexpr double kLeadPos = 0.02;
 constexpr double kLeadRot = 0.3;
 constexpr double kTargetLo[3] = {0.15, -0.40, 0.02};
 constexpr double kTargetHi[3] = {0.80, 0.40, 0.45};
-
-using Vec3 = std::array<double, 3>;
-using Quat = std::array<double, 4>;
 
 double HoleWidth(const v1::MultiInsertionConfig& c, int k) {
   const double clearance[kNumPegs] = {c.peg1_clearance_mm(), c.peg2_clearance_mm(),
@@ -137,50 +133,11 @@ std::string BuildXml(const v1::MultiInsertionConfig& c) {
     AppendFixture(HoleWidth(c, k), c.chamfer_mm() * 1e-3, &x);
     x += "    </body>\n";
   }
-  // The arm: a pedestal, then one capsule per link along its local z.
-  absl::StrAppendFormat(
-      &x, R"(    <geom type="cylinder" contype="0" conaffinity="0" pos="0 0 0.05" size="0.07 0.05"/>
-    <body name="link1" pos="0 0 0.1">
-      <joint name="j1" class="arm" axis="0 0 1" range="-2.9 2.9"/>
-      <geom class="arm" contype="0" conaffinity="0" type="capsule" fromto="0 0 0 0 0 0.25" size="0.06" mass="3"/>
-      <body name="link2" pos="0 0 0.25">
-        <joint name="j2" class="arm" axis="0 1 0" range="-1.8 1.8"/>
-        <geom class="arm" type="capsule" fromto="0 0 0 0 0 0.2" size="0.05" mass="2"/>
-        <body name="link3" pos="0 0 0.2">
-          <joint name="j3" class="arm" axis="0 0 1" range="-2.9 2.9"/>
-          <geom class="arm" type="capsule" fromto="0 0 0 0 0 0.2" size="0.05" mass="2"/>
-          <body name="link4" pos="0 0 0.2">
-            <joint name="j4" class="arm" axis="0 1 0" range="0.05 2.9"/>
-            <geom class="arm" type="capsule" fromto="0 0 0 0 0 0.2" size="0.045" mass="1.5"/>
-            <body name="link5" pos="0 0 0.2">
-              <joint name="j5" class="arm" axis="0 0 1" range="-2.9 2.9"/>
-              <geom class="arm" type="capsule" fromto="0 0 0 0 0 0.2" size="0.04" mass="1.5"/>
-              <body name="link6" pos="0 0 0.2">
-                <joint name="j6" class="arm" axis="0 1 0" range="-1.0 3.0"/>
-                <geom class="arm" type="capsule" fromto="0 0 0 0 0 0.06" size="0.035" mass="0.8"/>
-                <body name="hand" pos="0 0 0.08">
-                  <joint name="j7" class="arm" axis="0 0 1" range="-2.9 2.9"/>
-                  <geom class="arm" type="box" pos="0 0 0.03" size="0.02 0.045 0.01" mass="0.4"/>
-                  <site name="grip" pos="0 0 0.075"/>
-                  <body name="finger_l" pos="0 0 0.04">
-                    <joint name="finger_l" type="slide" axis="0 1 0" range="0 %g" damping="15"/>
-                    <geom class="arm" type="box" pos="0 0.005 0.025" size="0.012 0.005 0.025"
-                          mass="0.05" condim="4" friction="1.5 0.01 0.0001"/>
-                  </body>
-                  <body name="finger_r" pos="0 0 0.04">
-                    <joint name="finger_r" type="slide" axis="0 -1 0" range="0 %g" damping="15"/>
-                    <geom class="arm" type="box" pos="0 -0.005 0.025" size="0.012 0.005 0.025"
-                          mass="0.05" condim="4" friction="1.5 0.01 0.0001"/>
-                  </body>
-                </body>
-              </body>
-            </body>
-          </body>
-        </body>
-      </body>
-    </body>
-)",
-      kFingerRange, kFingerRange);
+  // The arm (arm_util.h): a pedestal, then one capsule per link. Its
+  // bodies sit in the world body, as they always have in this model.
+  CapsuleArmSpec arm;
+  arm.base_body = false;
+  AppendCapsuleArmBodies(arm, &x);
   for (int k = 0; k < kNumPegs; ++k) {
     absl::StrAppendFormat(&x, R"(    <body name="peg%d" pos="%g %g %g">
       <freejoint/>
@@ -191,32 +148,9 @@ std::string BuildXml(const v1::MultiInsertionConfig& c) {
                           kPegHalf, kPegHalfHeight, kPegMass);
   }
   x += "  </worldbody>\n  <actuator>\n";
-  for (int j = 0; j < kArmDofs; ++j) {
-    absl::StrAppendFormat(&x,
-                          "    <motor joint=\"j%d\" ctrllimited=\"true\" ctrlrange=\"%g %g\"/>\n",
-                          j + 1, -kTorqueLimit[j], kTorqueLimit[j]);
-  }
-  // Finger servos: about 20 N of squeeze on a 20 mm peg, capped at 40 N.
-  for (const char* f : {"finger_l", "finger_r"}) {
-    absl::StrAppendFormat(&x,
-                          "    <position joint=\"%s\" kp=\"2000\" ctrllimited=\"true\" "
-                          "ctrlrange=\"0 %g\" forcelimited=\"true\" forcerange=\"-40 40\"/>\n",
-                          f, kFingerRange);
-  }
+  AppendCapsuleArmActuators(arm, &x);
   x += "  </actuator>\n</mujoco>\n";
   return x;
-}
-
-// The hand pointing straight down with yaw psi: Rz(psi) * Ry(pi).
-Quat DownQuat(double psi) { return {0.0, -std::sin(psi / 2), std::cos(psi / 2), 0.0}; }
-
-// World-frame axis-angle taking `from` to `to`.
-Vec3 RotationError(const Quat& to, const Quat& from) {
-  mjtNum inv[4], err[4], v[3];
-  mju_negQuat(inv, from.data());
-  mju_mulQuat(err, to.data(), inv);
-  mju_quat2Vel(v, err, 1.0);
-  return {v[0], v[1], v[2]};
 }
 
 // Wraps an angle to [-pi/4, pi/4]: a square peg looks the same every 90°.
@@ -247,14 +181,6 @@ Quat UprightingHandQuat(const Quat& peg_quat, const Quat& hand_quat) {
 }
 
 class MultiInsertionTask;
-
-// End-effector state, refreshed after every control step.
-struct EeState {
-  Vec3 pos{};
-  double mat[9] = {0};
-  Quat quat{};
-  Vec3 linvel{}, angvel{};
-};
 
 class MultiInsertionEnv : public TaskEnv {
  public:
@@ -597,6 +523,9 @@ void MultiInsertionEnv::Control(const float* action) {
   while (stages_ < kNumPegs && Inserted(stages_)) ++stages_;
 }
 
+// The same controller as CapsuleArmController::ApplyTorques (arm_util.h says
+// why this copy stays for now); tests/actor/golden_trace_test.cc holds it to
+// its published bits.
 void MultiInsertionEnv::ApplyOsc() {
   const mjModel* m = task_->model();
   mjData* d = d_.get();

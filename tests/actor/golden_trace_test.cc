@@ -84,6 +84,18 @@ std::vector<std::string> Trace(const Case& c) {
   EXPECT_TRUE(task.ok()) << task.status();
   if (!task.ok()) return {};
   const TaskSpec& spec = (*task)->spec();
+  // DEHP_GOLDEN_DUMP=PREFIX: the compiled model (PREFIX<case>.xml, .model.txt)
+  // and the first window's state at full precision (.steps.txt), to diff two
+  // builds when a trace changes.
+  const char* dump_prefix = std::getenv("DEHP_GOLDEN_DUMP");
+  std::ofstream dump;
+  if (dump_prefix != nullptr) {
+    char err[200];
+    const std::string base = absl::StrCat(dump_prefix, c.name);
+    mj_saveLastXML((base + ".xml").c_str(), (*task)->model(), err, sizeof(err));
+    mj_printModel((*task)->model(), (base + ".model.txt").c_str());
+    dump.open(base + ".steps.txt");
+  }
   Env env(task->get(), c.noise);
   auto expert = (*task)->NewExpert();
   std::vector<float> obs(spec.obs_dim), act(spec.action_dim);
@@ -99,6 +111,19 @@ std::vector<std::string> Trace(const Case& c) {
     h = Fnv1a(h, act.data(), act.size() * sizeof(float));
     h = Fnv1a(h, obs.data(), obs.size() * sizeof(float));
     h = Fnv1a(h, &r.stages_done, sizeof(r.stages_done));
+    if (dump.is_open() && env.t() <= kWindow) {
+      const mjData* d = env.task_env().data();
+      const mjModel* m = (*task)->model();
+      dump << "t " << env.t() << "\nobs";
+      for (float v : obs) dump << absl::StrFormat(" %.9g", v);
+      dump << "\naction";
+      for (float v : act) dump << absl::StrFormat(" %.9g", v);
+      dump << "\nctrl";
+      for (int i = 0; i < m->nu; ++i) dump << absl::StrFormat(" %.17g", d->ctrl[i]);
+      dump << "\nqpos";
+      for (int i = 0; i < m->nq; ++i) dump << absl::StrFormat(" %.17g", d->qpos[i]);
+      dump << "\n";
+    }
     const bool window_full = env.t() - start == kWindow;
     if (window_full || r.done()) {
       lines.push_back(absl::StrFormat("%s %d %016x", c.name, start, h));
