@@ -1,4 +1,4 @@
-// LearnerService and WeightsPublisher against an in-process gRPC server
+// LearnerService, WeightsPublisher and TrainingLoop against an in-process gRPC server
 // (grpc::Server::InProcessChannel): no ports, no spawned processes. The
 // actor's side is its real client code (actor/client/learner_client.h), so a
 // change to either half of the protocol shows here. The shell tests under
@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <memory>
 #include <string>
@@ -20,7 +22,10 @@
 #include "common/rng.h"
 #include "grpcpp/generic/generic_stub.h"
 #include "grpcpp/grpcpp.h"
+#include "learner/dehp_learner.h"
+#include "learner/service/checkpoint_dir.h"
 #include "learner/service/iteration_buffer.h"
+#include "learner/service/training_loop.h"
 #include "learner/service/weights_publisher.h"
 
 namespace dehp::service {
@@ -428,6 +433,108 @@ TEST(LearnerServiceTest, WithATokenEveryMethodRefusesCallsWithoutIt) {
   EXPECT_TRUE(actor::Shutdown(stub.get(), "done for today", t, token).ok());
   EXPECT_NE(learner.drain_reason().find("done for today"), std::string::npos)
       << learner.drain_reason();
+}
+
+// The whole learner in one process: service, buffer, training loop and
+// publisher. Two sync iterations from one actor: each is learned, the next
+// version published (with new weights), a metrics row and a checkpoint
+// written; after the last, the weights say training_done.
+TEST(TrainingLoopTest, LearnsEachIterationPublishesTheNextVersionAndCheckpoints) {
+  const std::string out = ::testing::TempDir() + "/training_loop_inprocess";
+  std::filesystem::remove_all(out);
+  std::filesystem::create_directories(out);
+  v1::TrainConfig tc;
+  tc.set_iterations(2);
+  tc.set_checkpoint_every(1);
+  tc.mutable_head()->add_hidden_dims(16);
+  tc.mutable_critic()->add_hidden_dims(16);
+  tc.mutable_ppo()->set_minibatch_size(8);
+  tc.mutable_ppo()->set_epochs(1);
+  tc = ResolveTrainConfig(tc);
+  auto norm = diffusion::MinMaxNormalizer::Create(std::vector<float>(kObs, 0.0f),
+                                                  std::vector<float>(kObs, 1.0f));
+  ASSERT_TRUE(norm.ok()) << norm.status();
+  auto dehp = DehpLearner::Create(LearnerSpecFor(kObs, kAct, kH, tc), *norm);
+  ASSERT_TRUE(dehp.ok()) << dehp.status();
+
+  IterationBuffer buffer(IterationBufferOptions{}, 0);
+  WeightsPublisher publisher;
+  TrainingLoopOptions lo;
+  lo.train_config = tc;
+  lo.out_dir = out;
+  lo.task = "toy";
+  absl::Notification on_finished;
+  lo.on_finished = [&] { on_finished.Notify(); };
+  TrainingLoop loop(lo, dehp->get(), &buffer, &publisher);
+  LearnerServiceOptions so;
+  so.task = "toy";
+  so.shape.obs_dim = kObs;
+  so.shape.action_dim = kAct;
+  so.shape.horizon = kH;
+  so.shape.envs = kEnvs;
+  so.train_config = tc;
+  so.base_policy_crc32c = 0x1234;
+  so.request_drain = [](const std::string&) {};
+  LearnerService service(so, &buffer, &publisher, loop);
+  grpc::ServerBuilder builder;
+  builder.RegisterService(&service);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  auto stub = v1::Learner::NewStub(server->InProcessChannel(grpc::ChannelArguments()));
+  loop.Start();
+
+  ASSERT_TRUE(actor::Register(stub.get(), Req("a"), absl::Seconds(5)).ok());
+  actor::WeightsSubscription sub(stub.get(), "a");
+  absl::StatusOr<std::shared_ptr<const v1::HeadWeights>> w0 = sub.Await(0, absl::Seconds(5));
+  ASSERT_TRUE(w0.ok()) << w0.status();
+  ASSERT_GT((*w0)->head_size(), 0);
+  actor::TransitionStream stream(stub.get());
+  std::shared_ptr<const v1::HeadWeights> previous = *w0;
+  for (int64_t v = 0; v < 2; ++v) {
+    SCOPED_TRACE(absl::StrCat("version ", v));
+    v1::TransitionBatch b = Batch("a", 1, v + 1, 24, v);
+    for (auto& t : *b.mutable_transitions()) t.set_reward_disc(t.env_id() == 0 ? 1.0 : 0.0);
+    b.set_iteration_end(true);
+    b.set_iteration_version(v);
+    b.mutable_summary()->set_episodes(3);
+    b.mutable_summary()->set_successes(1);
+    b.mutable_summary()->set_env_steps(48);
+    const absl::StatusOr<v1::TransitionAck> ack = stream.SendBatch(b);
+    ASSERT_TRUE(ack.ok()) << ack.status();
+    ASSERT_EQ(ack->accepted(), 24);
+    absl::StatusOr<std::shared_ptr<const v1::HeadWeights>> w = sub.Await(v + 1, absl::Seconds(30));
+    ASSERT_TRUE(w.ok()) << w.status();
+    EXPECT_EQ((*w)->version(), v + 1);
+    EXPECT_EQ((*w)->training_done(), v + 1 == 2);
+    // Learning moved the head.
+    bool changed = false;
+    for (int i = 0; i < (*w)->head_size(); ++i) {
+      for (int j = 0; j < (*w)->head(i).data_size(); ++j) {
+        changed |= (*w)->head(i).data(j) != previous->head(i).data(j);
+      }
+    }
+    EXPECT_TRUE(changed);
+    previous = *w;
+  }
+  ASSERT_TRUE(on_finished.WaitForNotificationWithTimeout(absl::Seconds(10)));
+  loop.Join();
+  absl::StatusOr<v1::LearnerStatus> st = actor::GetStatus(stub.get(), absl::Seconds(5));
+  ASSERT_TRUE(st.ok()) << st.status();
+  EXPECT_EQ(st->iteration(), 2);
+  EXPECT_EQ(st->version(), 2);
+  EXPECT_EQ(st->chunks(), 48);
+  EXPECT_EQ(st->env_steps(), 96);
+  EXPECT_TRUE(st->training_done());
+  // One metrics row per iteration, and a checkpoint of the last.
+  std::ifstream metrics(out + "/metrics.jsonl");
+  int rows = 0;
+  for (std::string line; std::getline(metrics, line);) rows += !line.empty();
+  EXPECT_EQ(rows, 2);
+  EXPECT_TRUE(std::filesystem::exists(out + "/ckpt-000002.ckpt"));
+  EXPECT_TRUE(std::filesystem::exists(out + "/head.ckpt"));
+  buffer.Close();
+  publisher.Close();
+  server->Shutdown(absl::ToChronoTime(absl::Now() + absl::Seconds(2)));
+  std::filesystem::remove_all(out);
 }
 
 }  // namespace
