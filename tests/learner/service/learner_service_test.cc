@@ -1,6 +1,6 @@
-// LearnerService, WeightsPublisher and TrainingLoop against an in-process gRPC server
-// (grpc::Server::InProcessChannel): no ports, no spawned processes. The
-// actor's side is its real client code (actor/client/learner_client.h), so a
+// LearnerService, WeightsPublisher and TrainingLoop against an in-process
+// gRPC server (grpc::Server::InProcessChannel): no ports, no spawned
+// processes. The actor's side is its real client code (actor/client/learner_client.h), so a
 // change to either half of the protocol shows here. The shell tests under
 // tests/tools stay as end-to-end checks of the processes.
 #include "learner/service/learner_service.h"
