@@ -171,6 +171,8 @@ target_link_libraries(learner_service_test PRIVATE dehp_learner_service)
 # The service against an in-process server, with the actor's real client.
 dehp_test(learner_service_inprocess_test learner/service/learner_service_test.cc)
 target_link_libraries(learner_service_inprocess_test PRIVATE dehp_learner_service dehp_actor_client)
+dehp_test(actor_client_inprocess_test actor/client/dehp_actor_test.cc)
+target_link_libraries(actor_client_inprocess_test PRIVATE dehp_learner_service dehp_actor_client)
 
 # deploy/: the Slurm batch script on a one-node Slurm cluster the test starts
 # (needs root and slurm-wlm + munge; otherwise it prints SKIPPED and exits 0),

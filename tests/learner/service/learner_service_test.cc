@@ -27,58 +27,29 @@
 #include "learner/service/iteration_buffer.h"
 #include "learner/service/training_loop.h"
 #include "learner/service/weights_publisher.h"
+#include "tests/learner/service/in_process_learner.h"
 
 namespace dehp::service {
 namespace {
 
 constexpr int kObs = 5, kAct = 2, kH = 4, kEnvs = 3;
 
-struct NoLearning : StatusSource {
-  void FillStatus(v1::LearnerStatus*) const override {}
-};
-
-// One learner service (no training loop) on an in-process server.
-class InProcessLearner {
- public:
-  explicit InProcessLearner(IterationBufferOptions bo = {}, LearnerServiceOptions so = {}) {
-    buffer_ = std::make_unique<IterationBuffer>(bo, 0);
-    so.task = "toy";
-    so.shape.obs_dim = kObs;
-    so.shape.action_dim = kAct;
-    so.shape.horizon = kH;
-    so.shape.envs = kEnvs;
-    so.train_config = ResolveTrainConfig(v1::TrainConfig());
-    so.gamma = 0.99;
-    so.mode = bo.async ? "async" : "sync";
-    so.base_policy_crc32c = 0x1234;
-    so.request_drain = [this](const std::string& reason) { drain_reason_ = reason; };
-    service_ = std::make_unique<LearnerService>(so, buffer_.get(), &publisher_, no_learning_);
-    grpc::ServerBuilder builder;
-    builder.RegisterService(service_.get());
-    server_ = builder.BuildAndStart();
-    channel_ = server_->InProcessChannel(grpc::ChannelArguments());
-  }
-  ~InProcessLearner() {
-    buffer_->Close();
-    publisher_.Close();
-    server_->Shutdown(absl::ToChronoTime(absl::Now() + absl::Seconds(2)));
-  }
-
-  std::unique_ptr<v1::Learner::Stub> Stub() { return v1::Learner::NewStub(channel_); }
-  std::shared_ptr<grpc::Channel> channel() { return channel_; }
-  IterationBuffer* buffer() { return buffer_.get(); }
-  WeightsPublisher* publisher() { return &publisher_; }
-  const std::string& drain_reason() const { return drain_reason_; }
-
- private:
-  std::unique_ptr<IterationBuffer> buffer_;
-  WeightsPublisher publisher_;
-  NoLearning no_learning_;
-  std::unique_ptr<LearnerService> service_;
-  std::unique_ptr<grpc::Server> server_;
-  std::shared_ptr<grpc::Channel> channel_;
-  std::string drain_reason_;
-};
+// The toy run's learner: task "toy", the shapes above, the default config.
+InProcessLearnerConfig Toy(IterationBufferOptions bo = {}, LearnerServiceOptions so = {}) {
+  InProcessLearnerConfig c;
+  c.buffer = bo;
+  so.task = "toy";
+  so.shape.obs_dim = kObs;
+  so.shape.action_dim = kAct;
+  so.shape.horizon = kH;
+  so.shape.envs = kEnvs;
+  so.train_config = ResolveTrainConfig(v1::TrainConfig());
+  so.gamma = 0.99;
+  so.mode = bo.async ? "async" : "sync";
+  so.base_policy_crc32c = 0x1234;
+  c.service = so;
+  return c;
+}
 
 v1::RegisterRequest Req(const std::string& id, uint64_t incarnation = 1) {
   v1::RegisterRequest r;
@@ -121,7 +92,7 @@ absl::StatusCode Code(const absl::Status& s) { return s.code(); }
 TEST(LearnerServiceTest, RegisterAcceptsTheRunsShapesAndRefusesOthersWithTheirCode) {
   IterationBufferOptions bo;
   bo.max_actors = 2;
-  InProcessLearner learner(bo);
+  InProcessLearner learner(Toy(bo));
   auto stub = learner.Stub();
   const absl::Duration t = absl::Seconds(5);
 
@@ -158,7 +129,7 @@ TEST(LearnerServiceTest, RegisterAcceptsTheRunsShapesAndRefusesOthersWithTheirCo
 }
 
 TEST(LearnerServiceTest, BatchesAreAckedAndAResentBatchIsADuplicate) {
-  InProcessLearner learner;
+  InProcessLearner learner(Toy());
   auto stub = learner.Stub();
   ASSERT_TRUE(actor::Register(stub.get(), Req("a"), absl::Seconds(5)).ok());
   actor::TransitionStream stream(stub.get());
@@ -187,7 +158,7 @@ TEST(LearnerServiceTest, BatchesAreAckedAndAResentBatchIsADuplicate) {
 }
 
 TEST(LearnerServiceTest, BadBatchesEndTheStreamWithInvalidArgumentAndReachNothing) {
-  InProcessLearner learner;
+  InProcessLearner learner(Toy());
   auto stub = learner.Stub();
   ASSERT_TRUE(actor::Register(stub.get(), Req("a"), absl::Seconds(5)).ok());
   struct Case {
@@ -229,7 +200,7 @@ TEST(LearnerServiceTest, BadBatchesEndTheStreamWithInvalidArgumentAndReachNothin
 }
 
 TEST(LearnerServiceTest, BytesThatAreNoMessageGetInvalidArgumentOnEveryMethod) {
-  InProcessLearner learner;
+  InProcessLearner learner(Toy());
   grpc::GenericStub generic(learner.channel());
   const char garbage[] = "\xff\xff\xff\xff\x0f not a protobuf";
   grpc::Slice slice(garbage, sizeof(garbage) - 1);
@@ -263,7 +234,7 @@ TEST(LearnerServiceTest, BytesThatAreNoMessageGetInvalidArgumentOnEveryMethod) {
 TEST(LearnerServiceTest, ANewIncarnationReplacesAGoneOneAndDropsWhatItBuffered) {
   IterationBufferOptions bo;
   bo.actor_timeout = absl::Milliseconds(200);
-  InProcessLearner learner(bo);
+  InProcessLearner learner(Toy(bo));
   auto stub = learner.Stub();
   const absl::Duration t = absl::Seconds(5);
   ASSERT_TRUE(actor::Register(stub.get(), Req("a", 1), t).ok());
@@ -294,7 +265,7 @@ TEST(LearnerServiceTest, ANewIncarnationReplacesAGoneOneAndDropsWhatItBuffered) 
 TEST(LearnerServiceTest, ASilentActorIsEvictedAndMustRegisterAgain) {
   IterationBufferOptions bo;
   bo.actor_timeout = absl::Milliseconds(100);
-  InProcessLearner learner(bo);
+  InProcessLearner learner(Toy(bo));
   auto stub = learner.Stub();
   ASSERT_TRUE(actor::Register(stub.get(), Req("a"), absl::Seconds(5)).ok());
   {
@@ -320,7 +291,7 @@ TEST(LearnerServiceTest, ASilentActorIsEvictedAndMustRegisterAgain) {
 }
 
 TEST(LearnerServiceTest, SyncIterationIsReadyWhenEveryActorEndedItsIteration) {
-  InProcessLearner learner;
+  InProcessLearner learner(Toy());
   auto stub = learner.Stub();
   for (const char* id : {"b", "a"}) {
     ASSERT_TRUE(actor::Register(stub.get(), Req(id), absl::Seconds(5)).ok());
@@ -370,7 +341,7 @@ std::shared_ptr<v1::HeadWeights> Weights(int64_t version, float value) {
 }
 
 TEST(WeightsPublisherTest, EverySubscriberGetsTheNewestVersion) {
-  InProcessLearner learner;
+  InProcessLearner learner(Toy());
   auto stub = learner.Stub();
   learner.publisher()->Publish(Weights(0, 1.0f));
   actor::WeightsSubscription a(stub.get(), "a"), b(stub.get(), "b");
@@ -404,7 +375,7 @@ TEST(LearnerServiceTest, WithATokenEveryMethodRefusesCallsWithoutIt) {
   LearnerServiceOptions so;
   so.token = "s3cret-token";
   so.client_auth = true;
-  InProcessLearner learner({}, so);
+  InProcessLearner learner(Toy({}, so));
   auto stub = learner.Stub();
   const absl::Duration t = absl::Seconds(5);
   EXPECT_EQ(Code(actor::Register(stub.get(), Req("a"), t).status()),
@@ -457,30 +428,16 @@ TEST(TrainingLoopTest, LearnsEachIterationPublishesTheNextVersionAndCheckpoints)
   auto dehp = DehpLearner::Create(LearnerSpecFor(kObs, kAct, kH, tc), *norm);
   ASSERT_TRUE(dehp.ok()) << dehp.status();
 
-  IterationBuffer buffer(IterationBufferOptions{}, 0);
-  WeightsPublisher publisher;
-  TrainingLoopOptions lo;
-  lo.train_config = tc;
-  lo.out_dir = out;
-  lo.task = "toy";
+  InProcessLearnerConfig c = Toy();
+  c.service.train_config = tc;
+  c.learner = dehp->get();
+  c.loop.train_config = tc;
+  c.loop.out_dir = out;
+  c.loop.task = "toy";
   absl::Notification on_finished;
-  lo.on_finished = [&] { on_finished.Notify(); };
-  TrainingLoop loop(lo, dehp->get(), &buffer, &publisher);
-  LearnerServiceOptions so;
-  so.task = "toy";
-  so.shape.obs_dim = kObs;
-  so.shape.action_dim = kAct;
-  so.shape.horizon = kH;
-  so.shape.envs = kEnvs;
-  so.train_config = tc;
-  so.base_policy_crc32c = 0x1234;
-  so.request_drain = [](const std::string&) {};
-  LearnerService service(so, &buffer, &publisher, loop);
-  grpc::ServerBuilder builder;
-  builder.RegisterService(&service);
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  auto stub = v1::Learner::NewStub(server->InProcessChannel(grpc::ChannelArguments()));
-  loop.Start();
+  c.loop.on_finished = [&] { on_finished.Notify(); };
+  InProcessLearner learner(c);
+  auto stub = learner.Stub();
 
   ASSERT_TRUE(actor::Register(stub.get(), Req("a"), absl::Seconds(5)).ok());
   actor::WeightsSubscription sub(stub.get(), "a");
@@ -516,7 +473,7 @@ TEST(TrainingLoopTest, LearnsEachIterationPublishesTheNextVersionAndCheckpoints)
     previous = *w;
   }
   ASSERT_TRUE(on_finished.WaitForNotificationWithTimeout(absl::Seconds(10)));
-  loop.Join();
+  learner.loop()->Join();
   absl::StatusOr<v1::LearnerStatus> st = actor::GetStatus(stub.get(), absl::Seconds(5));
   ASSERT_TRUE(st.ok()) << st.status();
   EXPECT_EQ(st->iteration(), 2);
@@ -531,9 +488,6 @@ TEST(TrainingLoopTest, LearnsEachIterationPublishesTheNextVersionAndCheckpoints)
   EXPECT_EQ(rows, 2);
   EXPECT_TRUE(std::filesystem::exists(out + "/ckpt-000002.ckpt"));
   EXPECT_TRUE(std::filesystem::exists(out + "/head.ckpt"));
-  buffer.Close();
-  publisher.Close();
-  server->Shutdown(absl::ToChronoTime(absl::Now() + absl::Seconds(2)));
   std::filesystem::remove_all(out);
 }
 
