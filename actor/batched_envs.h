@@ -7,6 +7,9 @@
 // for any thread count. Episodes reset automatically: after Step, an env whose
 // episode ended shows the done result, the episode's last observation in
 // final_obs(), a fresh first observation in obs() and an empty queue.
+//
+// Thread-safety: call a BatchedEnvs from one thread at a time; it runs the
+// envs on its pool internally (ResetAll, Step), each env on one worker.
 #ifndef DEHP_ACTOR_BATCHED_ENVS_H_
 #define DEHP_ACTOR_BATCHED_ENVS_H_
 

@@ -2,6 +2,10 @@
 // reward, terminated, truncated, info (stages). Adds the execution-time action
 // noise from the env's own RNG, enforces the time limit and turns MuJoCo
 // warnings (bad qpos/qvel/qacc, full contact buffers) into a truncation.
+//
+// Thread-safety: an Env is not thread-safe; one thread uses it at a time.
+// Different Envs of one Task may step on different threads at once (the
+// Task and its mjModel are read-only; each Env owns its mjData).
 #ifndef DEHP_ACTOR_ENV_H_
 #define DEHP_ACTOR_ENV_H_
 

@@ -3,6 +3,10 @@
 // call, a horizon h from one batched horizon-policy call, and the first h
 // actions are queued; then all envs step once. A chunk transition is
 // complete when its h actions have run or the episode ended.
+//
+// Thread-safety: a Rollout, its BatchedEnvs and its HorizonPolicy are used
+// from one thread at a time (the sampler and the envs use the pool
+// internally). Results do not depend on the pool's size.
 #ifndef DEHP_ACTOR_ROLLOUT_H_
 #define DEHP_ACTOR_ROLLOUT_H_
 
