@@ -55,17 +55,20 @@ ABSL_FLAG(std::string, config, "", "TrainConfig textproto (every field has a def
 ABSL_FLAG(std::string, out, "", "run directory: metrics.jsonl, ckpt-NNNNNN.ckpt, head.ckpt");
 ABSL_FLAG(int, actors, 0,
           "actors whose complete iteration an iteration waits for (0 = every registered actor)");
-ABSL_FLAG(std::string, mode, "sync",
+ABSL_FLAG(std::string, mode, "",
           "sync: each iteration learns only from chunks of the current head version, actors "
           "wait for new weights; async: actors never wait, chunks up to --max_policy_lag "
-          "versions old are learned from");
+          "versions old are learned from (default: the config's mode, sync)");
 ABSL_FLAG(int, learner_threads, 1,
           "threads of each PPO minibatch (data-parallel shards, summed in a fixed order: the "
           "same thread count gives the same bits; 1 is the unsharded path)");
-ABSL_FLAG(int, max_policy_lag, 2, "async: oldest usable chunk, in versions behind the learner");
-ABSL_FLAG(int64_t, chunks_per_iteration, 0,
+ABSL_FLAG(int, max_policy_lag, -1,
+          "async: oldest usable chunk, in versions behind the learner (default: the config's, "
+          "2)");
+ABSL_FLAG(int64_t, chunks_per_iteration, -1,
           "learn once this many usable chunks are buffered (sync: 0 = whole actor iterations; "
-          "async: 0 = about one sync iteration, envs * steps_per_env / 4 per actor)");
+          "async: 0 = about one sync iteration, envs * steps_per_env / 4 per actor; default: "
+          "the config's, 0)");
 ABSL_FLAG(double, actor_timeout_s, 60,
           "evict an actor that sent nothing, not even a heartbeat (actors send one every "
           "timeout/4 s while they collect or wait), for this many seconds; its partial data is "
@@ -162,13 +165,6 @@ absl::Status Run() {
   if (!raised.empty()) {
     Log(LogLevel::kInfo, "dehp-learner: open file limit raised %s\n", raised.c_str());
   }
-  const std::string mode = absl::GetFlag(FLAGS_mode);
-  if (mode != "sync" && mode != "async") {
-    return absl::InvalidArgumentError(absl::StrCat("--mode=", mode, ": use sync or async"));
-  }
-  const bool async = mode == "async";
-  const int max_lag = async ? absl::GetFlag(FLAGS_max_policy_lag) : 0;
-  if (max_lag < 0) return absl::InvalidArgumentError("--max_policy_lag must be >= 0");
   if (absl::GetFlag(FLAGS_port) < 0 || absl::GetFlag(FLAGS_port) > 65535) {
     return absl::InvalidArgumentError(absl::StrCat(
         "--port must be in 0..65535 (0: any free port), got ", absl::GetFlag(FLAGS_port)));
@@ -189,9 +185,16 @@ absl::Status Run() {
   absl::StatusOr<service::ServerSecurity> security =
       service::MakeServerSecurity(sec, absl::GetFlag(FLAGS_host));
   if (!security.ok()) return security.status();
-  absl::StatusOr<v1::TrainConfig> loaded_config = LoadTrainConfig(absl::GetFlag(FLAGS_config));
+  TrainConfigOverrides overrides;
+  overrides.mode = absl::GetFlag(FLAGS_mode);
+  overrides.max_policy_lag = absl::GetFlag(FLAGS_max_policy_lag);
+  overrides.chunks_per_iteration = absl::GetFlag(FLAGS_chunks_per_iteration);
+  absl::StatusOr<v1::TrainConfig> loaded_config =
+      LoadTrainConfig(absl::GetFlag(FLAGS_config), overrides);
   if (!loaded_config.ok()) return loaded_config.status();
   const v1::TrainConfig tc = *loaded_config;
+  const bool async = IsAsync(tc);
+  const int max_lag = tc.max_policy_lag();
 
   absl::StatusOr<v1::TaskConfig> task_config = ParseTaskArgument(absl::GetFlag(FLAGS_task));
   if (!task_config.ok()) return task_config.status();
@@ -225,7 +228,6 @@ absl::Status Run() {
   lo.out_dir = out;
   lo.base_policy_crc32c = policy_crc;
   lo.task = spec.name;
-  lo.max_policy_lag = max_lag;
   lo.num_stages = spec.num_stages;
   service::EvaluationBoard evaluations(spec.horizon);
   lo.evaluations = &evaluations;
@@ -292,7 +294,7 @@ absl::Status Run() {
   bo.actor_timeout = absl::Seconds(absl::GetFlag(FLAGS_actor_timeout_s));
   bo.iteration_timeout = absl::Seconds(absl::GetFlag(FLAGS_iteration_timeout_s));
   bo.expected_actors = absl::GetFlag(FLAGS_actors);
-  bo.chunks_per_iteration = absl::GetFlag(FLAGS_chunks_per_iteration);
+  bo.chunks_per_iteration = tc.chunks_per_iteration();
   if (async && bo.chunks_per_iteration <= 0) {
     bo.chunks_per_iteration = static_cast<int64_t>(std::max(1, bo.expected_actors)) * tc.envs() *
                               std::max(1, tc.steps_per_env() / 4);
@@ -320,8 +322,6 @@ absl::Status Run() {
   so.base_policy_crc32c = policy_crc;
   so.train_config = tc;
   so.gamma = (*learner)->ppo().gamma();
-  so.mode = mode;
-  so.max_policy_lag = max_lag;
   so.heartbeat_seconds = absl::GetFlag(FLAGS_actor_timeout_s) / 4;
   std::random_device rd;
   so.learner_incarnation = (static_cast<uint64_t>(rd()) << 32) ^ rd() ^
@@ -379,7 +379,7 @@ absl::Status Run() {
   if (!s.ok()) return s;
   Log(LogLevel::kInfo,
       "dehp-learner: %s, %s mode%s, %s, listening on %s port %d, version %lld of %d\n",
-      spec.name.c_str(), mode.c_str(),
+      spec.name.c_str(), ModeName(tc.mode()),
       async ? absl::StrCat(" (max lag ", max_lag, ", ", bo.chunks_per_iteration,
                            " chunks per iteration)")
                   .c_str()

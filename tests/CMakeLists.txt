@@ -36,7 +36,8 @@ dehp_test(common_dehp_test
   common/dehp/execution_horizon_head_test.cc
   common/dehp/transition_codec_test.cc
   common/dehp/head_checkpoint_test.cc
-  common/dehp/episode_tally_test.cc)
+  common/dehp/episode_tally_test.cc
+  common/dehp/train_config_test.cc)
 
 dehp_test(learner_test
   learner/ppo_loss_test.cc

@@ -11,6 +11,7 @@
 #include "absl/time/clock.h"
 #include "actor/client/iteration_collector.h"
 #include "common/dehp/episode_tally.h"
+#include "common/dehp/train_config.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/log.h"
 #include "common/rng.h"
@@ -19,6 +20,23 @@
 #include "proto/grpc_status.h"
 
 namespace dehp::actor {
+
+namespace {
+
+// Whether two resolved run configs collect the same way. The learner's
+// command line may override how it forms iterations (mode, max_policy_lag,
+// chunks_per_iteration), so those are not compared; the actor follows the
+// learner's.
+bool SameCollection(v1::TrainConfig a, v1::TrainConfig b) {
+  for (v1::TrainConfig* c : {&a, &b}) {
+    c->clear_mode();
+    c->clear_max_policy_lag();
+    c->clear_chunks_per_iteration();
+  }
+  return google::protobuf::util::MessageDifferencer::Equals(a, b);
+}
+
+}  // namespace
 
 DehpActor::DehpActor(const DehpActorOptions& options, const Task* task,
                      const diffusion::DiffusionPolicy* policy, ThreadPool* pool,
@@ -93,8 +111,7 @@ absl::Status DehpActor::Session(bool* registered) {
   *registered = true;
   if (reg->training_done()) return absl::OkStatus();
   const v1::TrainConfig& tc = reg->train_config();
-  if (options_.expected_config.has_value() &&
-      !google::protobuf::util::MessageDifferencer::Equals(*options_.expected_config, tc)) {
+  if (options_.expected_config.has_value() && !SameCollection(*options_.expected_config, tc)) {
     return absl::FailedPreconditionError(
         "--config differs from the learner's run config; start both with the same file");
   }
@@ -117,8 +134,8 @@ absl::Status DehpActor::Session(bool* registered) {
                                             : options_.default_heartbeat;
   Log(LogLevel::kInfo,
       "dehp-actor %s: registered at version %lld, %s mode (%d envs x %d steps/iteration)\n",
-      options_.actor_id.c_str(), static_cast<long long>(reg->version()), reg->mode().c_str(),
-      tc.envs(), tc.steps_per_env());
+      options_.actor_id.c_str(), static_cast<long long>(reg->version()),
+      tc.has_mode() ? ModeName(tc.mode()) : reg->mode().c_str(), tc.envs(), tc.steps_per_env());
   std::fflush(stdout);
 
   if (head_ == nullptr) {
@@ -143,10 +160,13 @@ absl::Status DehpActor::Session(bool* registered) {
         options_.actor_id.c_str(), n, static_cast<long long>(outbox_.duplicate()));
     std::fflush(stdout);
   }
-  if (reg->mode() == "async") return AsyncLoop(*reg, &weights, &stream);
-  if (reg->mode() != "sync") {
-    return absl::FailedPreconditionError(absl::StrCat("the learner runs in mode '", reg->mode(),
-                                                      "', which this actor does not know"));
+  // The run config's mode; a learner from before it was a config field only
+  // named it in RegisterResponse.mode.
+  std::string mode = tc.has_mode() ? ModeName(tc.mode()) : reg->mode();
+  if (mode == "async") return AsyncLoop(*reg, &weights, &stream);
+  if (mode != "sync") {
+    return absl::FailedPreconditionError(
+        absl::StrCat("the learner runs in mode '", mode, "', which this actor does not know"));
   }
   return SyncLoop(*reg, &weights, &stream);
 }

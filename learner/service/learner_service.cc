@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
+#include "common/dehp/train_config.h"
 #include "common/dehp/transition_codec.h"
 #include "common/log.h"
 #include "grpcpp/impl/codegen/proto_utils.h"
@@ -255,10 +256,10 @@ grpc::Status LearnerService::DoRegister(grpc::CallbackServerContext* ctx,
   if (s.ok()) {
     *resp->mutable_train_config() = options_.train_config;
     resp->set_version(buffer_->version());
-    resp->set_mode(options_.mode);
+    resp->set_mode(ModeName(options_.train_config.mode()));
     resp->set_gamma(options_.gamma);
     resp->set_learner_incarnation(options_.learner_incarnation);
-    resp->set_max_policy_lag(options_.max_policy_lag);
+    resp->set_max_policy_lag(options_.train_config.max_policy_lag());
     resp->set_heartbeat_seconds(options_.heartbeat_seconds);
     v1::LearnerStatus st;
     learning_->FillStatus(&st);
@@ -313,7 +314,7 @@ grpc::ServerUnaryReactor* LearnerService::GetStatus(grpc::CallbackServerContext*
 grpc::Status LearnerService::DoGetStatus(v1::LearnerStatus* resp) {
   learning_->FillStatus(resp);
   if (evaluations_ != nullptr) evaluations_->FillStatus(resp);
-  resp->set_mode(options_.mode);
+  resp->set_mode(ModeName(options_.train_config.mode()));
   const absl::Time now = absl::Now();
   resp->set_uptime_seconds(absl::ToDoubleSeconds(now - start_));
   const BufferCounters counters = buffer_->counters();

@@ -29,10 +29,10 @@ struct LearnerServiceOptions {
   std::string task;
   TransitionShape shape;
   uint32_t base_policy_crc32c = 0;
-  v1::TrainConfig train_config;  // resolved; sent to actors on Register
-  double gamma = 0.0;            // resolved PPO discount
-  std::string mode = "sync";
-  int max_policy_lag = 0;
+  // Resolved (its mode and max_policy_lag included); sent to actors on
+  // Register.
+  v1::TrainConfig train_config;
+  double gamma = 0.0;                // resolved PPO discount
   double heartbeat_seconds = 0.0;    // actors send a heartbeat this often while silent
   uint64_t learner_incarnation = 0;  // random per process start
   std::string token;                 // required on every call if not empty

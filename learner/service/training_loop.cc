@@ -32,7 +32,7 @@ TrainingLoop::TrainingLoop(const TrainingLoopOptions& options, DehpLearner* lear
     env_steps_ = options.env_steps;
     chunks_ = options.chunks;
     hist_.assign(learner_->head().horizon(), 0);
-    lag_hist_.assign(options_.max_policy_lag + 1, 0);
+    lag_hist_.assign(options_.train_config.max_policy_lag() + 1, 0);
     rate_start_ = absl::Now();
     done_ = iteration_ >= options_.train_config.iterations();
   }
@@ -60,6 +60,7 @@ std::shared_ptr<const v1::HeadWeights> TrainingLoop::Weights() const {
   w->set_version(learner_->iteration());
   diffusion::ExportTensors(learner_->head().parameters(), w->mutable_head());
   w->set_training_done(learner_->iteration() >= options_.train_config.iterations());
+  w->set_published_unix_micros(absl::ToUnixMicros(absl::Now()));
   return w;
 }
 
@@ -103,15 +104,15 @@ void TrainingLoop::Loop() {
     publisher_->Publish(Weights());
 
     std::vector<int64_t> hist(horizon, 0);
-    std::vector<int64_t> lags(options_.max_policy_lag + 1, 0);
+    std::vector<int64_t> lags(options_.train_config.max_policy_lag() + 1, 0);
     double sum_h = 0;
     int64_t max_lag = 0;
     for (const ChunkTransition& c : it.transitions) {
       ++hist[c.h - 1];
       sum_h += c.h;
       // The buffer never hands out older chunks; clamp only guards the index.
-      const int64_t lag =
-          std::clamp<int64_t>(it.version - c.policy_version, 0, options_.max_policy_lag);
+      const int64_t lag = std::clamp<int64_t>(it.version - c.policy_version, 0,
+                                              options_.train_config.max_policy_lag());
       ++lags[lag];
       max_lag = std::max(max_lag, it.version - c.policy_version);
     }
@@ -277,7 +278,7 @@ void TrainingLoop::FillStatus(v1::LearnerStatus* s) const {
         stage_success_.empty() ? 0.0 : m / static_cast<double>(stage_success_.size()));
   }
   for (int64_t c : lag_hist_) s->add_used_lag_histogram(c);
-  s->set_max_policy_lag(options_.max_policy_lag);
+  s->set_max_policy_lag(options_.train_config.max_policy_lag());
   s->set_episodes(episodes_);
   s->set_env_steps_per_second(
       absl::Now() - rate_start_ > absl::Seconds(30) ? 0.0 : env_steps_per_second_);

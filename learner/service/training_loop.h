@@ -37,7 +37,6 @@ struct TrainingLoopOptions {
   std::string task;
   int64_t env_steps = 0;  // counters restored from a checkpoint
   int64_t chunks = 0;
-  int max_policy_lag = 0;  // async; sizes the lag histogram
   int num_stages = 1;
   // Where held-out evaluations arrive (may be null); each new report goes
   // into the next metrics.jsonl row.

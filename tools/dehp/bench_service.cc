@@ -102,9 +102,10 @@ class IngestServer {
     so.shape.action_dim = s.action_dim;
     so.shape.horizon = s.horizon;
     so.shape.envs = 64;
-    so.train_config = ResolveTrainConfig(v1::TrainConfig());
+    v1::TrainConfig tc;
+    tc.set_mode(v1::TrainConfig::ASYNC);
+    so.train_config = ResolveTrainConfig(tc);
     so.gamma = 0.99;
-    so.mode = "async";
     so.request_drain = [](const std::string&) {};
     service_ =
         std::make_unique<service::LearnerService>(so, buffer_.get(), &publisher_, no_learning_);

@@ -45,8 +45,10 @@
 
 ABSL_FLAG(int, actors, 1, "train: actor processes");
 ABSL_FLAG(int, actor_threads, 1, "train: env and sampler threads per actor");
-ABSL_FLAG(std::string, mode, "sync", "train: learner mode, sync or async");
-ABSL_FLAG(int, max_policy_lag, 2, "train: async mode's oldest usable chunk, in versions");
+ABSL_FLAG(std::string, mode, "",
+          "train: learner mode, sync or async (default: the config's mode, sync)");
+ABSL_FLAG(int, max_policy_lag, -1,
+          "train: async mode's oldest usable chunk, in versions (default: the config's, 2)");
 ABSL_FLAG(std::string, compare_hs, "1,2,4,8",
           "train: fixed horizons the final table compares the head with ('' = no table)");
 ABSL_FLAG(std::string, learner_bin, "",
@@ -95,10 +97,6 @@ absl::Status Run(const std::vector<std::string>&) {
   }
   const int n_actors = absl::GetFlag(FLAGS_actors);
   if (n_actors < 1 || n_actors > 64) return absl::InvalidArgumentError("--actors must be 1..64");
-  const std::string mode = absl::GetFlag(FLAGS_mode);
-  if (mode != "sync" && mode != "async") {
-    return absl::InvalidArgumentError(absl::StrCat("--mode=", mode, ": use sync or async"));
-  }
   std::vector<int> compare_hs;
   for (absl::string_view s :
        absl::StrSplit(absl::GetFlag(FLAGS_compare_hs), ',', absl::SkipWhitespace())) {
@@ -120,9 +118,14 @@ absl::Status Run(const std::vector<std::string>&) {
           absl::StrCat("--compare_hs: h = ", h, " exceeds the policy's H = ", spec.horizon));
     }
   }
-  absl::StatusOr<v1::TrainConfig> loaded_config = LoadTrainConfig(absl::GetFlag(FLAGS_config));
+  TrainConfigOverrides overrides;
+  overrides.mode = absl::GetFlag(FLAGS_mode);
+  overrides.max_policy_lag = absl::GetFlag(FLAGS_max_policy_lag);
+  absl::StatusOr<v1::TrainConfig> loaded_config =
+      LoadTrainConfig(absl::GetFlag(FLAGS_config), overrides);
   if (!loaded_config.ok()) return loaded_config.status();
   v1::TrainConfig tc = *loaded_config;
+  const bool async = IsAsync(tc);
   absl::StatusOr<int> steps = StepsFlag();
   if (!steps.ok()) return steps.status();
   if (absl::StatusOr<int> e = EpisodesFlag(100); !e.ok()) return e.status();
@@ -187,16 +190,12 @@ absl::Status Run(const std::vector<std::string>&) {
     Child learner;
     learner.name = "dehp-learner";
     learner.log = (fs::path(out) / "logs" / "learner.log").string();
-    learner.argv = {*learner_bin,
-                    "--host=127.0.0.1",
-                    "--port=0",
-                    absl::StrCat("--policy=", policy_path),
-                    absl::StrCat("--task=", task_file),
+    learner.argv = {*learner_bin, "--host=127.0.0.1", "--port=0",
+                    absl::StrCat("--policy=", policy_path), absl::StrCat("--task=", task_file),
                     absl::StrCat("--config=", config_file),
                     absl::StrCat("--out=", (fs::path(out) / "run").string()),
-                    absl::StrCat("--actors=", mode == "sync" ? n_actors : 0),
-                    absl::StrCat("--mode=", mode),
-                    absl::StrCat("--max_policy_lag=", absl::GetFlag(FLAGS_max_policy_lag)),
+                    // The mode and lag travel in the config file.
+                    absl::StrCat("--actors=", async ? 0 : n_actors),
                     absl::StrCat("--learner_threads=", absl::GetFlag(FLAGS_learner_threads))};
     if (absl::GetFlag(FLAGS_fresh)) learner.argv.push_back("--fresh");
     learner.crashes = MakeRestartPolicy();
@@ -212,7 +211,7 @@ absl::Status Run(const std::vector<std::string>&) {
     std::printf(
         "train: %s, noise %g, %s mode, 1 learner + %d actor(s) x %d thread(s), "
         "%d iterations of %d envs x %d steps\n  logs: %s/logs/, checkpoints: %s/run/\n",
-        spec.name.c_str(), task_config->action_noise(), mode.c_str(), n_actors,
+        spec.name.c_str(), task_config->action_noise(), ModeName(tc.mode()), n_actors,
         absl::GetFlag(FLAGS_actor_threads), tc.iterations(), tc.envs(), tc.steps_per_env(),
         out.c_str(), out.c_str());
     std::fflush(stdout);

@@ -70,8 +70,13 @@ struct RunResult {
 };
 
 // One run of `tc` with one actor; async with max_policy_lag 1 if asked.
-RunResult RunOnce(const v1::TrainConfig& tc, bool async) {
+RunResult RunOnce(v1::TrainConfig tc, bool async) {
   RunResult r;
+  if (async) {
+    tc.set_mode(v1::TrainConfig::ASYNC);
+    tc.set_max_policy_lag(1);
+    tc = ResolveTrainConfig(tc);
+  }
   auto task = PointInsert();
   const TaskSpec& spec = task->spec();
   auto policy = RandomPolicy(spec);
@@ -85,7 +90,7 @@ RunResult RunOnce(const v1::TrainConfig& tc, bool async) {
 
   service::InProcessLearnerConfig c;
   c.buffer.async = async;
-  c.buffer.max_policy_lag = async ? 1 : 0;
+  c.buffer.max_policy_lag = tc.max_policy_lag();
   c.buffer.chunks_per_iteration = async ? 96 : 0;
   c.buffer.envs_per_actor = tc.envs();
   c.service.task = spec.name;
@@ -98,14 +103,11 @@ RunResult RunOnce(const v1::TrainConfig& tc, bool async) {
   c.service.base_policy_crc32c = kPolicyCrc;
   c.service.train_config = tc;
   c.service.gamma = tc.ppo().gamma();
-  c.service.mode = async ? "async" : "sync";
-  c.service.max_policy_lag = c.buffer.max_policy_lag;
   c.learner = dehp->get();
   c.loop.train_config = tc;
   c.loop.out_dir = out;
   c.loop.task = spec.name;
   c.loop.num_stages = spec.num_stages;
-  c.loop.max_policy_lag = c.buffer.max_policy_lag;
   c.loop.base_policy_crc32c = kPolicyCrc;
   service::InProcessLearner learner(c);
 
@@ -160,13 +162,19 @@ TEST(DehpActorTest, AsyncActorStreamsWithoutWaitingAndEndsWithTheRun) {
   }
 }
 
+// The weights' bytes without their publication time.
+std::string HeadBytes(v1::HeadWeights w) {
+  w.clear_published_unix_micros();
+  return w.SerializeAsString();
+}
+
 TEST(DehpActorTest, TheSameSeedsGiveTheSameLearnedHeadInSyncMode) {
   const v1::TrainConfig tc = TinyRun();
   const RunResult a = RunOnce(tc, false), b = RunOnce(tc, false);
   ASSERT_TRUE(a.actor.ok() && b.actor.ok()) << a.actor << " / " << b.actor;
   ASSERT_NE(a.weights, nullptr);
   ASSERT_NE(b.weights, nullptr);
-  EXPECT_EQ(a.weights->SerializeAsString(), b.weights->SerializeAsString());
+  EXPECT_EQ(HeadBytes(*a.weights), HeadBytes(*b.weights));
   EXPECT_EQ(a.status.env_steps(), b.status.env_steps());
   EXPECT_DOUBLE_EQ(a.status.policy_loss(), b.status.policy_loss());
   // And another run seed changes it (the comparison above can fail).
@@ -174,7 +182,7 @@ TEST(DehpActorTest, TheSameSeedsGiveTheSameLearnedHeadInSyncMode) {
   other.set_seed(6);
   const RunResult c = RunOnce(other, false);
   ASSERT_TRUE(c.actor.ok()) << c.actor;
-  EXPECT_NE(a.weights->SerializeAsString(), c.weights->SerializeAsString());
+  EXPECT_NE(HeadBytes(*a.weights), HeadBytes(*c.weights));
 }
 
 }  // namespace

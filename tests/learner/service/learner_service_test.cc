@@ -43,9 +43,10 @@ InProcessLearnerConfig Toy(IterationBufferOptions bo = {}, LearnerServiceOptions
   so.shape.action_dim = kAct;
   so.shape.horizon = kH;
   so.shape.envs = kEnvs;
-  so.train_config = ResolveTrainConfig(v1::TrainConfig());
+  v1::TrainConfig tc;
+  tc.set_mode(bo.async ? v1::TrainConfig::ASYNC : v1::TrainConfig::SYNC);
+  so.train_config = ResolveTrainConfig(tc);
   so.gamma = 0.99;
-  so.mode = bo.async ? "async" : "sync";
   so.base_policy_crc32c = 0x1234;
   c.service = so;
   return c;
