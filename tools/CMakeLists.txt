@@ -2,6 +2,7 @@ add_executable(dehp
   dehp/bench.cc
   dehp/bench_envs.cc
   dehp/bench_learner.cc
+  dehp/bench_load.cc
   dehp/bench_record.cc
   dehp/bench_service.cc
   dehp/collect.cc

@@ -201,6 +201,10 @@ absl::Status Run(const std::vector<std::string>& args) {
     s = RunRolloutBench();
   } else if (args.size() >= 2 && args[1] == "learner") {
     s = RunLearnerBench();
+  } else if (args.size() >= 2 && args[1] == "load") {
+    s = RunLoadBench();
+  } else if (args.size() >= 2 && args[1] == "load-actor") {
+    return RunLoadActor();  // a child of `bench load`: no record
   } else {
     s = RunPolicyBench(args);
   }
@@ -214,7 +218,8 @@ absl::Status Run(const std::vector<std::string>& args) {
 absl::Status RunPolicyBench(const std::vector<std::string>& args) {
   if (args.size() < 2 || args[1] != "policy") {
     return absl::InvalidArgumentError(
-        "usage: dehp bench policy|envs|service|rollout|learner [flags] (see dehp bench --help)");
+        "usage: dehp bench policy|envs|service|rollout|learner|load [flags] (see dehp bench "
+        "--help)");
   }
   const std::string gemm = absl::GetFlag(FLAGS_gemm);
   if (gemm == "eigen")
@@ -382,6 +387,16 @@ const Command kBenchCommand = {
     "  the learner's PPO iteration (GAE, critic and head epochs; the config's PPO settings,\n"
     "  default configs/multi_insertion_train.textproto) on synthetic chunks of the given\n"
     "  shape, at 1 and at --threads learner threads: the data-parallel speed-up.\n\n"
+    "dehp bench load --task=T --policy=P [--config=train.textproto] [--load_actors=16,32,64]\n"
+    "                [--rate=100] [--batch=64] [--seconds=10] [--dir=WORK]\n"
+    "  one real dehp-learner (async, learning) on loopback against N actor processes that\n"
+    "  send recorded real transitions of the task (one iteration of the config's envs with\n"
+    "  the base policy and a fresh head) at --rate chunks/s each: the learner's sustained\n"
+    "  ingest and learning rate, the lag histogram of what it learned, weight-push p50/p99\n"
+    "  (publish to arrival), ack round trips and its peak RSS, and how many chunks/s one\n"
+    "  actor core makes, so that learned/s divided by it is the actor cores one learner\n"
+    "  keeps up with. The load actors are `dehp bench load-actor --learner=ADDR --dir=WORK\n"
+    "  --seed=K --rate=R --batch=B --seconds=S` children (internal).\n\n"
     "dehp bench rollout --task=T --policy=P [--config=train.textproto] [--threads=T]\n"
     "                   [--seconds=20]\n"
     "  env steps/s of an actor's iteration collection without any service (envs, base\n"

@@ -45,6 +45,9 @@ absl::Status RunServiceBench();
 absl::Status RunRolloutBench();
 // `dehp bench learner` (bench_learner.cc).
 absl::Status RunLearnerBench();
+// `dehp bench load` and its load actors (bench_load.cc).
+absl::Status RunLoadBench();
+absl::Status RunLoadActor();
 
 }  // namespace dehp::cli
 
