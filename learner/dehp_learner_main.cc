@@ -8,8 +8,10 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <random>
@@ -146,6 +148,162 @@ absl::Status InstallSignalHandlers() {
   return absl::OkStatus();
 }
 
+// Continues from out's newest readable checkpoint (restoring the learner and
+// lo's counters, and truncating metrics.jsonl to it), or starts a new run:
+// with no checkpoint, or, with --fresh, beside unreadable ones moved aside.
+absl::Status ResumeOrStart(const std::string& out, const v1::TrainConfig& tc, uint32_t policy_crc,
+                           const std::string& task, const std::string& policy_path,
+                           DehpLearner* learner, service::TrainingLoopOptions* lo) {
+  namespace fs = std::filesystem;
+  service::CheckpointDir dir(out, tc.keep_checkpoints());
+  std::string from;
+  absl::StatusOr<v1::LearnerCheckpoint> c = dir.Newest(&from);
+  if (c.ok()) {
+    if (c->base_policy_crc32c() != policy_crc || c->task() != task) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          from, " was trained on another base policy or task than '", policy_path, "'"));
+    }
+    absl::Status s = learner->Restore(*c, from);
+    if (!s.ok()) return s;
+    lo->env_steps = c->env_steps();
+    lo->chunks = c->chunks();
+    // Iterations logged after this checkpoint are learned again: drop them.
+    s = TruncateMetricsFile((fs::path(out) / "metrics.jsonl").string(), c->iteration() - 1,
+                            /*csv=*/false);
+    if (!s.ok()) return s;
+    Log(LogLevel::kInfo, "dehp-learner: resumed from %s at version %lld\n", from.c_str(),
+        static_cast<long long>(c->iteration()));
+  } else if (absl::IsDataLoss(c.status()) && absl::GetFlag(FLAGS_fresh)) {
+    // Keep the unreadable run for inspection, start over beside it.
+    const fs::path aside =
+        fs::path(out) / absl::StrCat("corrupt-", absl::ToUnixSeconds(absl::Now()));
+    std::error_code ec;
+    fs::create_directories(aside, ec);
+    std::vector<std::string> moved = dir.Files();
+    for (const char* f : {"head.ckpt", "metrics.jsonl", "head_best.ckpt", "eval.jsonl"}) {
+      if (fs::exists(fs::path(out) / f)) moved.push_back((fs::path(out) / f).string());
+    }
+    for (const std::string& f : moved) {
+      fs::rename(f, aside / fs::path(f).filename(), ec);
+      if (ec) {
+        return absl::PermissionDeniedError(
+            absl::StrCat("--fresh: cannot move '", f, "' to ", aside.string(), ": ", ec.message()));
+      }
+    }
+    Log(LogLevel::kInfo,
+        "dehp-learner: %s; --fresh: moved %zu files to %s, starting at version 0\n",
+        std::string(c.status().message()).c_str(), moved.size(), aside.c_str());
+  } else if (absl::IsDataLoss(c.status())) {
+    return absl::DataLossError(absl::StrCat(
+        c.status().message(), ": refusing to start over on top of them (that would overwrite ",
+        "head.ckpt and repeat metrics.jsonl); restore a checkpoint, or pass --fresh to move them "
+        "aside and start a new run"));
+  } else if (!absl::IsNotFound(c.status())) {
+    return c.status();
+  } else {
+    // No checkpoint: a new run, whatever metrics an earlier start left.
+    absl::Status s = TruncateMetricsFile((fs::path(out) / "metrics.jsonl").string(), -1,
+                                         /*csv=*/false);
+    if (!s.ok()) return s;
+  }
+  return absl::OkStatus();
+}
+
+// Builds and starts the server on host:want_port (0: any free port, then
+// *bound says which); again with the same port when the watchdog rebuilds it.
+std::unique_ptr<grpc::Server> BuildServer(const std::string& host, int want_port,
+                                          std::shared_ptr<grpc::ServerCredentials> credentials,
+                                          grpc::Service* service, int* bound) {
+  grpc::ServerBuilder builder;
+  const std::string address = absl::StrCat(
+      absl::StrContains(host, ':') && host.front() != '[' ? absl::StrCat("[", host, "]") : host,
+      ":", want_port);
+  builder.AddListeningPort(address, credentials, bound);
+  // Without this a second learner on a busy port would start silently.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+  // Keepalive, agreed with dehp-actor (which pings every 30 s, also without
+  // calls): pings closer than --keepalive_s are abuse and end the
+  // connection; a peer that stops answering the server's own pings (every
+  // 60 s, 20 s timeout) is dropped, which ends its streams.
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS,
+                             absl::GetFlag(FLAGS_keepalive_s) * 1000);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, 60 * 1000);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 20 * 1000);
+  // Bounds on what one client can hold: streams per connection, a
+  // connection that never completes its handshake, one without calls.
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONCURRENT_STREAMS,
+                             absl::GetFlag(FLAGS_max_streams_per_connection));
+  builder.AddChannelArgument(GRPC_ARG_SERVER_HANDSHAKE_TIMEOUT_MS, 10 * 1000);
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_IDLE_MS,
+                             absl::GetFlag(FLAGS_max_connection_idle_s) * 1000);
+  const int max_bytes = absl::GetFlag(FLAGS_max_message_mb) << 20;
+  builder.SetMaxReceiveMessageSize(max_bytes);
+  builder.SetMaxSendMessageSize(max_bytes);
+  builder.RegisterService(service);
+  return builder.BuildAndStart();
+}
+
+// The ingest buffer's options: the run config's mode, lag and iteration
+// size, the flags' timeouts and bounds.
+absl::StatusOr<service::IterationBufferOptions> BufferOptions(const v1::TrainConfig& tc) {
+  service::IterationBufferOptions bo;
+  bo.async = IsAsync(tc);
+  bo.max_policy_lag = tc.max_policy_lag();
+  bo.actor_timeout = absl::Seconds(absl::GetFlag(FLAGS_actor_timeout_s));
+  bo.iteration_timeout = absl::Seconds(absl::GetFlag(FLAGS_iteration_timeout_s));
+  bo.expected_actors = absl::GetFlag(FLAGS_actors);
+  bo.chunks_per_iteration = tc.chunks_per_iteration();
+  if (bo.async && bo.chunks_per_iteration <= 0) {
+    bo.chunks_per_iteration = static_cast<int64_t>(std::max(1, bo.expected_actors)) * tc.envs() *
+                              std::max(1, tc.steps_per_env() / 4);
+  }
+  bo.max_chunks = absl::GetFlag(FLAGS_max_buffered_chunks);
+  bo.max_chunks_per_actor = absl::GetFlag(FLAGS_max_chunks_per_actor);
+  bo.envs_per_actor = tc.envs();
+  bo.max_actors = absl::GetFlag(FLAGS_max_actors);
+  if (bo.max_actors < 1) return absl::InvalidArgumentError("--max_actors must be >= 1");
+  return bo;
+}
+
+// The listener watchdog (listener_watchdog.h): connections that stay in the
+// accept queue for three checks in a row mean gRPC stopped accepting; the
+// server is rebuilt on the same port (actors reconnect on their own). Runs
+// until `stop`; asks for a drain if the port cannot be bound again.
+void WatchListener(int port, absl::Mutex* server_mu, std::unique_ptr<grpc::Server>* server,
+                   const std::function<std::unique_ptr<grpc::Server>(int, int*)>& build,
+                   DrainRequest* drain, service::LearnerService* service,
+                   absl::Notification* stop) {
+  int stuck = 0;
+  while (!stop->WaitForNotificationWithTimeout(absl::Seconds(2))) {
+    const std::optional<int> queued = service::AcceptQueueLength(port);
+    stuck = queued.has_value() && *queued > 0 ? stuck + 1 : 0;
+    if (stuck < 3) continue;
+    stuck = 0;
+    Log(LogLevel::kWarning,
+        "dehp-learner: %d connection(s) waited over 4 s to be accepted (%d of %ld file "
+        "descriptors open): gRPC stopped accepting; rebuilding the server on port %d\n",
+        *queued, service::OpenFileCount(), service::OpenFileLimit(), port);
+    absl::MutexLock lock(server_mu);
+    (*server)->Shutdown(absl::ToChronoTime(absl::Now() + absl::Seconds(1)));
+    server->reset();
+    for (int attempt = 0; attempt < 50 && *server == nullptr; ++attempt) {
+      int again = 0;
+      *server = build(port, &again);
+      if (*server == nullptr || again != port) {
+        server->reset();
+        absl::SleepFor(absl::Milliseconds(200));
+      }
+    }
+    if (*server == nullptr) {
+      drain->Request(absl::StrCat("could not listen on port ", port, " again"));
+      return;
+    }
+    service->CountListenerRestart();
+    Log(LogLevel::kWarning, "dehp-learner: listening again on port %d\n", port);
+  }
+}
+
 absl::Status Run() {
   namespace fs = std::filesystem;
   const std::string out = absl::GetFlag(FLAGS_out);
@@ -232,78 +390,17 @@ absl::Status Run() {
   service::EvaluationBoard evaluations(spec.horizon);
   lo.evaluations = &evaluations;
   // A restarted learner continues from the newest readable checkpoint.
-  {
-    service::CheckpointDir dir(out, tc.keep_checkpoints());
-    std::string from;
-    absl::StatusOr<v1::LearnerCheckpoint> c = dir.Newest(&from);
-    if (c.ok()) {
-      if (c->base_policy_crc32c() != policy_crc || c->task() != spec.name) {
-        return absl::FailedPreconditionError(absl::StrCat(
-            from, " was trained on another base policy or task than '", policy_path, "'"));
-      }
-      absl::Status s = (*learner)->Restore(*c, from);
-      if (!s.ok()) return s;
-      lo.env_steps = c->env_steps();
-      lo.chunks = c->chunks();
-      // Iterations logged after this checkpoint are learned again: drop them.
-      s = TruncateMetricsFile((fs::path(out) / "metrics.jsonl").string(), c->iteration() - 1,
-                              /*csv=*/false);
-      if (!s.ok()) return s;
-      Log(LogLevel::kInfo, "dehp-learner: resumed from %s at version %lld\n", from.c_str(),
-          static_cast<long long>(c->iteration()));
-    } else if (absl::IsDataLoss(c.status()) && absl::GetFlag(FLAGS_fresh)) {
-      // Keep the unreadable run for inspection, start over beside it.
-      const fs::path aside =
-          fs::path(out) / absl::StrCat("corrupt-", absl::ToUnixSeconds(absl::Now()));
-      std::error_code ec;
-      fs::create_directories(aside, ec);
-      std::vector<std::string> moved = dir.Files();
-      for (const char* f : {"head.ckpt", "metrics.jsonl", "head_best.ckpt", "eval.jsonl"}) {
-        if (fs::exists(fs::path(out) / f)) moved.push_back((fs::path(out) / f).string());
-      }
-      for (const std::string& f : moved) {
-        fs::rename(f, aside / fs::path(f).filename(), ec);
-        if (ec) {
-          return absl::PermissionDeniedError(absl::StrCat("--fresh: cannot move '", f, "' to ",
-                                                          aside.string(), ": ", ec.message()));
-        }
-      }
-      Log(LogLevel::kInfo,
-          "dehp-learner: %s; --fresh: moved %zu files to %s, starting at version 0\n",
-          std::string(c.status().message()).c_str(), moved.size(), aside.c_str());
-    } else if (absl::IsDataLoss(c.status())) {
-      return absl::DataLossError(absl::StrCat(
-          c.status().message(), ": refusing to start over on top of them (that would overwrite ",
-          "head.ckpt and repeat metrics.jsonl); restore a checkpoint, or pass --fresh to move them "
-          "aside and start a new run"));
-    } else if (!absl::IsNotFound(c.status())) {
-      return c.status();
-    } else {
-      // No checkpoint: a new run, whatever metrics an earlier start left.
-      absl::Status s = TruncateMetricsFile((fs::path(out) / "metrics.jsonl").string(), -1,
-                                           /*csv=*/false);
-      if (!s.ok()) return s;
-    }
+  if (absl::Status r =
+          ResumeOrStart(out, tc, policy_crc, spec.name, policy_path, learner->get(), &lo);
+      !r.ok()) {
+    return r;
   }
 
   DrainRequest drain;
   lo.on_finished = [&drain] { drain.Request("training done"); };
-  service::IterationBufferOptions bo;
-  bo.async = async;
-  bo.max_policy_lag = max_lag;
-  bo.actor_timeout = absl::Seconds(absl::GetFlag(FLAGS_actor_timeout_s));
-  bo.iteration_timeout = absl::Seconds(absl::GetFlag(FLAGS_iteration_timeout_s));
-  bo.expected_actors = absl::GetFlag(FLAGS_actors);
-  bo.chunks_per_iteration = tc.chunks_per_iteration();
-  if (async && bo.chunks_per_iteration <= 0) {
-    bo.chunks_per_iteration = static_cast<int64_t>(std::max(1, bo.expected_actors)) * tc.envs() *
-                              std::max(1, tc.steps_per_env() / 4);
-  }
-  bo.max_chunks = absl::GetFlag(FLAGS_max_buffered_chunks);
-  bo.max_chunks_per_actor = absl::GetFlag(FLAGS_max_chunks_per_actor);
-  bo.envs_per_actor = tc.envs();
-  bo.max_actors = absl::GetFlag(FLAGS_max_actors);
-  if (bo.max_actors < 1) return absl::InvalidArgumentError("--max_actors must be >= 1");
+  absl::StatusOr<service::IterationBufferOptions> buffer_options = BufferOptions(tc);
+  if (!buffer_options.ok()) return buffer_options.status();
+  const service::IterationBufferOptions& bo = *buffer_options;
   service::IterationBuffer buffer(bo, (*learner)->iteration());
   service::WeightsPublisher publisher;
   service::TrainingLoop loop(lo, learner->get(), &buffer, &publisher);
@@ -335,37 +432,8 @@ absl::Status Run() {
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   const std::string host = absl::GetFlag(FLAGS_host);
-  // Builds and starts the server on `want_port` (0: any free port, then
-  // *bound says which); again with the same port when the watchdog rebuilds it.
   auto build_server = [&](int want_port, int* bound) {
-    grpc::ServerBuilder builder;
-    const std::string address = absl::StrCat(
-        absl::StrContains(host, ':') && host.front() != '[' ? absl::StrCat("[", host, "]") : host,
-        ":", want_port);
-    builder.AddListeningPort(address, security->credentials, bound);
-    // Without this a second learner on a busy port would start silently.
-    builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
-    // Keepalive, agreed with dehp-actor (which pings every 30 s, also without
-    // calls): pings closer than --keepalive_s are abuse and end the
-    // connection; a peer that stops answering the server's own pings (every
-    // 60 s, 20 s timeout) is dropped, which ends its streams.
-    builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS,
-                               absl::GetFlag(FLAGS_keepalive_s) * 1000);
-    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
-    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, 60 * 1000);
-    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 20 * 1000);
-    // Bounds on what one client can hold: streams per connection, a
-    // connection that never completes its handshake, one without calls.
-    builder.AddChannelArgument(GRPC_ARG_MAX_CONCURRENT_STREAMS,
-                               absl::GetFlag(FLAGS_max_streams_per_connection));
-    builder.AddChannelArgument(GRPC_ARG_SERVER_HANDSHAKE_TIMEOUT_MS, 10 * 1000);
-    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_IDLE_MS,
-                               absl::GetFlag(FLAGS_max_connection_idle_s) * 1000);
-    const int max_bytes = absl::GetFlag(FLAGS_max_message_mb) << 20;
-    builder.SetMaxReceiveMessageSize(max_bytes);
-    builder.SetMaxSendMessageSize(max_bytes);
-    builder.RegisterService(&service);
-    return builder.BuildAndStart();
+    return BuildServer(host, want_port, security->credentials, &service, bound);
   };
   int port = 0;
   std::unique_ptr<grpc::Server> server = build_server(absl::GetFlag(FLAGS_port), &port);
@@ -397,39 +465,9 @@ absl::Status Run() {
   }).detach();
   loop.Start();
 
-  // The listener watchdog (listener_watchdog.h): connections that stay in
-  // the accept queue for three checks in a row mean gRPC stopped accepting;
-  // the server is rebuilt on the same port (actors reconnect on their own).
   absl::Notification stop_watchdog;
   std::thread watchdog([&] {
-    int stuck = 0;
-    while (!stop_watchdog.WaitForNotificationWithTimeout(absl::Seconds(2))) {
-      const std::optional<int> queued = service::AcceptQueueLength(port);
-      stuck = queued.has_value() && *queued > 0 ? stuck + 1 : 0;
-      if (stuck < 3) continue;
-      stuck = 0;
-      Log(LogLevel::kWarning,
-          "dehp-learner: %d connection(s) waited over 4 s to be accepted (%d of %ld file "
-          "descriptors open): gRPC stopped accepting; rebuilding the server on port %d\n",
-          *queued, service::OpenFileCount(), service::OpenFileLimit(), port);
-      absl::MutexLock lock(&server_mu);
-      server->Shutdown(absl::ToChronoTime(absl::Now() + absl::Seconds(1)));
-      server.reset();
-      for (int attempt = 0; attempt < 50 && server == nullptr; ++attempt) {
-        int again = 0;
-        server = build_server(port, &again);
-        if (server == nullptr || again != port) {
-          server.reset();
-          absl::SleepFor(absl::Milliseconds(200));
-        }
-      }
-      if (server == nullptr) {
-        drain.Request(absl::StrCat("could not listen on port ", port, " again"));
-        return;
-      }
-      service.CountListenerRestart();
-      Log(LogLevel::kWarning, "dehp-learner: listening again on port %d\n", port);
-    }
+    WatchListener(port, &server_mu, &server, build_server, &drain, &service, &stop_watchdog);
   });
 
   const std::string reason = drain.Await();
