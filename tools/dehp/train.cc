@@ -128,7 +128,8 @@ absl::Status Run(const std::vector<std::string>&) {
   const bool async = IsAsync(tc);
   absl::StatusOr<int> steps = StepsFlag();
   if (!steps.ok()) return steps.status();
-  if (absl::StatusOr<int> e = EpisodesFlag(100); !e.ok()) return e.status();
+  const absl::StatusOr<int> episodes = EpisodesFlag(100);  // for the comparison
+  if (!episodes.ok()) return episodes.status();
   if (*steps > 0) tc.set_iterations(*steps);
   absl::StatusOr<std::string> learner_bin =
       FindBinary(absl::GetFlag(FLAGS_learner_bin), "dehp-learner", "learner");
@@ -407,7 +408,7 @@ absl::Status Run(const std::vector<std::string>&) {
   // The comparison, on evaluation seeds (disjoint from demo and training
   // seeds): each fixed h and the trained head, same episodes per seed.
   EvalOptions eo;
-  eo.episodes = *EpisodesFlag(100);  // checked before any process started
+  eo.episodes = *episodes;
   eo.seeds = std::max(1, absl::GetFlag(FLAGS_seeds));
   eo.seed = absl::GetFlag(FLAGS_seed);
   eo.threads = std::max(1, absl::GetFlag(FLAGS_threads));
