@@ -6,12 +6,14 @@
 #include "actor/client/dehp_actor.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "actor/client/learner_client.h"
 #include "actor/task.h"
 #include "common/dehp/train_config.h"
@@ -84,7 +86,10 @@ RunResult RunOnce(v1::TrainConfig tc, bool async) {
                                   policy->obs_normalizer());
   EXPECT_TRUE(dehp.ok()) << dehp.status();
   if (!dehp.ok()) return r;
-  const std::string out = ::testing::TempDir() + "/dehp_actor_inprocess";
+  // Per process and run: ctest runs these tests in parallel processes.
+  static int runs = 0;
+  const std::string out =
+      absl::StrCat(::testing::TempDir(), "/dehp_actor_inprocess_", getpid(), "_", runs++);
   std::filesystem::remove_all(out);
   std::filesystem::create_directories(out);
 

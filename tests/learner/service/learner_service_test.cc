@@ -6,6 +6,7 @@
 #include "learner/service/learner_service.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -412,7 +413,7 @@ TEST(LearnerServiceTest, WithATokenEveryMethodRefusesCallsWithoutIt) {
 // version published (with new weights), a metrics row and a checkpoint
 // written; after the last, the weights say training_done.
 TEST(TrainingLoopTest, LearnsEachIterationPublishesTheNextVersionAndCheckpoints) {
-  const std::string out = ::testing::TempDir() + "/training_loop_inprocess";
+  const std::string out = absl::StrCat(::testing::TempDir(), "/training_loop_inprocess_", getpid());
   std::filesystem::remove_all(out);
   std::filesystem::create_directories(out);
   v1::TrainConfig tc;
