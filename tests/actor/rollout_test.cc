@@ -83,16 +83,7 @@ class CountdownTask : public Task {
 };
 
 std::unique_ptr<diffusion::DiffusionPolicy> RandomPolicy(const TaskSpec& spec) {
-  v1::PolicySpec p = diffusion::TestSpec();
-  p.mutable_model()->set_obs_dim(spec.obs_dim);
-  p.mutable_model()->set_action_dim(spec.action_dim);
-  p.mutable_model()->set_horizon(spec.horizon);
-  auto policy = diffusion::DiffusionPolicy::Create(
-      p.model(), p.sampler(), diffusion::TestStats(spec.obs_dim, spec.action_dim));
-  EXPECT_TRUE(policy.ok()) << policy.status();
-  Rng rng(11);
-  (*policy)->model().InitializeDefault(&rng);
-  return std::move(*policy);
+  return diffusion::MakeTestPolicy(spec.obs_dim, spec.action_dim, spec.horizon, 11);
 }
 
 struct Collected {

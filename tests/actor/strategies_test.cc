@@ -182,17 +182,7 @@ std::unique_ptr<Task> PointInsert() {
 
 // A small random policy of the task's shape (with a small time dim and MLP).
 std::unique_ptr<diffusion::DiffusionPolicy> PolicyFor(const TaskSpec& spec, uint64_t seed) {
-  v1::PolicySpec p = diffusion::TestSpec();
-  p.mutable_model()->set_obs_dim(spec.obs_dim);
-  p.mutable_model()->set_action_dim(spec.action_dim);
-  p.mutable_model()->set_horizon(spec.horizon);
-  v1::NormStats stats = diffusion::TestStats(spec.obs_dim, spec.action_dim);
-  absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> policy =
-      diffusion::DiffusionPolicy::Create(p.model(), p.sampler(), stats);
-  EXPECT_TRUE(policy.ok()) << policy.status();
-  Rng rng(seed);
-  (*policy)->model().InitializeDefault(&rng);
-  return std::move(*policy);
+  return diffusion::MakeTestPolicy(spec.obs_dim, spec.action_dim, spec.horizon, seed);
 }
 
 struct Trace {

@@ -29,6 +29,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
+#include "absl/strings/strip.h"
 #include "absl/time/clock.h"
 #include "actor/client/iteration_collector.h"
 #include "actor/client/learner_client.h"
@@ -61,22 +62,18 @@ double Percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
 }
 
-// VmHWM (peak) and VmRSS of a process, MB; 0 when unreadable.
-std::pair<double, double> RssMb(pid_t pid) {
+// A process's peak resident memory (VmHWM), MB; 0 when unreadable.
+double PeakRssMb(pid_t pid) {
   std::ifstream in(absl::StrCat("/proc/", pid, "/status"));
-  double hwm = 0, rss = 0;
   for (std::string line; std::getline(in, line);) {
     double kb = 0;
     if (line.rfind("VmHWM:", 0) == 0 &&
-        absl::SimpleAtod(absl::StripAsciiWhitespace(line.substr(6, line.size() - 9)), &kb)) {
-      hwm = kb / 1024;
-    }
-    if (line.rfind("VmRSS:", 0) == 0 &&
-        absl::SimpleAtod(absl::StripAsciiWhitespace(line.substr(6, line.size() - 9)), &kb)) {
-      rss = kb / 1024;
+        absl::SimpleAtod(absl::StripSuffix(absl::StripAsciiWhitespace(line.substr(6)), " kB"),
+                         &kb)) {
+      return kb / 1024;
     }
   }
-  return {hwm, rss};
+  return 0.0;
 }
 
 }  // namespace
@@ -329,7 +326,7 @@ absl::Status RunLoadBench() {
     absl::SleepFor(absl::Seconds(std::max(1.0, seconds - 2 * std::min(2.0, seconds / 4))));
     absl::StatusOr<v1::LearnerStatus> b = actor::GetStatus(stub.get(), absl::Seconds(10));
     const double window = absl::ToDoubleSeconds(absl::Now() - ta);
-    const auto [hwm, rss] = RssMb(learner.pid);
+    const double hwm = PeakRssMb(learner.pid);
     int failed = 0;
     for (Child& c : actors) {
       int st = 0;
@@ -390,7 +387,6 @@ absl::Status RunLoadBench() {
     BenchRecord::Get().Add(key + "/push_p99_ms", Percentile(push, 0.99), "ms");
     BenchRecord::Get().Add(key + "/ack_p99_ms", Percentile(ack, 0.99), "ms");
     BenchRecord::Get().Add(key + "/learner_peak_rss_mb", hwm, "MB");
-    (void)rss;
   }
   std::printf(
       "\nOne actor core makes %.0f chunks/s here (%.0f env steps/s x %.3f chunks per step): "

@@ -37,14 +37,25 @@ inline v1::NormStats TestStats(int obs_dim, int action_dim) {
   return n;
 }
 
-inline std::unique_ptr<DiffusionPolicy> MakeTestPolicy(uint64_t seed, bool layernorm = false) {
-  const v1::PolicySpec spec = TestSpec(layernorm);
-  auto policy = DiffusionPolicy::Create(
-      spec.model(), spec.sampler(), TestStats(spec.model().obs_dim(), spec.model().action_dim()));
+// TestSpec's network for the given shapes (e.g. a task's), randomly
+// initialised from seed.
+inline std::unique_ptr<DiffusionPolicy> MakeTestPolicy(int obs_dim, int action_dim, int horizon,
+                                                       uint64_t seed, bool layernorm = false) {
+  v1::PolicySpec spec = TestSpec(layernorm);
+  spec.mutable_model()->set_obs_dim(obs_dim);
+  spec.mutable_model()->set_action_dim(action_dim);
+  spec.mutable_model()->set_horizon(horizon);
+  auto policy =
+      DiffusionPolicy::Create(spec.model(), spec.sampler(), TestStats(obs_dim, action_dim));
   EXPECT_TRUE(policy.ok()) << policy.status();
   Rng rng(seed);
   (*policy)->model().InitializeDefault(&rng);
   return std::move(*policy);
+}
+
+inline std::unique_ptr<DiffusionPolicy> MakeTestPolicy(uint64_t seed, bool layernorm = false) {
+  const v1::DiffusionMlpConfig m = TestSpec(layernorm).model();
+  return MakeTestPolicy(m.obs_dim(), m.action_dim(), m.horizon(), seed, layernorm);
 }
 
 }  // namespace dehp::diffusion
