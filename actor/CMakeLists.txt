@@ -1,5 +1,6 @@
-# The actor library: MuJoCo tasks (one file each under tasks/), scripted
-# experts, the Gymnasium-like Env wrapper and the batched env runner.
+# The actor library: MuJoCo tasks (one file each under tasks/; the arm tasks
+# keep their scripted experts in a *_expert.cc beside it), the Gymnasium-like
+# Env wrapper and the batched env runner.
 add_library(dehp_actor
   batched_envs.cc
   env.cc
@@ -10,9 +11,11 @@ add_library(dehp_actor
   horizon_strategy.cc
   strategies.cc
   run_setup.cc
-  tasks/arm_util.cc
+  tasks/capsule_arm.cc
   tasks/bimanual_insertion.cc
+  tasks/bimanual_insertion_expert.cc
   tasks/multi_insertion.cc
+  tasks/multi_insertion_expert.cc
   tasks/point_insert.cc
 )
 add_library(dehp::actor ALIAS dehp_actor)

@@ -1,4 +1,4 @@
-// bimanual_insertion: two 7-DoF capsule arms (actor/tasks/arm_util.h, the
+// bimanual_insertion: two 7-DoF capsule arms (actor/tasks/capsule_arm.h, the
 // arm of multi_insertion) face each other across a table. One picks up a
 // syringe, the other a needle; they meet in mid-air and the needle's tip goes
 // into the syringe's bore.

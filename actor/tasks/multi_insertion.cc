@@ -11,14 +11,14 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "actor/mujoco_util.h"
-#include "actor/tasks/arm_util.h"
+#include "actor/tasks/capsule_arm.h"
+#include "actor/tasks/multi_insertion_internal.h"
 #include "common/dehp/task_setup.h"
 
 namespace dehp::actor {
+namespace multi_insertion_internal {
 namespace {
 
-constexpr int kNumPegs = 3;
-constexpr int kArmDofs = 7;
 constexpr int kHandTreeDofs = kArmDofs + 2;  // arm + two fingers: the only coupled dofs
 constexpr int kObsDim = 49;
 constexpr int kRelativeDim = 15;     // relative_features: 3 x 3 + 3 x 2
@@ -28,12 +28,9 @@ constexpr int kActionDim = 7;
 constexpr double kTimestep = 0.002;
 constexpr int kSubsteps = 20;  // 25 Hz control
 
-// Geometry, metres. The table surface is z = 0.
-constexpr double kPegHalf = 0.010;
-constexpr double kPegHalfHeight = 0.035;
+// Geometry, metres (more in multi_insertion_internal.h).
 constexpr double kPegMass = 0.05;
 constexpr double kFixtureHalf = 0.035;
-constexpr double kFixtureHeight = 0.025;  // = hole depth
 constexpr double kInsertDepth = 0.015;
 constexpr double kFingerOpen = 0.025;  // servo target for gripper = -1
 // Nominal layout in front of the arm; pegs and holes in reversed order so
@@ -133,7 +130,7 @@ std::string BuildXml(const v1::MultiInsertionConfig& c) {
     AppendFixture(HoleWidth(c, k), c.chamfer_mm() * 1e-3, &x);
     x += "    </body>\n";
   }
-  // The arm (arm_util.h): a pedestal, then one capsule per link. Its
+  // The arm (capsule_arm.h): a pedestal, then one capsule per link. Its
   // bodies sit in the world body, as they always have in this model.
   CapsuleArmSpec arm;
   arm.base_body = false;
@@ -153,179 +150,48 @@ std::string BuildXml(const v1::MultiInsertionConfig& c) {
   return x;
 }
 
-// Wraps an angle to [-pi/4, pi/4]: a square peg looks the same every 90°.
-double WrapQuarter(double a) { return a - M_PI_2 * std::round(a / M_PI_2); }
+}  // namespace
 
-// The hand orientation that would turn a rigidly held peg (orientation
-// peg_quat) upright and square to an axis-aligned hole, given the hand's
-// orientation hand_quat: first tilt the peg's axis onto world z, then yaw.
-Quat UprightingHandQuat(const Quat& peg_quat, const Quat& hand_quat) {
-  mjtNum r[9];
-  mju_quat2Mat(r, peg_quat.data());
-  const double u[3] = {r[2], r[5], r[8]};  // peg axis in the world
-  mjtNum tilt[4] = {1, 0, 0, 0};
-  const double s = std::hypot(u[0], u[1]);  // |u x z|
-  if (s > 1e-9) {
-    const mjtNum axis[3] = {u[1] / s, -u[0] / s, 0.0};
-    mju_axisAngle2Quat(tilt, axis, std::atan2(s, u[2]));
-  }
-  mjtNum upright[4], rr[9];
-  mju_mulQuat(upright, tilt, peg_quat.data());
-  mju_quat2Mat(rr, upright);
-  const mjtNum z[3] = {0, 0, 1};
-  mjtNum yaw[4], fix[4], out[4];
-  mju_axisAngle2Quat(yaw, z, WrapQuarter(-std::atan2(rr[3], rr[0])));
-  mju_mulQuat(fix, yaw, tilt);
-  mju_mulQuat(out, fix, hand_quat.data());
-  return {out[0], out[1], out[2], out[3]};
-}
+// ---------------------------------------------------------------------------
+// Task.
 
-class MultiInsertionTask;
-
-class MultiInsertionEnv : public TaskEnv {
- public:
-  explicit MultiInsertionEnv(const MultiInsertionTask* task);
-  void Reset(Rng* rng) override;
-  void Observe(float* obs) const override;
-  void Control(const float* action) override;
-  int StagesDone() const override { return stages_; }
-  const mjData* data() const override { return d_.get(); }
-
-  // State the expert and tests read.
-  const EeState& ee() const { return ee_; }
-  const Vec3& target_pos() const { return target_pos_; }
-  const Quat& target_quat() const { return target_quat_; }
-  Vec3 peg_pos(int k) const;
-  Quat peg_quat(int k) const;
-  Vec3 peg_bottom(int k) const;
-  double peg_yaw(int k) const;
-  const std::array<double, 2>& hole(int k) const { return hole_[k]; }
-  double finger_opening() const;
-
- private:
-  void ApplyOsc();
-  void RefreshEe();
-  bool Inserted(int k) const;
-
-  const MultiInsertionTask* task_;
-  MjDataPtr d_;
-  EeState ee_;
-  Vec3 target_pos_{};
-  Quat target_quat_{};
-  std::array<std::array<double, 2>, kNumPegs> hole_{};
-  int stages_ = 0;
-  // Scratch for the controller, nv x 6 each (row-major 6 x nv).
-  std::vector<mjtNum> jac_, jminv_;
-};
-
-class MultiInsertionExpert : public Expert {
- public:
-  explicit MultiInsertionExpert(const MultiInsertionTask* task) : task_(task) {}
-  void Reset(const TaskEnv& env, Rng* rng) override;
-  void Act(const TaskEnv& env, float* action) override;
-
- private:
-  enum class Phase {
-    kApproach,
-    kDescend,
-    kClose,
-    kLift,
-    kTransport,
-    kAlign,
-    kInsert,
-    kRelease,
-    kRetreat,
-    kIdle
-  };
-  // Waypoint randomisation, drawn for every peg at Reset.
-  struct Plan {
-    double travel_z;     // grasp-site height while moving, m
-    double grasp_below;  // grasp site below the peg top, m
-    double hover;        // peg bottom above the fixture top before inserting, m
-    int close_steps, release_steps;
-  };
-  void Enter(Phase p) {
-    phase_ = p;
-    steps_in_phase_ = 0;
-  }
-
-  const MultiInsertionTask* task_;
-  std::array<Plan, kNumPegs> plan_{};
-  Phase phase_ = Phase::kApproach;
-  int peg_ = 0;
-  int steps_in_phase_ = 0;
-  double yaw_ = 0.0;  // hand yaw held through the grasp
-  Vec3 insert_xy_{};  // controller target xy when the insertion started
-};
-
-class MultiInsertionTask : public Task {
- public:
-  MultiInsertionTask(const v1::TaskConfig& config, MjModelPtr model, int substeps)
-      : config_(config), model_(std::move(model)) {
-    spec_.name = "multi_insertion";
-    spec_.obs_dim = kObsDim + (config.multi_insertion().relative_features() ? kRelativeDim : 0);
-    AppendCapsuleArmObsKeys("robot0", &spec_.obs_keys);
+MultiInsertionTask::MultiInsertionTask(const v1::TaskConfig& config, MjModelPtr model, int substeps)
+    : config_(config), model_(std::move(model)) {
+  spec_.name = "multi_insertion";
+  spec_.obs_dim = kObsDim + (config.multi_insertion().relative_features() ? kRelativeDim : 0);
+  AppendCapsuleArmObsKeys("robot0", &spec_.obs_keys);
+  spec_.obs_keys.insert(spec_.obs_keys.end(),
+                        {{"pegs_pose", 7 * kNumPegs}, {"holes_xy", 2 * kNumPegs}});
+  if (spec_.obs_dim > kObsDim) {
     spec_.obs_keys.insert(spec_.obs_keys.end(),
-                          {{"pegs_pose", 7 * kNumPegs}, {"holes_xy", 2 * kNumPegs}});
-    if (spec_.obs_dim > kObsDim) {
-      spec_.obs_keys.insert(spec_.obs_keys.end(),
-                            {{"pegs_from_eef", 3 * kNumPegs}, {"holes_from_pegs", 2 * kNumPegs}});
-    }
-    spec_.action_dim = kActionDim;
-    spec_.horizon = 16;
-    // Name, stage count and episode limit: one source for every process
-    // (MakeTask has checked the name and max_steps).
-    const TaskFacts facts = *TaskFactsFor(config);
-    spec_.max_steps = facts.max_steps;
-    spec_.num_stages = facts.num_stages;
-    spec_.substeps = substeps;
-    spec_.control_dt = kSubsteps * kTimestep;
-    const v1::MultiInsertionConfig& c = config.multi_insertion();
-    const mjModel* m = model_.get();
-    site_ = RequireId(m, mjOBJ_SITE, "grip");
-    for (int k = 0; k < kNumPegs; ++k) {
-      hole_width_[k] = HoleWidth(c, k);
-      const std::string n = std::to_string(k + 1);
-      const int peg = RequireId(m, mjOBJ_BODY, ("peg" + n).c_str());
-      peg_qpos_[k] = m->jnt_qposadr[m->body_jntadr[peg]];
-      hole_mocap_[k] = m->body_mocapid[RequireId(m, mjOBJ_BODY, ("hole" + n).c_str())];
-    }
-    finger_qpos_[0] = m->jnt_qposadr[RequireId(m, mjOBJ_JOINT, "finger_l")];
-    finger_qpos_[1] = m->jnt_qposadr[RequireId(m, mjOBJ_JOINT, "finger_r")];
-    max_step_ = c.max_step_mm() * 1e-3;
-    max_rot_ = c.max_rotation_deg() * M_PI / 180.0;
-    jitter_ = c.randomization_mm() * 1e-3;
-    yaw_range_ = c.peg_yaw_deg() * M_PI / 180.0;
+                          {{"pegs_from_eef", 3 * kNumPegs}, {"holes_from_pegs", 2 * kNumPegs}});
   }
-  const TaskSpec& spec() const override { return spec_; }
-  const mjModel* model() const override { return model_.get(); }
-  const v1::TaskConfig& config() const override { return config_; }
-  std::unique_ptr<TaskEnv> NewEnv() const override {
-    return std::make_unique<MultiInsertionEnv>(this);
+  spec_.action_dim = kActionDim;
+  spec_.horizon = 16;
+  // Name, stage count and episode limit: one source for every process
+  // (MakeTask has checked the name and max_steps).
+  const TaskFacts facts = *TaskFactsFor(config);
+  spec_.max_steps = facts.max_steps;
+  spec_.num_stages = facts.num_stages;
+  spec_.substeps = substeps;
+  spec_.control_dt = kSubsteps * kTimestep;
+  const v1::MultiInsertionConfig& c = config.multi_insertion();
+  const mjModel* m = model_.get();
+  site_ = RequireId(m, mjOBJ_SITE, "grip");
+  for (int k = 0; k < kNumPegs; ++k) {
+    hole_width_[k] = HoleWidth(c, k);
+    const std::string n = std::to_string(k + 1);
+    const int peg = RequireId(m, mjOBJ_BODY, ("peg" + n).c_str());
+    peg_qpos_[k] = m->jnt_qposadr[m->body_jntadr[peg]];
+    hole_mocap_[k] = m->body_mocapid[RequireId(m, mjOBJ_BODY, ("hole" + n).c_str())];
   }
-  std::unique_ptr<Expert> NewExpert() const override {
-    return std::make_unique<MultiInsertionExpert>(this);
-  }
-
-  int site() const { return site_; }
-  int peg_qpos(int k) const { return peg_qpos_[k]; }
-  int hole_mocap(int k) const { return hole_mocap_[k]; }
-  int finger_qpos(int i) const { return finger_qpos_[i]; }
-  double hole_width(int k) const { return hole_width_[k]; }
-  double max_step() const { return max_step_; }
-  double max_rot() const { return max_rot_; }
-  double jitter() const { return jitter_; }
-  double yaw_range() const { return yaw_range_; }
-
- private:
-  v1::TaskConfig config_;
-  MjModelPtr model_;
-  TaskSpec spec_;
-  int site_ = -1;
-  int peg_qpos_[kNumPegs] = {0}, hole_mocap_[kNumPegs] = {0}, finger_qpos_[2] = {0};
-  double hole_width_[kNumPegs] = {0};
-  double max_step_ = 0, max_rot_ = 0, jitter_ = 0, yaw_range_ = 0;
-};
+  finger_qpos_[0] = m->jnt_qposadr[RequireId(m, mjOBJ_JOINT, "finger_l")];
+  finger_qpos_[1] = m->jnt_qposadr[RequireId(m, mjOBJ_JOINT, "finger_r")];
+  max_step_ = c.max_step_mm() * 1e-3;
+  max_rot_ = c.max_rotation_deg() * M_PI / 180.0;
+  jitter_ = c.randomization_mm() * 1e-3;
+  yaw_range_ = c.peg_yaw_deg() * M_PI / 180.0;
+}
 
 // ---------------------------------------------------------------------------
 // Environment.
@@ -400,38 +266,7 @@ void MultiInsertionEnv::RefreshEe() {
   }
 }
 
-Vec3 MultiInsertionEnv::peg_pos(int k) const {
-  const mjtNum* q = d_->qpos + task_->peg_qpos(k);
-  return {q[0], q[1], q[2]};
-}
-
-Quat MultiInsertionEnv::peg_quat(int k) const {
-  const mjtNum* q = d_->qpos + task_->peg_qpos(k) + 3;
-  const double s = q[0] < 0 ? -1.0 : 1.0;  // q and -q are the same rotation
-  return {s * q[0], s * q[1], s * q[2], s * q[3]};
-}
-
-Vec3 MultiInsertionEnv::peg_bottom(int k) const {
-  const Quat q = peg_quat(k);
-  const mjtNum down[3] = {0, 0, -kPegHalfHeight};
-  mjtNum off[3];
-  mju_rotVecQuat(off, down, q.data());
-  const Vec3 p = peg_pos(k);
-  return {p[0] + off[0], p[1] + off[1], p[2] + off[2]};
-}
-
-double MultiInsertionEnv::peg_yaw(int k) const {
-  const Quat q = peg_quat(k);
-  mjtNum r[9];
-  mju_quat2Mat(r, q.data());
-  return std::atan2(r[3], r[0]);
-}
-
-double MultiInsertionEnv::finger_opening() const {
-  return d_->qpos[task_->finger_qpos(0)] + d_->qpos[task_->finger_qpos(1)];
-}
-
-bool MultiInsertionEnv::Inserted(int k) const {
+[[gnu::always_inline]] inline bool MultiInsertionEnv::Inserted(int k) const {
   const Vec3 b = peg_bottom(k);
   const double half = task_->hole_width(k) / 2;
   return b[2] < kFixtureHeight - kInsertDepth && std::abs(b[0] - hole_[k][0]) < half &&
@@ -523,10 +358,11 @@ void MultiInsertionEnv::Control(const float* action) {
   while (stages_ < kNumPegs && Inserted(stages_)) ++stages_;
 }
 
-// The same controller as CapsuleArmController::ApplyTorques (arm_util.h says
+// The same controller as CapsuleArmController::ApplyTorques (capsule_arm.h says
 // why this copy stays for now); tests/actor/golden_trace_test.cc holds it to
-// its published bits.
-void MultiInsertionEnv::ApplyOsc() {
+// its published bits. Forced inline into Control, as it always was when the
+// class had internal linkage: the inlined code rounds as published.
+[[gnu::always_inline]] inline void MultiInsertionEnv::ApplyOsc() {
   const mjModel* m = task_->model();
   mjData* d = d_.get();
   const int nv = m->nv, s = task_->site();
@@ -582,167 +418,14 @@ void MultiInsertionEnv::ApplyOsc() {
   }
 }
 
-// ---------------------------------------------------------------------------
-// Scripted expert.
-
-void MultiInsertionExpert::Reset(const TaskEnv& env, Rng* rng) {
-  for (Plan& p : plan_) {
-    p.travel_z = 0.15 + 0.03 * rng->Uniform();
-    p.grasp_below = 0.017 + 0.006 * rng->Uniform();
-    p.hover = 0.006 + 0.004 * rng->Uniform();
-    p.close_steps = 5 + static_cast<int>(rng->UniformInt(3));
-    p.release_steps = 4 + static_cast<int>(rng->UniformInt(3));
-  }
-  peg_ = env.StagesDone();
-  Enter(peg_ < kNumPegs ? Phase::kApproach : Phase::kIdle);
-}
-
-void MultiInsertionExpert::Act(const TaskEnv& env, float* action) {
-  const auto& e = static_cast<const MultiInsertionEnv&>(env);
-  const EeState& ee = e.ee();
-  const Vec3& tgt = e.target_pos();
-  ++steps_in_phase_;
-  if (peg_ < e.StagesDone()) {
-    // The current peg counted (possibly while still pushing): let go.
-    if (phase_ == Phase::kInsert || phase_ == Phase::kAlign) Enter(Phase::kRelease);
-  }
-  const int k = std::min(peg_, kNumPegs - 1);
-  const Vec3 peg = e.peg_pos(k), bottom = e.peg_bottom(k);
-  const auto& hole = e.hole(k);
-  const Plan& plan = plan_[k];
-  const double travel_z = plan.travel_z;
-  const double peg_top = bottom[2] + 2 * kPegHalfHeight;
-  // Hand yaw from its y axis (the finger direction), see DownQuat.
-  const double hand_yaw = std::atan2(-ee.mat[1], ee.mat[4]);
-
-  Vec3 goal = ee.pos;  // grasp-site goal
-  // Hand orientation goal: straight down at the grasp yaw unless a phase
-  // steers the held peg upright.
-  Quat want = DownQuat(yaw_);
-  const Quat upright = UprightingHandQuat(e.peg_quat(k), ee.quat);
-  double grip = -1.0;
-  bool integrate_xy = false;  // goal xy is a correction added to the target
-  Vec3 correction{};
-  switch (phase_) {
-    case Phase::kApproach: {
-      yaw_ = WrapQuarter(e.peg_yaw(k));
-      want = DownQuat(yaw_);
-      goal = {peg[0], peg[1], travel_z};
-      // Only come down once over the peg (cuts the corner high above it).
-      const double dxy = std::hypot(ee.pos[0] - peg[0], ee.pos[1] - peg[1]);
-      if (dxy < 0.03) goal[2] = std::max(peg_top + 0.03, ee.pos[2] - 0.01);
-      if (dxy < 0.004 && std::abs(WrapQuarter(hand_yaw - yaw_)) < 0.05) Enter(Phase::kDescend);
-      break;
-    }
-    case Phase::kDescend: {
-      yaw_ = WrapQuarter(e.peg_yaw(k));
-      want = DownQuat(yaw_);
-      const double grasp_z = peg_top - plan.grasp_below;
-      const double dxy = std::hypot(ee.pos[0] - peg[0], ee.pos[1] - peg[1]);
-      goal = {peg[0], peg[1], dxy < 0.003 ? grasp_z : ee.pos[2]};
-      if (std::abs(ee.pos[2] - grasp_z) < 0.003 && dxy < 0.003) Enter(Phase::kClose);
-      break;
-    }
-    case Phase::kClose:
-      grip = 1.0;
-      goal = tgt;
-      if (steps_in_phase_ >= plan.close_steps) Enter(Phase::kLift);
-      break;
-    case Phase::kLift: {
-      grip = 1.0;
-      goal = {tgt[0], tgt[1], travel_z};
-      if (ee.pos[2] > travel_z - 0.01) {
-        const double open = e.finger_opening();
-        const bool held =
-            open > 2 * kPegHalf - 0.003 && open < 2 * kPegHalf + 0.004 && bottom[2] > 0.03;
-        Enter(held ? Phase::kTransport : Phase::kApproach);
-      }
-      break;
-    }
-    case Phase::kTransport: {
-      grip = 1.0;
-      // Carry the peg bottom over the hole, turning the peg square to it.
-      want = upright;
-      goal = {hole[0] + ee.pos[0] - bottom[0], hole[1] + ee.pos[1] - bottom[1], travel_z};
-      const double err = std::hypot(hole[0] - bottom[0], hole[1] - bottom[1]);
-      if (ee.pos[2] - bottom[2] > 0.09) {
-        Enter(Phase::kApproach);  // dropped it
-      } else if (err < 0.005) {
-        Enter(Phase::kAlign);
-      }
-      break;
-    }
-    case Phase::kAlign: {
-      grip = 1.0;
-      want = upright;
-      integrate_xy = true;
-      correction = {0.5 * (hole[0] - bottom[0]), 0.5 * (hole[1] - bottom[1]), 0};
-      goal[2] = ee.pos[2] + (kFixtureHeight + plan.hover - bottom[2]);
-      const double err = std::hypot(hole[0] - bottom[0], hole[1] - bottom[1]);
-      const double speed = std::hypot(ee.linvel[0], ee.linvel[1]);
-      // The tolerance grows with time so that action noise cannot stall it,
-      // up to half the clearance (the per-side gap).
-      const double clearance = task_->hole_width(k) - 2 * kPegHalf;
-      const double tol =
-          std::min(0.0004 + 0.00002 * steps_in_phase_, std::max(0.0004, 0.5 * clearance));
-      if (ee.pos[2] - bottom[2] > 0.09) {
-        Enter(Phase::kApproach);
-      } else if (err < tol && std::abs(bottom[2] - kFixtureHeight - plan.hover) < 0.003 &&
-                 speed < 0.02) {
-        insert_xy_ = tgt;
-        Enter(Phase::kInsert);
-      }
-      break;
-    }
-    case Phase::kInsert: {
-      grip = 1.0;
-      want = upright;
-      // A gentle push (about Λ_z · Kp · 8 mm) that the grasp can transmit
-      // without the peg turning in the fingers.
-      goal = {insert_xy_[0], insert_xy_[1], ee.pos[2] - 0.008};
-      // Jammed or tipped in the fingers: back out and align again.
-      mjtNum r[9];
-      mju_quat2Mat(r, e.peg_quat(k).data());
-      if (steps_in_phase_ > 30 || r[8] < std::cos(0.1)) Enter(Phase::kAlign);
-      break;
-    }
-    case Phase::kRelease:
-      grip = -1.0;
-      want = DownQuat(hand_yaw);
-      goal = tgt;
-      if (steps_in_phase_ >= plan.release_steps) Enter(Phase::kRetreat);
-      break;
-    case Phase::kRetreat:
-      want = DownQuat(hand_yaw);
-      goal = {tgt[0], tgt[1], travel_z};
-      if (ee.pos[2] > travel_z - 0.015) {
-        peg_ = e.StagesDone();
-        if (peg_ >= kNumPegs) {
-          Enter(Phase::kIdle);
-        } else {
-          Enter(Phase::kApproach);
-        }
-      }
-      break;
-    case Phase::kIdle:
-      goal = tgt;
-      break;
-  }
-
-  for (int i = 0; i < 3; ++i) {
-    const double step = integrate_xy && i < 2 ? correction[i] : goal[i] - tgt[i];
-    action[i] = static_cast<float>(std::clamp(step / task_->max_step(), -1.0, 1.0));
-  }
-  const Vec3 rot = RotationError(want, e.target_quat());
-  for (int i = 0; i < 3; ++i) {
-    action[3 + i] = static_cast<float>(std::clamp(rot[i] / task_->max_rot(), -1.0, 1.0));
-  }
-  action[6] = static_cast<float>(grip);
-}
-
-}  // namespace
+}  // namespace multi_insertion_internal
 
 absl::StatusOr<std::unique_ptr<Task>> MakeMultiInsertion(const v1::TaskConfig& config) {
+  using multi_insertion_internal::BuildXml;
+  using multi_insertion_internal::kNumPegs;
+  using multi_insertion_internal::kSubsteps;
+  using multi_insertion_internal::kTimestep;
+  using multi_insertion_internal::MultiInsertionTask;
   const v1::MultiInsertionConfig& c = config.multi_insertion();
   auto bad = [](const std::string& m) {
     return absl::InvalidArgumentError(absl::StrCat("multi_insertion: ", m));

@@ -21,8 +21,8 @@
 // the full model gives this arm's M⁻¹ Jᵀ. Λ is about 4-5 kg in translation,
 // so the stiffness is about 2000 N/m; the target is kept within 2 cm and 0.3
 // rad of the hand, which bounds the force of a blocked hand to about 40 N.
-#ifndef DEHP_ACTOR_TASKS_ARM_UTIL_H_
-#define DEHP_ACTOR_TASKS_ARM_UTIL_H_
+#ifndef DEHP_ACTOR_TASKS_CAPSULE_ARM_H_
+#define DEHP_ACTOR_TASKS_CAPSULE_ARM_H_
 
 #include <array>
 #include <string>
@@ -163,4 +163,4 @@ void ArmAction(const CapsuleArmController& arm, const Vec3& step, const Quat& wa
 
 }  // namespace dehp::actor
 
-#endif  // DEHP_ACTOR_TASKS_ARM_UTIL_H_
+#endif  // DEHP_ACTOR_TASKS_CAPSULE_ARM_H_

@@ -1,4 +1,4 @@
-#include "actor/tasks/arm_util.h"
+#include "actor/tasks/capsule_arm.h"
 
 #include <Eigen/Dense>
 #include <algorithm>
