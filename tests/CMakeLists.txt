@@ -98,6 +98,10 @@ target_link_libraries(policy_probe PRIVATE dehp_actor)
 dehp_test(actor_multi_insertion_test actor/multi_insertion_test.cc)
 target_link_libraries(actor_multi_insertion_test PRIVATE dehp_actor)
 
+# Every task against the contract of actor/task.h and actor/env.h.
+dehp_test(actor_task_contract_test actor/task_contract_test.cc)
+target_link_libraries(actor_task_contract_test PRIVATE dehp_actor)
+
 # The arm experts' golden traces hold for the default x86-64-v3 build only.
 dehp_test(actor_golden_trace_test actor/golden_trace_test.cc)
 target_link_libraries(actor_golden_trace_test PRIVATE dehp_actor)

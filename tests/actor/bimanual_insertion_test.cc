@@ -14,9 +14,14 @@
 #include "actor/task.h"
 #include "common/rng.h"
 #include "common/text_config.h"
+#include "tests/actor/task_test_util.h"
 
 namespace dehp::actor {
 namespace {
+
+using testing::ExpertEpisode;
+using testing::MustMakeTask;
+using testing::RunExpert;
 
 // Observation layout as documented in bimanual_insertion.h.
 constexpr int kSyringeObs = 44;  // centre (3), quaternion (4)
@@ -32,12 +37,6 @@ v1::TaskConfig Config(const std::string& text) {
   v1::TaskConfig config;
   EXPECT_TRUE(ParseTextConfig("name: 'bimanual_insertion' " + text, "test", &config).ok());
   return config;
-}
-
-std::unique_ptr<Task> MustMake(const v1::TaskConfig& config) {
-  auto task = MakeTask(config);
-  EXPECT_TRUE(task.ok()) << task.status();
-  return std::move(*task);
 }
 
 // The needle tip relative to the bore, from the observation: axial > 0 in
@@ -60,40 +59,8 @@ TipInBore Tip(const std::vector<float>& obs) {
   return {axial, std::sqrt(r2)};
 }
 
-struct Episode {
-  bool success = false;
-  bool warning = false;
-  std::vector<int> stages;              // after each step
-  std::vector<std::vector<float>> obs;  // after each step
-};
-
-// shove: once aligned (stage 2), the needle arm's x action is -1 (full speed
-// toward the syringe), so the target runs 2 cm ahead of the hand: about 40 N.
-Episode RunExpert(const Task& task, double noise, uint64_t seed, int max_steps = 0,
-                  bool shove = false) {
-  Env env(&task, noise);
-  auto expert = task.NewExpert();
-  std::vector<float> obs(task.spec().obs_dim), act(task.spec().action_dim);
-  Rng rng(7, seed);
-  env.Reset(&rng, obs.data());
-  expert->Reset(env.task_env(), &rng);
-  Episode e;
-  for (;;) {
-    expert->Act(env.task_env(), act.data());
-    if (shove && env.task_env().StagesDone() >= 2) act[7] = -1.0f;
-    const StepResult r = env.Step(act.data(), &rng, obs.data());
-    e.stages.push_back(r.stages_done);
-    e.obs.push_back(obs);
-    if (r.done() || (max_steps > 0 && env.t() >= max_steps)) {
-      e.success = r.terminated;
-      e.warning = r.warning;
-      return e;
-    }
-  }
-}
-
 TEST(BimanualInsertionTest, SpecDescribesTheTask) {
-  auto task = MustMake(Config(""));
+  auto task = MustMakeTask(Config(""));
   const TaskSpec& s = task->spec();
   EXPECT_EQ(s.name, "bimanual_insertion");
   EXPECT_EQ(s.obs_dim, 64);
@@ -107,35 +74,17 @@ TEST(BimanualInsertionTest, SpecDescribesTheTask) {
   EXPECT_EQ(task->model()->neq, 0);
 }
 
-TEST(BimanualInsertionTest, ExpertSucceedsWithoutNoise) {
-  auto task = MustMake(Config(""));
-  int ok = 0;
-  for (int seed = 0; seed < 20; ++seed) {
-    const Episode e = RunExpert(*task, 0.0, seed);
-    EXPECT_FALSE(e.warning) << "seed " << seed;
-    ok += e.success;
-  }
-  EXPECT_GE(ok, 18);
-}
-
-TEST(BimanualInsertionTest, ExpertToleratesActionNoise) {
-  auto task = MustMake(Config("action_noise: 0.1"));
-  int ok = 0;
-  for (int seed = 100; seed < 110; ++seed) ok += RunExpert(*task, 0.1, seed).success;
-  EXPECT_GE(ok, 7);
-}
-
-TEST(BimanualInsertionTest, StagesSwitchOnInOrderAndStayLatched) {
-  auto task = MustMake(Config(""));
-  const Episode e = RunExpert(*task, 0.0, 3);
+// Each stage switches on at its own event (the order and the latch are in
+// task_contract_test.cc).
+TEST(BimanualInsertionTest, EachStageSwitchesOnAtItsEvent) {
+  auto task = MustMakeTask(Config(""));
+  const ExpertEpisode e = RunExpert(*task, 0.0, Rng(7, 3));
   ASSERT_TRUE(e.success);
   EXPECT_EQ(e.stages.back(), 3);
   EXPECT_EQ(e.stages.front(), 0);
   int prev = 0;
   for (size_t t = 0; t < e.stages.size(); ++t) {
     const int s = e.stages[t];
-    ASSERT_GE(s, prev) << "stages went back at step " << t;
-    ASSERT_LE(s, prev + 1) << "two stages at once at step " << t;
     const TipInBore tip = Tip(e.obs[t]);
     if (s == 1 && prev == 0) {
       // Both objects up in the air, the needle still far from the bore.
@@ -155,9 +104,9 @@ TEST(BimanualInsertionTest, StagesSwitchOnInOrderAndStayLatched) {
 TEST(BimanualInsertionTest, NeedleStaysInsideTheBoreWalls) {
   // Past the chamfer the tip's axis can be at most the radial clearance (plus
   // contact softness) off the bore's axis.
-  auto task = MustMake(Config(""));
+  auto task = MustMakeTask(Config(""));
   for (int seed = 0; seed < 3; ++seed) {
-    const Episode e = RunExpert(*task, 0.0, seed);
+    const ExpertEpisode e = RunExpert(*task, 0.0, Rng(7, seed));
     ASSERT_TRUE(e.success) << "seed " << seed;
     for (size_t t = 0; t < e.obs.size(); ++t) {
       const TipInBore tip = Tip(e.obs[t]);
@@ -169,10 +118,17 @@ TEST(BimanualInsertionTest, NeedleStaysInsideTheBoreWalls) {
 }
 
 TEST(BimanualInsertionTest, NeedleOneMillimetreTooWideNeverReachesDepth) {
-  auto task = MustMake(Config("bimanual_insertion { tip_radius_mm: 4 allow_interference: true }"));
+  auto task =
+      MustMakeTask(Config("bimanual_insertion { tip_radius_mm: 4 allow_interference: true }"));
   for (int seed = 0; seed < 4; ++seed) {
     const bool shove = seed >= 2;
-    const Episode e = RunExpert(*task, 0.0, seed, 300, shove);
+    // Shoved: once aligned (stage 2), the needle arm's x action is -1 (full
+    // speed toward the syringe), so the target runs 2 cm ahead of the hand:
+    // about 40 N.
+    auto push = [shove](const TaskEnv& env, float* act) {
+      if (shove && env.StagesDone() >= 2) act[7] = -1.0f;
+    };
+    const ExpertEpisode e = RunExpert(*task, 0.0, Rng(7, seed), 300, push);
     EXPECT_FALSE(e.success);
     double deepest = 1.0;
     for (size_t t = 0; t < e.obs.size(); ++t) {
@@ -188,21 +144,8 @@ TEST(BimanualInsertionTest, NeedleOneMillimetreTooWideNeverReachesDepth) {
   }
 }
 
-TEST(BimanualInsertionTest, SameSeedGivesBitIdenticalTrajectory) {
-  auto task = MustMake(Config("action_noise: 0.1"));
-  const Episode a = RunExpert(*task, 0.1, 11, 120);
-  const Episode b = RunExpert(*task, 0.1, 11, 120);
-  const Episode c = RunExpert(*task, 0.1, 12, 120);
-  ASSERT_EQ(a.obs.size(), b.obs.size());
-  for (size_t t = 0; t < a.obs.size(); ++t) {
-    ASSERT_EQ(std::memcmp(a.obs[t].data(), b.obs[t].data(), a.obs[t].size() * sizeof(float)), 0)
-        << "step " << t;
-  }
-  EXPECT_NE(a.obs.back(), c.obs.back());
-}
-
 TEST(BimanualInsertionTest, ObjectsAreJitteredWithinTheSquare) {
-  auto task = MustMake(Config(""));
+  auto task = MustMakeTask(Config(""));
   auto env = task->NewEnv();
   std::vector<float> obs(task->spec().obs_dim);
   // Syringe xy, needle xy: min and max over resets.
@@ -227,7 +170,7 @@ TEST(BimanualInsertionTest, ObjectsAreJitteredWithinTheSquare) {
 }
 
 TEST(BimanualInsertionTest, ZeroActionHoldsBothHandsStill) {
-  auto task = MustMake(Config(""));
+  auto task = MustMakeTask(Config(""));
   Env env(task.get(), 0.0);
   std::vector<float> obs(task->spec().obs_dim), act(task->spec().action_dim, 0.0f);
   act[6] = act[13] = -1.0f;  // grippers open, as at reset

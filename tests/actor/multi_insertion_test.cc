@@ -9,14 +9,19 @@
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "actor/env.h"
 #include "actor/task.h"
 #include "common/rng.h"
-#include "absl/strings/str_cat.h"
 #include "common/text_config.h"
+#include "tests/actor/task_test_util.h"
 
 namespace dehp::actor {
 namespace {
+
+using testing::ExpertEpisode;
+using testing::MustMakeTask;
+using testing::RunExpert;
 
 // Geometry and observation layout as documented in multi_insertion.h.
 constexpr double kFixtureTop = 0.025;     // hole depth, m
@@ -31,12 +36,6 @@ v1::TaskConfig Config(const std::string& text) {
   return config;
 }
 
-std::unique_ptr<Task> MustMake(const v1::TaskConfig& config) {
-  auto task = MakeTask(config);
-  EXPECT_TRUE(task.ok()) << task.status();
-  return std::move(*task);
-}
-
 // World position of peg k's bottom centre, from the observation.
 std::array<double, 3> PegBottom(const std::vector<float>& obs, int k) {
   const float* p = &obs[kPegObs + 7 * k];
@@ -46,38 +45,8 @@ std::array<double, 3> PegBottom(const std::vector<float>& obs, int k) {
   return {p[0] - kPegHalfHeight * ax, p[1] - kPegHalfHeight * ay, p[2] - kPegHalfHeight * az};
 }
 
-struct Episode {
-  bool success = false;
-  bool warning = false;
-  int steps = 0;
-  std::vector<int> stages;              // after each step
-  std::vector<std::vector<float>> obs;  // after each step
-};
-
-Episode RunExpert(const Task& task, double noise, uint64_t seed, int max_steps = 0) {
-  Env env(&task, noise);
-  auto expert = task.NewExpert();
-  std::vector<float> obs(task.spec().obs_dim), act(task.spec().action_dim);
-  Rng rng(7, seed);
-  env.Reset(&rng, obs.data());
-  expert->Reset(env.task_env(), &rng);
-  Episode e;
-  for (;;) {
-    expert->Act(env.task_env(), act.data());
-    const StepResult r = env.Step(act.data(), &rng, obs.data());
-    e.stages.push_back(r.stages_done);
-    e.obs.push_back(obs);
-    if (r.done() || (max_steps > 0 && env.t() >= max_steps)) {
-      e.success = r.terminated;
-      e.warning = r.warning;
-      e.steps = env.t();
-      return e;
-    }
-  }
-}
-
 TEST(MultiInsertionTest, SpecDescribesTheTask) {
-  auto task = MustMake(Config(""));
+  auto task = MustMakeTask(Config(""));
   const TaskSpec& s = task->spec();
   EXPECT_EQ(s.name, "multi_insertion");
   EXPECT_EQ(s.obs_dim, 49);
@@ -90,11 +59,11 @@ TEST(MultiInsertionTest, SpecDescribesTheTask) {
 }
 
 TEST(MultiInsertionTest, RelativeFeaturesAreClippedDifferencesOfTheAbsoluteOnes) {
-  auto plain = MustMake(Config(""));
-  auto rel = MustMake(Config("multi_insertion { relative_features: true }"));
+  auto plain = MustMakeTask(Config(""));
+  auto rel = MustMakeTask(Config("multi_insertion { relative_features: true }"));
   ASSERT_EQ(rel->spec().obs_dim, 64);
-  const Episode a = RunExpert(*plain, 0.05, 3, 400);
-  const Episode b = RunExpert(*rel, 0.05, 3, 400);
+  const ExpertEpisode a = RunExpert(*plain, 0.05, Rng(7, 3), 400);
+  const ExpertEpisode b = RunExpert(*rel, 0.05, Rng(7, 3), 400);
   ASSERT_EQ(a.obs.size(), b.obs.size());
   int clipped = 0, unclipped = 0;
   for (size_t t = 0; t < b.obs.size(); t += 7) {
@@ -123,24 +92,12 @@ TEST(MultiInsertionTest, RelativeFeaturesAreClippedDifferencesOfTheAbsoluteOnes)
 // (configs/multi_insertion_rack_dt4.textproto).
 const char* const kPhysics[] = {"", "physics { timestep_ms: 4 }"};
 
-TEST(MultiInsertionTest, ExpertSucceedsWithoutNoise) {
-  for (const char* physics : kPhysics) {
-    auto task = MustMake(Config(physics));
-    int ok = 0;
-    for (int seed = 0; seed < 20; ++seed) {
-      const Episode e = RunExpert(*task, 0.0, seed);
-      EXPECT_FALSE(e.warning) << "seed " << seed << " " << physics;
-      ok += e.success;
-    }
-    EXPECT_GE(ok, 19) << physics;
-  }
-}
-
 TEST(MultiInsertionTest, PhysicsConfigSetsTimestepAndSubsteps) {
-  auto base = MustMake(Config(""));
+  auto base = MustMakeTask(Config(""));
   EXPECT_EQ(base->spec().substeps, 20);
-  auto fast = MustMake(Config("physics { timestep_ms: 4 iterations: 30 tolerance: 1e-7 "
-                              "solver: 'cg' cone: 'elliptic' }"));
+  auto fast =
+      MustMakeTask(Config("physics { timestep_ms: 4 iterations: 30 tolerance: 1e-7 "
+                          "solver: 'cg' cone: 'elliptic' }"));
   EXPECT_EQ(fast->spec().substeps, 10);
   EXPECT_DOUBLE_EQ(fast->spec().control_dt, base->spec().control_dt);
   // The same actions move the hand about as far in the same 40 ms.
@@ -178,23 +135,16 @@ TEST(MultiInsertionTest, PhysicsConfigSetsTimestepAndSubsteps) {
   EXPECT_FALSE(MakeTask(point).ok());
 }
 
-TEST(MultiInsertionTest, ExpertToleratesActionNoise) {
-  auto task = MustMake(Config("action_noise: 0.1"));
-  int ok = 0;
-  for (int seed = 100; seed < 110; ++seed) ok += RunExpert(*task, 0.1, seed).success;
-  EXPECT_GE(ok, 8);
-}
-
-TEST(MultiInsertionTest, StagesSwitchOnInOrderAndStayLatched) {
-  auto task = MustMake(Config(""));
-  const Episode e = RunExpert(*task, 0.0, 3);
+// Stage s switches on when peg s sits in hole s (the order and the latch are
+// in task_contract_test.cc).
+TEST(MultiInsertionTest, EachStageIsItsPegSeatedInItsHole) {
+  auto task = MustMakeTask(Config(""));
+  const ExpertEpisode e = RunExpert(*task, 0.0, Rng(7, 3));
   ASSERT_TRUE(e.success);
   EXPECT_EQ(e.stages.back(), 3);
   int prev = 0;
   for (size_t t = 0; t < e.stages.size(); ++t) {
     const int s = e.stages[t];
-    ASSERT_GE(s, prev) << "stages went back at step " << t;
-    ASSERT_LE(s, prev + 1) << "two stages at once at step " << t;
     if (s > prev) {
       // Stage s is peg s-1 sitting in hole s-1 to depth; later pegs are still
       // far from their holes.
@@ -215,44 +165,31 @@ TEST(MultiInsertionTest, StagesSwitchOnInOrderAndStayLatched) {
 
 TEST(MultiInsertionTest, PegOneMillimetreTooWideNeverReachesDepth) {
   for (const char* physics : kPhysics) {
-  SCOPED_TRACE(physics);
-  auto task = MustMake(Config(
-      absl::StrCat("multi_insertion { peg1_clearance_mm: -1 allow_interference: true } ", physics)));
-  for (int seed = 0; seed < 3; ++seed) {
-    const Episode e = RunExpert(*task, 0.0, seed, 300);
-    EXPECT_FALSE(e.success);
-    double lowest_near_hole = 1.0;
-    for (size_t t = 0; t < e.obs.size(); ++t) {
-      ASSERT_EQ(e.stages[t], 0) << "seed " << seed << " step " << t;
-      const auto b = PegBottom(e.obs[t], 0);
-      const float* hole = &e.obs[t][kHoleObs];
-      if (std::hypot(b[0] - hole[0], b[1] - hole[1]) < 0.01) {
-        lowest_near_hole = std::min(lowest_near_hole, b[2]);
+    SCOPED_TRACE(physics);
+    auto task = MustMakeTask(Config(absl::StrCat(
+        "multi_insertion { peg1_clearance_mm: -1 allow_interference: true } ", physics)));
+    for (int seed = 0; seed < 3; ++seed) {
+      const ExpertEpisode e = RunExpert(*task, 0.0, Rng(7, seed), 300);
+      EXPECT_FALSE(e.success);
+      double lowest_near_hole = 1.0;
+      for (size_t t = 0; t < e.obs.size(); ++t) {
+        ASSERT_EQ(e.stages[t], 0) << "seed " << seed << " step " << t;
+        const auto b = PegBottom(e.obs[t], 0);
+        const float* hole = &e.obs[t][kHoleObs];
+        if (std::hypot(b[0] - hole[0], b[1] - hole[1]) < 0.01) {
+          lowest_near_hole = std::min(lowest_near_hole, b[2]);
+        }
       }
+      // The expert did press the peg onto the mouth (down into the 1.5 mm
+      // chamfer), but it stayed there: more than 20 mm above the hole bottom.
+      EXPECT_LT(lowest_near_hole, kFixtureTop + 0.001) << "seed " << seed;
+      EXPECT_GT(lowest_near_hole, kFixtureTop - 0.005) << "seed " << seed;
     }
-    // The expert did press the peg onto the mouth (down into the 1.5 mm
-    // chamfer), but it stayed there: more than 20 mm above the hole bottom.
-    EXPECT_LT(lowest_near_hole, kFixtureTop + 0.001) << "seed " << seed;
-    EXPECT_GT(lowest_near_hole, kFixtureTop - 0.005) << "seed " << seed;
   }
-  }
-}
-
-TEST(MultiInsertionTest, SameSeedGivesBitIdenticalTrajectory) {
-  auto task = MustMake(Config("action_noise: 0.1"));
-  const Episode a = RunExpert(*task, 0.1, 11, 150);
-  const Episode b = RunExpert(*task, 0.1, 11, 150);
-  const Episode c = RunExpert(*task, 0.1, 12, 150);
-  ASSERT_EQ(a.obs.size(), b.obs.size());
-  for (size_t t = 0; t < a.obs.size(); ++t) {
-    ASSERT_EQ(std::memcmp(a.obs[t].data(), b.obs[t].data(), a.obs[t].size() * sizeof(float)), 0)
-        << "step " << t;
-  }
-  EXPECT_NE(a.obs.back(), c.obs.back());
 }
 
 TEST(MultiInsertionTest, ObjectsAreJitteredWithinTheSquare) {
-  auto task = MustMake(Config(""));
+  auto task = MustMakeTask(Config(""));
   auto env = task->NewEnv();
   std::vector<float> obs(task->spec().obs_dim);
   // Peg xy (3 x 2) then hole xy (3 x 2): min and max over resets.
@@ -278,7 +215,7 @@ TEST(MultiInsertionTest, ObjectsAreJitteredWithinTheSquare) {
 }
 
 TEST(MultiInsertionTest, SharedJitterMovesAllPegsTogetherAndAllHolesTogether) {
-  auto task = MustMake(Config("multi_insertion { shared_jitter: true randomization_mm: 20 }"));
+  auto task = MustMakeTask(Config("multi_insertion { shared_jitter: true randomization_mm: 20 }"));
   auto env = task->NewEnv();
   std::vector<float> obs(task->spec().obs_dim);
   double peg_spread = 0, hole_spread = 0, rack_minus_plate = 0;
@@ -314,7 +251,7 @@ TEST(MultiInsertionTest, SharedJitterMovesAllPegsTogetherAndAllHolesTogether) {
 }
 
 TEST(MultiInsertionTest, ZeroActionHoldsTheHandStill) {
-  auto task = MustMake(Config(""));
+  auto task = MustMakeTask(Config(""));
   Env env(task.get(), 0.0);
   std::vector<float> obs(task->spec().obs_dim), act(task->spec().action_dim, 0.0f);
   act[6] = -1.0f;  // gripper open, as at reset
@@ -328,7 +265,7 @@ TEST(MultiInsertionTest, ZeroActionHoldsTheHandStill) {
 
 TEST(MultiInsertionTest, ActionsMoveTheHandByTheirPhysicalScale) {
   // 10 mm and 6° per control step for a full action (the config defaults).
-  auto task = MustMake(Config(""));
+  auto task = MustMakeTask(Config(""));
   Env env(task.get(), 0.0);
   std::vector<float> obs(task->spec().obs_dim), act(task->spec().action_dim, 0.0f);
   Rng rng(1, 0);

@@ -1,8 +1,8 @@
 #include "actor/tasks/point_insert.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <limits>
 #include <vector>
 
 #include "actor/batched_envs.h"
@@ -10,16 +10,13 @@
 #include "actor/task.h"
 #include "common/thread_pool.h"
 #include "gtest/gtest.h"
+#include "tests/actor/task_test_util.h"
 
 namespace dehp::actor {
 namespace {
 
-std::unique_ptr<Task> Make(const v1::TaskConfig& config) {
-  auto task = MakeTask(config);
-  EXPECT_TRUE(task.ok()) << task.status();
-  return std::move(*task);
-}
-
+// The expert's episode (tests/actor/task_test_util.h), with what these tests
+// read from it: the lowest peg height and the step the stage switched on.
 struct EpisodeLog {
   bool success = false;
   int length = 0;
@@ -28,44 +25,22 @@ struct EpisodeLog {
 };
 
 EpisodeLog RunExpert(const Task& task, double noise, uint64_t seed) {
-  Env env(&task, noise);
-  auto expert = task.NewExpert();
-  std::vector<float> obs(task.spec().obs_dim), act(task.spec().action_dim);
-  Rng rng(seed, 0);
-  env.Reset(&rng, obs.data());
-  expert->Reset(env.task_env(), &rng);
+  const testing::ExpertEpisode e = testing::RunExpert(task, noise, Rng(seed, 0));
   EpisodeLog log;
-  for (;;) {
-    expert->Act(env.task_env(), act.data());
-    const StepResult r = env.Step(act.data(), &rng, obs.data());
-    log.min_z = std::min<double>(log.min_z, obs[2]);
-    if (r.stages_done > 0 && log.first_stage_step < 0) log.first_stage_step = env.t();
-    if (r.done()) {
-      log.success = r.success;
-      log.length = env.t();
-      EXPECT_EQ(r.reward, r.success ? 1.0f : 0.0f);
-      return log;
-    }
-    EXPECT_EQ(r.reward, 0.0f);
+  log.success = e.success;
+  log.length = e.steps;
+  for (size_t t = 0; t < e.obs.size(); ++t) {
+    log.min_z = std::min<double>(log.min_z, e.obs[t][2]);
+    if (e.stages[t] > 0 && log.first_stage_step < 0) log.first_stage_step = static_cast<int>(t) + 1;
   }
-}
-
-TEST(PointInsertTest, ExpertSucceedsAcrossSeeds) {
-  for (bool obstacle : {false, true}) {
-    v1::TaskConfig config;
-    config.mutable_point_insert()->set_obstacle(obstacle);
-    auto task = Make(config);
-    int ok = 0;
-    for (int s = 0; s < 40; ++s) ok += RunExpert(*task, 0.0, 100 + s).success;
-    EXPECT_GE(ok, 39) << "obstacle=" << obstacle;
-  }
+  return log;
 }
 
 TEST(PointInsertTest, OversizedPegNeverReachesDepthNorPassesThePlate) {
   v1::TaskConfig config;
   config.mutable_point_insert()->set_clearance_mm(-1.0);  // peg 1 mm wider than the hole
   config.mutable_point_insert()->set_allow_interference(true);
-  auto task = Make(config);
+  auto task = testing::MustMakeTask(config);
   for (int s = 0; s < 10; ++s) {
     const EpisodeLog log = RunExpert(*task, 0.0, 500 + s);
     EXPECT_FALSE(log.success);
@@ -78,27 +53,12 @@ TEST(PointInsertTest, OversizedPegNeverReachesDepthNorPassesThePlate) {
 
 TEST(PointInsertTest, StageFlagSwitchesAtInsertionAndEndsTheEpisode) {
   v1::TaskConfig config;
-  auto task = Make(config);
+  auto task = testing::MustMakeTask(config);
   const EpisodeLog log = RunExpert(*task, 0.0, 7);
   ASSERT_TRUE(log.success);
   // The stage completes on the very step that ends the episode with reward 1.
   EXPECT_EQ(log.first_stage_step, log.length);
   EXPECT_LT(log.min_z, -0.015);
-}
-
-TEST(PointInsertTest, NonFiniteActionTruncatesTheEpisodeAsAWarning) {
-  v1::TaskConfig config;
-  auto task = Make(config);
-  Env env(task.get(), 0.0);
-  std::vector<float> obs(task->spec().obs_dim);
-  std::vector<float> bad(task->spec().action_dim, std::numeric_limits<float>::quiet_NaN());
-  Rng rng(1, 0);
-  env.Reset(&rng, obs.data());
-  const StepResult r = env.Step(bad.data(), &rng, obs.data());
-  EXPECT_TRUE(r.truncated);
-  EXPECT_TRUE(r.warning);
-  EXPECT_FALSE(r.success);
-  EXPECT_EQ(env.warning_episodes(), 1);
 }
 
 TEST(PointInsertTest, BadConfigsGiveClearErrors) {
@@ -153,7 +113,7 @@ TEST(PointInsertTest, HoleDriftWandersWithinBoundsAndExpertTracksIt) {
   v1::TaskConfig config;
   config.mutable_point_insert()->set_obstacle(true);
   config.mutable_point_insert()->set_hole_drift_mm(0.5);
-  auto task = Make(config);
+  auto task = testing::MustMakeTask(config);
   Env env(task.get(), 0.0);
   std::vector<float> obs(task->spec().obs_dim), act(task->spec().action_dim, 0.0f);
   Rng rng(3, 0);
@@ -176,7 +136,7 @@ TEST(BatchedEnvsTest, IdenticalForOneAndTwoThreads) {
   v1::TaskConfig config;
   config.mutable_point_insert()->set_obstacle(true);
   config.mutable_point_insert()->set_hole_drift_mm(0.5);
-  auto task = Make(config);
+  auto task = testing::MustMakeTask(config);
   const std::vector<float> a = RunBatched(*task, 1, 150);
   const std::vector<float> b = RunBatched(*task, 2, 150);
   ASSERT_EQ(a.size(), b.size());
@@ -185,7 +145,7 @@ TEST(BatchedEnvsTest, IdenticalForOneAndTwoThreads) {
 
 TEST(BatchedEnvsTest, QueuesReportWhichEnvsNeedAChunkAndEpisodesAutoReset) {
   v1::TaskConfig config;
-  auto task = Make(config);
+  auto task = testing::MustMakeTask(config);
   ThreadPool pool(2);
   BatchedEnvs envs(task.get(), 3, 1, 0.0, &pool);
   envs.ResetAll();
@@ -206,7 +166,7 @@ TEST(BatchedEnvsTest, QueuesReportWhichEnvsNeedAChunkAndEpisodesAutoReset) {
   // clears the queue and starts over with a new first observation.
   v1::TaskConfig short_config;
   short_config.set_max_steps(3);
-  auto short_task = Make(short_config);
+  auto short_task = testing::MustMakeTask(short_config);
   BatchedEnvs e2(short_task.get(), 1, 9, 0.0, &pool);
   e2.ResetAll();
   std::vector<float> first(e2.obs(0), e2.obs(0) + short_task->spec().obs_dim);
