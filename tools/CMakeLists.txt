@@ -14,6 +14,7 @@ add_executable(dehp
   dehp/live_eval.cc
   dehp/supervisor.cc
   dehp/train_comparison.cc
+  dehp/train_processes.cc
   dehp/video.cc
   dehp/flags.cc
   dehp/main.cc

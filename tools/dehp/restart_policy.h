@@ -46,6 +46,7 @@ class RestartPolicy {
   }
 
   int total() const { return total_; }
+  absl::Duration window() const { return window_; }
 
  private:
   int max_restarts_;

@@ -5,16 +5,12 @@
 // cleanly on Ctrl-C (the learner drains and checkpoints; rerunning the same
 // command resumes), and ends with a table of the best fixed horizons against
 // the trained head on held-out evaluation seeds.
-#include <fcntl.h>
 #include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -42,6 +38,7 @@
 #include "tools/dehp/supervisor.h"
 #include "tools/dehp/task_flags.h"
 #include "tools/dehp/train_comparison.h"
+#include "tools/dehp/train_processes.h"
 
 ABSL_FLAG(int, actors, 1, "train: actor processes");
 ABSL_FLAG(int, actor_threads, 1, "train: env and sampler threads per actor");
@@ -77,342 +74,308 @@ namespace fs = std::filesystem;
 volatile sig_atomic_t g_interrupted = 0;
 void OnInterrupt(int) { g_interrupted = 1; }
 
-RestartPolicy MakeRestartPolicy() {
-  return RestartPolicy(absl::GetFlag(FLAGS_max_restarts),
-                       absl::Seconds(absl::GetFlag(FLAGS_restart_window_s)), absl::Seconds(1),
-                       absl::Seconds(30));
-}
-
 std::string Thousands(int64_t n) {
   if (n >= 10'000'000) return absl::StrFormat("%.1fM", n / 1e6);
   if (n >= 10'000) return absl::StrFormat("%.0fk", n / 1e3);
   return absl::StrCat(n);
 }
 
-absl::Status Run(const std::vector<std::string>&) {
-  const std::string out = absl::GetFlag(FLAGS_out);
-  const std::string policy_path = absl::GetFlag(FLAGS_policy);
-  if (out.empty() || policy_path.empty()) {
+// What the flags ask for, all checked before any process starts or any file
+// is written.
+struct TrainPlan {
+  std::string out, policy_path;
+  int actors = 1;
+  std::vector<int> compare_hs;  // fixed h for the closing comparison
+  int comparison_episodes = 100;
+  v1::TaskConfig task_config;  // with --noise applied
+  actor::TaskAndPolicy loaded;
+  v1::TrainConfig train_config;  // with --mode, --max_policy_lag, --steps applied
+  std::string learner_bin, actor_bin;
+};
+
+absl::StatusOr<TrainPlan> PlanFromFlags() {
+  TrainPlan plan;
+  plan.out = absl::GetFlag(FLAGS_out);
+  plan.policy_path = absl::GetFlag(FLAGS_policy);
+  if (plan.out.empty() || plan.policy_path.empty()) {
     return absl::InvalidArgumentError("--policy=FILE and --out=DIR are required");
   }
-  const int n_actors = absl::GetFlag(FLAGS_actors);
-  if (n_actors < 1 || n_actors > 64) return absl::InvalidArgumentError("--actors must be 1..64");
-  std::vector<int> compare_hs;
+  plan.actors = absl::GetFlag(FLAGS_actors);
+  if (plan.actors < 1 || plan.actors > 64) {
+    return absl::InvalidArgumentError("--actors must be 1..64");
+  }
   for (absl::string_view s :
        absl::StrSplit(absl::GetFlag(FLAGS_compare_hs), ',', absl::SkipWhitespace())) {
     int h = 0;
     if (!absl::SimpleAtoi(s, &h) || h < 1) {
       return absl::InvalidArgumentError(absl::StrCat("--compare_hs: '", s, "' is not an h >= 1"));
     }
-    compare_hs.push_back(h);
+    plan.compare_hs.push_back(h);
   }
-  // Everything that can be checked here is checked before a process starts.
   absl::StatusOr<v1::TaskConfig> task_config = TaskConfigFromFlags();
   if (!task_config.ok()) return task_config.status();
-  absl::StatusOr<actor::TaskAndPolicy> loaded = actor::LoadTaskAndPolicy(*task_config, policy_path);
+  plan.task_config = *std::move(task_config);
+  absl::StatusOr<actor::TaskAndPolicy> loaded =
+      actor::LoadTaskAndPolicy(plan.task_config, plan.policy_path);
   if (!loaded.ok()) return loaded.status();
-  const actor::TaskSpec& spec = loaded->task->spec();
-  for (int h : compare_hs) {
-    if (h > spec.horizon) {
+  plan.loaded = *std::move(loaded);
+  const int horizon = plan.loaded.task->spec().horizon;
+  for (int h : plan.compare_hs) {
+    if (h > horizon) {
       return absl::InvalidArgumentError(
-          absl::StrCat("--compare_hs: h = ", h, " exceeds the policy's H = ", spec.horizon));
+          absl::StrCat("--compare_hs: h = ", h, " exceeds the policy's H = ", horizon));
     }
   }
   TrainConfigOverrides overrides;
   overrides.mode = absl::GetFlag(FLAGS_mode);
   overrides.max_policy_lag = absl::GetFlag(FLAGS_max_policy_lag);
-  absl::StatusOr<v1::TrainConfig> loaded_config =
+  absl::StatusOr<v1::TrainConfig> train_config =
       LoadTrainConfig(absl::GetFlag(FLAGS_config), overrides);
-  if (!loaded_config.ok()) return loaded_config.status();
-  v1::TrainConfig tc = *loaded_config;
-  const bool async = IsAsync(tc);
+  if (!train_config.ok()) return train_config.status();
+  plan.train_config = *std::move(train_config);
   absl::StatusOr<int> steps = StepsFlag();
   if (!steps.ok()) return steps.status();
-  const absl::StatusOr<int> episodes = EpisodesFlag(100);  // for the comparison
+  if (*steps > 0) plan.train_config.set_iterations(*steps);
+  const absl::StatusOr<int> episodes = EpisodesFlag(100);
   if (!episodes.ok()) return episodes.status();
-  if (*steps > 0) tc.set_iterations(*steps);
+  plan.comparison_episodes = *episodes;
   absl::StatusOr<std::string> learner_bin =
       FindBinary(absl::GetFlag(FLAGS_learner_bin), "dehp-learner", "learner");
   if (!learner_bin.ok()) return learner_bin.status();
+  plan.learner_bin = *learner_bin;
   absl::StatusOr<std::string> actor_bin =
       FindBinary(absl::GetFlag(FLAGS_actor_bin), "dehp-actor", "actor");
   if (!actor_bin.ok()) return actor_bin.status();
+  plan.actor_bin = *actor_bin;
+  return plan;
+}
 
-  bool finished_before = false;  // the run directory's newest checkpoint ends the run
-  bool resumed = false;          // the run directory holds a readable checkpoint
-  // A run directory that holds checkpoints is resumed: refuse here, before
-  // anything is written, if they belong to another base policy or task, or
-  // if none is readable (unless --fresh).
-  {
-    const service::CheckpointDir dir((fs::path(out) / "run").string(), 1);
-    std::string from;
-    absl::StatusOr<v1::LearnerCheckpoint> c = dir.Newest(&from);
-    if (c.ok() && (c->base_policy_crc32c() != loaded->policy_crc32c || c->task() != spec.name)) {
-      return absl::FailedPreconditionError(absl::StrCat(
-          "'", out, "' holds a run of another base policy or task (", from, "), not of '",
-          policy_path, "': pass another --out, or the policy that run was trained on"));
-    }
-    if (absl::IsDataLoss(c.status()) && !absl::GetFlag(FLAGS_fresh)) {
-      return absl::DataLossError(
-          absl::StrCat("every checkpoint in '", dir.dir(),
-                       "' is unreadable; pass --fresh to move them aside and start over"));
-    }
-    resumed = c.ok();
-    finished_before = c.ok() && c->iteration() >= tc.iterations();
-    if (finished_before) {
-      std::printf("train: %s already holds a finished run (iteration %lld of %d)\n", out.c_str(),
-                  static_cast<long long>(c->iteration()), tc.iterations());
-      absl::StatusOr<std::string> table = ReadFile((fs::path(out) / "comparison.txt").string());
-      if (compare_hs.empty() || (table.ok() && fs::exists(fs::path(out) / "comparison.json"))) {
-        if (!compare_hs.empty()) std::printf("\n%s\n", table->c_str());
-        std::printf("train: done (pass a larger --steps to train on)\n");
-        return absl::OkStatus();
-      }
+// What --out already holds. A run directory with checkpoints is resumed; it
+// is refused, before anything is written, if they belong to another base
+// policy or task, or if none is readable (unless --fresh).
+struct RunDirState {
+  bool resumed = false;   // it holds a readable checkpoint
+  bool finished = false;  // its newest checkpoint ends the run
+};
+
+absl::StatusOr<RunDirState> InspectRunDir(const TrainPlan& plan) {
+  const service::CheckpointDir dir((fs::path(plan.out) / "run").string(), 1);
+  std::string from;
+  absl::StatusOr<v1::LearnerCheckpoint> c = dir.Newest(&from);
+  if (c.ok() && (c->base_policy_crc32c() != plan.loaded.policy_crc32c ||
+                 c->task() != plan.loaded.task->spec().name)) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "'", plan.out, "' holds a run of another base policy or task (", from, "), not of '",
+        plan.policy_path, "': pass another --out, or the policy that run was trained on"));
+  }
+  if (absl::IsDataLoss(c.status()) && !absl::GetFlag(FLAGS_fresh)) {
+    return absl::DataLossError(
+        absl::StrCat("every checkpoint in '", dir.dir(),
+                     "' is unreadable; pass --fresh to move them aside and start over"));
+  }
+  RunDirState state;
+  state.resumed = c.ok();
+  state.finished = c.ok() && c->iteration() >= plan.train_config.iterations();
+  if (state.finished) {
+    std::printf("train: %s already holds a finished run (iteration %lld of %d)\n", plan.out.c_str(),
+                static_cast<long long>(c->iteration()), plan.train_config.iterations());
+  }
+  return state;
+}
+
+// The run's task (with --noise applied) and config, as the processes read
+// them; a rerun with the same flags writes the same files and resumes.
+struct RunFiles {
+  std::string task_file, config_file;
+};
+
+absl::StatusOr<RunFiles> WriteRunFiles(const TrainPlan& plan) {
+  std::error_code ec;
+  fs::create_directories(fs::path(plan.out) / "logs", ec);
+  if (ec) return absl::PermissionDeniedError(absl::StrCat("cannot create '", plan.out, "/logs'"));
+  RunFiles files;
+  std::string text;
+  google::protobuf::TextFormat::PrintToString(plan.task_config, &text);
+  files.task_file = (fs::path(plan.out) / "task.textproto").string();
+  absl::Status s = WriteFileAtomic(files.task_file, text);
+  if (!s.ok()) return s;
+  google::protobuf::TextFormat::PrintToString(plan.train_config, &text);
+  files.config_file = (fs::path(plan.out) / "train.textproto").string();
+  s = WriteFileAtomic(files.config_file, text);
+  if (!s.ok()) return s;
+  return files;
+}
+
+// One progress line from the learner's GetStatus (and the live evaluation).
+std::string ProgressLine(const v1::LearnerStatus& st, int actors, absl::Duration elapsed,
+                         const LiveEvaluator* evaluator) {
+  int alive = 0;
+  for (const v1::ActorStatus& a : st.actors()) alive += a.alive();
+  std::string line = absl::StrFormat(
+      "train: iteration %lld/%d  env steps %s  success %.1f%%  stages %.2f  mean h %.2f  "
+      "v_loss %.3f  actors %d/%d  %.0fs",
+      static_cast<long long>(st.iteration()), st.target_iterations(), Thousands(st.env_steps()),
+      100 * st.rolling_success(), st.rolling_stage_success(), st.mean_h(), st.value_loss(), alive,
+      actors, absl::ToDoubleSeconds(elapsed));
+  if (evaluator != nullptr) {
+    const std::string e = evaluator->Summary();
+    if (!e.empty()) absl::StrAppend(&line, "  ", e);
+  }
+  return line;
+}
+
+// Trains to the end of the run: starts the processes, shows progress, restarts
+// crashed processes, runs the live evaluation, and stops everything in order.
+// OK also when interrupted (the run then resumes with the same command).
+absl::Status SuperviseTraining(const TrainPlan& plan, const RunFiles& files, bool resumed) {
+  const v1::TrainConfig& tc = plan.train_config;
+  TrainProcessOptions po;
+  po.learner_bin = plan.learner_bin;
+  po.actor_bin = plan.actor_bin;
+  po.policy_path = plan.policy_path;
+  po.task_file = files.task_file;
+  po.config_file = files.config_file;
+  po.run_dir = (fs::path(plan.out) / "run").string();
+  po.log_dir = (fs::path(plan.out) / "logs").string();
+  po.actors = plan.actors;
+  po.actor_threads = absl::GetFlag(FLAGS_actor_threads);
+  po.learner_threads = absl::GetFlag(FLAGS_learner_threads);
+  po.async = IsAsync(tc);
+  po.fresh = absl::GetFlag(FLAGS_fresh);
+  po.restarts = RestartPolicy(absl::GetFlag(FLAGS_max_restarts),
+                              absl::Seconds(absl::GetFlag(FLAGS_restart_window_s)),
+                              absl::Seconds(1), absl::Seconds(30));
+  TrainingProcesses processes(po);
+
+  struct sigaction sa = {};
+  sa.sa_handler = OnInterrupt;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  std::printf(
+      "train: %s, noise %g, %s mode, 1 learner + %d actor(s) x %d thread(s), "
+      "%d iterations of %d envs x %d steps\n  logs: %s/logs/, checkpoints: %s/run/\n",
+      plan.loaded.task->spec().name.c_str(), plan.task_config.action_noise(), ModeName(tc.mode()),
+      plan.actors, po.actor_threads, tc.iterations(), tc.envs(), tc.steps_per_env(),
+      plan.out.c_str(), plan.out.c_str());
+  std::fflush(stdout);
+  absl::Status s = processes.Start(&g_interrupted);
+  if (!s.ok()) return s;
+  const std::string& address = processes.address();
+  std::printf("train: learner at %s (`dehp status --learner=%s` from another terminal)\n",
+              address.c_str(), address.c_str());
+  std::fflush(stdout);
+  std::unique_ptr<v1::Learner::Stub> stub =
+      v1::Learner::NewStub(actor::MakeLearnerChannel(address, 64));
+  // The live evaluation (eval_every, eval_episodes of the config) runs in
+  // this process, beside the actors.
+  std::unique_ptr<LiveEvaluator> evaluator;
+  if (tc.eval_every() > 0) {
+    LiveEvalOptions lo;
+    lo.run_dir = po.run_dir;
+    lo.eval_every = tc.eval_every();
+    lo.episodes = tc.eval_episodes();
+    lo.seed = tc.seed();
+    lo.threads = std::max(1, absl::GetFlag(FLAGS_eval_threads));
+    lo.head_config = tc.head();
+    lo.base_policy_crc32c = plan.loaded.policy_crc32c;
+    evaluator =
+        std::make_unique<LiveEvaluator>(*plan.loaded.task, *plan.loaded.policy, stub.get(), lo);
+    s = evaluator->Start(resumed);
+    if (!s.ok()) {
+      evaluator.reset();
+      std::printf("train: warning: no live evaluation: %s\n", std::string(s.message()).c_str());
     }
   }
-  std::error_code ec;
-  fs::create_directories(fs::path(out) / "logs", ec);
-  if (ec) return absl::PermissionDeniedError(absl::StrCat("cannot create '", out, "/logs'"));
-  // The run's task (with --noise applied) and config, as the processes read
-  // them; a rerun with the same flags writes the same files and resumes.
-  std::string text;
-  google::protobuf::TextFormat::PrintToString(*task_config, &text);
-  const std::string task_file = (fs::path(out) / "task.textproto").string();
-  absl::Status s = WriteFileAtomic(task_file, text);
-  if (!s.ok()) return s;
-  google::protobuf::TextFormat::PrintToString(tc, &text);
-  const std::string config_file = (fs::path(out) / "train.textproto").string();
-  s = WriteFileAtomic(config_file, text);
-  if (!s.ok()) return s;
-  const fs::path port_file = fs::path(out) / "run" / "learner.port";
-
-  // Training, unless a finished run only lacks its comparison.
-  if (!finished_before) {
-    Child learner;
-    learner.name = "dehp-learner";
-    learner.log = (fs::path(out) / "logs" / "learner.log").string();
-    learner.argv = {*learner_bin, "--host=127.0.0.1", "--port=0",
-                    absl::StrCat("--policy=", policy_path), absl::StrCat("--task=", task_file),
-                    absl::StrCat("--config=", config_file),
-                    absl::StrCat("--out=", (fs::path(out) / "run").string()),
-                    // The mode and lag travel in the config file.
-                    absl::StrCat("--actors=", async ? 0 : n_actors),
-                    absl::StrCat("--learner_threads=", absl::GetFlag(FLAGS_learner_threads))};
-    if (absl::GetFlag(FLAGS_fresh)) learner.argv.push_back("--fresh");
-    learner.crashes = MakeRestartPolicy();
-    std::vector<Child> actors(n_actors);
-    for (Child& a : actors) a.crashes = MakeRestartPolicy();
-
-    struct sigaction sa = {};
-    sa.sa_handler = OnInterrupt;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, nullptr);
-    sigaction(SIGTERM, &sa, nullptr);
-
+  const bool tty = isatty(fileno(stdout));
+  auto notice = [tty](const std::string& line) {
+    std::printf("%strain: %s\n", tty ? "\n" : "", line.c_str());
+    std::fflush(stdout);
+  };
+  absl::Time last_print = absl::InfinitePast();
+  const absl::Time start = absl::Now();
+  absl::StatusOr<bool> done = false;
+  while (!g_interrupted) {
+    done = processes.Poll(&g_interrupted, notice);
+    if (!done.ok() || *done) break;
+    if (absl::Now() - last_print >= (tty ? absl::Seconds(1) : absl::Seconds(15))) {
+      absl::StatusOr<v1::LearnerStatus> st = actor::GetStatus(stub.get(), absl::Seconds(2));
+      if (st.ok()) {
+        const std::string line =
+            ProgressLine(*st, plan.actors, absl::Now() - start, evaluator.get());
+        if (tty) {
+          std::printf("\r%-120s", line.c_str());
+        } else {
+          std::printf("%s\n", line.c_str());
+        }
+        std::fflush(stdout);
+      }
+      last_print = absl::Now();
+    }
+    absl::SleepFor(absl::Milliseconds(200));
+  }
+  if (tty) std::printf("\n");
+  if (!done.ok() || !*done) {
+    // Ctrl-C, SIGTERM or a failure: the learner drains (finishes the
+    // iteration it is learning, checkpoints) before the actors go.
+    std::printf("train: %s; stopping the learner (it checkpoints) and the actors\n",
+                done.ok() ? "interrupted" : std::string(done.status().message()).c_str());
+    std::fflush(stdout);
+    if (evaluator != nullptr) evaluator->Stop();  // after an evaluation in progress
+    processes.StopAll();
+    if (!done.ok()) return done.status();
+    std::printf("train: stopped; run the same command again to resume from %s/run/\n",
+                plan.out.c_str());
+    return absl::OkStatus();
+  }
+  processes.StopAfterTraining();
+  if (evaluator != nullptr) {
+    std::printf("train: evaluating the final head (%d episodes)\n", tc.eval_episodes());
+    std::fflush(stdout);
+    evaluator->Finish();
     std::printf(
-        "train: %s, noise %g, %s mode, 1 learner + %d actor(s) x %d thread(s), "
-        "%d iterations of %d envs x %d steps\n  logs: %s/logs/, checkpoints: %s/run/\n",
-        spec.name.c_str(), task_config->action_noise(), ModeName(tc.mode()), n_actors,
-        absl::GetFlag(FLAGS_actor_threads), tc.iterations(), tc.envs(), tc.steps_per_env(),
-        out.c_str(), out.c_str());
-    std::fflush(stdout);
+        "train: %s; every evaluation in %s/run/eval.jsonl, the best head in "
+        "%s/run/head_best.ckpt\n",
+        evaluator->Summary().c_str(), plan.out.c_str(), plan.out.c_str());
+  }
+  std::printf("train: training done in %.0f s (learner restarts: %d, actor restarts: %d)\n",
+              absl::ToDoubleSeconds(absl::Now() - start), processes.learner_restarts(),
+              processes.actor_restarts());
+  std::fflush(stdout);
+  return absl::OkStatus();
+}
 
-    std::string address;
-    auto start_learner = [&]() -> absl::Status {
-      fs::remove(port_file, ec);
-      absl::Status st = Spawn(&learner);
-      if (!st.ok()) return st;
-      const absl::Time end = absl::Now() + absl::Seconds(120);
-      int status = 0;
-      while (absl::Now() < end && !g_interrupted) {
-        absl::StatusOr<std::string> port = ReadFile(port_file.string());
-        if (port.ok() && !absl::StripAsciiWhitespace(*port).empty()) {
-          const std::string p(absl::StripAsciiWhitespace(*port));
-          address = absl::StrCat("127.0.0.1:", p);
-          // A restarted learner takes the same port, so the actors just
-          // reconnect.
-          learner.argv[2] = absl::StrCat("--port=", p);
-          return absl::OkStatus();
-        }
-        if (Exited(&learner, &status)) {
-          return absl::FailedPreconditionError(absl::StrCat(
-              "dehp-learner stopped at start-up (", Describe(status), "); see ", learner.log));
-        }
-        absl::SleepFor(absl::Milliseconds(100));
-      }
-      return absl::DeadlineExceededError(
-          absl::StrCat("dehp-learner did not start listening; see ", learner.log));
-    };
-    s = start_learner();
-    if (!s.ok()) {
-      Stop(&learner, SIGTERM, absl::Seconds(10));
-      return s;
-    }
-    for (int i = 0; i < n_actors; ++i) {
-      Child& a = actors[i];
-      a.name = absl::StrCat("actor-", i);
-      a.log = (fs::path(out) / "logs" / absl::StrCat(a.name, ".log")).string();
-      a.argv = {*actor_bin,
-                absl::StrCat("--learner=", address),
-                absl::StrCat("--policy=", policy_path),
-                absl::StrCat("--task=", task_file),
-                absl::StrCat("--actor_id=", a.name),
-                absl::StrCat("--threads=", std::max(1, absl::GetFlag(FLAGS_actor_threads))),
-                "--give_up_seconds=120"};
-      s = Spawn(&a);
-      if (!s.ok()) return s;
-    }
-
-    std::printf("train: learner at %s (`dehp status --learner=%s` from another terminal)\n",
-                address.c_str(), address.c_str());
-    std::fflush(stdout);
-    std::unique_ptr<v1::Learner::Stub> stub =
-        v1::Learner::NewStub(actor::MakeLearnerChannel(address, 64));
-    // The live evaluation (eval_every, eval_episodes of the config) runs in
-    // this process, beside the actors.
-    std::unique_ptr<LiveEvaluator> evaluator;
-    if (tc.eval_every() > 0) {
-      LiveEvalOptions lo;
-      lo.run_dir = (fs::path(out) / "run").string();
-      lo.eval_every = tc.eval_every();
-      lo.episodes = tc.eval_episodes();
-      lo.seed = tc.seed();
-      lo.threads = std::max(1, absl::GetFlag(FLAGS_eval_threads));
-      lo.head_config = tc.head();
-      lo.base_policy_crc32c = loaded->policy_crc32c;
-      evaluator = std::make_unique<LiveEvaluator>(*loaded->task, *loaded->policy, stub.get(), lo);
-      s = evaluator->Start(resumed);
-      if (!s.ok()) {
-        evaluator.reset();
-        std::printf("train: warning: no live evaluation: %s\n", std::string(s.message()).c_str());
-      }
-    }
-    const bool tty = isatty(fileno(stdout));
-    absl::Time last_print = absl::InfinitePast();
-    const absl::Time start = absl::Now();
-    std::string failure;
-    bool done = false;
-    while (!g_interrupted) {
-      int status = 0;
-      if (Exited(&learner, &status)) {
-        if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
-          done = true;
-          break;
-        }
-        const RestartPolicy::Decision d = learner.crashes.OnCrash(absl::Now());
-        if (d.give_up) {
-          failure = absl::StrCat("dehp-learner crashed ", d.recent, " times within ",
-                                 absl::GetFlag(FLAGS_restart_window_s),
-                                 " s (last: ", Describe(status), "); see ", learner.log);
-          break;
-        }
-        ++learner.restarts;
-        std::printf("%strain: dehp-learner stopped (%s); restarting it from its checkpoint in %s\n",
-                    tty ? "\n" : "", Describe(status).c_str(),
-                    absl::FormatDuration(d.delay).c_str());
-        std::fflush(stdout);
-        absl::SleepFor(d.delay);  // the actors wait for it anyway
-        s = start_learner();
-        if (!s.ok()) {
-          failure = std::string(s.message());
-          break;
-        }
-      }
-      for (Child& a : actors) {
-        if (a.pid <= 0 && absl::Now() >= a.restart_at) {  // a backed-off restart is due
-          a.restart_at = absl::InfiniteFuture();
-          ++a.restarts;
-          s = Spawn(&a);
-          if (!s.ok()) return s;
-          continue;
-        }
-        if (!Exited(&a, &status)) continue;
-        if (WIFEXITED(status) && WEXITSTATUS(status) == 0) continue;  // training done
-        const RestartPolicy::Decision d = a.crashes.OnCrash(absl::Now());
-        if (d.give_up) {
-          failure = absl::StrCat(a.name, " crashed ", d.recent, " times within ",
-                                 absl::GetFlag(FLAGS_restart_window_s),
-                                 " s (last: ", Describe(status), "); see ", a.log);
-          break;
-        }
-        std::printf("%strain: %s stopped (%s); restarting it in %s\n", tty ? "\n" : "",
-                    a.name.c_str(), Describe(status).c_str(),
-                    absl::FormatDuration(d.delay).c_str());
-        std::fflush(stdout);
-        a.restart_at = absl::Now() + d.delay;
-      }
-      if (!failure.empty()) break;
-      if (absl::Now() - last_print >= (tty ? absl::Seconds(1) : absl::Seconds(15))) {
-        absl::StatusOr<v1::LearnerStatus> st = actor::GetStatus(stub.get(), absl::Seconds(2));
-        if (st.ok()) {
-          int alive = 0;
-          for (const v1::ActorStatus& a : st->actors()) alive += a.alive();
-          const double secs = absl::ToDoubleSeconds(absl::Now() - start);
-          std::string line = absl::StrFormat(
-              "train: iteration %lld/%d  env steps %s  success %.1f%%  stages %.2f  mean h %.2f  "
-              "v_loss %.3f  actors %d/%d  %.0fs",
-              static_cast<long long>(st->iteration()), st->target_iterations(),
-              Thousands(st->env_steps()), 100 * st->rolling_success(), st->rolling_stage_success(),
-              st->mean_h(), st->value_loss(), alive, n_actors, secs);
-          if (evaluator != nullptr) {
-            const std::string e = evaluator->Summary();
-            if (!e.empty()) absl::StrAppend(&line, "  ", e);
-          }
-          if (tty) {
-            std::printf("\r%-120s", line.c_str());
-          } else {
-            std::printf("%s\n", line.c_str());
-          }
-          std::fflush(stdout);
-        }
-        last_print = absl::Now();
-      }
-      absl::SleepFor(absl::Milliseconds(200));
-    }
-    if (tty) std::printf("\n");
-    if (!done) {
-      // Ctrl-C, SIGTERM or a failure: the learner drains (finishes the
-      // iteration it is learning, checkpoints) before the actors go.
-      std::printf("train: %s; stopping the learner (it checkpoints) and the actors\n",
-                  failure.empty() ? "interrupted" : failure.c_str());
-      std::fflush(stdout);
-      if (evaluator != nullptr) evaluator->Stop();  // after an evaluation in progress
-      Stop(&learner, SIGTERM, absl::Seconds(60));
-      for (Child& a : actors) Stop(&a, SIGTERM, absl::Seconds(5));
-      if (!failure.empty()) return absl::InternalError(failure);
-      std::printf("train: stopped; run the same command again to resume from %s/run/\n",
-                  out.c_str());
+absl::Status Run(const std::vector<std::string>&) {
+  absl::StatusOr<TrainPlan> plan = PlanFromFlags();
+  if (!plan.ok()) return plan.status();
+  absl::StatusOr<RunDirState> state = InspectRunDir(*plan);
+  if (!state.ok()) return state.status();
+  if (state->finished) {
+    // Done, unless the run only lacks its comparison.
+    absl::StatusOr<std::string> table = ReadFile((fs::path(plan->out) / "comparison.txt").string());
+    if (plan->compare_hs.empty() ||
+        (table.ok() && fs::exists(fs::path(plan->out) / "comparison.json"))) {
+      if (!plan->compare_hs.empty()) std::printf("\n%s\n", table->c_str());
+      std::printf("train: done (pass a larger --steps to train on)\n");
       return absl::OkStatus();
     }
-    for (Child& a : actors) Stop(&a, 0, absl::Seconds(30));  // they exit on "training done"
-    for (Child& a : actors) Stop(&a, SIGTERM, absl::Seconds(5));
-    if (evaluator != nullptr) {
-      std::printf("train: evaluating the final head (%d episodes)\n", tc.eval_episodes());
-      std::fflush(stdout);
-      evaluator->Finish();
-      std::printf(
-          "train: %s; every evaluation in %s/run/eval.jsonl, the best head in "
-          "%s/run/head_best.ckpt\n",
-          evaluator->Summary().c_str(), out.c_str(), out.c_str());
-    }
-    std::printf("train: training done in %.0f s (learner restarts: %d, actor restarts: %d)\n",
-                absl::ToDoubleSeconds(absl::Now() - start), learner.restarts, [&] {
-                  int n = 0;
-                  for (const Child& a : actors) n += a.restarts;
-                  return n;
-                }());
-    std::fflush(stdout);
   }
-  if (compare_hs.empty()) return absl::OkStatus();
-
+  absl::StatusOr<RunFiles> files = WriteRunFiles(*plan);
+  if (!files.ok()) return files.status();
+  if (!state->finished) {
+    absl::Status s = SuperviseTraining(*plan, *files, state->resumed);
+    if (!s.ok() || g_interrupted) return s;
+  }
+  if (plan->compare_hs.empty()) return absl::OkStatus();
   // The comparison, on evaluation seeds (disjoint from demo and training
   // seeds): each fixed h and the trained head, same episodes per seed.
   EvalOptions eo;
-  eo.episodes = *episodes;
+  eo.episodes = plan->comparison_episodes;
   eo.seeds = std::max(1, absl::GetFlag(FLAGS_seeds));
   eo.seed = absl::GetFlag(FLAGS_seed);
   eo.threads = std::max(1, absl::GetFlag(FLAGS_threads));
-  return RunComparison(*loaded, out, compare_hs, eo);
+  return RunComparison(plan->loaded, plan->out, plan->compare_hs, eo);
 }
 
 }  // namespace
