@@ -18,17 +18,17 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "common/chunk_shape.h"
 #include "common/rng.h"
 #include "dehp/v1/task.pb.h"
 #include "mujoco/mujoco.h"
 
 namespace dehp::actor {
 
-struct TaskSpec {
+// The task's chunk shape (obs_dim, action_dim, H: common/chunk_shape.h), and
+// its facts.
+struct TaskSpec : ChunkShape {
   std::string name;
-  int obs_dim = 0;
-  int action_dim = 0;
-  int horizon = 0;          // H: actions per base-policy chunk
   int max_steps = 0;        // episode time limit, control steps
   int num_stages = 1;       // sequential sub-goals; success = all done
   int substeps = 1;         // physics steps per control step

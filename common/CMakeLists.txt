@@ -1,5 +1,6 @@
 add_library(dehp_common
   checkpoint.cc
+  chunk_shape.cc
   crc32c.cc
   file_io.cc
   log.cc

@@ -31,11 +31,9 @@ absl::Status ImportMoments(const google::protobuf::RepeatedPtrField<v1::Tensor>&
 
 }  // namespace
 
-LearnerSpec LearnerSpecFor(int obs_dim, int action_dim, int horizon, const v1::TrainConfig& tc) {
+LearnerSpec LearnerSpecFor(const ChunkShape& shape, const v1::TrainConfig& tc) {
   LearnerSpec ls;
-  ls.obs_dim = obs_dim;
-  ls.action_dim = action_dim;
-  ls.horizon = horizon;
+  static_cast<ChunkShape&>(ls) = shape;
   ls.head = tc.head();
   ls.critic = tc.critic();
   ls.ppo = tc.ppo();
@@ -49,8 +47,7 @@ absl::StatusOr<std::unique_ptr<DehpLearner>> DehpLearner::Create(
     return absl::InvalidArgumentError("learner: obs normaliser width differs from obs_dim");
   }
   std::unique_ptr<DehpLearner> l(new DehpLearner(spec, obs_norm));
-  auto head = ExecutionHorizonHead<float>::Create(spec.obs_dim, spec.horizon * spec.action_dim,
-                                                  spec.horizon, spec.head);
+  auto head = ExecutionHorizonHead<float>::Create(spec, spec.head);
   if (!head.ok()) return head.status();
   auto critic = DistributionalCritic<float>::Create(spec.obs_dim, spec.critic);
   if (!critic.ok()) return critic.status();
@@ -70,7 +67,7 @@ DehpLearner::DehpLearner(const LearnerSpec& spec, const diffusion::MinMaxNormali
 
 UpdateStats DehpLearner::Learn(const std::vector<ChunkTransition>& transitions) {
   const int n = static_cast<int>(transitions.size());
-  const int od = spec_.obs_dim, cd = spec_.horizon * spec_.action_dim;
+  const int od = spec_.obs_dim, cd = spec_.chunk_size();
   nn::MatrixF obs(n, od), next(n, od), chunk(n, cd);
   for (int k = 0; k < n; ++k) {
     const ChunkTransition& c = transitions[k];
@@ -130,9 +127,7 @@ UpdateStats DehpLearner::Learn(const std::vector<ChunkTransition>& transitions) 
 }
 
 void DehpLearner::Save(v1::LearnerCheckpoint* c) const {
-  c->set_obs_dim(spec_.obs_dim);
-  c->set_action_dim(spec_.action_dim);
-  c->set_horizon(spec_.horizon);
+  *c->mutable_shape() = ToProto(spec_);
   *c->mutable_head_config() = spec_.head;
   *c->mutable_critic_config() = spec_.critic;
   *c->mutable_ppo() = updater_->config();
@@ -154,16 +149,12 @@ void DehpLearner::Save(v1::LearnerCheckpoint* c) const {
 }
 
 absl::Status DehpLearner::Restore(const v1::LearnerCheckpoint& c, const std::string& what) {
-  if (c.obs_dim() != spec_.obs_dim || c.action_dim() != spec_.action_dim ||
-      c.horizon() != spec_.horizon) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        what, ": checkpoint is for obs/action/H ", c.obs_dim(), "/", c.action_dim(), "/",
-        c.horizon(), ", this run has ", spec_.obs_dim, "/", spec_.action_dim, "/", spec_.horizon));
-  }
+  absl::Status same = CheckSameChunkShape(ChunkShapeOf(c), absl::StrCat(what, ": the checkpoint"),
+                                          spec_, "this run");
+  if (!same.ok()) return absl::FailedPreconditionError(same.message());
   if (c.learner_rng_size() != 6) return absl::DataLossError(absl::StrCat(what, ": bad RNG state"));
   // Stage everything in scratch objects first: a bad file changes nothing.
-  auto head = ExecutionHorizonHead<float>::Create(spec_.obs_dim, spec_.horizon * spec_.action_dim,
-                                                  spec_.horizon, spec_.head);
+  auto head = ExecutionHorizonHead<float>::Create(spec_, spec_.head);
   auto critic = DistributionalCritic<float>::Create(spec_.obs_dim, spec_.critic);
   if (!head.ok()) return head.status();
   if (!critic.ok()) return critic.status();

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "common/chunk_shape.h"
 #include "common/dehp/chunk_transition.h"
 #include "common/dehp/distributional_critic.h"
 #include "common/dehp/execution_horizon_head.h"
@@ -20,10 +21,8 @@
 
 namespace dehp {
 
-struct LearnerSpec {
-  int obs_dim = 0;
-  int action_dim = 0;
-  int horizon = 0;
+// The run's chunk shape (common/chunk_shape.h) and the learner's settings.
+struct LearnerSpec : ChunkShape {
   v1::HeadConfig head;
   v1::CriticConfig critic;
   v1::PpoConfig ppo;
@@ -32,7 +31,7 @@ struct LearnerSpec {
 };
 
 // The learner part of a run config for a task of the given shape.
-LearnerSpec LearnerSpecFor(int obs_dim, int action_dim, int horizon, const v1::TrainConfig& config);
+LearnerSpec LearnerSpecFor(const ChunkShape& shape, const v1::TrainConfig& config);
 
 class DehpLearner {
  public:

@@ -364,15 +364,12 @@ absl::Status Run() {
   absl::StatusOr<PolicyForTask> loaded = LoadPolicyForTask(*task_config, policy_path);
   if (!loaded.ok()) return loaded.status();
   const diffusion::DiffusionPolicy& policy = *loaded->policy;
-  struct {
-    std::string name;
-    int obs_dim, action_dim, horizon, num_stages, max_steps;
-    double reward_min, reward_max;
-  } const spec = {facts->name,       policy.obs_dim(), policy.action_dim(), policy.horizon(),
-                  facts->num_stages, facts->max_steps, facts->reward_min,   facts->reward_max};
+  // The run: the policy's chunk shape and the task's facts.
+  const ChunkShape& shape = policy.shape();
+  const TaskFacts& spec = *facts;
   const uint32_t policy_crc = loaded->policy_crc32c;
 
-  LearnerSpec learner_spec = LearnerSpecFor(spec.obs_dim, spec.action_dim, spec.horizon, tc);
+  LearnerSpec learner_spec = LearnerSpecFor(shape, tc);
   learner_spec.threads = absl::GetFlag(FLAGS_learner_threads);
   absl::StatusOr<std::unique_ptr<DehpLearner>> learner =
       DehpLearner::Create(learner_spec, policy.obs_normalizer());
@@ -387,7 +384,7 @@ absl::Status Run() {
   lo.base_policy_crc32c = policy_crc;
   lo.task = spec.name;
   lo.num_stages = spec.num_stages;
-  service::EvaluationBoard evaluations(spec.horizon);
+  service::EvaluationBoard evaluations(shape.horizon);
   lo.evaluations = &evaluations;
   // A restarted learner continues from the newest readable checkpoint.
   if (absl::Status r =
@@ -407,9 +404,7 @@ absl::Status Run() {
 
   service::LearnerServiceOptions so;
   so.task = spec.name;
-  so.shape.obs_dim = spec.obs_dim;
-  so.shape.action_dim = spec.action_dim;
-  so.shape.horizon = spec.horizon;
+  static_cast<ChunkShape&>(so.shape) = shape;
   so.shape.envs = tc.envs();
   so.shape.num_stages = spec.num_stages;
   so.shape.max_steps = spec.max_steps;

@@ -11,6 +11,7 @@ function(dehp_test name)
 endfunction()
 
 dehp_test(common_test
+  common/chunk_shape_test.cc
   common/metrics_file_test.cc
   common/npy_test.cc
   common/rng_test.cc

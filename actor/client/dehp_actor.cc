@@ -101,9 +101,7 @@ absl::Status DehpActor::Session(bool* registered) {
   req.set_actor_id(options_.actor_id);
   req.set_incarnation_id(options_.incarnation);
   req.set_task(spec.name);
-  req.set_obs_dim(spec.obs_dim);
-  req.set_action_dim(spec.action_dim);
-  req.set_horizon(spec.horizon);
+  *req.mutable_shape() = ToProto(spec);
   req.set_base_policy_crc32c(options_.base_policy_crc32c);
   absl::StatusOr<v1::RegisterResponse> reg =
       Register(stub_.get(), req, absl::Seconds(10), options_.token);
@@ -140,8 +138,7 @@ absl::Status DehpActor::Session(bool* registered) {
 
   if (head_ == nullptr) {
     absl::StatusOr<std::unique_ptr<ExecutionHorizonHead<float>>> head =
-        ExecutionHorizonHead<float>::Create(spec.obs_dim, spec.horizon * spec.action_dim,
-                                            spec.horizon, tc.head());
+        ExecutionHorizonHead<float>::Create(spec, tc.head());
     if (!head.ok()) return head.status();
     head_ = std::move(*head);
   }

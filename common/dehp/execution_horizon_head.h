@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "common/chunk_shape.h"
 #include "common/nn/mlp.h"
 #include "common/rng.h"
 #include "dehp/v1/dehp.pb.h"
@@ -26,6 +27,11 @@ class ExecutionHorizonHead {
   static absl::StatusOr<std::unique_ptr<ExecutionHorizonHead>> Create(int obs_dim, int chunk_dim,
                                                                       int horizon,
                                                                       const v1::HeadConfig& config);
+  // The head of a run: input widths obs_dim and H * A, H logits.
+  static absl::StatusOr<std::unique_ptr<ExecutionHorizonHead>> Create(
+      const ChunkShape& shape, const v1::HeadConfig& config) {
+    return Create(shape.obs_dim, shape.chunk_size(), shape.horizon, config);
+  }
 
   int horizon() const { return horizon_; }
   int input_dim() const { return mlp_.in(); }

@@ -10,15 +10,12 @@ absl::Status WriteHeadCheckpoint(const std::string& path, const v1::LearnerCheck
   return WriteCheckpoint(path, checkpoint);
 }
 
-v1::LearnerCheckpoint HeadOnlyCheckpoint(int obs_dim, int action_dim, int horizon,
-                                         const v1::HeadConfig& config,
+v1::LearnerCheckpoint HeadOnlyCheckpoint(const ChunkShape& shape, const v1::HeadConfig& config,
                                          const google::protobuf::RepeatedPtrField<v1::Tensor>& head,
                                          int64_t version, uint32_t base_policy_crc32c,
                                          const std::string& task) {
   v1::LearnerCheckpoint c;
-  c.set_obs_dim(obs_dim);
-  c.set_action_dim(action_dim);
-  c.set_horizon(horizon);
+  *c.mutable_shape() = ToProto(shape);
   *c.mutable_head_config() = config;
   *c.mutable_head() = head;
   c.set_iteration(version);
@@ -29,19 +26,17 @@ v1::LearnerCheckpoint HeadOnlyCheckpoint(int obs_dim, int action_dim, int horizo
 }
 
 absl::StatusOr<std::unique_ptr<ExecutionHorizonHead<float>>> ReadHeadCheckpoint(
-    const std::string& path, int obs_dim, int action_dim, int horizon, const std::string& task,
+    const std::string& path, const ChunkShape& shape, const std::string& task,
     v1::LearnerCheckpoint* checkpoint) {
   v1::LearnerCheckpoint local;
   v1::LearnerCheckpoint& c = checkpoint != nullptr ? *checkpoint : local;
   absl::Status s = ReadCheckpoint(path, &c);
   if (!s.ok()) return s;
-  if (c.obs_dim() != obs_dim || c.action_dim() != action_dim || c.horizon() != horizon) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "head '", path, "' is for obs/action/H ", c.obs_dim(), "/", c.action_dim(), "/",
-        c.horizon(), " but task ", task, " has ", obs_dim, "/", action_dim, "/", horizon));
-  }
-  auto head = ExecutionHorizonHead<float>::Create(c.obs_dim(), c.horizon() * c.action_dim(),
-                                                  c.horizon(), c.head_config());
+  ResolveChunkShape(&c);
+  s = CheckSameChunkShape(ChunkShapeOf(c), absl::StrCat("head '", path, "'"), shape,
+                          absl::StrCat("task ", task));
+  if (!s.ok()) return absl::FailedPreconditionError(s.message());
+  auto head = ExecutionHorizonHead<float>::Create(shape, c.head_config());
   if (!head.ok()) return head.status();
   s = nn::ImportTensors(c.head(), (*head)->parameters(), absl::StrCat("head '", path, "'"));
   if (!s.ok()) return s;

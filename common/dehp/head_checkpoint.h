@@ -11,6 +11,7 @@
 #include <string>
 
 #include "absl/status/statusor.h"
+#include "common/chunk_shape.h"
 #include "common/dehp/execution_horizon_head.h"
 #include "dehp/v1/dehp.pb.h"
 
@@ -20,18 +21,17 @@ namespace dehp {
 absl::Status WriteHeadCheckpoint(const std::string& path, const v1::LearnerCheckpoint& checkpoint);
 
 // A head-only checkpoint of `head`'s tensors (no critic, no optimiser state).
-v1::LearnerCheckpoint HeadOnlyCheckpoint(int obs_dim, int action_dim, int horizon,
-                                         const v1::HeadConfig& config,
+v1::LearnerCheckpoint HeadOnlyCheckpoint(const ChunkShape& shape, const v1::HeadConfig& config,
                                          const google::protobuf::RepeatedPtrField<v1::Tensor>& head,
                                          int64_t version, uint32_t base_policy_crc32c,
                                          const std::string& task);
 
 // Reads a head checkpoint and builds its head. FAILED_PRECONDITION, naming
-// the file, if its shapes are not (obs_dim, action_dim, horizon); the
+// the file, if its shape is not `shape` (the task's); the
 // checkpoint's error if it is unreadable. *checkpoint (if not null) gets the
 // message as read.
 absl::StatusOr<std::unique_ptr<ExecutionHorizonHead<float>>> ReadHeadCheckpoint(
-    const std::string& path, int obs_dim, int action_dim, int horizon, const std::string& task,
+    const std::string& path, const ChunkShape& shape, const std::string& task,
     v1::LearnerCheckpoint* checkpoint);
 
 }  // namespace dehp

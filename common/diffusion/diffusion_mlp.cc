@@ -8,13 +8,13 @@ namespace dehp::diffusion {
 
 absl::StatusOr<v1::DiffusionMlpConfig> ResolveModelConfig(const v1::DiffusionMlpConfig& in) {
   v1::DiffusionMlpConfig c = in;
+  ResolveChunkShape(&c);
   if (c.denoising_steps() == 0) c.set_denoising_steps(100);
   auto bad = [](const std::string& why) {
     return absl::InvalidArgumentError(absl::StrCat("model config: ", why));
   };
-  if (c.obs_dim() <= 0) return bad(absl::StrCat("obs_dim must be > 0, got ", c.obs_dim()));
-  if (c.action_dim() <= 0) return bad(absl::StrCat("action_dim must be > 0, got ", c.action_dim()));
-  if (c.horizon() <= 0) return bad(absl::StrCat("horizon must be > 0, got ", c.horizon()));
+  absl::Status shape = ValidateChunkShape(ChunkShapeOf(c), "model config: shape");
+  if (!shape.ok()) return shape;
   if (c.time_dim() < 4 || c.time_dim() % 2 != 0) {
     return bad(absl::StrCat("time_dim must be even and >= 4, got ", c.time_dim()));
   }
@@ -48,9 +48,11 @@ absl::StatusOr<std::unique_ptr<DiffusionMlp<T>>> DiffusionMlp<T>::Create(
 
 template <typename T>
 DiffusionMlp<T>::DiffusionMlp(const v1::DiffusionMlpConfig& config)
-    : config_(config), time_(config.time_dim(), "network.time_embedding.") {
+    : config_(config),
+      shape_(ChunkShapeOf(config)),
+      time_(config.time_dim(), "network.time_embedding.") {
   if (config_.cond_mlp_dims_size() > 0) {
-    std::vector<int> dims = {config_.obs_dim()};
+    std::vector<int> dims = {shape_.obs_dim};
     dims.insert(dims.end(), config_.cond_mlp_dims().begin(), config_.cond_mlp_dims().end());
     cond_ = std::make_unique<nn::Mlp<T>>(
         dims, [](int i) { return absl::StrCat("network.cond_mlp.moduleList.", i, ".linear_1."); });

@@ -12,6 +12,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "common/chunk_shape.h"
 #include "common/nn/mlp.h"
 #include "common/nn/residual_mlp.h"
 #include "common/nn/tensor.h"
@@ -38,9 +39,11 @@ class DiffusionMlp {
 
   static absl::StatusOr<std::unique_ptr<DiffusionMlp>> Create(const v1::DiffusionMlpConfig& config);
 
+  // The resolved config: its shape is set, the legacy shape fields are not.
   const v1::DiffusionMlpConfig& config() const { return config_; }
-  int chunk_dim() const { return config_.horizon() * config_.action_dim(); }
-  int cond_dim() const { return cond_ ? cond_->out() : config_.obs_dim(); }
+  const ChunkShape& shape() const { return shape_; }
+  int chunk_dim() const { return shape_.chunk_size(); }
+  int cond_dim() const { return cond_ ? cond_->out() : shape_.obs_dim; }
   int input_dim() const { return chunk_dim() + config_.time_dim() + cond_dim(); }
 
   // x is (B, H*A) noisy normalised chunks, t holds B diffusion steps, obs is
@@ -71,6 +74,7 @@ class DiffusionMlp {
   explicit DiffusionMlp(const v1::DiffusionMlpConfig& config);
 
   v1::DiffusionMlpConfig config_;
+  ChunkShape shape_;
   nn::TimeEmbedding<T> time_;
   std::unique_ptr<nn::Mlp<T>> cond_;
   std::unique_ptr<nn::ResidualMlp<T>> mlp_;

@@ -42,7 +42,7 @@ absl::StatusOr<std::unique_ptr<DiffusionPolicy>> DiffusionPolicy::Create(
   if (!model.ok()) return model.status();
   const v1::DiffusionMlpConfig& mc = (*model)->config();
   absl::StatusOr<v1::SamplerConfig> sampler =
-      ResolveSamplerConfig(sampler_config, mc.denoising_steps(), mc.action_dim());
+      ResolveSamplerConfig(sampler_config, mc.denoising_steps(), (*model)->shape().action_dim);
   if (!sampler.ok()) return sampler.status();
   absl::StatusOr<MinMaxNormalizer> obs_norm =
       MinMaxNormalizer::Create({norm.obs_min().begin(), norm.obs_min().end()},
@@ -56,10 +56,11 @@ absl::StatusOr<std::unique_ptr<DiffusionPolicy>> DiffusionPolicy::Create(
   if (!action_norm.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("action ", action_norm.status().message()));
   }
-  if (obs_norm->dim() != mc.obs_dim() || action_norm->dim() != mc.action_dim()) {
+  const ChunkShape& shape = (*model)->shape();
+  if (obs_norm->dim() != shape.obs_dim || action_norm->dim() != shape.action_dim) {
     return absl::InvalidArgumentError(absl::StrCat(
         "normaliser stats have ", obs_norm->dim(), " observation and ", action_norm->dim(),
-        " action columns; the model expects ", mc.obs_dim(), " and ", mc.action_dim()));
+        " action columns; the model expects ", shape.obs_dim, " and ", shape.action_dim));
   }
   return std::unique_ptr<DiffusionPolicy>(new DiffusionPolicy(
       std::move(*model), *sampler, std::move(*obs_norm), std::move(*action_norm)));
@@ -84,8 +85,8 @@ v1::NormStats DiffusionPolicy::norm_stats() const {
 }
 
 absl::Status DiffusionPolicy::SetSamplerConfig(const v1::SamplerConfig& sampler) {
-  absl::StatusOr<v1::SamplerConfig> resolved = ResolveSamplerConfig(
-      sampler, model_->config().denoising_steps(), model_->config().action_dim());
+  absl::StatusOr<v1::SamplerConfig> resolved =
+      ResolveSamplerConfig(sampler, model_->config().denoising_steps(), shape().action_dim);
   if (!resolved.ok()) return resolved.status();
   sampler_ = *resolved;
   return absl::OkStatus();

@@ -37,9 +37,10 @@ class DiffusionPolicy {
   absl::Status SetSamplerConfig(const v1::SamplerConfig& sampler);
   v1::NormStats norm_stats() const;
 
-  int obs_dim() const { return model_->config().obs_dim(); }
-  int action_dim() const { return model_->config().action_dim(); }
-  int horizon() const { return model_->config().horizon(); }
+  const ChunkShape& shape() const { return model_->shape(); }
+  int obs_dim() const { return shape().obs_dim; }
+  int action_dim() const { return shape().action_dim; }
+  int horizon() const { return shape().horizon; }
 
  private:
   DiffusionPolicy(std::unique_ptr<DiffusionMlp<float>> model, const v1::SamplerConfig& sampler,

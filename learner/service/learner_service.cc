@@ -232,12 +232,13 @@ grpc::Status LearnerService::DoRegister(grpc::CallbackServerContext* ctx,
     s = absl::FailedPreconditionError(absl::StrCat("actor '", req->actor_id(), "' runs task '",
                                                    req->task(), "', this learner trains '",
                                                    options_.task, "'"));
-  } else if (req->obs_dim() != shape.obs_dim || req->action_dim() != shape.action_dim ||
-             req->horizon() != shape.horizon) {
+  } else if (ChunkShapeOf(*req) != shape) {
+    // An actor built before ChunkShape sends the legacy fields; ChunkShapeOf
+    // reads them.
     s = absl::FailedPreconditionError(
-        absl::StrCat("actor '", req->actor_id(), "' has obs/action/H ", req->obs_dim(), "/",
-                     req->action_dim(), "/", req->horizon(), ", the learner has ", shape.obs_dim,
-                     "/", shape.action_dim, "/", shape.horizon));
+        CheckSameChunkShape(ChunkShapeOf(*req), absl::StrCat("actor '", req->actor_id(), "'"),
+                            shape, "the learner")
+            .message());
   } else if (req->base_policy_crc32c() != options_.base_policy_crc32c) {
     // The learner's own CRC only to authenticated callers: it is what a
     // stranger would need to send to pass this check.

@@ -26,7 +26,7 @@ int OutOfBounds(const google::protobuf::RepeatedField<float>& v, const std::vect
 
 absl::Status ValidateOne(const v1::ChunkTransitionProto& t, const TransitionShape& shape,
                          int64_t current_version) {
-  const int chunk_dim = shape.horizon * shape.action_dim;
+  const int chunk_dim = shape.chunk_size();
   if (t.obs_size() != shape.obs_dim) {
     return absl::InvalidArgumentError(
         absl::StrCat("obs has ", t.obs_size(), " floats, expected ", shape.obs_dim));

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "common/chunk_shape.h"
 #include "common/dehp/chunk_transition.h"
 #include "dehp/v1/policy.pb.h"
 #include "dehp/v1/service.pb.h"
@@ -19,10 +20,8 @@ namespace dehp::service {
 // values must keep: finite but absurd values (an observation of 1e30) would
 // otherwise pass and poison the critic. A bound left at its default is not
 // checked.
-struct TransitionShape {
-  int obs_dim = 0;
-  int action_dim = 0;
-  int horizon = 0;                            // H
+// The run's chunk shape (common/chunk_shape.h), and the bounds.
+struct TransitionShape : ChunkShape {
   int envs = 0;                               // env ids are 0..envs-1 within an actor
   int num_stages = 0;                         // stages_done in 0..num_stages (0: unchecked)
   int max_steps = 0;                          // t_start + executed <= max_steps (0: unchecked)

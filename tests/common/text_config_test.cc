@@ -12,7 +12,7 @@ TEST(TextConfigTest, ParsesShippedConfigs) {
     v1::PolicySpec spec;
     const absl::Status s = LoadTextConfig(std::string(DEHP_SOURCE_DIR "/") + path, &spec);
     EXPECT_TRUE(s.ok()) << s;
-    EXPECT_GT(spec.model().obs_dim(), 0) << path;
+    EXPECT_GT(spec.model().shape().obs_dim(), 0) << path;
   }
 }
 

@@ -34,7 +34,7 @@ service::TransitionShape Shape() {
 void CheckAccepted(const ChunkTransition& c, const service::TransitionShape& s) {
   Require(static_cast<int>(c.obs.size()) == s.obs_dim, "obs width");
   Require(static_cast<int>(c.next_obs.size()) == s.obs_dim, "next_obs width");
-  Require(static_cast<int>(c.chunk_n.size()) == s.horizon * s.action_dim, "chunk width");
+  Require(static_cast<int>(c.chunk_n.size()) == s.chunk_size(), "chunk width");
   for (int i = 0; i < s.obs_dim; ++i) {
     Require(c.obs[i] >= s.obs_lo[i] && c.obs[i] <= s.obs_hi[i], "obs within bounds");
     Require(c.next_obs[i] >= s.obs_lo[i] && c.next_obs[i] <= s.obs_hi[i], "next_obs bounds");

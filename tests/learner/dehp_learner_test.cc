@@ -99,7 +99,7 @@ TEST(DehpLearnerTest, RestoreRejectsMismatchedCheckpointWithoutChangingState) {
   auto a = MakeLearner(5);
   v1::LearnerCheckpoint ckpt;
   a->Save(&ckpt);
-  ckpt.set_horizon(kH + 1);
+  ckpt.mutable_shape()->set_horizon(kH + 1);
   auto b = MakeLearner(6);
   const nn::MatrixF before = b->head().parameters()[0]->value;
   const absl::Status s = b->Restore(ckpt, "ckpt-x");

@@ -66,9 +66,7 @@ int Main(int argc, char** argv) {
   req.set_actor_id("probe");
   req.set_incarnation_id(42);
   req.set_task("point_insert");
-  req.set_obs_dim(od);
-  req.set_action_dim(ad);
-  req.set_horizon(H);
+  *req.mutable_shape() = ToProto(ChunkShape{od, ad, H});
   req.set_base_policy_crc32c(Crc32c(*bytes));
   if (mode == "bad_crc") {
     v1::RegisterRequest bad = req;
@@ -76,7 +74,7 @@ int Main(int argc, char** argv) {
     bool ok = Expect(actor::Register(stub.get(), bad, absl::Seconds(5)).status(),
                      absl::StatusCode::kFailedPrecondition, "register with a wrong CRC");
     bad = req;
-    bad.set_obs_dim(od + 1);
+    bad.mutable_shape()->set_obs_dim(od + 1);
     ok &= Expect(actor::Register(stub.get(), bad, absl::Seconds(5)).status(),
                  absl::StatusCode::kFailedPrecondition, "register with a wrong obs_dim");
     bad = req;

@@ -73,10 +73,11 @@ double SgemmGflops(double seconds) {
 // cached per sampler).
 double ExecutedFlopsPerChunk(const v1::DiffusionMlpConfig& m, int k) {
   const double w = m.mlp_dims(0);
-  const double ha = m.horizon() * m.action_dim();
+  const ChunkShape shape = ChunkShapeOf(m);
+  const double ha = shape.chunk_size();
   const double blocks = (m.mlp_dims_size() - 1) / 2;
   double once = 0.0;
-  int prev = m.obs_dim();
+  int prev = shape.obs_dim;
   for (int c : m.cond_mlp_dims()) {
     once += 2.0 * prev * c;
     prev = c;
@@ -87,9 +88,10 @@ double ExecutedFlopsPerChunk(const v1::DiffusionMlpConfig& m, int k) {
 }
 
 std::string ConfigJson(const v1::DiffusionMlpConfig& m) {
+  const ChunkShape shape = ChunkShapeOf(m);
   return absl::StrCat(
-      "{\"obs_dim\": ", m.obs_dim(), ", \"action_dim\": ", m.action_dim(),
-      ", \"horizon\": ", m.horizon(), ", \"time_dim\": ", m.time_dim(), ", \"mlp_dims\": [",
+      "{\"obs_dim\": ", shape.obs_dim, ", \"action_dim\": ", shape.action_dim,
+      ", \"horizon\": ", shape.horizon, ", \"time_dim\": ", m.time_dim(), ", \"mlp_dims\": [",
       absl::StrJoin(m.mlp_dims(), ", "), "], \"cond_mlp_dims\": ",
       m.cond_mlp_dims_size() ? absl::StrCat("[", absl::StrJoin(m.cond_mlp_dims(), ", "), "]")
                              : std::string("null"),
@@ -281,11 +283,12 @@ absl::Status RunPolicyBench(const std::vector<std::string>& args) {
     absl::Status s = LoadTextConfig(std::string(path), &spec);
     if (!s.ok()) return s;
     v1::NormStats norm;
-    for (int i = 0; i < spec.model().obs_dim(); ++i) {
+    const ChunkShape shape = ChunkShapeOf(spec.model());
+    for (int i = 0; i < shape.obs_dim; ++i) {
       norm.add_obs_min(-1);
       norm.add_obs_max(1);
     }
-    for (int i = 0; i < spec.model().action_dim(); ++i) {
+    for (int i = 0; i < shape.action_dim; ++i) {
       norm.add_action_min(-1);
       norm.add_action_max(1);
     }
@@ -303,14 +306,14 @@ absl::Status RunPolicyBench(const std::vector<std::string>& args) {
     if (want_torch && !torch.ok) std::printf("torch failed: %s\n", torch.error.c_str());
 
     std::printf("== %s: [%d]x%d, obs %d, action %d, H %d, DDIM-%d, %lld parameters\n",
-                std::string(path).c_str(), m.mlp_dims(0), m.mlp_dims_size(), m.obs_dim(),
-                m.action_dim(), m.horizon(), k,
+                std::string(path).c_str(), m.mlp_dims(0), m.mlp_dims_size(), shape.obs_dim,
+                shape.action_dim, shape.horizon, k,
                 static_cast<long long>((*policy)->model().num_parameters()));
     std::printf("  %6s %14s %14s %8s %10s %10s\n", "batch", "ours chunks/s", "torch chunks/s",
                 "ratio", "GFLOP/s", "of sgemm");
     for (int b : batches) {
       diffusion::ChunkSampler sampler(policy->get());
-      MatrixF obs = MatrixF::Random(b, m.obs_dim());
+      MatrixF obs = MatrixF::Random(b, shape.obs_dim);
       std::vector<Rng> rngs;
       for (int i = 0; i < b; ++i) rngs.emplace_back(7, i);
       MatrixF chunks;
@@ -337,8 +340,8 @@ absl::Status RunPolicyBench(const std::vector<std::string>& args) {
     absl::StatusOr<std::unique_ptr<diffusion::DiffusionTrainer>> trainer =
         diffusion::DiffusionTrainer::Create(policy->get(), spec.pretrain());
     if (!trainer.ok()) return trainer.status();
-    MatrixF obs_n = MatrixF::Random(tb, m.obs_dim());
-    MatrixF x0 = MatrixF::Random(tb, m.horizon() * m.action_dim());
+    MatrixF obs_n = MatrixF::Random(tb, shape.obs_dim);
+    MatrixF x0 = MatrixF::Random(tb, shape.chunk_size());
     Rng rng(3);
     const double train = tb * CallsPerSecond([&] { (*trainer)->Step(obs_n, x0, &rng); }, seconds);
     BenchRecord::Get().Add(absl::StrCat("policy/", path, "/train_samples_per_s"), train,

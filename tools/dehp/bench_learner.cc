@@ -85,7 +85,7 @@ absl::Status RunLearnerBench() {
   std::vector<int> counts = {1};
   if (threads > 1) counts.push_back(threads);
   for (int t : counts) {
-    LearnerSpec spec = LearnerSpecFor(obs_dim, action_dim, horizon, *tc);
+    LearnerSpec spec = LearnerSpecFor(ChunkShape{obs_dim, action_dim, horizon}, *tc);
     spec.threads = t;
     absl::StatusOr<std::unique_ptr<DehpLearner>> learner = DehpLearner::Create(spec, *norm);
     if (!learner.ok()) return learner.status();

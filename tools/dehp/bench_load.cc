@@ -214,8 +214,7 @@ absl::Status RunLoadBench() {
 
   // Record real transitions: one iteration of the run's envs, base policy
   // and a fresh head (the h distribution a run starts with).
-  auto head = ExecutionHorizonHead<float>::Create(spec.obs_dim, spec.horizon * spec.action_dim,
-                                                  spec.horizon, tc.head());
+  auto head = ExecutionHorizonHead<float>::Create(spec, tc.head());
   if (!head.ok()) return head.status();
   Rng init(tc.seed(), 11);
   (*head)->Initialize(&init);
@@ -238,9 +237,7 @@ absl::Status RunLoadBench() {
   const double actor_steps_per_s = static_cast<double>(rec.tally.env_steps) / rec_seconds;
   v1::RegisterRequest req;
   req.set_task(spec.name);
-  req.set_obs_dim(spec.obs_dim);
-  req.set_action_dim(spec.action_dim);
-  req.set_horizon(spec.horizon);
+  *req.mutable_shape() = ToProto(spec);
   req.set_base_policy_crc32c(loaded->policy_crc32c);
   std::string task_text, tc_text;
   google::protobuf::TextFormat::PrintToString(*task_config, &task_text);

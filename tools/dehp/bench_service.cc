@@ -40,9 +40,9 @@ ABSL_FLAG(std::string, streams, "1,2,4", "bench service: concurrent actor stream
 namespace dehp::cli {
 namespace {
 
-struct Shape {
+// A task's name and chunk shape.
+struct Shape : ChunkShape {
   std::string task;
-  int obs_dim, action_dim, horizon;
 };
 
 // The transition shapes of these tasks, from the tasks themselves.
@@ -54,7 +54,10 @@ absl::StatusOr<std::vector<Shape>> TaskShapes(const std::vector<std::string>& na
     absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(*config);
     if (!task.ok()) return task.status();
     const actor::TaskSpec& spec = (*task)->spec();
-    out.push_back({spec.name, spec.obs_dim, spec.action_dim, spec.horizon});
+    Shape s;
+    static_cast<ChunkShape&>(s) = spec;
+    s.task = spec.name;
+    out.push_back(s);
   }
   return out;
 }
@@ -70,7 +73,7 @@ v1::TransitionBatch SyntheticBatch(const Shape& s, const std::string& actor, int
     t->set_chunk_index(k);
     t->set_t_start(4 * k);
     for (int j = 0; j < s.obs_dim; ++j) t->add_obs(static_cast<float>(2 * rng->Uniform() - 1));
-    for (int j = 0; j < s.horizon * s.action_dim; ++j) {
+    for (int j = 0; j < s.chunk_size(); ++j) {
       t->add_chunk(static_cast<float>(2 * rng->Uniform() - 1));
     }
     const int h = 1 + k % s.horizon;
@@ -98,9 +101,7 @@ class IngestServer {
     buffer_ = std::make_unique<service::IterationBuffer>(bo, 0);
     service::LearnerServiceOptions so;
     so.task = s.task;
-    so.shape.obs_dim = s.obs_dim;
-    so.shape.action_dim = s.action_dim;
-    so.shape.horizon = s.horizon;
+    static_cast<ChunkShape&>(so.shape) = s;
     so.shape.envs = 64;
     v1::TrainConfig tc;
     tc.set_mode(v1::TrainConfig::ASYNC);
@@ -175,9 +176,7 @@ double Ingest(const Shape& s, int streams, int batch, double seconds) {
       req.set_actor_id(id);
       req.set_incarnation_id(1);
       req.set_task(s.task);
-      req.set_obs_dim(s.obs_dim);
-      req.set_action_dim(s.action_dim);
-      req.set_horizon(s.horizon);
+      *req.mutable_shape() = ToProto(s);
       if (!actor::Register(stub.get(), req, absl::Seconds(5)).ok()) {
         failed = true;
         return;
@@ -213,8 +212,7 @@ struct Latency {
 Latency WeightPush(const Shape& s, int subscribers, int versions) {
   IngestServer server(s);
   const v1::TrainConfig tc = ResolveTrainConfig(v1::TrainConfig());
-  auto head = ExecutionHorizonHead<float>::Create(s.obs_dim, s.horizon * s.action_dim, s.horizon,
-                                                  tc.head());
+  auto head = ExecutionHorizonHead<float>::Create(s, tc.head());
   Latency out;
   if (!server.ok() || !head.ok()) return out;
   Rng init(1, 1);
@@ -332,8 +330,7 @@ absl::Status RunRolloutBench() {
   if (!loaded_config.ok()) return loaded_config.status();
   const v1::TrainConfig tc = *loaded_config;
   const actor::TaskSpec& spec = loaded->task->spec();
-  auto head = ExecutionHorizonHead<float>::Create(spec.obs_dim, spec.horizon * spec.action_dim,
-                                                  spec.horizon, tc.head());
+  auto head = ExecutionHorizonHead<float>::Create(spec, tc.head());
   if (!head.ok()) return head.status();
   Rng init(tc.seed(), 11);
   (*head)->Initialize(&init);

@@ -46,8 +46,8 @@ absl::Status Run(const std::vector<std::string>&) {
   v1::PolicySpec spec;
   absl::Status s = LoadTextConfig(config_path, &spec);
   if (!s.ok()) return s;
-  if (spec.model().obs_dim() != diffusion::kReachObsDim ||
-      spec.model().action_dim() != diffusion::kReachActionDim) {
+  const ChunkShape shape = ChunkShapeOf(spec.model());
+  if (shape.obs_dim != diffusion::kReachObsDim || shape.action_dim != diffusion::kReachActionDim) {
     return absl::InvalidArgumentError(
         absl::StrFormat("%s: the synthetic reach data needs obs_dim %d and action_dim %d",
                         config_path, diffusion::kReachObsDim, diffusion::kReachActionDim));
@@ -60,7 +60,7 @@ absl::Status Run(const std::vector<std::string>&) {
   const std::string out =
       absl::GetFlag(FLAGS_out).empty() ? "demo_policy.ckpt" : absl::GetFlag(FLAGS_out);
   const uint64_t seed = absl::GetFlag(FLAGS_seed);
-  const int h = spec.model().horizon();
+  const int h = shape.horizon;
 
   // data: 20k training samples, 1k held out (different stream)
   Rng data_rng(seed, 0);

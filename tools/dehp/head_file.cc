@@ -8,8 +8,8 @@ namespace dehp::cli {
 absl::StatusOr<std::unique_ptr<HeadFile>> LoadHeadFile(const std::string& path,
                                                        const actor::TaskSpec& spec) {
   auto f = std::make_unique<HeadFile>();
-  absl::StatusOr<std::unique_ptr<ExecutionHorizonHead<float>>> head = ReadHeadCheckpoint(
-      path, spec.obs_dim, spec.action_dim, spec.horizon, spec.name, &f->checkpoint);
+  absl::StatusOr<std::unique_ptr<ExecutionHorizonHead<float>>> head =
+      ReadHeadCheckpoint(path, spec, spec.name, &f->checkpoint);
   if (!head.ok()) return head.status();
   f->head = std::move(*head);
   return f;

@@ -101,9 +101,7 @@ void LiveEvaluator::Loop() {
     }
     const v1::HeadWeights& weights = **w;
     absl::StatusOr<std::unique_ptr<ExecutionHorizonHead<float>>> head =
-        ExecutionHorizonHead<float>::Create(task_.spec().obs_dim,
-                                            task_.spec().horizon * task_.spec().action_dim,
-                                            task_.spec().horizon, options_.head_config);
+        ExecutionHorizonHead<float>::Create(task_.spec(), options_.head_config);
     absl::Status s = head.status();
     if (s.ok()) {
       s = diffusion::ImportTensors(weights.head(), (*head)->parameters(),
@@ -178,9 +176,9 @@ void LiveEvaluator::EvaluateHead(const ExecutionHorizonHead<float>& head, int64_
   if (best) {
     // The best head is written as a head-only learner checkpoint, which
     // `dehp eval --head` and `dehp inspect` read like head.ckpt.
-    const v1::LearnerCheckpoint c = HeadOnlyCheckpoint(
-        task_.spec().obs_dim, task_.spec().action_dim, task_.spec().horizon, options_.head_config,
-        tensors, version, options_.base_policy_crc32c, task_.spec().name);
+    const v1::LearnerCheckpoint c =
+        HeadOnlyCheckpoint(task_.spec(), options_.head_config, tensors, version,
+                           options_.base_policy_crc32c, task_.spec().name);
     const absl::Status s =
         WriteHeadCheckpoint((fs::path(options_.run_dir) / "head_best.ckpt").string(), c);
     if (!s.ok()) {

@@ -60,9 +60,9 @@ absl::Status Run(const std::vector<std::string>&) {
   Rng rng(absl::GetFlag(FLAGS_seed));
 
   v1::NormStats norm;
-  RandomStats(spec.model().obs_dim(), &rng, norm.mutable_obs_min(), norm.mutable_obs_max());
-  RandomStats(spec.model().action_dim(), &rng, norm.mutable_action_min(),
-              norm.mutable_action_max());
+  const ChunkShape shape = ChunkShapeOf(spec.model());
+  RandomStats(shape.obs_dim, &rng, norm.mutable_obs_min(), norm.mutable_obs_max());
+  RandomStats(shape.action_dim, &rng, norm.mutable_action_min(), norm.mutable_action_max());
   absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> made =
       diffusion::DiffusionPolicy::Create(spec.model(), spec.sampler(), norm);
   if (!made.ok()) return made.status();

@@ -75,14 +75,12 @@ absl::Status Run(const std::vector<std::string>&) {
   absl::StatusOr<std::unique_ptr<actor::Task>> task = actor::MakeTask(*task_config);
   if (!task.ok()) return task.status();
   const actor::TaskSpec& ts = (*task)->spec();
-  const v1::DiffusionMlpConfig& mc = spec.model();
-  if (mc.obs_dim() != ts.obs_dim || mc.action_dim() != ts.action_dim ||
-      mc.horizon() != ts.horizon) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "%s: model obs_dim/action_dim/horizon %d/%d/%d do not match task %s (%d/%d/%d)",
-        config_path, mc.obs_dim(), mc.action_dim(), mc.horizon(), ts.name, ts.obs_dim,
-        ts.action_dim, ts.horizon));
-  }
+  // A config written before ChunkShape is read, and the policy written, with
+  // its shape in `shape`.
+  ResolveChunkShape(spec.mutable_model());
+  s = CheckSameChunkShape(ChunkShapeOf(spec.model()), absl::StrCat(config_path, ": the model"), ts,
+                          absl::StrCat("task ", ts.name));
+  if (!s.ok()) return s;
   absl::StatusOr<int> steps = StepsFlag();
   if (!steps.ok()) return steps.status();
   if (*steps > 0) spec.mutable_pretrain()->set_total_steps(*steps);

@@ -61,8 +61,8 @@ absl::Status Run(const std::vector<std::string>&) {
   const actor::TaskSpec& spec = task.spec();
   const uint32_t policy_crc = loaded->policy_crc32c;
 
-  absl::StatusOr<std::unique_ptr<DehpLearner>> learner = DehpLearner::Create(
-      LearnerSpecFor(spec.obs_dim, spec.action_dim, spec.horizon, tc), policy.obs_normalizer());
+  absl::StatusOr<std::unique_ptr<DehpLearner>> learner =
+      DehpLearner::Create(LearnerSpecFor(spec, tc), policy.obs_normalizer());
   if (!learner.ok()) return learner.status();
 
   std::error_code ec;

@@ -39,11 +39,13 @@ absl::Status InspectLearner(const std::string& path) {
   v1::LearnerCheckpoint c;
   absl::Status s = ReadCheckpoint(path, &c);
   if (!s.ok()) return s;
+  const ChunkShape shape = ChunkShapeOf(c);
+  s = ValidateChunkShape(shape, absl::StrCat("'", path, "'"));
+  if (!s.ok()) return s;
   // Rebuild head and critic from the recorded configs: every tensor's shape
   // is checked on import.
   absl::StatusOr<std::unique_ptr<ExecutionHorizonHead<float>>> head =
-      ExecutionHorizonHead<float>::Create(c.obs_dim(), c.horizon() * c.action_dim(), c.horizon(),
-                                          c.head_config());
+      ExecutionHorizonHead<float>::Create(shape, c.head_config());
   if (!head.ok()) return head.status();
   s = diffusion::ImportTensors(c.head(), (*head)->parameters(), absl::StrCat("'", path, "' head"));
   if (!s.ok()) return s;
@@ -51,7 +53,7 @@ absl::Status InspectLearner(const std::string& path) {
   const bool head_only = c.critic_size() == 0 && c.head_adam_m_size() == 0;
   if (!head_only) {
     absl::StatusOr<std::unique_ptr<DistributionalCritic<float>>> critic =
-        DistributionalCritic<float>::Create(c.obs_dim(), c.critic_config());
+        DistributionalCritic<float>::Create(shape.obs_dim, c.critic_config());
     if (!critic.ok()) return critic.status();
     s = diffusion::ImportTensors(c.critic(), (*critic)->parameters(),
                                  absl::StrCat("'", path, "' critic"));
@@ -66,8 +68,8 @@ absl::Status InspectLearner(const std::string& path) {
       "task: %s\nbase policy CRC32C: %08x\nobs/action/H: %d/%d/%d\niteration: %lld\n"
       "version: %lld\nenv_steps: %lld\nchunks: %lld\nhead parameters: %lld\n"
       "critic parameters: %lld\nall weights finite: %s\nresume state (Adam moments): %s\n",
-      c.task().empty() ? "(none)" : c.task().c_str(), c.base_policy_crc32c(), c.obs_dim(),
-      c.action_dim(), c.horizon(), static_cast<long long>(c.iteration()),
+      c.task().empty() ? "(none)" : c.task().c_str(), c.base_policy_crc32c(), shape.obs_dim,
+      shape.action_dim, shape.horizon, static_cast<long long>(c.iteration()),
       static_cast<long long>(c.version()), static_cast<long long>(c.env_steps()),
       static_cast<long long>(c.chunks()), static_cast<long long>(head_n),
       static_cast<long long>(critic_n), finite ? "yes" : "NO",

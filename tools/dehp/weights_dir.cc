@@ -67,9 +67,10 @@ absl::Status WriteWeightsDir(const std::string& dir, const diffusion::DiffusionP
   *spec.mutable_sampler() = sc;
   absl::Status s = WriteFileAtomic(dir + "/policy.textproto", ToTextConfig(spec));
   if (!s.ok()) return s;
+  const ChunkShape shape = ChunkShapeOf(m);
   const std::string json = absl::StrCat(
-      "{\n  \"obs_dim\": ", m.obs_dim(), ",\n  \"action_dim\": ", m.action_dim(),
-      ",\n  \"horizon\": ", m.horizon(), ",\n  \"time_dim\": ", m.time_dim(),
+      "{\n  \"obs_dim\": ", shape.obs_dim, ",\n  \"action_dim\": ", shape.action_dim,
+      ",\n  \"horizon\": ", shape.horizon, ",\n  \"time_dim\": ", m.time_dim(),
       ",\n  \"mlp_dims\": ", JsonList(m.mlp_dims()), ",\n  \"cond_mlp_dims\": ",
       m.cond_mlp_dims_size() > 0 ? JsonList(m.cond_mlp_dims()) : std::string("null"),
       ",\n  \"use_layernorm\": ", m.use_layernorm() ? "true" : "false",

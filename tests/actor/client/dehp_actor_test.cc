@@ -72,8 +72,7 @@ RunResult RunOnce(v1::TrainConfig tc, bool async) {
   auto task = PointInsert();
   const TaskSpec& spec = task->spec();
   auto policy = RandomPolicy(spec);
-  auto dehp = DehpLearner::Create(LearnerSpecFor(spec.obs_dim, spec.action_dim, spec.horizon, tc),
-                                  policy->obs_normalizer());
+  auto dehp = DehpLearner::Create(LearnerSpecFor(spec, tc), policy->obs_normalizer());
   EXPECT_TRUE(dehp.ok()) << dehp.status();
   if (!dehp.ok()) return r;
   // Per process and run: ctest runs these tests in parallel processes.

@@ -25,11 +25,11 @@ TEST(HeadCheckpointTest, HeadOnlyRoundTripGivesTheSameLogits) {
   google::protobuf::RepeatedPtrField<v1::Tensor> tensors;
   nn::ExportTensors((*head)->parameters(), &tensors);
   const std::string path = testing::TempDir() + "/head_best_roundtrip.ckpt";
-  ASSERT_TRUE(
-      WriteHeadCheckpoint(path, HeadOnlyCheckpoint(3, 2, 4, config, tensors, 40, 0xabcd, "t"))
-          .ok());
+  ASSERT_TRUE(WriteHeadCheckpoint(
+                  path, HeadOnlyCheckpoint(ChunkShape{3, 2, 4}, config, tensors, 40, 0xabcd, "t"))
+                  .ok());
   v1::LearnerCheckpoint read;
-  auto back = ReadHeadCheckpoint(path, 3, 2, 4, "t", &read);
+  auto back = ReadHeadCheckpoint(path, ChunkShape{3, 2, 4}, "t", &read);
   ASSERT_TRUE(back.ok()) << back.status();
   EXPECT_EQ(read.version(), 40);
   EXPECT_EQ(read.base_policy_crc32c(), 0xabcdu);
@@ -39,7 +39,7 @@ TEST(HeadCheckpointTest, HeadOnlyRoundTripGivesTheSameLogits) {
   (*back)->Forward(in, &b, nullptr);
   EXPECT_EQ(a, b);
 
-  auto wrong = ReadHeadCheckpoint(path, 3, 2, 8, "other", nullptr);
+  auto wrong = ReadHeadCheckpoint(path, ChunkShape{3, 2, 8}, "other", nullptr);
   EXPECT_TRUE(absl::IsFailedPrecondition(wrong.status()));
   EXPECT_NE(wrong.status().message().find(path), absl::string_view::npos);
 
@@ -48,7 +48,7 @@ TEST(HeadCheckpointTest, HeadOnlyRoundTripGivesTheSameLogits) {
     f.seekp(-3, std::ios::end);
     f.put('\x7f');
   }
-  EXPECT_FALSE(ReadHeadCheckpoint(path, 3, 2, 4, "t", nullptr).ok());
+  EXPECT_FALSE(ReadHeadCheckpoint(path, ChunkShape{3, 2, 4}, "t", nullptr).ok());
   std::filesystem::remove(path);
 }
 

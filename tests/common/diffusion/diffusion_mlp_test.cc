@@ -10,9 +10,7 @@ namespace {
 
 v1::DiffusionMlpConfig SmallConfig(bool cond, bool layernorm, int depth) {
   v1::DiffusionMlpConfig c;
-  c.set_obs_dim(3);
-  c.set_action_dim(2);
-  c.set_horizon(3);
+  *c.mutable_shape() = ToProto(ChunkShape{3, 2, 3});
   c.set_time_dim(8);
   for (int i = 0; i < depth; ++i) c.add_mlp_dims(10);
   if (cond) {
@@ -80,7 +78,7 @@ TEST(DiffusionMlpTest, ParametersUseDppoNamesAndShapes) {
 
 TEST(DiffusionMlpTest, RejectsInvalidConfigsNamingTheField) {
   v1::DiffusionMlpConfig c = SmallConfig(true, false, 3);
-  c.set_obs_dim(0);
+  c.mutable_shape()->set_obs_dim(0);
   absl::Status s = DiffusionMlp<float>::Create(c).status();
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
   EXPECT_NE(s.message().find("obs_dim"), absl::string_view::npos) << s;

@@ -23,9 +23,7 @@ ReachSetup MakeReachSetup(int horizon) {
   Rng rng(1);
   s.data = MakeSyntheticReach(2000, horizon, &rng);
   v1::DiffusionMlpConfig m;
-  m.set_obs_dim(kReachObsDim);
-  m.set_action_dim(kReachActionDim);
-  m.set_horizon(horizon);
+  *m.mutable_shape() = ToProto(ChunkShape{kReachObsDim, kReachActionDim, horizon});
   m.set_time_dim(16);
   for (int i = 0; i < 3; ++i) m.add_mlp_dims(64);
   m.add_cond_mlp_dims(64);

@@ -123,7 +123,8 @@ TEST_F(PolicyCheckpointTest, RejectsWrongShapeMissingExtraAndNonFiniteTensors) {
   EXPECT_NE(s.message().find("network.extra"), absl::string_view::npos) << s;
   s = LoadModified([](v1::PolicyCheckpoint* c) { c->mutable_weights(2)->set_data(0, NAN); });
   EXPECT_NE(s.message().find("NaN"), absl::string_view::npos) << s;
-  s = LoadModified([](v1::PolicyCheckpoint* c) { c->mutable_model()->set_horizon(5); });
+  s = LoadModified(
+      [](v1::PolicyCheckpoint* c) { c->mutable_model()->mutable_shape()->set_horizon(5); });
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << s;
   s = LoadModified(
       [](v1::PolicyCheckpoint* c) { c->mutable_norm()->mutable_obs_min()->RemoveLast(); });

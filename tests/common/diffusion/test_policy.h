@@ -13,9 +13,7 @@ namespace dehp::diffusion {
 inline v1::PolicySpec TestSpec(bool layernorm = false) {
   v1::PolicySpec spec;
   v1::DiffusionMlpConfig* m = spec.mutable_model();
-  m->set_obs_dim(5);
-  m->set_action_dim(3);
-  m->set_horizon(4);
+  *m->mutable_shape() = ToProto(ChunkShape{5, 3, 4});
   m->set_time_dim(16);
   for (int i = 0; i < 3; ++i) m->add_mlp_dims(48);
   m->add_cond_mlp_dims(32);
@@ -42,9 +40,7 @@ inline v1::NormStats TestStats(int obs_dim, int action_dim) {
 inline std::unique_ptr<DiffusionPolicy> MakeTestPolicy(int obs_dim, int action_dim, int horizon,
                                                        uint64_t seed, bool layernorm = false) {
   v1::PolicySpec spec = TestSpec(layernorm);
-  spec.mutable_model()->set_obs_dim(obs_dim);
-  spec.mutable_model()->set_action_dim(action_dim);
-  spec.mutable_model()->set_horizon(horizon);
+  *spec.mutable_model()->mutable_shape() = ToProto(ChunkShape{obs_dim, action_dim, horizon});
   auto policy =
       DiffusionPolicy::Create(spec.model(), spec.sampler(), TestStats(obs_dim, action_dim));
   EXPECT_TRUE(policy.ok()) << policy.status();
@@ -54,8 +50,8 @@ inline std::unique_ptr<DiffusionPolicy> MakeTestPolicy(int obs_dim, int action_d
 }
 
 inline std::unique_ptr<DiffusionPolicy> MakeTestPolicy(uint64_t seed, bool layernorm = false) {
-  const v1::DiffusionMlpConfig m = TestSpec(layernorm).model();
-  return MakeTestPolicy(m.obs_dim(), m.action_dim(), m.horizon(), seed, layernorm);
+  const ChunkShape s = ChunkShapeOf(TestSpec(layernorm).model());
+  return MakeTestPolicy(s.obs_dim, s.action_dim, s.horizon, seed, layernorm);
 }
 
 }  // namespace dehp::diffusion

@@ -58,9 +58,7 @@ v1::RegisterRequest Req(const std::string& id, uint64_t incarnation = 1) {
   r.set_actor_id(id);
   r.set_incarnation_id(incarnation);
   r.set_task("toy");
-  r.set_obs_dim(kObs);
-  r.set_action_dim(kAct);
-  r.set_horizon(kH);
+  *r.mutable_shape() = ToProto(ChunkShape{kObs, kAct, kH});
   r.set_base_policy_crc32c(0x1234);
   return r;
 }
@@ -110,7 +108,7 @@ TEST(LearnerServiceTest, RegisterAcceptsTheRunsShapesAndRefusesOthersWithTheirCo
   EXPECT_EQ(Code(actor::Register(stub.get(), r, t).status()),
             absl::StatusCode::kFailedPrecondition);
   r = Req("b");
-  r.set_obs_dim(kObs + 1);
+  r.mutable_shape()->set_obs_dim(kObs + 1);
   EXPECT_EQ(Code(actor::Register(stub.get(), r, t).status()),
             absl::StatusCode::kFailedPrecondition);
   r = Req("b");
@@ -128,6 +126,32 @@ TEST(LearnerServiceTest, RegisterAcceptsTheRunsShapesAndRefusesOthersWithTheirCo
   EXPECT_EQ(Code(actor::Register(stub.get(), Req("c"), t).status()),
             absl::StatusCode::kResourceExhausted);
   EXPECT_EQ(learner.buffer()->actors().size(), 2u);
+}
+
+// Actors built before ChunkShape send obs_dim, action_dim and horizon as
+// top-level fields; the learner reads them.
+TEST(LearnerServiceTest, AnActorThatSendsTheLegacyShapeFieldsStillRegisters) {
+  IterationBufferOptions bo;
+  InProcessLearner learner(Toy(bo));
+  auto stub = learner.Stub();
+  const absl::Duration t = absl::Seconds(5);
+  auto legacy = [](const std::string& id, int obs_dim) {
+    v1::RegisterRequest r = Req(id);
+    r.clear_shape();
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"
+    r.set_obs_dim(obs_dim);
+    r.set_action_dim(kAct);
+    r.set_horizon(kH);
+#pragma GCC diagnostic pop
+    return r;
+  };
+  EXPECT_TRUE(actor::Register(stub.get(), legacy("old", kObs), t).ok());
+  const absl::Status wrong = actor::Register(stub.get(), legacy("older", kObs + 1), t).status();
+  EXPECT_EQ(Code(wrong), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(wrong.message().find(ChunkShape{kObs + 1, kAct, kH}.ToString()),
+            absl::string_view::npos)
+      << wrong;
 }
 
 TEST(LearnerServiceTest, BatchesAreAckedAndAResentBatchIsADuplicate) {
@@ -427,7 +451,7 @@ TEST(TrainingLoopTest, LearnsEachIterationPublishesTheNextVersionAndCheckpoints)
   auto norm = diffusion::MinMaxNormalizer::Create(std::vector<float>(kObs, 0.0f),
                                                   std::vector<float>(kObs, 1.0f));
   ASSERT_TRUE(norm.ok()) << norm.status();
-  auto dehp = DehpLearner::Create(LearnerSpecFor(kObs, kAct, kH, tc), *norm);
+  auto dehp = DehpLearner::Create(LearnerSpecFor(ChunkShape{kObs, kAct, kH}, tc), *norm);
   ASSERT_TRUE(dehp.ok()) << dehp.status();
 
   InProcessLearnerConfig c = Toy();

@@ -5,9 +5,7 @@
 
 int main() {
   dehp::v1::DiffusionMlpConfig m;
-  m.set_obs_dim(3);
-  m.set_action_dim(2);
-  m.set_horizon(4);
+  *m.mutable_shape() = dehp::ToProto(dehp::ChunkShape{3, 2, 4});
   m.set_time_dim(16);
   for (int i = 0; i < 3; ++i) m.add_mlp_dims(32);
   dehp::v1::NormStats n;
