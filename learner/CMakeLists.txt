@@ -21,6 +21,7 @@ install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLU
 # The gRPC learner service (sync mode) and the dehp-learner executable.
 add_library(dehp_learner_service
   service/iteration_buffer.cc
+  service/serial_worker.cc
   service/server_security.cc
   service/evaluation_board.cc
   service/learner_service.cc

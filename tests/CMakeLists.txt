@@ -172,7 +172,8 @@ dehp_test(learner_service_test
   learner/service/checkpoint_dir_test.cc
   learner/service/server_security_test.cc
   learner/service/listener_watchdog_test.cc
-  learner/service/evaluation_board_test.cc)
+  learner/service/evaluation_board_test.cc
+  learner/service/serial_worker_test.cc)
 target_link_libraries(learner_service_test PRIVATE dehp_learner_service)
 
 # The service against an in-process server, with the actor's real client.

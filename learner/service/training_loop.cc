@@ -35,8 +35,8 @@ TrainingLoop::TrainingLoop(const TrainingLoopOptions& options, DehpLearner* lear
     lag_hist_.assign(options_.train_config.max_policy_lag() + 1, 0);
     rate_start_ = absl::Now();
     done_ = iteration_ >= options_.train_config.iterations();
+    checkpointed_iteration_ = learner_->iteration();
   }
-  checkpointed_iteration_ = learner_->iteration();
   publisher_->Publish(Weights());
 }
 
@@ -101,7 +101,14 @@ void TrainingLoop::Loop() {
     const UpdateStats st = learner_->Learn(it.transitions);
     const int64_t version = learner_->iteration();
     buffer_->Advance(version);
-    publisher_->Publish(Weights());
+    const absl::Time snap = absl::Now();
+    std::shared_ptr<const v1::HeadWeights> weights = Weights();
+    AddSeconds(&OffPathTimes::snapshot_seconds, absl::Now() - snap);
+    publish_worker_.Post([this, w = std::move(weights)] {
+      const absl::Time t0 = absl::Now();
+      publisher_->Publish(w);
+      AddSeconds(&OffPathTimes::publish_seconds, absl::Now() - t0);
+    });
 
     std::vector<int64_t> hist(horizon, 0);
     std::vector<int64_t> lags(options_.train_config.max_policy_lag() + 1, 0);
@@ -185,8 +192,14 @@ void TrainingLoop::Loop() {
           to->mean_h = from->mean_h();
         }
       }
-      std::ofstream jl(std::filesystem::path(options_.out_dir) / "metrics.jsonl", std::ios::app);
-      jl << MetricsJsonLine(row);
+      io_worker_.Post([this, path = std::filesystem::path(options_.out_dir) / "metrics.jsonl",
+                       line = MetricsJsonLine(row)] {
+        const absl::Time t0 = absl::Now();
+        std::ofstream jl(path, std::ios::app);
+        jl << line;
+        jl.close();
+        AddSeconds(&OffPathTimes::metrics_seconds, absl::Now() - t0);
+      });
     }
     if (st.skipped_steps > 0) {
       Log(LogLevel::kWarning,
@@ -210,19 +223,23 @@ void TrainingLoop::Loop() {
     // A failed write (disk full, out of file descriptors) is retried after
     // every iteration until one succeeds.
     if (version % options_.train_config.checkpoint_every() == 0 || last || retry) {
-      const absl::Status s = Checkpoint();
-      if (!s.ok()) {
-        Log(LogLevel::kWarning,
-            "dehp-learner: checkpoint at version %lld failed (retried after the next "
-            "iteration): %s\n",
-            static_cast<long long>(version), std::string(s.message()).c_str());
-      } else if (retry) {
-        Log(LogLevel::kInfo,
-            "dehp-learner: checkpoint at version %lld written after earlier failures\n",
-            static_cast<long long>(version));
-      }
+      PostCheckpoint();
     }
     if (last) {
+      // The final weights, metrics and checkpoint are out before anyone
+      // hears that the run is over.
+      publish_worker_.Drain();
+      io_worker_.Drain();
+      OffPathTimes t;
+      {
+        absl::MutexLock lock(&mu_);
+        t = off_path_;
+      }
+      Log(LogLevel::kInfo,
+          "dehp-learner: the learning thread spent %.2f s snapshotting; off it, %.2f s "
+          "publishing weights, %.2f s appending metrics and %.2f s writing %lld checkpoints\n",
+          t.snapshot_seconds, t.publish_seconds, t.metrics_seconds, t.checkpoint_seconds,
+          static_cast<long long>(t.checkpoints));
       finished_.Notify();
       if (options_.on_finished) options_.on_finished();
       return;
@@ -230,21 +247,66 @@ void TrainingLoop::Loop() {
   }
 }
 
-absl::Status TrainingLoop::Checkpoint() {
-  v1::LearnerCheckpoint c;
-  learner_->Save(&c);
-  c.set_version(learner_->iteration());
+namespace {
+
+// The learner's state as a checkpoint message (a copy: learning may go on).
+std::shared_ptr<v1::LearnerCheckpoint> Snapshot(const DehpLearner& learner, int64_t env_steps,
+                                                int64_t chunks, const TrainingLoopOptions& o) {
+  auto c = std::make_shared<v1::LearnerCheckpoint>();
+  learner.Save(c.get());
+  c->set_version(learner.iteration());
+  c->set_env_steps(env_steps);
+  c->set_chunks(chunks);
+  c->set_base_policy_crc32c(o.base_policy_crc32c);
+  c->set_task(o.task);
+  return c;
+}
+
+}  // namespace
+
+void TrainingLoop::AddSeconds(double OffPathTimes::*field, absl::Duration d) {
+  absl::MutexLock lock(&mu_);
+  off_path_.*field += absl::ToDoubleSeconds(d);
+}
+
+void TrainingLoop::PostCheckpoint() {
+  int64_t env_steps = 0, chunks = 0;
   {
     absl::MutexLock lock(&mu_);
-    c.set_env_steps(env_steps_);
-    c.set_chunks(chunks_);
+    env_steps = env_steps_;
+    chunks = chunks_;
   }
-  c.set_base_policy_crc32c(options_.base_policy_crc32c);
-  c.set_task(options_.task);
+  const absl::Time snap = absl::Now();
+  std::shared_ptr<v1::LearnerCheckpoint> snapshot =
+      Snapshot(*learner_, env_steps, chunks, options_);
+  AddSeconds(&OffPathTimes::snapshot_seconds, absl::Now() - snap);
+  io_worker_.Post([this, c = std::move(snapshot)] {
+    const bool retry = [this] {
+      absl::MutexLock lock(&mu_);
+      return !checkpoint_error_.empty();
+    }();
+    const absl::Status s = WriteCheckpoint(*c);
+    if (!s.ok()) {
+      Log(LogLevel::kWarning,
+          "dehp-learner: checkpoint at version %lld failed (retried after the next "
+          "iteration): %s\n",
+          static_cast<long long>(c->version()), std::string(s.message()).c_str());
+    } else if (retry) {
+      Log(LogLevel::kInfo,
+          "dehp-learner: checkpoint at version %lld written after earlier failures\n",
+          static_cast<long long>(c->version()));
+    }
+  });
+}
+
+absl::Status TrainingLoop::WriteCheckpoint(const v1::LearnerCheckpoint& c) {
+  const absl::Time t0 = absl::Now();
   const absl::Status s = checkpoints_.Write(c);
-  if (s.ok()) checkpointed_iteration_ = learner_->iteration();
   absl::MutexLock lock(&mu_);
+  off_path_.checkpoint_seconds += absl::ToDoubleSeconds(absl::Now() - t0);
+  ++off_path_.checkpoints;
   if (s.ok()) {
+    checkpointed_iteration_ = c.iteration();
     checkpoint_error_.clear();
   } else {
     ++checkpoint_failures_;
@@ -254,8 +316,16 @@ absl::Status TrainingLoop::Checkpoint() {
 }
 
 absl::Status TrainingLoop::FinalCheckpoint() {
-  if (checkpointed_iteration_ == learner_->iteration()) return absl::OkStatus();
-  return Checkpoint();
+  publish_worker_.Drain();
+  io_worker_.Drain();
+  int64_t env_steps = 0, chunks = 0;
+  {
+    absl::MutexLock lock(&mu_);
+    if (checkpointed_iteration_ == learner_->iteration()) return absl::OkStatus();
+    env_steps = env_steps_;
+    chunks = chunks_;
+  }
+  return WriteCheckpoint(*Snapshot(*learner_, env_steps, chunks, options_));
 }
 
 void TrainingLoop::FillStatus(v1::LearnerStatus* s) const {

@@ -4,6 +4,13 @@
 // idle, evict silent actors. Learning never runs on a gRPC thread. The same
 // loop serves sync and async mode (the buffer decides what an iteration
 // holds); it records how old the learned chunks were.
+//
+// The learning thread only snapshots: the new head's tensors, the metrics
+// row, the checkpoint message. Serialising and fanning out the weights runs
+// on one SerialWorker, appending the row and writing the checkpoint (CRC,
+// fsync, rename) on another, each in order, so that neither the disk nor
+// the subscribers hold up the next iteration's learning. Both are drained
+// before the run's end is notified and before FinalCheckpoint writes.
 #ifndef DEHP_LEARNER_SERVICE_TRAINING_LOOP_H_
 #define DEHP_LEARNER_SERVICE_TRAINING_LOOP_H_
 
@@ -25,6 +32,7 @@
 #include "learner/service/checkpoint_dir.h"
 #include "learner/service/evaluation_board.h"
 #include "learner/service/iteration_buffer.h"
+#include "learner/service/serial_worker.h"
 #include "learner/service/status_source.h"
 #include "learner/service/weights_publisher.h"
 
@@ -61,15 +69,19 @@ class TrainingLoop : public StatusSource {
   // published; the thread then exits.
   const absl::Notification& finished() const { return finished_; }
 
-  // Writes a checkpoint of the current state unless the newest one already
-  // holds it. Call after Join.
+  // Waits for the writes in flight, then writes a checkpoint of the current
+  // state unless the newest one already holds it. Call after Join.
   absl::Status FinalCheckpoint();
 
   void FillStatus(v1::LearnerStatus* status) const override;
 
  private:
   void Loop();
-  absl::Status Checkpoint();
+  // Snapshots the learner's state and posts its write to io_worker_.
+  void PostCheckpoint();
+  // Writes c and records the outcome (on io_worker_, or after a drain).
+  absl::Status WriteCheckpoint(const v1::LearnerCheckpoint& c);
+
   std::shared_ptr<const v1::HeadWeights> Weights() const;
 
   const TrainingLoopOptions options_;
@@ -79,7 +91,6 @@ class TrainingLoop : public StatusSource {
   CheckpointDir checkpoints_;
   absl::Notification finished_;
   std::thread thread_;
-  int64_t checkpointed_iteration_ = -1;
 
   mutable absl::Mutex mu_;
   int64_t iteration_ ABSL_GUARDED_BY(mu_) = 0;
@@ -101,6 +112,21 @@ class TrainingLoop : public StatusSource {
   // one succeeds) and the newest failure's message, "" once one succeeded.
   int64_t checkpoint_failures_ ABSL_GUARDED_BY(mu_) = 0;
   std::string checkpoint_error_ ABSL_GUARDED_BY(mu_);
+  // The iteration the newest written checkpoint holds.
+  int64_t checkpointed_iteration_ ABSL_GUARDED_BY(mu_) = -1;
+  // Where the time around learning goes: snapshots on the learning thread,
+  // the rest on the workers (logged when the run ends).
+  struct OffPathTimes {
+    double snapshot_seconds = 0, publish_seconds = 0, metrics_seconds = 0, checkpoint_seconds = 0;
+    int64_t checkpoints = 0;
+  };
+  OffPathTimes off_path_ ABSL_GUARDED_BY(mu_);
+  void AddSeconds(double OffPathTimes::*field, absl::Duration d) ABSL_LOCKS_EXCLUDED(mu_);
+
+  // Declared last: destroyed (drained) first, while what their jobs touch
+  // still exists.
+  SerialWorker publish_worker_{"dehp-publish", 2};
+  SerialWorker io_worker_{"dehp-io", 4};
 };
 
 }  // namespace dehp::service
