@@ -182,6 +182,8 @@ BimanualInsertionTask::BimanualInsertionTask(const v1::TaskConfig& config, MjMod
   insert_depth_ = c.insert_depth_mm() * 1e-3;
   align_tol_ = c.align_tolerance_mm() * 1e-3;
   chamfer_ = c.chamfer_mm() * 1e-3;
+  meet_yaw_ = c.meet_yaw_deg() * M_PI / 180.0;
+  meet_pitch_ = c.meet_pitch_deg() * M_PI / 180.0;
 }
 
 // ---------------------------------------------------------------------------
@@ -322,6 +324,12 @@ absl::StatusOr<std::unique_ptr<Task>> MakeBimanualInsertion(const v1::TaskConfig
   }
   if (!(c.align_tolerance_mm() > 0.0 && c.align_tolerance_mm() <= 10.0)) {
     return bad(absl::StrCat("align_tolerance_mm must be in (0, 10], got ", c.align_tolerance_mm()));
+  }
+  if (!(c.meet_yaw_deg() >= 0.0 && c.meet_yaw_deg() <= 45.0)) {
+    return bad(absl::StrCat("meet_yaw_deg must be in [0, 45], got ", c.meet_yaw_deg()));
+  }
+  if (!(c.meet_pitch_deg() >= 0.0 && c.meet_pitch_deg() <= 30.0)) {
+    return bad(absl::StrCat("meet_pitch_deg must be in [0, 30], got ", c.meet_pitch_deg()));
   }
   auto model = LoadModelFromXml("bimanual_insertion", BuildXml(c));
   if (!model.ok()) return model.status();

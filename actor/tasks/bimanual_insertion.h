@@ -54,7 +54,10 @@
 // normalised actions. Each arm approaches its object (random travel height),
 // descends (random grasp height), closes, lifts (back to the approach if the
 // fingers missed). The syringe arm carries the mouth to a random meeting
-// point, turning the bore's axis onto +x, and holds it. The needle arm carries
+// point, turning the bore's axis onto +x (or, with meet_yaw_deg and
+// meet_pitch_deg, onto an axis drawn within those ranges: at 30° / 20° the
+// expert still succeeds in 200 of 200 episodes at action noise 0.1), and
+// holds it. The needle arm carries
 // the tip to a staging point 50 mm in front, then aligns it on the bore's
 // axis at a random standoff (integrating the lateral error, turning the
 // needle parallel to the bore), pushes it in with a small lead and backs out

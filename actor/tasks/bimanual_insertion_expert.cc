@@ -45,12 +45,13 @@ class BimanualInsertionExpert : public Expert {
 
   const BimanualInsertionTask* task_;
   std::array<ArmState, kNumArms> arm_{};
-  Vec3 meet_{};             // where the syringe arm holds the mouth, m
-  double standoff_ = 0;     // tip in front of the mouth before pushing, m
-  Vec3 hold_tgt_{};         // syringe-arm target while it holds the mouth still
-  Vec3 insert_tgt_{};       // needle-arm target (lateral part) while pushing
-  double insert_best_ = 0;  // deepest tip axial position so far in this push, m
-  int insert_stall_ = 0;    // control steps since it last got 0.5 mm deeper
+  Vec3 meet_{};              // where the syringe arm holds the mouth, m
+  Vec3 meet_axis_{1, 0, 0};  // and the direction its bore then points
+  double standoff_ = 0;      // tip in front of the mouth before pushing, m
+  Vec3 hold_tgt_{};          // syringe-arm target while it holds the mouth still
+  Vec3 insert_tgt_{};        // needle-arm target (lateral part) while pushing
+  double insert_best_ = 0;   // deepest tip axial position so far in this push, m
+  int insert_stall_ = 0;     // control steps since it last got 0.5 mm deeper
 };
 
 void BimanualInsertionExpert::Reset(const TaskEnv& /*env*/, Rng* rng) {
@@ -63,6 +64,15 @@ void BimanualInsertionExpert::Reset(const TaskEnv& /*env*/, Rng* rng) {
   meet_ = {0.55 + 0.02 * (rng->Uniform() - 0.5), 0.04 * (rng->Uniform() - 0.5),
            0.20 + 0.04 * rng->Uniform()};
   standoff_ = 0.008 + 0.006 * rng->Uniform();
+  // A tilted meeting draws after everything else, so that the straight one
+  // (both ranges 0) replays the published traces.
+  meet_axis_ = {1, 0, 0};
+  if (task_->meet_yaw() > 0 || task_->meet_pitch() > 0) {
+    const double yaw = (2 * rng->Uniform() - 1) * task_->meet_yaw();
+    const double pitch = (2 * rng->Uniform() - 1) * task_->meet_pitch();
+    meet_axis_ = {std::cos(pitch) * std::cos(yaw), std::cos(pitch) * std::sin(yaw),
+                  std::sin(pitch)};
+  }
 }
 
 bool BimanualInsertionExpert::PickUp(const BimanualInsertionEnv& e, int a, Vec3* step, Quat* want,
@@ -128,13 +138,14 @@ void BimanualInsertionExpert::ActSyringeArm(const BimanualInsertionEnv& e, float
   double grip = 1.0;
   if (!PickUp(e, 0, &step, &want, &grip)) {
     const Vec3 u = e.object_axis(0), mouth = e.mouth();
-    want = AxisAligningHandQuat(u, {1, 0, 0}, ee.quat);
+    want = AxisAligningHandQuat(u, meet_axis_, ee.quat);
     const bool dropped = Norm(Sub(e.object_pos(0), ee.pos)) > 0.03;
     if (s.phase == Phase::kCarry) {
-      // Carry the mouth to the meeting point, the bore's axis onto +x.
+      // Carry the mouth to the meeting point, the bore's axis onto the
+      // meeting axis.
       step = Sub(Add(meet_, Sub(ee.pos, mouth)), arm.target_pos());
       const double speed = Norm(ee.linvel);
-      if (Norm(Sub(mouth, meet_)) < 0.004 && AngleBetween(u, {1, 0, 0}) < 0.03 && speed < 0.03) {
+      if (Norm(Sub(mouth, meet_)) < 0.004 && AngleBetween(u, meet_axis_) < 0.03 && speed < 0.03) {
         hold_tgt_ = arm.target_pos();
         Enter(&s, Phase::kHold);
       }
@@ -165,8 +176,8 @@ void BimanualInsertionExpert::ActNeedleArm(const BimanualInsertionEnv& e, float*
     switch (s.phase) {
       case Phase::kCarry: {
         // The tip to a staging point in front of the meeting point.
-        want = AxisAligningHandQuat(needle_dir, {-1, 0, 0}, ee.quat);
-        const Vec3 stage = Add(meet_, {0.05, 0, 0});
+        want = AxisAligningHandQuat(needle_dir, Sub({0, 0, 0}, meet_axis_), ee.quat);
+        const Vec3 stage = Add(meet_, Scale(meet_axis_, 0.05));
         step = Sub(Add(stage, Sub(ee.pos, tip)), tgt);
         if (syringe_ready && Norm(Sub(tip, stage)) < 0.01) Enter(&s, Phase::kAlign);
         break;

@@ -101,6 +101,8 @@ class BimanualInsertionTask : public Task {
   double insert_depth() const { return insert_depth_; }
   double align_tol() const { return align_tol_; }
   double chamfer() const { return chamfer_; }
+  double meet_yaw() const { return meet_yaw_; }      // rad
+  double meet_pitch() const { return meet_pitch_; }  // rad
 
  private:
   v1::TaskConfig config_;
@@ -110,7 +112,7 @@ class BimanualInsertionTask : public Task {
   std::array<CapsuleArmLimits, kNumArms> limits_{};
   int finger_body_[kNumArms][2] = {{0}}, object_body_[kNumArms] = {0}, object_qpos_[kNumArms] = {0};
   double opening_ = 0, tip_radius_ = 0, jitter_ = 0, yaw_range_ = 0, insert_depth_ = 0,
-         align_tol_ = 0, chamfer_ = 0;
+         align_tol_ = 0, chamfer_ = 0, meet_yaw_ = 0, meet_pitch_ = 0;
 };
 
 inline Vec3 BimanualInsertionEnv::object_pos(int k) const {

@@ -186,6 +186,50 @@ TEST(BimanualInsertionTest, ZeroActionHoldsBothHandsStill) {
   }
 }
 
+// The syringe's bore axis when the needle is aligned (stage 2 switches on):
+// its yaw about z and its pitch (mouth up), degrees, from the observation.
+struct MeetingAxis {
+  double yaw_deg, pitch_deg;
+};
+std::vector<MeetingAxis> AxesAtAlignment(const Task& task, int seeds) {
+  std::vector<MeetingAxis> out;
+  for (int seed = 0; seed < seeds; ++seed) {
+    const ExpertEpisode e = RunExpert(task, 0.0, Rng(7, seed));
+    EXPECT_TRUE(e.success) << "seed " << seed;
+    for (size_t t = 0; t < e.stages.size(); ++t) {
+      if (e.stages[t] < 2) continue;
+      const float* q = &e.obs[t][kSyringeObs + 3];
+      const double w = q[0], x = q[1], y = q[2], z = q[3];
+      const double u[3] = {1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)};
+      out.push_back({std::atan2(u[1], u[0]) * 180 / M_PI, std::asin(u[2]) * 180 / M_PI});
+      break;
+    }
+  }
+  return out;
+}
+
+TEST(BimanualInsertionTest, MeetingPoseIsAlongXOrDrawnWithinTheConfiguredRanges) {
+  // Default: the straight meeting of the published traces.
+  for (const MeetingAxis& a : AxesAtAlignment(*MustMakeTask(Config("")), 5)) {
+    EXPECT_LT(std::abs(a.yaw_deg), 3.0);
+    EXPECT_LT(std::abs(a.pitch_deg), 3.0);
+  }
+  // Tilted: every episode meets at its own axis, within the ranges (plus the
+  // expert's 0.03 rad tolerance and the sag of the held objects).
+  const std::vector<MeetingAxis> tilted = AxesAtAlignment(
+      *MustMakeTask(Config("bimanual_insertion { meet_yaw_deg: 30 meet_pitch_deg: 20 }")), 10);
+  ASSERT_EQ(tilted.size(), 10u);
+  double max_yaw = 0, max_pitch = 0;
+  for (const MeetingAxis& a : tilted) {
+    EXPECT_LT(std::abs(a.yaw_deg), 33.0);
+    EXPECT_LT(std::abs(a.pitch_deg), 23.0);
+    max_yaw = std::max(max_yaw, std::abs(a.yaw_deg));
+    max_pitch = std::max(max_pitch, std::abs(a.pitch_deg));
+  }
+  EXPECT_GT(max_yaw, 10.0);
+  EXPECT_GT(max_pitch, 5.0);
+}
+
 TEST(BimanualInsertionTest, OutOfRangeConfigIsInvalidArgument) {
   const std::vector<std::pair<std::string, std::string>> bad = {
       {"bimanual_insertion { opening_radius_mm: 0.5 }", "opening_radius_mm"},
@@ -200,6 +244,9 @@ TEST(BimanualInsertionTest, OutOfRangeConfigIsInvalidArgument) {
       {"bimanual_insertion { max_rotation_deg: 30 }", "max_rotation_deg"},
       {"bimanual_insertion { insert_depth_mm: 40 }", "insert_depth_mm"},
       {"bimanual_insertion { align_tolerance_mm: 0 }", "align_tolerance_mm"},
+      {"bimanual_insertion { meet_yaw_deg: 50 }", "meet_yaw_deg"},
+      {"bimanual_insertion { meet_yaw_deg: -1 }", "meet_yaw_deg"},
+      {"bimanual_insertion { meet_pitch_deg: 31 }", "meet_pitch_deg"},
   };
   for (const auto& [text, field] : bad) {
     auto task = MakeTask(Config(text));
