@@ -1,17 +1,23 @@
 #!/usr/bin/env bash
 # tools/experiments/table1.py on a small synthetic sweep and two DEHP runs: the
-# best fixed h is picked at each sigma from the final seed's rows only, the
-# per-attempt rates are ratios of completion rates, and DEHP's spread is over
-# training runs.
+# best fixed h is picked at each sigma from the final seed's rows only, and
+# only once that sigma's sweep is complete; the per-attempt rates are ratios
+# of completion rates, and DEHP's spread is over training runs.
 set -euo pipefail
 root=$1
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cat > "$work/sweep.csv" <<'CSV'
 h,noise,episodes,seeds,seed,policy_crc32c,success_mean,success_std,stage1_mean,stage2_mean,stage3_mean,stage1_std,stage2_std,stage3_std,mean_length,mean_executed_h,calls_per_episode
+1,0,10,3,7001,abcd,0.05,0.01,0.5,0.2,0.05,0,0,0,600,1,600
 2,0,10,3,7001,abcd,0.2,0.01,0.8,0.4,0.2,0,0,0,500,2,250
+3,0,10,3,7001,abcd,0.25,0.01,0.8,0.5,0.25,0,0,0,500,3,170
 4,0,10,3,7001,abcd,0.3,0.02,0.9,0.6,0.3,0,0,0,500,4,125
+6,0,10,3,7001,abcd,0.2,0.02,0.9,0.5,0.2,0,0,0,500,6,90
+8,0,10,3,7001,abcd,0.1,0.02,0.9,0.3,0.1,0,0,0,500,8,62
 8,0,10,3,9001,abcd,0.9,0.02,0.9,0.9,0.9,0,0,0,500,8,62
+12,0,10,3,7001,abcd,0.05,0.02,0.6,0.2,0.05,0,0,0,500,12,50
+16,0,10,3,7001,abcd,0.02,0.02,0.5,0.1,0.02,0,0,0,500,16,40
 2,0.1,10,3,7001,abcd,0.1,0.01,0.5,0.25,0.1,0,0,0,500,2,250
 CSV
 for run in 1 2; do
@@ -23,9 +29,10 @@ cp "$work/run1_sampled.json" "$work/run1_greedy.json"
 /usr/bin/python3 - "$work/out/table1.csv" <<'PY'
 import csv, sys
 rows = {(r["sigma"], r["method"]): r for r in csv.DictReader(open(sys.argv[1]))}
-assert set(rows) == {("0", "fixed_h2"), ("0", "fixed_h4"), ("0", "best_fixed"), ("0.1", "fixed_h2"),
-                     ("0.1", "best_fixed"), ("0", "dehp_sampled"), ("0", "dehp_greedy")}, rows.keys()
-assert rows[("0", "best_fixed")]["h"] == "4"  # h = 8 is from another seed
+# sigma 0.1 has one h of eight: no best_fixed there yet.
+assert set(rows) == {("0", f"fixed_h{h}") for h in (1, 2, 3, 4, 6, 8, 12, 16)} | {
+    ("0", "best_fixed"), ("0.1", "fixed_h2"), ("0", "dehp_sampled"), ("0", "dehp_greedy")}, rows.keys()
+assert rows[("0", "best_fixed")]["h"] == "4"  # h = 8's 0.9 is from another seed
 assert abs(float(rows[("0", "fixed_h4")]["stage2_attempt"]) - 0.6667) < 1e-4
 assert abs(float(rows[("0", "fixed_h4")]["stage3_attempt"]) - 0.5) < 1e-4
 s = rows[("0", "dehp_sampled")]

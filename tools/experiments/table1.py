@@ -38,6 +38,9 @@ def attempts(stage_means):
 def fmt_sigma(x):
     return f"{float(x):g}"
 
+# h of a complete Table 1 sweep (tools/experiments/table1_sweep.sh).
+FULL_SWEEP = {1, 2, 3, 4, 6, 8, 12, 16}
+
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -70,9 +73,15 @@ def main():
     for sigma in sorted(by_sigma, key=float):
         cells = sorted(by_sigma[sigma], key=lambda r: int(r["h"]))
         rows.extend(cells)
-        best = dict(max(cells, key=lambda r: r["success_mean"]))
-        best["method"] = "best_fixed"
-        rows.append(best)
+        # The best fixed h comes from a complete sweep only: a row still being
+        # swept gets no best_fixed (it would be the best of the cells so far).
+        if {int(r["h"]) for r in cells} >= FULL_SWEEP:
+            best = dict(max(cells, key=lambda r: r["success_mean"]))
+            best["method"] = "best_fixed"
+            rows.append(best)
+        else:
+            print(f"table1.py: sigma {sigma}: {len(cells)} of {len(FULL_SWEEP)} h swept; "
+                  "no best_fixed row yet", file=sys.stderr)
 
     groups = {}
     for path in a.dehp:
