@@ -25,13 +25,10 @@ absl::StatusOr<TaskAndPolicy> LoadTaskAndPolicy(const v1::TaskConfig& config,
   r.policy = std::move(loaded->policy);
   r.policy_crc32c = loaded->policy_crc32c;
   const TaskSpec& s = r.task->spec();
-  if (r.policy->obs_dim() != s.obs_dim || r.policy->action_dim() != s.action_dim ||
-      r.policy->horizon() != s.horizon) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("policy '%s' has obs/action/H %d/%d/%d but task %s needs %d/%d/%d",
-                        policy_path, r.policy->obs_dim(), r.policy->action_dim(),
-                        r.policy->horizon(), s.name, s.obs_dim, s.action_dim, s.horizon));
-  }
+  absl::Status same =
+      CheckSameChunkShape(r.policy->shape(), absl::StrCat("policy '", policy_path, "'"), s,
+                          absl::StrCat("task ", s.name));
+  if (!same.ok()) return same;
   return r;
 }
 

@@ -67,7 +67,7 @@ class BimanualInsertionEnv : public TaskEnv {
   bool Held(int k) const;
 
  private:
-  bool StageReached(int stage) const;
+  [[gnu::always_inline]] inline bool StageReached(int stage) const;
 
   const BimanualInsertionTask* task_;
   MjDataPtr d_;

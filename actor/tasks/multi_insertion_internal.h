@@ -53,9 +53,9 @@ class MultiInsertionEnv : public TaskEnv {
   double finger_opening() const;
 
  private:
-  void ApplyOsc();
+  [[gnu::always_inline]] inline void ApplyOsc();
   void RefreshEe();
-  bool Inserted(int k) const;
+  [[gnu::always_inline]] inline bool Inserted(int k) const;
 
   const MultiInsertionTask* task_;
   MjDataPtr d_;

@@ -288,7 +288,7 @@ void TrainingLoop::PostCheckpoint() {
     const absl::Status s = WriteCheckpoint(*c);
     if (!s.ok()) {
       Log(LogLevel::kWarning,
-          "dehp-learner: checkpoint at version %lld failed (retried after the next "
+          "dehp-learner: checkpoint at version %lld failed (retried after a later "
           "iteration): %s\n",
           static_cast<long long>(c->version()), std::string(s.message()).c_str());
     } else if (retry) {

@@ -71,16 +71,16 @@ class TrainingLoop : public StatusSource {
 
   // Waits for the writes in flight, then writes a checkpoint of the current
   // state unless the newest one already holds it. Call after Join.
-  absl::Status FinalCheckpoint();
+  absl::Status FinalCheckpoint() ABSL_LOCKS_EXCLUDED(mu_);
 
   void FillStatus(v1::LearnerStatus* status) const override;
 
  private:
   void Loop();
   // Snapshots the learner's state and posts its write to io_worker_.
-  void PostCheckpoint();
+  void PostCheckpoint() ABSL_LOCKS_EXCLUDED(mu_);
   // Writes c and records the outcome (on io_worker_, or after a drain).
-  absl::Status WriteCheckpoint(const v1::LearnerCheckpoint& c);
+  absl::Status WriteCheckpoint(const v1::LearnerCheckpoint& c) ABSL_LOCKS_EXCLUDED(mu_);
 
   std::shared_ptr<const v1::HeadWeights> Weights() const;
 

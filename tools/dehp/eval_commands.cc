@@ -250,13 +250,10 @@ absl::StatusOr<StrategyCell> MakeStrategy(const std::string& name, const std::st
     absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> weak =
         diffusion::LoadPolicy(weak_path, nullptr);
     if (!weak.ok()) return weak.status();
-    if ((*weak)->obs_dim() != policy->obs_dim() || (*weak)->action_dim() != A ||
-        (*weak)->horizon() != H) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("weak policy '", weak_path, "' has obs/action/H ", (*weak)->obs_dim(), "/",
-                       (*weak)->action_dim(), "/", (*weak)->horizon(), ", the base policy ",
-                       policy->obs_dim(), "/", A, "/", H));
-    }
+    const absl::Status same =
+        CheckSameChunkShape((*weak)->shape(), absl::StrCat("weak policy '", weak_path, "'"),
+                            policy->shape(), "the base policy");
+    if (!same.ok()) return same;
     std::shared_ptr<const diffusion::DiffusionPolicy> shared(std::move(*weak));
     const int n = static_cast<int>(get("n"));
     const int h = static_cast<int>(get("h"));

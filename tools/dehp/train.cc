@@ -365,7 +365,13 @@ absl::Status Run(const std::vector<std::string>&) {
   if (!files.ok()) return files.status();
   if (!state->finished) {
     absl::Status s = SuperviseTraining(*plan, *files, state->resumed);
-    if (!s.ok() || g_interrupted) return s;
+    if (!s.ok()) return s;
+    if (g_interrupted) {
+      if (!plan->compare_hs.empty()) {
+        std::printf("train: interrupted; the comparison did not run (rerun the command for it)\n");
+      }
+      return absl::OkStatus();
+    }
   }
   if (plan->compare_hs.empty()) return absl::OkStatus();
   // The comparison, on evaluation seeds (disjoint from demo and training

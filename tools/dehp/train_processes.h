@@ -34,6 +34,8 @@ struct TrainProcessOptions {
 class TrainingProcesses {
  public:
   explicit TrainingProcesses(TrainProcessOptions options);
+  // Stops whatever still runs (StopAll), so that no return path leaks a child.
+  ~TrainingProcesses() { StopAll(); }
   TrainingProcesses(const TrainingProcesses&) = delete;
   TrainingProcesses& operator=(const TrainingProcesses&) = delete;
 

@@ -102,6 +102,7 @@ absl::Status RunInspect(const std::vector<std::string>& args) {
               raw.has_training() ? "yes" : "no");
   v1::PolicySpec spec;
   *spec.mutable_model() = raw.model();
+  ResolveChunkShape(spec.mutable_model());  // printed and written as today's format
   *spec.mutable_sampler() = raw.sampler();
   std::printf("%s", ToTextConfig(spec).c_str());
   if (raw.has_task_config()) {

@@ -52,9 +52,9 @@ def save_config(directory, cfg):
     with open(os.path.join(directory, "config.json"), "w") as f:
         json.dump(cfg.to_dict(), f, indent=2)
         f.write("\n")
-    lines = ["# written by tools/reference; read by `dehp import-weights`", "model {"]
-    for key in ("obs_dim", "action_dim", "horizon", "time_dim"):
-        lines.append(f"  {key}: {getattr(cfg, key)}")
+    lines = ["# written by tools/reference; read by `dehp import-weights`", "model {",
+             f"  shape {{ obs_dim: {cfg.obs_dim} action_dim: {cfg.action_dim} horizon: {cfg.horizon} }}",
+             f"  time_dim: {cfg.time_dim}"]
     lines += [f"  mlp_dims: {w}" for w in cfg.mlp_dims]
     lines += [f"  cond_mlp_dims: {w}" for w in (cfg.cond_mlp_dims or [])]
     lines.append(f"  use_layernorm: {'true' if cfg.use_layernorm else 'false'}")
