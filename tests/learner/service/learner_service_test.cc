@@ -440,6 +440,9 @@ TEST(TrainingLoopTest, LearnsEachIterationPublishesTheNextVersionAndCheckpoints)
   const std::string out = absl::StrCat(::testing::TempDir(), "/training_loop_inprocess_", getpid());
   std::filesystem::remove_all(out);
   std::filesystem::create_directories(out);
+  // A directory where checkpoint 1 goes: its write (on the loop's I/O worker)
+  // fails, is counted, and checkpoint 2 clears the error.
+  std::filesystem::create_directories(out + "/ckpt-000001.ckpt");
   v1::TrainConfig tc;
   tc.set_iterations(2);
   tc.set_checkpoint_every(1);
@@ -507,6 +510,8 @@ TEST(TrainingLoopTest, LearnsEachIterationPublishesTheNextVersionAndCheckpoints)
   EXPECT_EQ(st->chunks(), 48);
   EXPECT_EQ(st->env_steps(), 96);
   EXPECT_TRUE(st->training_done());
+  EXPECT_EQ(st->checkpoint_failures(), 1);
+  EXPECT_EQ(st->checkpoint_error(), "");
   // One metrics row per iteration, and a checkpoint of the last.
   std::ifstream metrics(out + "/metrics.jsonl");
   int rows = 0;
