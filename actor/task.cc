@@ -5,8 +5,16 @@
 #include "actor/tasks/bimanual_insertion.h"
 #include "actor/tasks/multi_insertion.h"
 #include "actor/tasks/point_insert.h"
+#include "common/dehp/task_setup.h"
 
 namespace dehp::actor {
+
+void SetTaskFacts(const v1::TaskConfig& config, TaskSpec* spec) {
+  const TaskFacts facts = *TaskFactsFor(config);
+  spec->name = facts.name;
+  spec->max_steps = facts.max_steps;
+  spec->num_stages = facts.num_stages;
+}
 
 const char* KnownTaskNames() { return "point_insert, multi_insertion, bimanual_insertion"; }
 

@@ -42,6 +42,11 @@ struct TaskSpec : ChunkShape {
   std::vector<std::pair<std::string, int>> obs_keys;
 };
 
+// Sets spec's name, stage count and episode limit from the facts every
+// process agrees on (common/dehp/task_setup.h). For task constructors:
+// MakeTask has already checked the name and max_steps.
+void SetTaskFacts(const v1::TaskConfig& config, TaskSpec* spec);
+
 class TaskEnv {
  public:
   virtual ~TaskEnv() = default;

@@ -11,7 +11,6 @@
 #include "actor/mujoco_util.h"
 #include "actor/tasks/bimanual_insertion_internal.h"
 #include "actor/tasks/capsule_arm.h"
-#include "common/dehp/task_setup.h"
 
 namespace dehp::actor {
 namespace bimanual_insertion_internal {
@@ -151,11 +150,7 @@ BimanualInsertionTask::BimanualInsertionTask(const v1::TaskConfig& config, MjMod
                         {{"objects_pose", 14}, {"mouth_pos", 3}, {"tip_pos", 3}});
   spec_.action_dim = kActionDim;
   spec_.horizon = 16;
-  // Name, stage count and episode limit: one source for every process
-  // (MakeTask has checked the name and max_steps).
-  const TaskFacts facts = *TaskFactsFor(config);
-  spec_.max_steps = facts.max_steps;
-  spec_.num_stages = facts.num_stages;
+  SetTaskFacts(config, &spec_);  // name, stage count, episode limit
   spec_.substeps = substeps;
   spec_.control_dt = kSubsteps * kTimestep;
   const mjModel* m = model_.get();

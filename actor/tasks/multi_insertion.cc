@@ -13,7 +13,6 @@
 #include "actor/mujoco_util.h"
 #include "actor/tasks/capsule_arm.h"
 #include "actor/tasks/multi_insertion_internal.h"
-#include "common/dehp/task_setup.h"
 
 namespace dehp::actor {
 namespace multi_insertion_internal {
@@ -168,11 +167,7 @@ MultiInsertionTask::MultiInsertionTask(const v1::TaskConfig& config, MjModelPtr 
   }
   spec_.action_dim = kActionDim;
   spec_.horizon = 16;
-  // Name, stage count and episode limit: one source for every process
-  // (MakeTask has checked the name and max_steps).
-  const TaskFacts facts = *TaskFactsFor(config);
-  spec_.max_steps = facts.max_steps;
-  spec_.num_stages = facts.num_stages;
+  SetTaskFacts(config, &spec_);  // name, stage count, episode limit
   spec_.substeps = substeps;
   spec_.control_dt = kSubsteps * kTimestep;
   const v1::MultiInsertionConfig& c = config.multi_insertion();

@@ -9,7 +9,6 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "actor/mujoco_util.h"
-#include "common/dehp/task_setup.h"
 
 namespace dehp::actor {
 namespace {
@@ -139,11 +138,7 @@ class PointInsertTask : public Task {
         {"point_pos", 3}, {"point_vel", 3}, {"target_error", 3}, {"hole_xy", 2}, {"post_xy", 2}};
     spec_.action_dim = 3;
     spec_.horizon = 8;
-    // Name, stage count and episode limit: one source for every process
-    // (MakeTask has checked the name and max_steps).
-    const TaskFacts facts = *TaskFactsFor(config);
-    spec_.max_steps = facts.max_steps;
-    spec_.num_stages = facts.num_stages;
+    SetTaskFacts(config, &spec_);  // name, stage count, episode limit
     spec_.substeps = kSubsteps;
     spec_.control_dt = kSubsteps * kTimestep;
     const v1::PointInsertConfig& c = config.point_insert();
