@@ -14,6 +14,7 @@ add_library(dehp_actor
   tasks/capsule_arm.cc
   tasks/bimanual_insertion.cc
   tasks/bimanual_insertion_expert.cc
+  tasks/leg_assembly.cc
   tasks/multi_insertion.cc
   tasks/multi_insertion_expert.cc
   tasks/point_insert.cc

@@ -3,6 +3,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "actor/tasks/bimanual_insertion.h"
+#include "actor/tasks/leg_assembly.h"
 #include "actor/tasks/multi_insertion.h"
 #include "actor/tasks/point_insert.h"
 #include "common/dehp/task_setup.h"
@@ -16,7 +17,9 @@ void SetTaskFacts(const v1::TaskConfig& config, TaskSpec* spec) {
   spec->num_stages = facts.num_stages;
 }
 
-const char* KnownTaskNames() { return "point_insert, multi_insertion, bimanual_insertion"; }
+const char* KnownTaskNames() {
+  return "point_insert, multi_insertion, bimanual_insertion, leg_assembly";
+}
 
 absl::StatusOr<std::unique_ptr<Task>> MakeTask(const v1::TaskConfig& config) {
   if (!(config.action_noise() >= 0.0 && config.action_noise() <= 1.0)) {
@@ -30,6 +33,7 @@ absl::StatusOr<std::unique_ptr<Task>> MakeTask(const v1::TaskConfig& config) {
   if (config.name() == "point_insert") return MakePointInsert(config);
   if (config.name() == "multi_insertion") return MakeMultiInsertion(config);
   if (config.name() == "bimanual_insertion") return MakeBimanualInsertion(config);
+  if (config.name() == "leg_assembly") return MakeLegAssembly(config);
   return absl::InvalidArgumentError(
       absl::StrCat("task: unknown task '", config.name(), "' (known: ", KnownTaskNames(), ")"));
 }

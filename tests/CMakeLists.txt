@@ -166,6 +166,9 @@ set_tests_properties(python_status_client service_netns PROPERTIES TIMEOUT 300
 dehp_test(actor_bimanual_insertion_test actor/bimanual_insertion_test.cc)
 target_link_libraries(actor_bimanual_insertion_test PRIVATE dehp_actor)
 
+dehp_test(actor_leg_assembly_test actor/leg_assembly_test.cc)
+target_link_libraries(actor_leg_assembly_test PRIVATE dehp_actor)
+
 dehp_test(learner_service_test
   learner/service/iteration_buffer_test.cc
   learner/service/transition_validator_test.cc

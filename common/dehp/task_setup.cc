@@ -66,10 +66,13 @@ absl::StatusOr<TaskFacts> TaskFactsFor(const v1::TaskConfig& config) {
   } else if (f.name == "bimanual_insertion") {
     f.num_stages = 3;
     default_steps = 300;
+  } else if (f.name == "leg_assembly") {
+    f.num_stages = 3;  // grasped, inserted, screwed
+    default_steps = 1100;
   } else {
     return absl::InvalidArgumentError(
         absl::StrCat("task: unknown task '", f.name,
-                     "' (known: point_insert, multi_insertion, bimanual_insertion)"));
+                     "' (known: point_insert, multi_insertion, bimanual_insertion, leg_assembly)"));
   }
   f.max_steps = config.max_steps() > 0 ? config.max_steps() : default_steps;
   return f;

@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
     }
   }
   const int n = argc > 2 ? std::atoi(argv[2]) : 100;
+  // A third argument "v" prints the step at which each stage completed.
+  const bool verbose = argc > 3 && std::string(argv[3]) == "v";
   auto task = dehp::actor::MakeTask(config);
   if (!task.ok()) {
     std::fprintf(stderr, "%s\n", std::string(task.status().message()).c_str());
@@ -34,10 +36,18 @@ int main(int argc, char** argv) {
     dehp::Rng rng(1234, e);
     env.Reset(&rng, obs.data());
     expert->Reset(env.task_env(), &rng);
+    std::vector<int> stage_steps;
     for (;;) {
       expert->Act(env.task_env(), act.data());
       auto r = env.Step(act.data(), &rng, obs.data());
+      while (static_cast<int>(stage_steps.size()) < r.stages_done) stage_steps.push_back(env.t());
       if (r.done()) {
+        if (verbose) {
+          std::printf("seed %d: %s at %d, stages at", e, r.success ? "success" : "failure",
+                      env.t());
+          for (int t : stage_steps) std::printf(" %d", t);
+          std::printf("\n");
+        }
         ok += r.success;
         warn += r.warning;
         len += env.t();

@@ -28,7 +28,8 @@ double MeanAbsDiff(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b)
 }
 
 TEST(OffscreenRendererTest, EveryTaskRendersAndMoves) {
-  for (const char* name : {"point_insert", "multi_insertion", "bimanual_insertion"}) {
+  for (const char* name :
+       {"point_insert", "multi_insertion", "bimanual_insertion", "leg_assembly"}) {
     v1::TaskConfig config;
     config.set_name(name);
     absl::StatusOr<std::unique_ptr<Task>> task = MakeTask(config);

@@ -15,7 +15,8 @@ namespace dehp::actor {
 namespace {
 
 TEST(SimStateTest, ObservationKeysCoverTheObservation) {
-  for (const char* name : {"point_insert", "multi_insertion", "bimanual_insertion"}) {
+  for (const char* name :
+       {"point_insert", "multi_insertion", "bimanual_insertion", "leg_assembly"}) {
     for (bool relative : {false, true}) {
       v1::TaskConfig config;
       config.set_name(name);
@@ -35,7 +36,8 @@ TEST(SimStateTest, ObservationKeysCoverTheObservation) {
 }
 
 TEST(SimStateTest, ASavedStateReplaysThePosesAndTheFrame) {
-  for (const char* name : {"point_insert", "multi_insertion", "bimanual_insertion"}) {
+  for (const char* name :
+       {"point_insert", "multi_insertion", "bimanual_insertion", "leg_assembly"}) {
     v1::TaskConfig config;
     config.set_name(name);
     absl::StatusOr<std::unique_ptr<Task>> task = MakeTask(config);

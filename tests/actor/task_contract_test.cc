@@ -48,6 +48,14 @@ const TaskCase kCases[] = {
     {"bimanual_insertion_tilted",
      "name: 'bimanual_insertion' bimanual_insertion { meet_yaw_deg: 30 meet_pitch_deg: 20 }", 18,
      0.1, 7, 120},
+    // Pick, insert into a keyed thread, screw two turns (issue 15): the task's
+    // defaults, and the medium randomisation at 4 ms as shipped
+    // (configs/leg_assembly_med.textproto).
+    {"leg_assembly", "name: 'leg_assembly'", 19, 0.1, 9, 200},
+    {"leg_assembly_med_dt4",
+     "name: 'leg_assembly' physics { timestep_ms: 4 } "
+     "leg_assembly { randomization_mm: 25 leg_yaw_deg: 30 table_yaw_deg: 15 }",
+     19, 0.1, 9, 200},
 };
 
 class TaskContractTest : public ::testing::TestWithParam<TaskCase> {

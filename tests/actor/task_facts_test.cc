@@ -8,7 +8,8 @@ namespace dehp {
 namespace {
 
 TEST(TaskFactsTest, EveryTaskAgreesWithItsFacts) {
-  for (const char* name : {"point_insert", "multi_insertion", "bimanual_insertion"}) {
+  for (const char* name :
+       {"point_insert", "multi_insertion", "bimanual_insertion", "leg_assembly"}) {
     for (int max_steps : {0, 77}) {
       v1::TaskConfig config;
       config.set_name(name);

@@ -1,0 +1,752 @@
+// leg_assembly: model, environment, stages and scripted expert, in one file
+// (leg_assembly.h describes the task).
+#include "actor/tasks/leg_assembly.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "actor/mujoco_util.h"
+#include "actor/tasks/capsule_arm.h"
+#include "common/rng.h"
+
+namespace dehp::actor {
+namespace {
+
+constexpr int kNumStages = 3;
+constexpr double kTimestep = 0.002;
+constexpr int kSubsteps = 20;  // 25 Hz control
+constexpr int kObsDim = kCapsuleArmObsDim + 3 * 7;
+constexpr int kActionDim = 10;
+
+// Geometry, metres.
+constexpr double kLegHalf = 0.012;     // half side of the leg's square section
+constexpr double kLegHalfLen = 0.050;  // half length
+constexpr double kLegMass = 0.06;      // kg
+constexpr double kTopHalf = 0.070;     // tabletop half side
+constexpr double kTopHeight = 0.040;
+constexpr double kBoreApothem = 0.0195;
+constexpr double kBoreOuter = 0.045;  // the bore's slabs reach this apothem
+constexpr double kFloorZ = 0.010;     // recess floor, tabletop frame, at angle 0
+constexpr double kKeyDepth = 0.015;
+constexpr double kKeyWall = 0.003;
+constexpr double kInsertMass = 0.02;  // kg
+constexpr double kLiftZ = 0.030;      // stage 1: centre this far above rest
+constexpr double kSeatedZ = 0.010;    // stage 2: bottom at most this above the floor
+constexpr double kSeatedRadial = 0.003;
+constexpr double kSeatedTilt = 8.0 * M_PI / 180.0;
+
+constexpr double kLegNominal[2] = {0.40, 0.16};
+constexpr double kTopNominal[2] = {0.55, -0.10};
+constexpr double kTargetLo[3] = {0.15, -0.40, 0.02};
+constexpr double kTargetHi[3] = {0.80, 0.40, 0.45};
+
+Vec3 Sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+
+// Wraps an angle to (-pi, pi], and to [-pi/4, pi/4] (a square looks the same
+// every 90°).
+double WrapPi(double a) { return std::remainder(a, 2 * M_PI); }
+double WrapQuarter(double a) { return a - M_PI_2 * std::round(a / M_PI_2); }
+
+// Yaw of a body frame (its x axis about world z).
+double YawOf(const double* mat) { return std::atan2(mat[3], mat[0]); }
+
+void AppendGeomBox(const char* cls, double px, double py, double pz, double qw, double qx,
+                   double qy, double qz, double sx, double sy, double sz, double mass,
+                   std::string* x) {
+  absl::StrAppendFormat(x,
+                        "      <geom class=\"%s\" type=\"box\" pos=\"%g %g %g\" "
+                        "quat=\"%g %g %g %g\" size=\"%g %g %g\"",
+                        cls, px, py, pz, qw, qx, qy, qz, sx, sy, sz);
+  if (mass > 0) absl::StrAppendFormat(x, " mass=\"%g\"", mass);
+  *x += "/>\n";
+}
+
+// An axis-aligned box by its extents.
+void AppendExtents(const char* cls, double x0, double x1, double y0, double y1, double z0,
+                   double z1, double mass, std::string* x) {
+  AppendGeomBox(cls, (x0 + x1) / 2, (y0 + y1) / 2, (z0 + z1) / 2, 1, 0, 0, 0, (x1 - x0) / 2,
+                (y1 - y0) / 2, (z1 - z0) / 2, mass, x);
+}
+
+// The tabletop, in its body frame (top at z = kTopHeight): a square frame
+// around an octagon of slabs whose inner faces are the bore (the slabs reach
+// kBoreOuter, past the frame's opening, so the two overlap without a gap).
+void AppendTabletop(std::string* x) {
+  const double L = kTopHalf, o = 0.030, H = kTopHeight;
+  AppendExtents("static", -L, -o, -L, L, 0, H, 0, x);
+  AppendExtents("static", o, L, -L, L, 0, H, 0, x);
+  AppendExtents("static", -o, o, -L, -o, 0, H, 0, x);
+  AppendExtents("static", -o, o, o, L, 0, H, 0, x);
+  const double w = kBoreOuter * std::tan(M_PI / 8);
+  for (int k = 0; k < 8; ++k) {
+    const double th = k * M_PI / 4, c = (kBoreApothem + kBoreOuter) / 2;
+    AppendGeomBox("static", c * std::cos(th), c * std::sin(th), H / 2, std::cos(th / 2), 0, 0,
+                  std::sin(th / 2), (kBoreOuter - kBoreApothem) / 2, w, H / 2, 0, x);
+  }
+}
+
+// The insert's recess, in the insert's frame (floor at z = 0): a floor plate,
+// then, as multi_insertion's fixtures, four walls around a (w + 2 ch) opening,
+// four lips of height depth - ch narrowing it to w, and on each lip a square
+// bar turned 45° whose upper face is the chamfer slope.
+void AppendInsert(double w, double ch, std::string* x) {
+  const int pieces = ch > 0 ? 13 : 5;
+  const double m = kInsertMass / pieces, D = kKeyDepth, W = w + 2 * ch, R = W / 2 + kKeyWall;
+  AppendExtents("insert", -R, R, -R, R, -0.004, 0, m, x);
+  AppendExtents("insert", -R, -W / 2, -R, R, 0, D, m, x);
+  AppendExtents("insert", W / 2, R, -R, R, 0, D, m, x);
+  AppendExtents("insert", -W / 2, W / 2, -R, -W / 2, 0, D, m, x);
+  AppendExtents("insert", -W / 2, W / 2, W / 2, R, 0, D, m, x);
+  if (ch <= 0) return;
+  AppendExtents("insert", -W / 2, -w / 2, -W / 2, W / 2, 0, D - ch, m, x);
+  AppendExtents("insert", w / 2, W / 2, -W / 2, W / 2, 0, D - ch, m, x);
+  AppendExtents("insert", -w / 2, w / 2, -W / 2, -w / 2, 0, D - ch, m, x);
+  AppendExtents("insert", -w / 2, w / 2, w / 2, W / 2, 0, D - ch, m, x);
+  const double a = ch / std::sqrt(2.0);
+  const double c = std::cos(M_PI / 8), s = std::sin(M_PI / 8);
+  for (double sign : {-1.0, 1.0}) {
+    AppendGeomBox("insert", sign * W / 2, 0, D - ch, c, 0, s, 0, a, W / 2, a, m, x);
+    AppendGeomBox("insert", 0, sign * W / 2, D - ch, c, s, 0, 0, W / 2, a, a, m, x);
+  }
+}
+
+// Contact: stiff and hard as in the other arm tasks.
+std::string BuildXml(const v1::LegAssemblyConfig& c) {
+  const double w = 2 * kLegHalf + c.key_clearance_mm() * 1e-3;
+  const double pitch = c.thread_pitch_mm() * 1e-3;
+  const double travel = c.turns() * pitch + 0.005;  // slide range below its start
+  std::string x;
+  absl::StrAppendFormat(&x, R"(<mujoco model="leg_assembly">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="%g" integrator="Euler" cone="pyramidal"/>
+  <default>
+    <geom solref="0.004 1" solimp="0.99 0.995 0.0001" friction="0.3 0.005 0.0001"/>
+    <default class="static"><geom contype="1" conaffinity="0"/></default>
+    <default class="insert"><geom contype="1" conaffinity="0"/></default>
+    <default class="leg"><geom contype="2" conaffinity="7"/></default>
+  </default>
+  <worldbody>
+    <geom name="table" class="static" type="plane" size="1 1 0.01"/>
+    <body name="tabletop" mocap="true" pos="%g %g 0">
+)",
+                        kTimestep, kTopNominal[0], kTopNominal[1]);
+  AppendTabletop(&x);
+  absl::StrAppendFormat(&x, R"(      <body name="insert" pos="0 0 %g">
+        <joint name="insert_slide" type="slide" axis="0 0 1" range="%g 0.001" armature="2"/>
+        <joint name="insert_turn" type="hinge" axis="0 0 -1" frictionloss="%g" damping="0.02"
+               armature="0.001"/>
+)",
+                        kFloorZ, -travel, c.thread_friction_nm());
+  AppendInsert(w, c.chamfer_mm() * 1e-3, &x);
+  x += "      </body>\n    </body>\n";
+  CapsuleArmSpec arm;
+  arm.prefix = "";
+  AppendCapsuleArmBodies(arm, &x);
+  absl::StrAppendFormat(&x, R"(    <body name="leg" pos="%g %g %g">
+      <freejoint/>
+      <geom class="leg" type="box" size="%g %g %g" mass="%g"/>
+    </body>
+  </worldbody>
+  <equality>
+    <joint joint1="insert_slide" joint2="insert_turn" polycoef="0 %.12g 0 0 0" solref="0.004 1"
+           solimp="0.99 0.995 0.0001"/>
+  </equality>
+  <actuator>
+)",
+                        kLegNominal[0], kLegNominal[1], kLegHalfLen, kLegHalf, kLegHalf,
+                        kLegHalfLen, kLegMass, -pitch / (2 * M_PI));
+  AppendCapsuleArmActuators(arm, &x);
+  x += "  </actuator>\n</mujoco>\n";
+  return x;
+}
+
+class LegAssemblyTask;
+
+class LegAssemblyEnv : public TaskEnv {
+ public:
+  explicit LegAssemblyEnv(const LegAssemblyTask* task);
+  void Reset(Rng* rng) override;
+  void Observe(float* obs) const override;
+  void Control(const float* action) override;
+  int StagesDone() const override { return stages_; }
+  const mjData* data() const override { return d_.get(); }
+
+  // State the expert reads.
+  const CapsuleArmController& arm() const { return arm_; }
+  Vec3 leg_pos() const;
+  Quat leg_quat() const;
+  Vec3 leg_axis() const;    // the leg's local +z in the world
+  Vec3 leg_bottom() const;  // centre of its bottom face
+  Vec3 insert_pos() const;  // the recess floor's centre
+  double insert_yaw() const;
+  double insert_angle() const;  // turned so far, rad
+  double leg_rest_z() const { return kLegHalfLen; }
+  bool Held() const;
+  bool Seated() const;
+
+ private:
+  bool StageReached(int stage) const;
+
+  const LegAssemblyTask* task_;
+  MjDataPtr d_;
+  CapsuleArmController arm_;
+  int stages_ = 0;
+};
+
+class LegAssemblyTask : public Task {
+ public:
+  LegAssemblyTask(const v1::TaskConfig& config, MjModelPtr model, int substeps);
+  const TaskSpec& spec() const override { return spec_; }
+  const mjModel* model() const override { return model_.get(); }
+  const v1::TaskConfig& config() const override { return config_; }
+  std::unique_ptr<TaskEnv> NewEnv() const override {
+    return std::make_unique<LegAssemblyEnv>(this);
+  }
+  std::unique_ptr<Expert> NewExpert() const override;
+
+  const CapsuleArmIds& arm_ids() const { return arm_ids_; }
+  const CapsuleArmLimits& limits() const { return limits_; }
+  int finger_body(int i) const { return finger_body_[i]; }
+  int leg_body() const { return leg_body_; }
+  int leg_qpos() const { return leg_qpos_; }
+  int top_mocap() const { return top_mocap_; }
+  int insert_body() const { return insert_body_; }
+  int turn_qpos() const { return turn_qpos_; }
+  double jitter() const { return jitter_; }
+  double leg_yaw_range() const { return leg_yaw_; }
+  double table_yaw_range() const { return table_yaw_; }
+  double turns_angle() const { return turns_angle_; }  // rad
+  double key_width() const { return key_width_; }
+
+ private:
+  v1::TaskConfig config_;
+  MjModelPtr model_;
+  TaskSpec spec_;
+  CapsuleArmIds arm_ids_;
+  CapsuleArmLimits limits_;
+  int finger_body_[2] = {0, 0}, leg_body_ = 0, leg_qpos_ = 0, top_mocap_ = 0, insert_body_ = 0,
+      turn_qpos_ = 0;
+  double jitter_ = 0, leg_yaw_ = 0, table_yaw_ = 0, turns_angle_ = 0, key_width_ = 0;
+};
+
+LegAssemblyTask::LegAssemblyTask(const v1::TaskConfig& config, MjModelPtr model, int substeps)
+    : config_(config), model_(std::move(model)) {
+  const v1::LegAssemblyConfig& c = config.leg_assembly();
+  spec_.obs_dim = kObsDim;
+  AppendCapsuleArmObsKeys("robot0", &spec_.obs_keys);
+  spec_.obs_keys.insert(spec_.obs_keys.end(),
+                        {{"leg_pose", 7}, {"tabletop_pose", 7}, {"insert_pose", 7}});
+  spec_.action_dim = kActionDim;
+  spec_.horizon = 32;
+  SetTaskFacts(config, &spec_);  // name, stage count, episode limit
+  spec_.substeps = substeps;
+  spec_.control_dt = kSubsteps * kTimestep;
+  const mjModel* m = model_.get();
+  arm_ids_ = FindCapsuleArm(m, "");
+  limits_.max_step = c.max_step_mm() * 1e-3;
+  limits_.max_rot = c.max_rotation_deg() * M_PI / 180.0;
+  for (int i = 0; i < 3; ++i) {
+    limits_.target_lo[i] = kTargetLo[i];
+    limits_.target_hi[i] = kTargetHi[i];
+  }
+  finger_body_[0] = RequireId(m, mjOBJ_BODY, "finger_l");
+  finger_body_[1] = RequireId(m, mjOBJ_BODY, "finger_r");
+  leg_body_ = RequireId(m, mjOBJ_BODY, "leg");
+  leg_qpos_ = m->jnt_qposadr[m->body_jntadr[leg_body_]];
+  top_mocap_ = m->body_mocapid[RequireId(m, mjOBJ_BODY, "tabletop")];
+  insert_body_ = RequireId(m, mjOBJ_BODY, "insert");
+  turn_qpos_ = m->jnt_qposadr[RequireId(m, mjOBJ_JOINT, "insert_turn")];
+  jitter_ = c.randomization_mm() * 1e-3;
+  leg_yaw_ = c.leg_yaw_deg() * M_PI / 180.0;
+  table_yaw_ = c.table_yaw_deg() * M_PI / 180.0;
+  turns_angle_ = c.turns() * 2 * M_PI;
+  key_width_ = 2 * kLegHalf + c.key_clearance_mm() * 1e-3;
+}
+
+// ---------------------------------------------------------------------------
+// Environment.
+
+LegAssemblyEnv::LegAssemblyEnv(const LegAssemblyTask* task)
+    : task_(task),
+      d_(mj_makeData(task->model())),
+      arm_(task->model(), task->arm_ids(), task->limits()) {}
+
+void LegAssemblyEnv::Reset(Rng* rng) {
+  const mjModel* m = task_->model();
+  mjData* d = d_.get();
+  mj_resetData(m, d);
+  auto jitter = [&] { return (2 * rng->Uniform() - 1) * task_->jitter(); };
+  mjtNum* q = d->qpos + task_->leg_qpos();
+  q[0] = kLegNominal[0] + jitter();
+  q[1] = kLegNominal[1] + jitter();
+  q[2] = kLegHalfLen;
+  const double leg_yaw = (2 * rng->Uniform() - 1) * task_->leg_yaw_range();
+  q[3] = std::cos(leg_yaw / 2);
+  q[4] = q[5] = 0.0;
+  q[6] = std::sin(leg_yaw / 2);
+  const int mc = task_->top_mocap();
+  d->mocap_pos[3 * mc + 0] = kTopNominal[0] + jitter();
+  d->mocap_pos[3 * mc + 1] = kTopNominal[1] + jitter();
+  d->mocap_pos[3 * mc + 2] = 0.0;
+  const double top_yaw = (2 * rng->Uniform() - 1) * task_->table_yaw_range();
+  d->mocap_quat[4 * mc + 0] = std::cos(top_yaw / 2);
+  d->mocap_quat[4 * mc + 1] = d->mocap_quat[4 * mc + 2] = 0.0;
+  d->mocap_quat[4 * mc + 3] = std::sin(top_yaw / 2);
+  double u[kCapsuleArmJoints];
+  for (double& v : u) v = rng->Uniform();
+  arm_.SetHomePosture(u, d);
+  mj_forward(m, d);
+  arm_.Hold(d);
+  stages_ = 0;
+}
+
+Vec3 LegAssemblyEnv::leg_pos() const {
+  const mjtNum* q = d_->qpos + task_->leg_qpos();
+  return {q[0], q[1], q[2]};
+}
+
+Quat LegAssemblyEnv::leg_quat() const {
+  const mjtNum* q = d_->qpos + task_->leg_qpos() + 3;
+  const double s = q[0] < 0 ? -1.0 : 1.0;  // q and -q are the same rotation
+  return {s * q[0], s * q[1], s * q[2], s * q[3]};
+}
+
+Vec3 LegAssemblyEnv::leg_axis() const {
+  const Quat q = leg_quat();
+  const mjtNum z[3] = {0, 0, 1};
+  Vec3 u;
+  mju_rotVecQuat(u.data(), z, q.data());
+  return u;
+}
+
+Vec3 LegAssemblyEnv::leg_bottom() const {
+  const Vec3 c = leg_pos(), u = leg_axis();
+  return {c[0] - kLegHalfLen * u[0], c[1] - kLegHalfLen * u[1], c[2] - kLegHalfLen * u[2]};
+}
+
+Vec3 LegAssemblyEnv::insert_pos() const {
+  const mjtNum* p = d_->xpos + 3 * task_->insert_body();
+  return {p[0], p[1], p[2]};
+}
+
+double LegAssemblyEnv::insert_yaw() const { return YawOf(d_->xmat + 9 * task_->insert_body()); }
+
+double LegAssemblyEnv::insert_angle() const { return d_->qpos[task_->turn_qpos()]; }
+
+bool LegAssemblyEnv::Held() const {
+  if (leg_pos()[2] < kLegHalfLen + kLiftZ) return false;
+  const mjModel* m = task_->model();
+  bool touch[2] = {false, false};
+  for (int c = 0; c < d_->ncon; ++c) {
+    const int b1 = m->geom_bodyid[d_->contact[c].geom1], b2 = m->geom_bodyid[d_->contact[c].geom2];
+    for (int i = 0; i < 2; ++i) {
+      const int f = task_->finger_body(i), leg = task_->leg_body();
+      if ((b1 == leg && b2 == f) || (b1 == f && b2 == leg)) touch[i] = true;
+    }
+  }
+  return touch[0] && touch[1];
+}
+
+bool LegAssemblyEnv::Seated() const {
+  const Vec3 v = Sub(leg_bottom(), insert_pos());
+  return v[2] <= kSeatedZ && std::hypot(v[0], v[1]) <= kSeatedRadial &&
+         std::acos(std::clamp(leg_axis()[2], -1.0, 1.0)) <= kSeatedTilt;
+}
+
+bool LegAssemblyEnv::StageReached(int stage) const {
+  if (stage == 0) return Held();
+  if (stage == 1) return Seated();
+  return Seated() && insert_angle() >= task_->turns_angle();
+}
+
+void LegAssemblyEnv::Observe(float* obs) const {
+  arm_.Observe(d_.get(), obs);
+  int o = kCapsuleArmObsDim;
+  auto put = [&](double v) { obs[o++] = static_cast<float>(v); };
+  for (double v : leg_pos()) put(v);
+  for (double v : leg_quat()) put(v);
+  const int mc = task_->top_mocap();
+  put(d_->mocap_pos[3 * mc + 0]);
+  put(d_->mocap_pos[3 * mc + 1]);
+  put(d_->mocap_pos[3 * mc + 2] + kTopHeight);
+  const double s = d_->mocap_quat[4 * mc] < 0 ? -1.0 : 1.0;
+  for (int i = 0; i < 4; ++i) put(s * d_->mocap_quat[4 * mc + i]);
+  for (double v : insert_pos()) put(v);
+  const mjtNum* iq = d_->xquat + 4 * task_->insert_body();
+  const double si = iq[0] < 0 ? -1.0 : 1.0;
+  for (int i = 0; i < 4; ++i) put(si * iq[i]);
+}
+
+void LegAssemblyEnv::Control(const float* action) {
+  const mjModel* m = task_->model();
+  mjData* d = d_.get();
+  // The 6-D rotation: columns e_x + s r[0..3) and e_y + s r[3..6), made
+  // orthonormal, then as a world-frame axis-angle in units of max_rot.
+  const double s = task_->limits().max_rot;
+  mjtNum c0[3], c1[3], c2[3];
+  for (int i = 0; i < 3; ++i) {
+    c0[i] = (i == 0 ? 1.0 : 0.0) + s * action[3 + i];
+    c1[i] = (i == 1 ? 1.0 : 0.0) + s * action[6 + i];
+  }
+  mju_normalize3(c0);
+  mju_addToScl3(c1, c0, -mju_dot3(c0, c1));
+  mju_normalize3(c1);
+  mju_cross(c2, c0, c1);
+  const mjtNum mat[9] = {c0[0], c1[0], c2[0], c0[1], c1[1], c2[1], c0[2], c1[2], c2[2]};
+  mjtNum quat[4], omega[3];
+  mju_mat2Quat(quat, mat);
+  mju_quat2Vel(omega, quat, 1.0);
+  float arm_action[kCapsuleArmActionDim];
+  for (int i = 0; i < 3; ++i) {
+    arm_action[i] = action[i];
+    arm_action[3 + i] = static_cast<float>(std::clamp(omega[i] / s, -1.0, 1.0));
+  }
+  arm_action[6] = action[9];
+  arm_.Command(arm_action, d);
+  for (int k = 0; k < task_->spec().substeps; ++k) {
+    mj_step1(m, d);
+    arm_.ApplyTorques(d);
+    mj_step2(m, d);
+  }
+  // Positions after the last integration (mj_step2 leaves them stale).
+  mj_kinematics(m, d);
+  mj_comPos(m, d);
+  arm_.Refresh(d);
+  while (stages_ < kNumStages && StageReached(stages_)) ++stages_;
+}
+
+// ---------------------------------------------------------------------------
+// Expert.
+
+// The normalised action that moves the target by `step` and turns it toward
+// `want`: the rotation (at most max_rot) written in the 6-D form Control reads.
+void ExpertAction(const CapsuleArmController& arm, const Vec3& step, const Quat& want, double grip,
+                  float* action) {
+  const CapsuleArmLimits& l = arm.limits();
+  for (int i = 0; i < 3; ++i) {
+    action[i] = static_cast<float>(std::clamp(step[i] / l.max_step, -1.0, 1.0));
+  }
+  Vec3 rot = RotationError(want, arm.target_quat());
+  const double angle = std::sqrt(rot[0] * rot[0] + rot[1] * rot[1] + rot[2] * rot[2]);
+  mjtNum q[4] = {1, 0, 0, 0}, r[9];
+  if (angle > 1e-12) {
+    const double a = std::min(angle, l.max_rot);
+    const mjtNum axis[3] = {rot[0] / angle, rot[1] / angle, rot[2] / angle};
+    mju_axisAngle2Quat(q, axis, a);
+  }
+  mju_quat2Mat(r, q);
+  for (int i = 0; i < 3; ++i) {
+    action[3 + i] =
+        static_cast<float>(std::clamp((r[3 * i] - (i == 0 ? 1.0 : 0.0)) / l.max_rot, -1.0, 1.0));
+    action[6 + i] = static_cast<float>(
+        std::clamp((r[3 * i + 1] - (i == 1 ? 1.0 : 0.0)) / l.max_rot, -1.0, 1.0));
+  }
+  action[9] = static_cast<float>(grip);
+}
+
+// The hand orientation that would turn the rigidly held leg upright and its
+// faces to yaw `face_yaw` (modulo 90°), given the hand's orientation.
+Quat UprightHandQuat(const Quat& leg_quat, const Quat& hand_quat, double face_yaw) {
+  mjtNum r[9];
+  mju_quat2Mat(r, leg_quat.data());
+  const double u[3] = {r[2], r[5], r[8]};  // leg axis
+  mjtNum tilt[4] = {1, 0, 0, 0};
+  const double s = std::hypot(u[0], u[1]);
+  if (s > 1e-9) {
+    const mjtNum axis[3] = {u[1] / s, -u[0] / s, 0.0};
+    mju_axisAngle2Quat(tilt, axis, std::atan2(s, u[2]));
+  }
+  mjtNum upright[4], rr[9];
+  mju_mulQuat(upright, tilt, leg_quat.data());
+  mju_quat2Mat(rr, upright);
+  const mjtNum z[3] = {0, 0, 1};
+  mjtNum yaw[4], fix[4], out[4];
+  mju_axisAngle2Quat(yaw, z, WrapQuarter(face_yaw - YawOf(rr)));
+  mju_mulQuat(fix, yaw, tilt);
+  mju_mulQuat(out, fix, hand_quat.data());
+  return {out[0], out[1], out[2], out[3]};
+}
+
+class LegAssemblyExpert : public Expert {
+ public:
+  explicit LegAssemblyExpert(const LegAssemblyTask* task) : task_(task) {}
+  void Reset(const TaskEnv& env, Rng* rng) override;
+  void Act(const TaskEnv& env, float* action) override;
+
+ private:
+  enum class Phase {
+    kApproach,
+    kDescend,
+    kClose,
+    kLift,
+    kTransport,
+    kAlign,
+    kInsert,
+    kTurn,
+    kOpen,
+    kTurnBack,
+    kRegrip,
+    kRelease,
+    kRetreat,
+    kIdle
+  };
+  void Enter(Phase p) {
+    phase_ = p;
+    steps_ = 0;
+  }
+
+  const LegAssemblyTask* task_;
+  Phase phase_ = Phase::kApproach;
+  int steps_ = 0;
+  // Waypoint randomisation, drawn at Reset.
+  double travel_z_ = 0, grasp_below_ = 0, hover_ = 0;
+  int close_steps_ = 0, open_steps_ = 0;
+  double yaw_ = 0;         // hand yaw held through the grasp
+  double stroke_yaw_ = 0;  // hand yaw at the start of the current stroke
+  Vec3 insert_xy_{};       // controller target xy when the insertion started
+};
+
+void LegAssemblyExpert::Reset(const TaskEnv& env, Rng* rng) {
+  travel_z_ = 0.18 + 0.03 * rng->Uniform();
+  grasp_below_ = 0.015 + 0.008 * rng->Uniform();
+  hover_ = 0.006 + 0.004 * rng->Uniform();
+  close_steps_ = 5 + static_cast<int>(rng->UniformInt(3));
+  open_steps_ = 4 + static_cast<int>(rng->UniformInt(3));
+  const int done = env.StagesDone();
+  Enter(done == 0   ? Phase::kApproach
+        : done == 1 ? Phase::kTransport
+        : done == 2 ? Phase::kRegrip
+                    : Phase::kIdle);
+  const auto& e = static_cast<const LegAssemblyEnv&>(env);
+  const EeState& ee = e.arm().ee();
+  yaw_ = stroke_yaw_ = std::atan2(-ee.mat[1], ee.mat[4]);
+  insert_xy_ = e.arm().target_pos();
+}
+
+void LegAssemblyExpert::Act(const TaskEnv& env, float* action) {
+  const auto& e = static_cast<const LegAssemblyEnv&>(env);
+  const CapsuleArmController& arm = e.arm();
+  const EeState& ee = arm.ee();
+  const Vec3& tgt = arm.target_pos();
+  ++steps_;
+  if (e.StagesDone() >= kNumStages && phase_ != Phase::kRetreat && phase_ != Phase::kIdle &&
+      phase_ != Phase::kRelease) {
+    Enter(Phase::kRelease);
+  }
+  const Vec3 leg = e.leg_pos(), bottom = e.leg_bottom(), hole = e.insert_pos();
+  const double leg_top = leg[2] + kLegHalfLen * e.leg_axis()[2];
+  const double hand_yaw = std::atan2(-ee.mat[1], ee.mat[4]);
+  mjtNum lr[9];
+  mju_quat2Mat(lr, e.leg_quat().data());
+  const double leg_yaw = YawOf(lr);
+
+  Vec3 goal = ee.pos;
+  Quat want = DownQuat(yaw_);
+  double grip = -1.0;
+  bool integrate_xy = false;
+  Vec3 correction{};
+  const double top_z = kTopHeight;  // the tabletop stands on the table
+  switch (phase_) {
+    case Phase::kApproach: {
+      yaw_ = hand_yaw + WrapQuarter(leg_yaw - hand_yaw);
+      want = DownQuat(yaw_);
+      goal = {leg[0], leg[1], travel_z_};
+      const double dxy = std::hypot(ee.pos[0] - leg[0], ee.pos[1] - leg[1]);
+      if (dxy < 0.03) goal[2] = std::max(leg_top + 0.03, ee.pos[2] - 0.01);
+      if (dxy < 0.004 && std::abs(WrapPi(hand_yaw - yaw_)) < 0.05) Enter(Phase::kDescend);
+      break;
+    }
+    case Phase::kDescend: {
+      yaw_ = hand_yaw + WrapQuarter(leg_yaw - hand_yaw);
+      want = DownQuat(yaw_);
+      const double grasp_z = leg_top - grasp_below_;
+      const double dxy = std::hypot(ee.pos[0] - leg[0], ee.pos[1] - leg[1]);
+      goal = {leg[0], leg[1], dxy < 0.003 ? grasp_z : ee.pos[2]};
+      if (std::abs(ee.pos[2] - grasp_z) < 0.003 && dxy < 0.003) Enter(Phase::kClose);
+      break;
+    }
+    case Phase::kClose:
+      grip = 1.0;
+      goal = tgt;
+      if (steps_ >= close_steps_) Enter(Phase::kLift);
+      break;
+    case Phase::kLift: {
+      grip = 1.0;
+      goal = {tgt[0], tgt[1], travel_z_};
+      if (ee.pos[2] > travel_z_ - 0.01) {
+        const double open = arm.FingerOpening(e.data());
+        const bool held =
+            open > 2 * kLegHalf - 0.003 && open < 2 * kLegHalf + 0.004 && bottom[2] > top_z + 0.02;
+        Enter(held ? Phase::kTransport : Phase::kApproach);
+      }
+      break;
+    }
+    case Phase::kTransport: {
+      grip = 1.0;
+      want = UprightHandQuat(e.leg_quat(), ee.quat, e.insert_yaw());
+      goal = {hole[0] + ee.pos[0] - bottom[0], hole[1] + ee.pos[1] - bottom[1], travel_z_};
+      const double err = std::hypot(hole[0] - bottom[0], hole[1] - bottom[1]);
+      if (ee.pos[2] - bottom[2] > 0.12 || bottom[2] < top_z - 0.005) {
+        Enter(Phase::kApproach);  // dropped it
+      } else if (err < 0.005) {
+        Enter(Phase::kAlign);
+      }
+      break;
+    }
+    case Phase::kAlign: {
+      grip = 1.0;
+      want = UprightHandQuat(e.leg_quat(), ee.quat, e.insert_yaw());
+      integrate_xy = true;
+      correction = {0.5 * (hole[0] - bottom[0]), 0.5 * (hole[1] - bottom[1]), 0};
+      goal[2] = ee.pos[2] + (top_z + hover_ - bottom[2]);
+      const double err = std::hypot(hole[0] - bottom[0], hole[1] - bottom[1]);
+      const double yaw_err = std::abs(WrapQuarter(leg_yaw - e.insert_yaw()));
+      const double speed = std::hypot(ee.linvel[0], ee.linvel[1]);
+      const double clearance = task_->key_width() - 2 * kLegHalf;
+      const double tol = std::min(0.0004 + 0.00002 * steps_, std::max(0.0004, 0.5 * clearance));
+      if (ee.pos[2] - bottom[2] > 0.12) {
+        Enter(Phase::kApproach);
+      } else if (err < tol && yaw_err < 0.02 + 0.0005 * steps_ &&
+                 std::abs(bottom[2] - top_z - hover_) < 0.003 && speed < 0.02) {
+        insert_xy_ = tgt;
+        Enter(Phase::kInsert);
+      }
+      break;
+    }
+    case Phase::kInsert: {
+      grip = 1.0;
+      want = UprightHandQuat(e.leg_quat(), ee.quat, e.insert_yaw());
+      // Follow the axis as the leg goes down the bore (the bore guides it).
+      integrate_xy = true;
+      correction = {0.3 * (hole[0] - bottom[0]), 0.3 * (hole[1] - bottom[1]), 0};
+      goal[2] = ee.pos[2] - 0.008;
+      if (e.StagesDone() >= 2) {
+        stroke_yaw_ = hand_yaw;
+        Enter(Phase::kTurn);
+      } else if (steps_ > 60 || e.leg_axis()[2] < std::cos(0.12)) {
+        Enter(Phase::kAlign);  // jammed or tipped in the fingers: back out
+      }
+      break;
+    }
+    case Phase::kTurn: {
+      // A quarter turn clockwise (decreasing yaw), pushing lightly down.
+      grip = 1.0;
+      // The target leads the hand (by up to the controller's 0.3 rad), so
+      // steer it from its own yaw, not the hand's.
+      const double turned = WrapPi(stroke_yaw_ - hand_yaw);
+      mjtNum tr[9];
+      mju_quat2Mat(tr, arm.target_quat().data());
+      const double target_yaw = std::atan2(-tr[1], tr[4]);
+      const double left = std::max(0.0, M_PI_2 - WrapPi(stroke_yaw_ - target_yaw));
+      want = DownQuat(target_yaw - std::min(task_->limits().max_rot, left));
+      goal = {tgt[0], tgt[1], ee.pos[2] - 0.004};
+      if (turned > M_PI_2 - 0.03 || steps_ > 80) Enter(Phase::kOpen);
+      break;
+    }
+    case Phase::kOpen:
+      grip = -1.0;
+      want = DownQuat(hand_yaw);
+      goal = tgt;
+      if (steps_ >= open_steps_) Enter(Phase::kTurnBack);
+      break;
+    case Phase::kTurnBack: {
+      // Back to the leg's faces nearest the first stroke's yaw.
+      grip = -1.0;
+      const double back = stroke_yaw_ + WrapQuarter(leg_yaw - stroke_yaw_);
+      want = DownQuat(back);
+      goal = {tgt[0] + 0.5 * (leg[0] - ee.pos[0]), tgt[1] + 0.5 * (leg[1] - ee.pos[1]),
+              std::max(ee.pos[2], leg_top - grasp_below_)};
+      if (std::abs(WrapPi(hand_yaw - back)) < 0.05 || steps_ > 80) Enter(Phase::kRegrip);
+      break;
+    }
+    case Phase::kRegrip:
+      grip = 1.0;
+      want = DownQuat(hand_yaw);
+      goal = tgt;
+      if (steps_ >= close_steps_) {
+        stroke_yaw_ = hand_yaw;
+        Enter(Phase::kTurn);
+      }
+      break;
+    case Phase::kRelease:
+      grip = -1.0;
+      want = DownQuat(hand_yaw);
+      goal = tgt;
+      if (steps_ >= open_steps_) Enter(Phase::kRetreat);
+      break;
+    case Phase::kRetreat:
+      want = DownQuat(hand_yaw);
+      goal = {tgt[0], tgt[1], travel_z_};
+      if (ee.pos[2] > travel_z_ - 0.015) Enter(Phase::kIdle);
+      break;
+    case Phase::kIdle:
+      goal = tgt;
+      break;
+  }
+  Vec3 step;
+  for (int i = 0; i < 3; ++i) step[i] = integrate_xy && i < 2 ? correction[i] : goal[i] - tgt[i];
+  ExpertAction(arm, step, want, grip, action);
+}
+
+std::unique_ptr<Expert> LegAssemblyTask::NewExpert() const {
+  return std::make_unique<LegAssemblyExpert>(this);
+}
+
+}  // namespace
+
+absl::StatusOr<std::unique_ptr<Task>> MakeLegAssembly(const v1::TaskConfig& config) {
+  const v1::LegAssemblyConfig& c = config.leg_assembly();
+  auto bad = [](const std::string& m) {
+    return absl::InvalidArgumentError(absl::StrCat("leg_assembly: ", m));
+  };
+  const bool clearance_ok = c.allow_interference()
+                                ? c.key_clearance_mm() >= -4.0 && c.key_clearance_mm() <= 6.0
+                                : c.key_clearance_mm() > 0.0 && c.key_clearance_mm() <= 6.0;
+  if (!clearance_ok) {
+    return bad(absl::StrCat("key_clearance_mm must be in (0, 6] millimetres",
+                            c.allow_interference() ? " (with allow_interference: [-4, 6])" : "",
+                            ", got ", c.key_clearance_mm()));
+  }
+  if (!(c.chamfer_mm() >= 0.0 && c.chamfer_mm() <= 3.0)) {
+    return bad(absl::StrCat("chamfer_mm must be in [0, 3], got ", c.chamfer_mm()));
+  }
+  if (!(c.randomization_mm() >= 0.0 && c.randomization_mm() <= 40.0)) {
+    return bad(absl::StrCat("randomization_mm must be in [0, 40], got ", c.randomization_mm()));
+  }
+  if (!(c.leg_yaw_deg() >= 0.0 && c.leg_yaw_deg() <= 45.0)) {
+    return bad(absl::StrCat("leg_yaw_deg must be in [0, 45], got ", c.leg_yaw_deg()));
+  }
+  if (!(c.table_yaw_deg() >= 0.0 && c.table_yaw_deg() <= 30.0)) {
+    return bad(absl::StrCat("table_yaw_deg must be in [0, 30], got ", c.table_yaw_deg()));
+  }
+  if (!(c.thread_pitch_mm() >= 1.0 && c.thread_pitch_mm() <= 8.0)) {
+    return bad(absl::StrCat("thread_pitch_mm must be in [1, 8], got ", c.thread_pitch_mm()));
+  }
+  if (!(c.thread_friction_nm() > 0.0 && c.thread_friction_nm() <= 0.5)) {
+    return bad(
+        absl::StrCat("thread_friction_nm must be in (0, 0.5] N m (the grasp slips above "
+                     "about 0.7), got ",
+                     c.thread_friction_nm()));
+  }
+  if (!(c.turns() >= 0.25 && c.turns() <= 4.0)) {
+    return bad(absl::StrCat("turns must be in [0.25, 4], got ", c.turns()));
+  }
+  if (!(c.max_step_mm() > 0.0 && c.max_step_mm() <= 20.0)) {
+    return bad(absl::StrCat("max_step_mm must be in (0, 20], got ", c.max_step_mm()));
+  }
+  if (!(c.max_rotation_deg() > 0.0 && c.max_rotation_deg() <= 15.0)) {
+    return bad(absl::StrCat("max_rotation_deg must be in (0, 15], got ", c.max_rotation_deg()));
+  }
+  auto model = LoadModelFromXml("leg_assembly", BuildXml(c));
+  if (!model.ok()) return model.status();
+  auto substeps =
+      ApplyPhysicsConfig("leg_assembly", config.physics(), kSubsteps * kTimestep, model->get());
+  if (!substeps.ok()) return substeps.status();
+  return std::unique_ptr<Task>(new LegAssemblyTask(config, std::move(*model), *substeps));
+}
+
+}  // namespace dehp::actor
