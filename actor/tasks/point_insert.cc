@@ -111,6 +111,8 @@ class PointInsertEnv : public TaskEnv {
   std::array<double, 2> post_{};
   std::array<double, 2> hole_start_{};
   Rng drift_rng_{0};  // seeded from the env stream at every reset
+  double jump_angle_ = 0.0;
+  bool jumped_ = false;
   bool inserted_ = false;
   bool struck_rim_ = false;
 };
@@ -137,7 +139,7 @@ class PointInsertTask : public Task {
     spec_.obs_keys = {
         {"point_pos", 3}, {"point_vel", 3}, {"target_error", 3}, {"hole_xy", 2}, {"post_xy", 2}};
     spec_.action_dim = 3;
-    spec_.horizon = 8;
+    spec_.horizon = config.point_insert().horizon();
     SetTaskFacts(config, &spec_);  // name, stage count, episode limit
     spec_.substeps = kSubsteps;
     spec_.control_dt = kSubsteps * kTimestep;
@@ -164,6 +166,9 @@ class PointInsertTask : public Task {
   int post_mocap() const { return post_body_ >= 0 ? model_->body_mocapid[post_body_] : -1; }
   double hole_range() const { return config_.point_insert().hole_range_mm() * 1e-3; }
   double hole_drift() const { return config_.point_insert().hole_drift_mm() * 1e-3; }
+  double hole_jump() const { return config_.point_insert().hole_jump_mm() * 1e-3; }
+  bool feedback_descent() const { return config_.point_insert().feedback_descent(); }
+  double hole_jump_radius() const { return config_.point_insert().hole_jump_radius_mm() * 1e-3; }
   bool fail_on_rim_contact() const { return config_.point_insert().fail_on_rim_contact(); }
   double peg_half() const { return config_.point_insert().peg_size_mm() * 0.5e-3; }
   double rim_tolerance() const { return config_.point_insert().rim_tolerance_mm() * 1e-3; }
@@ -186,6 +191,9 @@ void PointInsertEnv::Reset(Rng* rng) {
   hole_ = {(2 * rng->Uniform() - 1) * r, (2 * rng->Uniform() - 1) * r};
   hole_start_ = hole_;
   drift_rng_ = Rng(rng->NextU64(), 0);
+  // Drawn only when the jump is on, so that other configs keep their streams.
+  if (task_->hole_jump() > 0.0) jump_angle_ = 2 * M_PI * rng->Uniform();
+  jumped_ = false;
   for (;;) {
     start_ = {(2 * rng->Uniform() - 1) * kStartHalf, (2 * rng->Uniform() - 1) * kStartHalf,
               0.05 + 0.04 * rng->Uniform()};
@@ -236,6 +244,13 @@ void PointInsertEnv::Control(const float* action) {
       d_->mocap_pos[3 * task_->plate_mocap() + i] = hole_[i];
     }
   }
+  if (task_->hole_jump() > 0.0 && !jumped_ &&
+      std::hypot(d_->qpos[0] - hole_[0], d_->qpos[1] - hole_[1]) < task_->hole_jump_radius()) {
+    jumped_ = true;
+    hole_[0] += task_->hole_jump() * std::cos(jump_angle_);
+    hole_[1] += task_->hole_jump() * std::sin(jump_angle_);
+    for (int i = 0; i < 2; ++i) d_->mocap_pos[3 * task_->plate_mocap() + i] = hole_[i];
+  }
   for (int i = 0; i < 3; ++i) {
     double t = target_[i] + action[i] * task_->max_step();
     t = std::clamp(t, d_->qpos[i] - kLead, d_->qpos[i] + kLead);
@@ -285,7 +300,9 @@ void PointInsertExpert::Act(const TaskEnv& env, float* action) {
   // 2 mm per step by default) while
   // staying centred: the precision phase lasts about ten control steps.
   constexpr double kHover = 0.020;
+  constexpr double kDescendWithin = 0.0008, kClimbBeyond = 0.002;  // feedback_descent, m
   std::array<double, 3> goal{};
+  bool descending = phase_ == 3;
   switch (phase_) {
     case 0:
       goal = detour_;
@@ -297,7 +314,18 @@ void PointInsertExpert::Act(const TaskEnv& env, float* action) {
       break;
     case 2:
       goal = {h[0], h[1], kHover};
-      if (std::hypot(p[0] - h[0], p[1] - h[1]) < 0.0004 && std::abs(p[2] - kHover) < 0.003) {
+      if (task_->feedback_descent()) {
+        // A memoryless law of the current state: descend while centred,
+        // hold when a little off, climb back toward the hover height when
+        // further off; once below the plate's top, keep going down.
+        const double err = std::hypot(p[0] - h[0], p[1] - h[1]);
+        if (p[2] < 0.001 || err < kDescendWithin) {
+          goal[2] = -0.019;
+          descending = true;
+        } else if (err < kClimbBeyond) {
+          goal[2] = tgt[2];
+        }
+      } else if (std::hypot(p[0] - h[0], p[1] - h[1]) < 0.0004 && std::abs(p[2] - kHover) < 0.003) {
         phase_ = 3;
       }
       break;
@@ -309,7 +337,7 @@ void PointInsertExpert::Act(const TaskEnv& env, float* action) {
   // moving toward the hole so the path bends around the post smoothly.
   for (int i = 0; i < 3; ++i) {
     const double err = goal[i] - tgt[i];
-    const double limit = (phase_ == 3 && i == 2) ? kDescentFraction : 1.0;
+    const double limit = (descending && i == 2) ? kDescentFraction : 1.0;
     action[i] = static_cast<float>(std::clamp(err / task_->max_step(), -limit, limit));
   }
 }
@@ -341,6 +369,16 @@ absl::StatusOr<std::unique_ptr<Task>> MakePointInsert(const v1::TaskConfig& conf
   }
   if (!(c.hole_drift_mm() >= 0.0 && c.hole_drift_mm() <= 3.0)) {
     return bad(absl::StrCat("hole_drift_mm must be in [0, 3], got ", c.hole_drift_mm()));
+  }
+  if (!(c.hole_jump_mm() >= 0.0 && c.hole_jump_mm() <= 20.0)) {
+    return bad(absl::StrCat("hole_jump_mm must be in [0, 20], got ", c.hole_jump_mm()));
+  }
+  if (!(c.hole_jump_radius_mm() > 0.0 && c.hole_jump_radius_mm() <= 100.0)) {
+    return bad(
+        absl::StrCat("hole_jump_radius_mm must be in (0, 100], got ", c.hole_jump_radius_mm()));
+  }
+  if (!(c.horizon() >= 2 && c.horizon() <= 32)) {
+    return bad(absl::StrCat("horizon must be in [2, 32] actions, got ", c.horizon()));
   }
   auto model = LoadModelFromXml("point_insert", BuildXml(c));
   if (!model.ok()) return model.status();

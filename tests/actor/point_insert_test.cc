@@ -78,6 +78,60 @@ TEST(PointInsertTest, BadConfigsGiveClearErrors) {
   v1::TaskConfig noise;
   noise.set_action_noise(-0.1);
   EXPECT_FALSE(MakeTask(noise).ok());
+
+  for (int horizon : {1, 33}) {
+    v1::TaskConfig h;
+    h.mutable_point_insert()->set_horizon(horizon);
+    t = MakeTask(h);
+    ASSERT_FALSE(t.ok()) << horizon;
+    EXPECT_NE(t.status().message().find("horizon"), std::string::npos) << t.status();
+  }
+}
+
+TEST(PointInsertTest, TheHoleJumpsOnceByItsDistanceWhenThePegComesNear) {
+  v1::TaskConfig config;
+  config.mutable_point_insert()->set_obstacle(true);
+  config.mutable_point_insert()->set_hole_jump_mm(5.0);
+  config.mutable_point_insert()->set_hole_jump_radius_mm(25.0);
+  auto task = MakeTask(config);
+  ASSERT_TRUE(task.ok()) << task.status();
+  for (int seed = 0; seed < 5; ++seed) {
+    Env env(task->get(), 0.0);
+    auto expert = (*task)->NewExpert();
+    Rng rng(11, seed);
+    std::vector<float> obs(13), act(3);
+    env.Reset(&rng, obs.data());
+    expert->Reset(env.task_env(), &rng);
+    const float hx = obs[9], hy = obs[10];
+    int jumps = 0;
+    float last_x = hx, last_y = hy;
+    double dist_at_jump = -1;
+    StepResult r;
+    do {
+      const double before = std::hypot(obs[0] - obs[9], obs[1] - obs[10]);
+      expert->Act(env.task_env(), act.data());
+      r = env.Step(act.data(), &rng, obs.data());
+      if (obs[9] != last_x || obs[10] != last_y) {
+        ++jumps;
+        dist_at_jump = before;
+        last_x = obs[9];
+        last_y = obs[10];
+      }
+    } while (!r.done());
+    EXPECT_EQ(jumps, 1) << "seed " << seed;
+    EXPECT_NEAR(std::hypot(last_x - hx, last_y - hy), 0.005, 1e-6) << "seed " << seed;
+    EXPECT_LT(dist_at_jump, 0.025) << "seed " << seed;  // the first step within the radius
+    EXPECT_TRUE(r.success) << "seed " << seed << ": the expert follows the hole";
+  }
+}
+
+TEST(PointInsertTest, HorizonSetsTheChunkLength) {
+  v1::TaskConfig config;
+  EXPECT_EQ((*MakeTask(config))->spec().horizon, 8);  // the published tasks' H
+  config.mutable_point_insert()->set_horizon(16);
+  auto t = MakeTask(config);
+  ASSERT_TRUE(t.ok()) << t.status();
+  EXPECT_EQ((*t)->spec().horizon, 16);
 }
 
 // Drives B envs through the action queues with the expert and records every

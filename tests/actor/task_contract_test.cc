@@ -40,6 +40,12 @@ const TaskCase kCases[] = {
     {"point_insert", "name: 'point_insert'", 20, 0.1, 8, 100},
     {"point_insert_obstacle", "name: 'point_insert' point_insert { obstacle: true }", 19, 0.1, 8,
      100},
+    // H = 16, a hole that jumps 5 mm once the peg is near, and the expert's
+    // memoryless precision law (the quickstart candidates of issue 13 item 6).
+    {"point_insert_h16_jump_feedback",
+     "name: 'point_insert' point_insert { obstacle: true horizon: 16 hole_jump_mm: 5 "
+     "feedback_descent: true }",
+     20, 0.1, 9, 100},
     {"multi_insertion", "name: 'multi_insertion'", 19, 0.1, 8, 150},
     // The Table 1 task's 4 ms timestep (configs/multi_insertion_rack_dt4.textproto).
     {"multi_insertion_dt4", "name: 'multi_insertion' physics { timestep_ms: 4 }", 19, 0.1, 8, 150},
