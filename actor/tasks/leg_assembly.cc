@@ -30,7 +30,7 @@ constexpr double kTopHalf = 0.070;     // tabletop half side
 constexpr double kTopHeight = 0.040;
 constexpr double kBoreApothem = 0.0195;
 constexpr double kBoreOuter = 0.045;  // the bore's slabs reach this apothem
-constexpr double kFloorZ = 0.010;     // recess floor, tabletop frame, at angle 0
+constexpr double kFloorZ = 0.014;     // recess floor, tabletop frame, at angle 0
 constexpr double kKeyDepth = 0.015;
 constexpr double kKeyWall = 0.003;
 constexpr double kInsertMass = 0.02;  // kg
@@ -46,7 +46,7 @@ constexpr double kTargetHi[3] = {0.80, 0.40, 0.45};
 
 Vec3 Sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 
-// Wraps an angle to (-pi, pi], and to [-pi/4, pi/4] (a square looks the same
+// Wraps an angle to [-pi, pi], and to [-pi/4, pi/4] (a square looks the same
 // every 90°).
 double WrapPi(double a) { return std::remainder(a, 2 * M_PI); }
 double WrapQuarter(double a) { return a - M_PI_2 * std::round(a / M_PI_2); }
@@ -138,7 +138,7 @@ std::string BuildXml(const v1::LegAssemblyConfig& c) {
   absl::StrAppendFormat(&x, R"(      <body name="insert" pos="0 0 %g">
         <joint name="insert_slide" type="slide" axis="0 0 1" range="%g 0.001" armature="2"/>
         <joint name="insert_turn" type="hinge" axis="0 0 -1" frictionloss="%g" damping="0.02"
-               armature="0.001"/>
+               armature="0.001" solreffriction="0.004 1" solimpfriction="0.99 0.999 0.0001"/>
 )",
                         kFloorZ, -travel, c.thread_friction_nm());
   AppendInsert(w, c.chamfer_mm() * 1e-3, &x);
@@ -184,7 +184,6 @@ class LegAssemblyEnv : public TaskEnv {
   Vec3 insert_pos() const;  // the recess floor's centre
   double insert_yaw() const;
   double insert_angle() const;  // turned so far, rad
-  double leg_rest_z() const { return kLegHalfLen; }
   bool Held() const;
   bool Seated() const;
 
@@ -507,7 +506,6 @@ class LegAssemblyExpert : public Expert {
   int close_steps_ = 0, open_steps_ = 0;
   double yaw_ = 0;         // hand yaw held through the grasp
   double stroke_yaw_ = 0;  // hand yaw at the start of the current stroke
-  Vec3 insert_xy_{};       // controller target xy when the insertion started
 };
 
 void LegAssemblyExpert::Reset(const TaskEnv& env, Rng* rng) {
@@ -524,7 +522,6 @@ void LegAssemblyExpert::Reset(const TaskEnv& env, Rng* rng) {
   const auto& e = static_cast<const LegAssemblyEnv&>(env);
   const EeState& ee = e.arm().ee();
   yaw_ = stroke_yaw_ = std::atan2(-ee.mat[1], ee.mat[4]);
-  insert_xy_ = e.arm().target_pos();
 }
 
 void LegAssemblyExpert::Act(const TaskEnv& env, float* action) {
@@ -612,7 +609,6 @@ void LegAssemblyExpert::Act(const TaskEnv& env, float* action) {
         Enter(Phase::kApproach);
       } else if (err < tol && yaw_err < 0.02 + 0.0005 * steps_ &&
                  std::abs(bottom[2] - top_z - hover_) < 0.003 && speed < 0.02) {
-        insert_xy_ = tgt;
         Enter(Phase::kInsert);
       }
       break;
@@ -734,6 +730,12 @@ absl::StatusOr<std::unique_ptr<Task>> MakeLegAssembly(const v1::TaskConfig& conf
   }
   if (!(c.turns() >= 0.25 && c.turns() <= 4.0)) {
     return bad(absl::StrCat("turns must be in [0.25, 4], got ", c.turns()));
+  }
+  // The insert's floor plate starts 10 mm above the table, which the leg
+  // would otherwise reach before it is screwed in.
+  if (!(c.turns() * c.thread_pitch_mm() <= 10.0)) {
+    return bad(absl::StrCat("turns x thread_pitch_mm must be at most 10 mm of travel, got ",
+                            c.turns(), " x ", c.thread_pitch_mm()));
   }
   if (!(c.max_step_mm() > 0.0 && c.max_step_mm() <= 20.0)) {
     return bad(absl::StrCat("max_step_mm must be in (0, 20], got ", c.max_step_mm()));

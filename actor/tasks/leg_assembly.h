@@ -19,11 +19,14 @@
 //     slide = -thread_pitch / (2 pi) * angle,
 // so the insert descends thread_pitch_mm per turn. The hinge has Coulomb
 // friction thread_friction_nm (and the thread does not back-drive: a pushed
-// leg does not turn it). The insert's top is a square recess 15 mm deep and
-// key_clearance_mm wider than the leg, with a 45° chamfer of chamfer_mm at its
-// mouth: a leg enters it only square to it (within about 4.6° at 2 mm), and
-// once in, turning the leg turns the insert. The recess's floor starts 10 mm
-// above the table, its mouth 25 mm (15 mm below the tabletop's top).
+// leg does not turn it while thread_friction_nm exceeds F · pitch / 2π for a
+// push F: 0.025 N m per 40 N at 4 mm). The insert's top is a square recess
+// 15 mm deep and key_clearance_mm wider than the leg, with a 45° chamfer of
+// chamfer_mm at its mouth: a leg enters it only square to it (within about 5°
+// at 2 mm), and once in, turning the leg turns the insert. The recess's floor
+// starts 14 mm above the table (its 4 mm plate 10 mm above, so turns ×
+// thread_pitch_mm may be at most 10 mm), its mouth 29 mm (11 mm below the
+// tabletop's top).
 //
 // action (10): Δposition (3) × max_step_mm (10); a rotation in the 6-D
 //             representation (6): the first two columns of the per-step

@@ -125,26 +125,36 @@ TEST(LegAssemblyTest, TheSixDRotationActionTurnsTheTargetByItsRotation) {
   auto task = MustMakeTask(Config(""));
   ASSERT_NE(task, nullptr);
   const double max_rot = 6.0 * M_PI / 180.0;
-  for (const double angle : {0.0, 0.05, -0.08}) {
+  struct Case {
+    int axis;
+    double angle;
+  };
+  for (const Case& c : {Case{2, 0.0}, Case{2, 0.05}, Case{2, -0.08}, Case{0, 0.06}, Case{1, -0.07},
+                        Case{0, 0.03}}) {
     Env env(task.get(), 0.0);
     Rng rng(4);
     std::vector<float> obs(43), action(10, 0.0f);
     env.Reset(&rng, obs.data());
     mjtNum before[4], after[4], turned[3];
     TargetQuat(obs, before);
-    // A rotation about world z by `angle`: columns (cos, sin, 0) and
-    // (-sin, cos, 0), minus the identity's, over max_rot.
-    action[3] = static_cast<float>((std::cos(angle) - 1) / max_rot);
-    action[4] = static_cast<float>(std::sin(angle) / max_rot);
-    action[6] = static_cast<float>(-std::sin(angle) / max_rot);
-    action[7] = static_cast<float>((std::cos(angle) - 1) / max_rot);
+    // The rotation by `angle` about world axis c.axis, as its first two
+    // columns minus the identity's, over max_rot.
+    mjtNum axis[3] = {0, 0, 0}, q[4], r[9];
+    axis[c.axis] = 1;
+    mju_axisAngle2Quat(q, axis, c.angle);
+    mju_quat2Mat(r, q);
+    for (int i = 0; i < 3; ++i) {
+      action[3 + i] = static_cast<float>((r[3 * i] - (i == 0)) / max_rot);
+      action[6 + i] = static_cast<float>((r[3 * i + 1] - (i == 1)) / max_rot);
+    }
     action[9] = -1.0f;
     env.Step(action.data(), &rng, obs.data());
     TargetQuat(obs, after);
     Between(before, after, turned);
-    EXPECT_NEAR(turned[0], 0.0, 1e-4) << angle;
-    EXPECT_NEAR(turned[1], 0.0, 1e-4) << angle;
-    EXPECT_NEAR(turned[2], angle, 1e-4) << angle;
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(turned[i], i == c.axis ? c.angle : 0.0, 1e-4)
+          << "axis " << c.axis << " angle " << c.angle << " component " << i;
+    }
   }
 }
 
@@ -191,7 +201,7 @@ TEST(LegAssemblyTest, TurningDrivesTheInsertDownByItsPitch) {
   const double angle = JointQpos(*task, env.task_env().data(), "insert_turn");
   const double slide = JointQpos(*task, env.task_env().data(), "insert_slide");
   EXPECT_GE(angle, 1.5 * 2 * M_PI);
-  EXPECT_LT(angle, 1.5 * 2 * M_PI + 0.5);  // it stops once screwed in
+  EXPECT_LT(angle, 1.5 * 2 * M_PI + 0.5);  // the last step's overshoot
   // The coupling is a soft constraint: it lags about 0.6 mm while the leg
   // turns at 1.6 rad/s and under 0.1 mm at rest. A 4 mm pitch would be 1.5 mm
   // off here.
@@ -199,9 +209,12 @@ TEST(LegAssemblyTest, TurningDrivesTheInsertDownByItsPitch) {
   EXPECT_NEAR(obs[kInsertObs + 2] - z0, slide, 1e-6);
 }
 
-TEST(LegAssemblyTest, PushingASeatedLegDoesNotTurnTheThread) {
-  auto task = MustMakeTask(Config(""));
-  ASSERT_NE(task, nullptr);
+// Seats the leg with the expert, lets go, then pushes the leg straight down
+// with `push` newtons (an external force, so that the grasp cannot hold its
+// yaw) for 50 steps; returns how far the thread turned meanwhile.
+double TurnUnderPush(const std::string& text, double push) {
+  auto task = MustMakeTask(Config(text));
+  if (task == nullptr) return -1;
   Env env(task.get(), 0.0);
   std::unique_ptr<Expert> expert = task->NewExpert();
   Rng rng(7, 5);
@@ -212,15 +225,32 @@ TEST(LegAssemblyTest, PushingASeatedLegDoesNotTurnTheThread) {
     expert->Act(env.task_env(), action.data());
     env.Step(action.data(), &rng, obs.data());
   }
-  ASSERT_EQ(env.task_env().StagesDone(), 2);
-  const double start = JointQpos(*task, env.task_env().data(), "insert_turn");
-  // Straight down as hard as the controller's lead allows, gripper closed.
+  EXPECT_EQ(env.task_env().StagesDone(), 2) << text;
   std::fill(action.begin(), action.end(), 0.0f);
-  action[2] = -1.0f;
-  action[9] = 1.0f;
-  for (int t = 0; t < 100; ++t) env.Step(action.data(), &rng, obs.data());
-  EXPECT_NEAR(JointQpos(*task, env.task_env().data(), "insert_turn"), start, 0.02);
-  EXPECT_EQ(env.task_env().StagesDone(), 2);
+  action[2] = 0.3f;   // the hand rises away from the leg
+  action[9] = -1.0f;  // open
+  for (int t = 0; t < 5; ++t) env.Step(action.data(), &rng, obs.data());
+  const double start = JointQpos(*task, env.task_env().data(), "insert_turn");
+  // The test owns the env; the task reads xfrc_applied as MuJoCo does.
+  mjData* d = const_cast<mjData*>(env.task_env().data());
+  const int leg = mj_name2id(task->model(), mjOBJ_BODY, "leg");
+  d->xfrc_applied[6 * leg + 2] = -push;
+  action[2] = 0.0f;
+  for (int t = 0; t < 50; ++t) env.Step(action.data(), &rng, obs.data());
+  return std::abs(JointQpos(*task, env.task_env().data(), "insert_turn") - start);
+}
+
+TEST(LegAssemblyTest, PushingASeatedLegDoesNotTurnTheThread) {
+  // 40 N x 4 mm / 2 pi = 0.025 N m of back-drive against 0.15 N m of friction.
+  // MuJoCo's friction is a soft constraint that creeps under any torque below
+  // its limit; the insert's stiff friction settings keep that to ~0.001 rad
+  // here (with the defaults it was 0.05).
+  EXPECT_LT(TurnUnderPush("", 40.0), 0.005);
+  // The check can fail: with little friction and a steep thread the same push
+  // turns it (40 N x 8 mm / 2 pi = 0.051 N m against 0.005).
+  EXPECT_GT(
+      TurnUnderPush("leg_assembly { thread_friction_nm: 0.005 thread_pitch_mm: 8 turns: 1 }", 40.0),
+      0.05);
 }
 
 }  // namespace
