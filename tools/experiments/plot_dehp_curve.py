@@ -2,13 +2,15 @@
 """DEHP learning curves against environment steps and against wall time.
 
     plot_dehp_curve.py OUT.png METRICS.jsonl [METRICS.jsonl ...] [--best_fixed P] [--title T]
+                       [--labels A,A,B,...]
 
 Each METRICS.jsonl is a learner's metrics file (`dehp train`'s run/metrics.jsonl: one JSON
 line per iteration with env_steps and time, the wall clock in Unix seconds); several files
 are several training runs, drawn one line each. Training success is smoothed over 10
 iterations. Wall time counts from each run's first iteration and excludes gaps of more than
 10 minutes (a run stopped and resumed in a later session). --best_fixed draws the best
-fixed horizon's success (a fraction) as a dotted line.
+fixed horizon's success (a fraction) as a dotted line. --labels names each file's group (e.g.
+sync,sync,async,async): runs of one group share a colour and one legend entry.
 """
 import argparse
 import json
@@ -42,7 +44,12 @@ def main():
     ap.add_argument("metrics", nargs="+")
     ap.add_argument("--best_fixed", type=float)
     ap.add_argument("--title", default="")
+    ap.add_argument("--labels", default="", help="comma-separated group of each METRICS file")
     a = ap.parse_args()
+    groups = a.labels.split(",") if a.labels else []
+    if groups and len(groups) != len(a.metrics):
+        ap.error(f"--labels names {len(groups)} groups for {len(a.metrics)} metrics files")
+    colours, legended = {}, set()
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 3.8), sharey=True)
     for k, path in enumerate(a.metrics):
         rows = load(path)
@@ -57,9 +64,15 @@ def main():
                 t += now - prev
             prev = now if now is not None else prev
             wall.append(t / 3600)
-        label = f"run {k + 1}" if len(a.metrics) > 1 else "DEHP (training episodes)"
-        ax1.plot(steps, succ, color=f"C{k}", label=label)
-        ax2.plot(wall, succ, color=f"C{k}", label=label)
+        if groups:
+            colour = colours.setdefault(groups[k], f"C{len(colours)}")
+            label = None if groups[k] in legended else groups[k]
+            legended.add(groups[k])
+        else:
+            colour = f"C{k}"
+            label = f"run {k + 1}" if len(a.metrics) > 1 else "DEHP (training episodes)"
+        ax1.plot(steps, succ, color=colour, label=label)
+        ax2.plot(wall, succ, color=colour, label=label)
     for ax in (ax1, ax2):
         if a.best_fixed is not None:
             ax.axhline(100 * a.best_fixed, color="k", ls=":", label="best fixed h (evaluation)")

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# Async against sync learner mode (issue 17 item 3): DEHP on point_insert_post at
+# action noise 0.1, 3 training seeds per mode, 2 actor processes, the same
+# iterations and config otherwise (configs/point_insert_train.textproto).
+# Writes results/async_vs_sync/: metrics_<mode>_s<seed>.jsonl (the learners'
+# per-iteration metrics), eval_<mode>_s<seed>.json (the trained head on held-out
+# seeds), curves.png (training success against env steps and wall time) and
+# summary.txt (tools/experiments/async_vs_sync.py).
+#
+#   tools/experiments/async_vs_sync.sh        (rerun resumes; finished runs are kept)
+set -euo pipefail
+dehp=${DEHP:-build/tools/dehp}
+py=${PYTHON:-/usr/bin/python3}
+out=results/async_vs_sync
+work=$out/work
+task=configs/point_insert_post.textproto
+mkdir -p "$work"
+
+[[ -f $work/demos.h5 ]] ||
+  "$dehp" collect --task=$task --episodes=1000 --noise=0.05 --out=$work/demos.h5
+if [[ ! -f $work/policy.done ]]; then
+  resume=(); [[ -f $work/policy.ckpt ]] && resume=(--resume)
+  "$dehp" pretrain --task=$task --demos=$work/demos.h5 \
+    --config=configs/point_insert_policy.textproto --steps=12000 --out=$work/policy.ckpt \
+    --force "${resume[@]}"
+  touch $work/policy.done
+fi
+
+for seed in 1 2 3; do
+  sed "s/^seed: 1$/seed: $seed/" configs/point_insert_train.textproto > $work/train_s$seed.textproto
+  for mode in sync async; do
+    run=$work/${mode}_s$seed
+    [[ -f $run/done ]] && continue
+    echo "== $mode, training seed $seed"
+    # An async iteration learns once about a quarter of a sync iteration's
+    # chunks have arrived (TrainConfig.chunks_per_iteration), so it covers
+    # ~4.4x fewer env steps (measured: 300k env steps at iteration 140 against
+    # 1.3M). 880 async iterations reach about the sync runs' env steps; the
+    # summary compares the curves at the env steps every run reached.
+    steps=200; [[ $mode == async ]] && steps=880
+    "$dehp" train --task=$task --noise=0.1 --policy=$work/policy.ckpt \
+      --config=$work/train_s$seed.textproto --mode=$mode --actors=2 --out=$run --steps=$steps \
+      --compare_hs=8 --episodes=100 --seeds=2 | tee $run.log
+    cp $run/run/metrics.jsonl $out/metrics_${mode}_s$seed.jsonl
+    cp $run/comparison.json $out/eval_${mode}_s$seed.json
+    touch $run/done
+  done
+done
+
+files=() labels=()
+for mode in sync async; do
+  for seed in 1 2 3; do files+=($out/metrics_${mode}_s$seed.jsonl); labels+=($mode); done
+done
+"$py" tools/experiments/plot_dehp_curve.py $out/curves.png "${files[@]}" \
+  --labels "$(IFS=,; echo "${labels[*]}")" --title "point_insert_post, sigma 0.1: sync vs async"
+"$py" tools/experiments/async_vs_sync.py $out | tee $out/summary.txt
