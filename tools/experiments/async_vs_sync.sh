@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Async against sync learner mode (issue 17 item 3): DEHP on point_insert_post at
 # action noise 0.1, 3 training seeds per mode, 2 actor processes, the same
-# iterations and config otherwise (configs/point_insert_train.textproto).
+# iterations and config otherwise (configs/point_insert_train.textproto); and
+# async_cpi, async learning from a sync iteration's worth of chunks per update.
 # Writes results/async_vs_sync/: metrics_<mode>_s<seed>.jsonl (the learners'
 # per-iteration metrics), eval_<mode>_s<seed>.json (the trained head on held-out
 # seeds), curves.png (training success against env steps and wall time) and
@@ -28,7 +29,12 @@ fi
 
 for seed in 1 2 3; do
   sed "s/^seed: 1$/seed: $seed/" configs/point_insert_train.textproto > $work/train_s$seed.textproto
-  for mode in sync async; do
+  # async_cpi: async with a sync iteration's worth of chunks per update
+  # (~2,050 measured: 32 envs x ~9.4k env steps x 0.218 chunks per env step),
+  # which separates the effect of stale weights from that of the update rate.
+  { cat $work/train_s$seed.textproto; echo "chunks_per_iteration: 2048"; } \
+    > $work/train_cpi_s$seed.textproto
+  for mode in sync async async_cpi; do
     run=$work/${mode}_s$seed
     [[ -f $run/done ]] && continue
     echo "== $mode, training seed $seed"
@@ -37,9 +43,11 @@ for seed in 1 2 3; do
     # ~4.4x fewer env steps (measured: 300k env steps at iteration 140 against
     # 1.3M). 880 async iterations reach about the sync runs' env steps; the
     # summary compares the curves at the env steps every run reached.
-    steps=200; [[ $mode == async ]] && steps=880
+    steps=200 config=$work/train_s$seed.textproto learner_mode=$mode
+    [[ $mode == async ]] && steps=880
+    [[ $mode == async_cpi ]] && config=$work/train_cpi_s$seed.textproto learner_mode=async
     "$dehp" train --task=$task --noise=0.1 --policy=$work/policy.ckpt \
-      --config=$work/train_s$seed.textproto --mode=$mode --actors=2 --out=$run --steps=$steps \
+      --config=$config --mode=$learner_mode --actors=2 --out=$run --steps=$steps \
       --compare_hs=8 --episodes=100 --seeds=2 | tee $run.log
     cp $run/run/metrics.jsonl $out/metrics_${mode}_s$seed.jsonl
     cp $run/comparison.json $out/eval_${mode}_s$seed.json
@@ -48,7 +56,7 @@ for seed in 1 2 3; do
 done
 
 files=() labels=()
-for mode in sync async; do
+for mode in sync async async_cpi; do
   for seed in 1 2 3; do files+=($out/metrics_${mode}_s$seed.jsonl); labels+=($mode); done
 done
 "$py" tools/experiments/plot_dehp_curve.py $out/curves.png "${files[@]}" \
