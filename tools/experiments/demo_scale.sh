@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# The demonstration-scale study (issue 15 item 3, the paper's Figure 3, right):
+# multi_insertion base policies trained on 300, 500 and 700 demos with the
+# architecture and the gradient steps of the Table 1 policy p512x240k, which
+# itself is the 1000-demo point (configs/multi_insertion_rack_policy.textproto:
+# 60k steps, then warm restarts to 120k and 240k, as p512x240k was trained).
+# For each size: the sigma 0 fixed-h sweep (8 h, 1000 x 3 on seeds 7001-7003)
+# and DEHP at sigma 0 (tools/experiments/table1_dehp.sh NAME 0 1; the 1000-demo
+# point reuses Table 1's sweep row and DEHP runs).
+#
+#   tools/experiments/demo_scale.sh [SIZES]     (default 300,500,700,1000)
+#
+# Resumable: finished steps are skipped, an interrupted pretraining continues.
+# Writes results/multi_insertion_t1/checkpoints/p512x240k_d<N>.ckpt (12 MB each)
+# and results/multi_insertion_demo_scale/: sweep_d<N>.csv, d<N>/table1.csv,
+# table.csv and table.md (a demos column first), success_vs_demos.png.
+# About 8 CPU-hours per size on 2 cores (results/PLAN.md, row 15).
+# env: DEHP (binary, default build/tools/dehp), THREADS (default 2), PYTHON.
+set -euo pipefail
+dehp=${DEHP:-build/tools/dehp}
+py=${PYTHON:-/usr/bin/python3}
+threads=${THREADS:-2}
+sizes=${1:-300,500,700,1000}
+task=configs/multi_insertion_rack_dt4.textproto
+config=configs/multi_insertion_rack_policy.textproto
+t1=results/multi_insertion_t1
+out=results/multi_insertion_demo_scale
+work=$out/work
+mkdir -p "$work"
+log() { echo "[$(date +%T)] $*" | tee -a "$out/commands.log"; }
+run() { log "$*"; "$@"; }
+
+tables=()
+for n in ${sizes//,/ }; do
+  [[ $n =~ ^[0-9]+$ ]] || { echo "demo_scale.sh: '$n' is not a number of demos" >&2; exit 2; }
+  if [[ $n == 1000 ]]; then name=p512x240k; else name=p512x240k_d$n; fi
+  ckpt=$t1/checkpoints/$name.ckpt
+  if [[ ! -f $ckpt ]]; then
+    demos=$work/demos_d$n.h5
+    [[ -f $demos ]] ||
+      run "$dehp" collect --task=$task --episodes="$n" --noise=0.05 --out="$demos" --threads="$threads"
+    part=$work/$name.ckpt
+    for steps in 60000 120000 240000; do
+      [[ -f $work/$name.$steps.done ]] && continue
+      resume=(--force); [[ -f $part ]] && resume=(--resume)
+      run "$dehp" pretrain --task=$task --demos="$demos" --config=$config --out="$part" \
+        --threads="$threads" --steps="$steps" "${resume[@]}"
+      touch "$work/$name.$steps.done"
+    done
+    cp "$part.loss.csv" "$out/${name}_pretrain_loss.csv"
+    cp "$part" "$ckpt"
+  fi
+  if [[ $n == 1000 ]]; then
+    sweep=$t1/table1_sweep_p512x240k.csv
+  else
+    sweep=$out/sweep_d$n.csv
+    run "$dehp" sweep --task=$task --policy="$ckpt" --hs=1,2,3,4,6,8,12,16 --noises=0 \
+      --episodes=1000 --seeds=3 --seed=7001 --threads="$threads" --out="$sweep"
+    [[ -f $t1/dehp/${name}_s0_r1/eval_greedy.json ]] || run tools/experiments/table1_dehp.sh "$name" 0 1
+  fi
+  # This size's DEHP runs at sigma 0 (not the ablations, whose tags go on).
+  evals=()
+  for d in "$t1"/dehp/"${name}"_s0_r*; do
+    [[ $(basename "$d") =~ ^${name}_s0_r[0-9]+$ ]] || continue
+    for f in "$d"/eval_sampled.json "$d"/eval_greedy.json; do [[ -f $f ]] && evals+=("$f"); done
+  done
+  run "$py" tools/experiments/table1.py --sweep "$sweep" --seed 7001 --dehp "${evals[@]}" \
+    --out "$out/d$n"
+  tables+=("$n=$out/d$n/table1.csv")
+done
+run "$py" tools/experiments/demo_scale.py --out "$out" "${tables[@]}"
