@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# tools/experiments/demo_scale.py and async_vs_sync.py on small synthetic
+# inputs: demo_scale keeps only sigma 0 rows, puts the demos column first and
+# refuses a missing table; async_vs_sync compares every run at the fewest env
+# steps any run reached and averages its last fifth.
+set -euo pipefail
+root=$1
+py=/usr/bin/python3
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+# demo_scale.py: two sizes, each a table1.csv with a sigma 0 and a sigma 0.1 row.
+h="sigma,method,h,episodes,eval_seeds,train_runs,success_mean,success_std,stage1_attempt,stage2_attempt,stage3_attempt,calls_per_episode"
+for n in 300 700; do
+  mkdir -p "$work/d$n"
+  {
+    echo "$h"
+    echo "0,best_fixed,3,3000,7001-7003,0,0.$((n / 100))0,0.01,0.9,0.9,0.9,160"
+    echo "0,dehp_sampled,3.1,3000,7001-7003,1,0.$((n / 100 + 1))0,0.02,0.9,0.9,0.9,130"
+    echo "0.1,best_fixed,3,3000,7001-7003,0,0.11,0.01,0.9,0.9,0.9,160"
+  } > "$work/d$n/table1.csv"
+done
+$py "$root/tools/experiments/demo_scale.py" --out "$work/ds" 700="$work/d700/table1.csv" \
+  300="$work/d300/table1.csv" > /dev/null
+$py - "$work/ds/table.csv" <<'PY'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+assert list(rows[0])[0] == "demos", rows[0]
+assert [(r["demos"], r["method"]) for r in rows] == [
+    ("300", "best_fixed"), ("300", "dehp_sampled"), ("700", "best_fixed"), ("700", "dehp_sampled")], rows
+assert all(r["sigma"] == "0" for r in rows)
+assert rows[3]["success_mean"] == "0.80"
+PY
+test -s "$work/ds/success_vs_demos.png"
+if $py "$root/tools/experiments/demo_scale.py" --out "$work/ds2" 500="$work/missing.csv" 2> /dev/null; then
+  echo "demo_scale.py accepted a missing table" >&2
+  exit 1
+fi
+
+# async_vs_sync.py: sync reaches 1000 env steps, async only 500; async's
+# success is 0.5 throughout, sync's 0.2 up to 400 env steps and 0.8 after.
+mkdir -p "$work/avs"
+for i in $(seq 0 9); do
+  s=$(( (i + 1) * 100 ))
+  succ=0.2; ((s > 400)) && succ=0.8
+  echo "{\"iteration\": $i, \"env_steps\": $s, \"success\": $succ, \"time\": $((1000 + i))}" >> "$work/avs/metrics_sync_s1.jsonl"
+  ((i < 5)) && echo "{\"iteration\": $i, \"env_steps\": $s, \"success\": 0.5, \"time\": $((1000 + 2 * i))}" >> "$work/avs/metrics_async_s1.jsonl"
+done
+out=$($py "$root/tools/experiments/async_vs_sync.py" "$work/avs")
+grep -q "common budget: 500 env steps" <<< "$out" || { echo "$out" >&2; exit 1; }
+# The last fifth of 500 env steps is [400, 500]: sync's 0.2 at 400 and 0.8 at 500.
+grep -Eq "^sync +1 +1000 .* 50\.0%" <<< "$out" || { echo "$out" >&2; exit 1; }
+grep -Eq "^async +1 +500 .* 50\.0%" <<< "$out" || { echo "$out" >&2; exit 1; }
+echo "experiment summaries test passed"
