@@ -9,9 +9,10 @@ namespace dehp {
 namespace {
 
 TEST(TextConfigTest, ParsesShippedConfigs) {
-  for (const char* path : {"configs/policy_1024x3.textproto", "configs/policy_512x3.textproto",
-                           "configs/policy_ln7.textproto", "configs/demo_reach.textproto",
-                           "configs/leg_assembly_policy.textproto"}) {
+  for (const char* path :
+       {"configs/policy_1024x3.textproto", "configs/policy_512x3.textproto",
+        "configs/policy_ln7.textproto", "configs/demo_reach.textproto",
+        "configs/leg_assembly_policy.textproto", "configs/bimanual_insertion_policy.textproto"}) {
     v1::PolicySpec spec;
     const absl::Status s = LoadTextConfig(std::string(DEHP_SOURCE_DIR "/") + path, &spec);
     EXPECT_TRUE(s.ok()) << s;
@@ -22,14 +23,16 @@ TEST(TextConfigTest, ParsesShippedConfigs) {
 TEST(TextConfigTest, ParsesShippedTaskAndTrainConfigs) {
   for (const char* path :
        {"configs/leg_assembly_low.textproto", "configs/leg_assembly_med.textproto",
-        "configs/multi_insertion_rack_dt4.textproto", "configs/point_insert_post.textproto"}) {
+        "configs/multi_insertion_rack_dt4.textproto", "configs/point_insert_post.textproto",
+        "configs/bimanual_insertion_tilted.textproto"}) {
     v1::TaskConfig task;
     const absl::Status s = LoadTextConfig(std::string(DEHP_SOURCE_DIR "/") + path, &task);
     EXPECT_TRUE(s.ok()) << s;
     EXPECT_FALSE(task.name().empty()) << path;
   }
   for (const char* path :
-       {"configs/leg_assembly_train.textproto", "configs/multi_insertion_train.textproto"}) {
+       {"configs/leg_assembly_train.textproto", "configs/multi_insertion_train.textproto",
+        "configs/bimanual_insertion_train.textproto"}) {
     v1::TrainConfig train;
     const absl::Status s = LoadTextConfig(std::string(DEHP_SOURCE_DIR "/") + path, &train);
     EXPECT_TRUE(s.ok()) << s;
