@@ -309,6 +309,29 @@ Quat AxisAligningHandQuat(const Vec3& axis, const Vec3& goal, const Quat& hand) 
   return {out[0], out[1], out[2], out[3]};
 }
 
+double WrapQuarter(double a) { return a - M_PI_2 * std::round(a / M_PI_2); }
+
+Quat UprightingHandQuat(const Quat& obj_quat, const Quat& hand_quat, double face_yaw) {
+  mjtNum r[9];
+  mju_quat2Mat(r, obj_quat.data());
+  const double u[3] = {r[2], r[5], r[8]};  // peg axis in the world
+  mjtNum tilt[4] = {1, 0, 0, 0};
+  const double s = std::hypot(u[0], u[1]);  // |u x z|
+  if (s > 1e-9) {
+    const mjtNum axis[3] = {u[1] / s, -u[0] / s, 0.0};
+    mju_axisAngle2Quat(tilt, axis, std::atan2(s, u[2]));
+  }
+  mjtNum upright[4], rr[9];
+  mju_mulQuat(upright, tilt, obj_quat.data());
+  mju_quat2Mat(rr, upright);
+  const mjtNum z[3] = {0, 0, 1};
+  mjtNum yaw[4], fix[4], out[4];
+  mju_axisAngle2Quat(yaw, z, WrapQuarter(face_yaw - std::atan2(rr[3], rr[0])));
+  mju_mulQuat(fix, yaw, tilt);
+  mju_mulQuat(out, fix, hand_quat.data());
+  return {out[0], out[1], out[2], out[3]};
+}
+
 double AngleBetween(const Vec3& a, const Vec3& b) {
   mjtNum c[3];
   mju_cross(c, a.data(), b.data());

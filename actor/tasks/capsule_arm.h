@@ -154,6 +154,13 @@ Vec3 RotationError(const Quat& to, const Quat& from);
 // goal (unit) by the smallest rotation, then rolls the hand about goal so that
 // it points as nearly straight down as it can.
 Quat AxisAligningHandQuat(const Vec3& axis, const Vec3& goal, const Quat& hand);
+// The hand orientation that would turn a rigidly held square bar (orientation
+// obj_quat, its local z its axis) upright, with its faces at yaw face_yaw
+// (modulo 90°), given the hand's orientation: tilt the axis onto world z,
+// then yaw.
+Quat UprightingHandQuat(const Quat& obj_quat, const Quat& hand_quat, double face_yaw);
+// Wraps an angle to [-pi/4, pi/4]: a square looks the same every 90°.
+double WrapQuarter(double a);
 // Angle between two directions, rad in [0, pi].
 double AngleBetween(const Vec3& a, const Vec3& b);
 // Converts a goal for the target (position step, orientation) into a

@@ -46,10 +46,8 @@ constexpr double kTargetHi[3] = {0.80, 0.40, 0.45};
 
 Vec3 Sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 
-// Wraps an angle to [-pi, pi], and to [-pi/4, pi/4] (a square looks the same
-// every 90°).
+// Wraps an angle to [-pi, pi].
 double WrapPi(double a) { return std::remainder(a, 2 * M_PI); }
-double WrapQuarter(double a) { return a - M_PI_2 * std::round(a / M_PI_2); }
 
 // Yaw of a body frame (its x axis about world z).
 double YawOf(const double* mat) { return std::atan2(mat[3], mat[0]); }
@@ -447,29 +445,6 @@ void ExpertAction(const CapsuleArmController& arm, const Vec3& step, const Quat&
   action[9] = static_cast<float>(grip);
 }
 
-// The hand orientation that would turn the rigidly held leg upright and its
-// faces to yaw `face_yaw` (modulo 90°), given the hand's orientation.
-Quat UprightHandQuat(const Quat& leg_quat, const Quat& hand_quat, double face_yaw) {
-  mjtNum r[9];
-  mju_quat2Mat(r, leg_quat.data());
-  const double u[3] = {r[2], r[5], r[8]};  // leg axis
-  mjtNum tilt[4] = {1, 0, 0, 0};
-  const double s = std::hypot(u[0], u[1]);
-  if (s > 1e-9) {
-    const mjtNum axis[3] = {u[1] / s, -u[0] / s, 0.0};
-    mju_axisAngle2Quat(tilt, axis, std::atan2(s, u[2]));
-  }
-  mjtNum upright[4], rr[9];
-  mju_mulQuat(upright, tilt, leg_quat.data());
-  mju_quat2Mat(rr, upright);
-  const mjtNum z[3] = {0, 0, 1};
-  mjtNum yaw[4], fix[4], out[4];
-  mju_axisAngle2Quat(yaw, z, WrapQuarter(face_yaw - YawOf(rr)));
-  mju_mulQuat(fix, yaw, tilt);
-  mju_mulQuat(out, fix, hand_quat.data());
-  return {out[0], out[1], out[2], out[3]};
-}
-
 class LegAssemblyExpert : public Expert {
  public:
   explicit LegAssemblyExpert(const LegAssemblyTask* task) : task_(task) {}
@@ -584,7 +559,7 @@ void LegAssemblyExpert::Act(const TaskEnv& env, float* action) {
     }
     case Phase::kTransport: {
       grip = 1.0;
-      want = UprightHandQuat(e.leg_quat(), ee.quat, e.insert_yaw());
+      want = UprightingHandQuat(e.leg_quat(), ee.quat, e.insert_yaw());
       goal = {hole[0] + ee.pos[0] - bottom[0], hole[1] + ee.pos[1] - bottom[1], travel_z_};
       const double err = std::hypot(hole[0] - bottom[0], hole[1] - bottom[1]);
       if (ee.pos[2] - bottom[2] > 0.12 || bottom[2] < top_z - 0.005) {
@@ -596,7 +571,7 @@ void LegAssemblyExpert::Act(const TaskEnv& env, float* action) {
     }
     case Phase::kAlign: {
       grip = 1.0;
-      want = UprightHandQuat(e.leg_quat(), ee.quat, e.insert_yaw());
+      want = UprightingHandQuat(e.leg_quat(), ee.quat, e.insert_yaw());
       integrate_xy = true;
       correction = {0.5 * (hole[0] - bottom[0]), 0.5 * (hole[1] - bottom[1]), 0};
       goal[2] = ee.pos[2] + (top_z + hover_ - bottom[2]);
@@ -615,7 +590,7 @@ void LegAssemblyExpert::Act(const TaskEnv& env, float* action) {
     }
     case Phase::kInsert: {
       grip = 1.0;
-      want = UprightHandQuat(e.leg_quat(), ee.quat, e.insert_yaw());
+      want = UprightingHandQuat(e.leg_quat(), ee.quat, e.insert_yaw());
       // Follow the axis as the leg goes down the bore (the bore guides it).
       integrate_xy = true;
       correction = {0.3 * (hole[0] - bottom[0]), 0.3 * (hole[1] - bottom[1]), 0};

@@ -14,33 +14,6 @@
 namespace dehp::actor::multi_insertion_internal {
 namespace {
 
-// Wraps an angle to [-pi/4, pi/4]: a square peg looks the same every 90°.
-double WrapQuarter(double a) { return a - M_PI_2 * std::round(a / M_PI_2); }
-
-// The hand orientation that would turn a rigidly held peg (orientation
-// peg_quat) upright and square to an axis-aligned hole, given the hand's
-// orientation hand_quat: first tilt the peg's axis onto world z, then yaw.
-Quat UprightingHandQuat(const Quat& peg_quat, const Quat& hand_quat) {
-  mjtNum r[9];
-  mju_quat2Mat(r, peg_quat.data());
-  const double u[3] = {r[2], r[5], r[8]};  // peg axis in the world
-  mjtNum tilt[4] = {1, 0, 0, 0};
-  const double s = std::hypot(u[0], u[1]);  // |u x z|
-  if (s > 1e-9) {
-    const mjtNum axis[3] = {u[1] / s, -u[0] / s, 0.0};
-    mju_axisAngle2Quat(tilt, axis, std::atan2(s, u[2]));
-  }
-  mjtNum upright[4], rr[9];
-  mju_mulQuat(upright, tilt, peg_quat.data());
-  mju_quat2Mat(rr, upright);
-  const mjtNum z[3] = {0, 0, 1};
-  mjtNum yaw[4], fix[4], out[4];
-  mju_axisAngle2Quat(yaw, z, WrapQuarter(-std::atan2(rr[3], rr[0])));
-  mju_mulQuat(fix, yaw, tilt);
-  mju_mulQuat(out, fix, hand_quat.data());
-  return {out[0], out[1], out[2], out[3]};
-}
-
 class MultiInsertionExpert : public Expert {
  public:
   explicit MultiInsertionExpert(const MultiInsertionTask* task) : task_(task) {}
@@ -115,7 +88,7 @@ void MultiInsertionExpert::Act(const TaskEnv& env, float* action) {
   // Hand orientation goal: straight down at the grasp yaw unless a phase
   // steers the held peg upright.
   Quat want = DownQuat(yaw_);
-  const Quat upright = UprightingHandQuat(e.peg_quat(k), ee.quat);
+  const Quat upright = UprightingHandQuat(e.peg_quat(k), ee.quat, 0.0);
   double grip = -1.0;
   bool integrate_xy = false;  // goal xy is a correction added to the target
   Vec3 correction{};

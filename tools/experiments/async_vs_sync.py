@@ -15,24 +15,8 @@ import re
 import statistics
 import sys
 
-
-def load(path):
-    rows = {}
-    for line in open(path):
-        if line.strip():
-            m = json.loads(line)
-            rows[m["iteration"]] = m
-    return [rows[k] for k in sorted(rows)]
-
-
-def wall_hours(rows):
-    t, prev = 0.0, None
-    for r in rows:
-        now = r.get("time")
-        if now is not None and prev is not None and 0 <= now - prev < 600:
-            t += now - prev
-        prev = now if now is not None else prev
-    return t / 3600
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from plot_dehp_curve import load, wall_hours  # noqa: E402
 
 
 def main():
@@ -61,9 +45,9 @@ def main():
             heads = [r for r in table["rows"] if "head" in r["name"].lower()]
             if heads:
                 held = heads[-1]["result"]["success_mean"]
-        print(f"{mode:6} {seed:>4} {rows[-1]['env_steps']:>10} {wall_hours(rows):>7.3f} "
+        print(f"{mode:6} {seed:>4} {rows[-1]['env_steps']:>10} {wall_hours(rows)[-1]:>7.3f} "
               f"{100 * train:>23.1f}% {100 * held:>13.1f}%")
-        per_mode.setdefault(mode, []).append((train, held, wall_hours(rows)))
+        per_mode.setdefault(mode, []).append((train, held, wall_hours(rows)[-1]))
     print("mean +- std over training seeds:")
     for mode, v in per_mode.items():
         def ms(xs):

@@ -21,6 +21,18 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
+def wall_hours(rows):
+    """Cumulative wall time in hours at each row, without gaps over 10 minutes."""
+    wall, t, prev = [], 0.0, None
+    for r in rows:
+        now = r.get("time")
+        if now is not None and prev is not None and 0 <= now - prev < 600:
+            t += now - prev
+        prev = now if now is not None else prev
+        wall.append(t / 3600)
+    return wall
+
+
 def load(path):
     rows = {}
     for line in open(path):
@@ -57,13 +69,7 @@ def main():
             continue
         succ = smooth([100 * r["success"] if r.get("success") is not None else None for r in rows])
         steps = [r["env_steps"] / 1e6 for r in rows]
-        wall, t, prev = [], 0.0, None
-        for r in rows:
-            now = r.get("time")
-            if now is not None and prev is not None and 0 <= now - prev < 600:
-                t += now - prev
-            prev = now if now is not None else prev
-            wall.append(t / 3600)
+        wall = wall_hours(rows)
         if groups:
             colour = colours.setdefault(groups[k], f"C{len(colours)}")
             label = None if groups[k] in legended else groups[k]
