@@ -11,6 +11,7 @@
 #include "actor/mujoco_util.h"
 #include "actor/tasks/bimanual_insertion_internal.h"
 #include "actor/tasks/capsule_arm.h"
+#include "actor/tasks/capsule_arm_osc.h"
 
 namespace dehp::actor {
 namespace bimanual_insertion_internal {

@@ -1,6 +1,5 @@
 #include "actor/tasks/capsule_arm.h"
 
-#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -8,6 +7,7 @@
 
 #include "absl/strings/str_format.h"
 #include "actor/mujoco_util.h"
+#include "actor/tasks/capsule_arm_osc.h"
 #include "common/log.h"
 
 namespace dehp::actor {
@@ -15,17 +15,10 @@ namespace {
 
 constexpr double kFingerRange = 0.030;  // each finger's inner face from the centre, m
 
-// Home posture: hand pointing down (planar joints sum to pi). The null-space
-// term pulls toward it.
-constexpr double kHome[kCapsuleArmJoints] = {0.0, 0.6, 0.0, 1.9, 0.0, 0.6416, 0.0};
-constexpr double kTorqueLimit[kCapsuleArmJoints] = {80, 80, 60, 60, 20, 20, 10};  // N m
+using capsule_arm_osc::kHome;
+using capsule_arm_osc::kTorqueLimit;
 
-// Gains as in multi_insertion: task-space stiffness in 1/s², critical
-// damping; see the header for the force bound the leads give.
-constexpr double kKpPos = 400.0, kKdPos = 40.0;
-constexpr double kKpRot = 300.0, kKdRot = 35.0;
-constexpr double kKpNull = 5.0, kKdNull = 1.0;  // N m / rad, N m s / rad
-constexpr double kLambdaReg = 1e-3;             // added to J M⁻¹ Jᵀ before inverting
+// The target's lead on the hand; see the header for the force bound it gives.
 constexpr double kLeadPos = 0.02;
 constexpr double kLeadRot = 0.3;
 
@@ -214,63 +207,6 @@ void CapsuleArmController::Command(const float* action, mjData* d) {
   const double grip = std::clamp(static_cast<double>(action[6]), -1.0, 1.0);
   d->ctrl[ids_.ctrl + kCapsuleArmJoints] = d->ctrl[ids_.ctrl + kCapsuleArmJoints + 1] =
       kCapsuleArmFingerOpen * (1.0 - grip) / 2;
-}
-
-void CapsuleArmController::ApplyTorques(mjData* d) {
-  const int nv = m_->nv, s = ids_.site, j0 = ids_.dof;
-  // jac_ rows: 3 translational, then 3 rotational, nv columns each; only this
-  // arm's columns j0 .. j0 + 8 are non-zero.
-  mj_jacSite(m_, d, jac_.data(), jac_.data() + 3 * nv, s);
-  // Rows of J M⁻¹ (M is symmetric, so solving M X = Jᵀ row by row).
-  mj_solveM(m_, d, jminv_.data(), jac_.data(), 6);
-
-  Eigen::Matrix<double, 6, 6> lambda_inv;
-  Eigen::Matrix<double, 6, kCapsuleArmJoints> J, JMinv;
-  for (int r = 0; r < 6; ++r) {
-    for (int j = 0; j < kCapsuleArmJoints; ++j) {
-      J(r, j) = jac_[r * nv + j0 + j];
-      JMinv(r, j) = jminv_[r * nv + j0 + j];
-    }
-  }
-  for (int r = 0; r < 6; ++r) {
-    for (int c = 0; c < 6; ++c) {
-      double sum = 0;
-      for (int j = j0; j < j0 + kCapsuleArmDofs; ++j) sum += jminv_[r * nv + j] * jac_[c * nv + j];
-      lambda_inv(r, c) = sum;
-    }
-  }
-  lambda_inv.diagonal().array() += kLambdaReg;
-  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> lambda_inv_ldlt(lambda_inv);
-
-  Eigen::Matrix<double, kCapsuleArmJoints, 1> qd, q;
-  for (int j = 0; j < kCapsuleArmJoints; ++j) {
-    q(j) = d->qpos[j0 + j];
-    qd(j) = d->qvel[j0 + j];
-  }
-  const Eigen::Matrix<double, 6, 1> v = J * qd;
-  Quat cur;
-  mju_mat2Quat(cur.data(), d->site_xmat + 9 * s);
-  const Vec3 er = RotationError(target_quat_, cur);
-  Eigen::Matrix<double, 6, 1> acc;
-  for (int i = 0; i < 3; ++i) {
-    acc(i) = kKpPos * (target_pos_[i] - d->site_xpos[3 * s + i]) - kKdPos * v(i);
-    acc(3 + i) = kKpRot * er[i] - kKdRot * v(3 + i);
-  }
-  const Eigen::Matrix<double, 6, 1> force = lambda_inv_ldlt.solve(acc);
-  Eigen::Matrix<double, kCapsuleArmJoints, 1> tau = J.transpose() * force;
-
-  // Posture torque projected into the dynamically consistent null space:
-  // τ0 - Jᵀ Λ J M⁻¹ τ0.
-  Eigen::Matrix<double, kCapsuleArmJoints, 1> tau0;
-  for (int j = 0; j < kCapsuleArmJoints; ++j) {
-    tau0(j) = kKpNull * (kHome[j] - q(j)) - kKdNull * qd(j);
-  }
-  tau += tau0 - J.transpose() * lambda_inv_ldlt.solve(JMinv * tau0);
-
-  for (int j = 0; j < kCapsuleArmJoints; ++j) {
-    d->ctrl[ids_.ctrl + j] =
-        std::clamp(tau(j) + d->qfrc_bias[j0 + j], -kTorqueLimit[j], kTorqueLimit[j]);
-  }
 }
 
 Quat DownQuat(double psi) { return {0.0, -std::sin(psi / 2), std::cos(psi / 2), 0.0}; }

@@ -1,11 +1,8 @@
-// The 7-DoF capsule arm with a parallel-jaw gripper of multi_insertion, as a
-// reusable part for tasks with several arms (bimanual_insertion): its MJCF
-// and its operational-space controller. multi_insertion builds its arm from
-// this MJCF and uses the rotation helpers below, but keeps its own copy of
-// the controller: the same formulas compiled here round a few torques
-// differently in the last bit (the compiler fuses multiply-adds by context),
-// which changes its golden traces and so every published multi_insertion
-// number. It moves here when those results are regenerated (issue 19 item 5).
+// The 7-DoF capsule arm with a parallel-jaw gripper, shared by
+// multi_insertion, bimanual_insertion and leg_assembly: its MJCF and its
+// operational-space controller (CapsuleArmController; ApplyTorques lives in
+// capsule_arm_osc.h, inline, so that multi_insertion's published numbers keep
+// their last bit).
 //
 // Arm: joint axes z-y-z-y-z-y-z (yaw, shoulder pitch, upper-arm roll, elbow,
 // forearm roll, wrist pitch, flange roll), shoulder 0.35 m above the table,
@@ -113,8 +110,8 @@ class CapsuleArmController {
   // target pose and sets the finger servos.
   void Command(const float* action, mjData* d);
   // Sets the torques for the current state; call between mj_step1 and
-  // mj_step2.
-  void ApplyTorques(mjData* d);
+  // mj_step2. Defined in capsule_arm_osc.h (include it to call this).
+  [[gnu::always_inline]] inline void ApplyTorques(mjData* d);
   // Reads the hand state; call after the positions are current.
   void Refresh(const mjData* d);
 

@@ -11,6 +11,7 @@
 #include "absl/strings/str_format.h"
 #include "actor/mujoco_util.h"
 #include "actor/tasks/capsule_arm.h"
+#include "actor/tasks/capsule_arm_osc.h"
 #include "common/rng.h"
 
 namespace dehp::actor {

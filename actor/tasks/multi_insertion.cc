@@ -1,6 +1,5 @@
 #include "actor/tasks/multi_insertion.h"
 
-#include <Eigen/Dense>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -12,13 +11,13 @@
 #include "absl/strings/str_format.h"
 #include "actor/mujoco_util.h"
 #include "actor/tasks/capsule_arm.h"
+#include "actor/tasks/capsule_arm_osc.h"
 #include "actor/tasks/multi_insertion_internal.h"
 
 namespace dehp::actor {
 namespace multi_insertion_internal {
 namespace {
 
-constexpr int kHandTreeDofs = kArmDofs + 2;  // arm + two fingers: the only coupled dofs
 constexpr int kObsDim = 49;
 constexpr int kRelativeDim = 15;     // relative_features: 3 x 3 + 3 x 2
 constexpr double kReachClip = 0.05;  // peg minus hand, per axis, m
@@ -31,27 +30,14 @@ constexpr int kSubsteps = 20;  // 25 Hz control
 constexpr double kPegMass = 0.05;
 constexpr double kFixtureHalf = 0.035;
 constexpr double kInsertDepth = 0.015;
-constexpr double kFingerOpen = 0.025;  // servo target for gripper = -1
 // Nominal layout in front of the arm; pegs and holes in reversed order so
 // every transport crosses the workspace.
 constexpr double kPegNominal[kNumPegs][2] = {{0.40, 0.15}, {0.40, 0.0}, {0.40, -0.15}};
 constexpr double kHoleNominal[kNumPegs][2] = {{0.58, -0.15}, {0.58, 0.0}, {0.58, 0.15}};
 
-// Home posture: hand pointing down above the middle of the workspace (planar
-// joints sum to pi). The null-space term pulls toward it.
-constexpr double kHome[kArmDofs] = {0.0, 0.6, 0.0, 1.9, 0.0, 0.6416, 0.0};
-constexpr double kTorqueLimit[kArmDofs] = {80, 80, 60, 60, 20, 20, 10};  // N m
-
-// Controller: task-space stiffness in 1/s², critical damping. Λ at the hand
-// is about 4-5 kg in translation, so the stiffness is about 2000 N/m. The lead
-// bounds how far the target may run ahead of the hand and so the force on a
-// blocked hand: about 40 N at 2 cm (the expert pushes pegs in with 8 mm).
-constexpr double kKpPos = 400.0, kKdPos = 40.0;
-constexpr double kKpRot = 300.0, kKdRot = 35.0;
-constexpr double kKpNull = 5.0, kKdNull = 1.0;  // N m / rad, N m s / rad
-constexpr double kLambdaReg = 1e-3;             // added to J M⁻¹ Jᵀ before inverting
-constexpr double kLeadPos = 0.02;
-constexpr double kLeadRot = 0.3;
+// The controller (gains, home posture, torque limits, the target's lead on
+// the hand) is CapsuleArmController's (capsule_arm.h); the target stays in
+// this box.
 constexpr double kTargetLo[3] = {0.15, -0.40, 0.02};
 constexpr double kTargetHi[3] = {0.80, 0.40, 0.45};
 
@@ -184,6 +170,13 @@ MultiInsertionTask::MultiInsertionTask(const v1::TaskConfig& config, MjModelPtr 
   finger_qpos_[1] = m->jnt_qposadr[RequireId(m, mjOBJ_JOINT, "finger_r")];
   max_step_ = c.max_step_mm() * 1e-3;
   max_rot_ = c.max_rotation_deg() * M_PI / 180.0;
+  arm_ids_ = FindCapsuleArm(m, "");
+  arm_limits_.max_step = max_step_;
+  arm_limits_.max_rot = max_rot_;
+  for (int i = 0; i < 3; ++i) {
+    arm_limits_.target_lo[i] = kTargetLo[i];
+    arm_limits_.target_hi[i] = kTargetHi[i];
+  }
   jitter_ = c.randomization_mm() * 1e-3;
   yaw_range_ = c.peg_yaw_deg() * M_PI / 180.0;
 }
@@ -194,8 +187,7 @@ MultiInsertionTask::MultiInsertionTask(const v1::TaskConfig& config, MjModelPtr 
 MultiInsertionEnv::MultiInsertionEnv(const MultiInsertionTask* task)
     : task_(task),
       d_(mj_makeData(task->model())),
-      jac_(6 * task->model()->nv),
-      jminv_(6 * task->model()->nv) {}
+      arm_(task->model(), task->arm_ids(), task->arm_limits()) {}
 
 void MultiInsertionEnv::Reset(Rng* rng) {
   const mjModel* m = task_->model();
@@ -230,35 +222,12 @@ void MultiInsertionEnv::Reset(Rng* rng) {
     q[6] = std::sin(yaw / 2);
   }
   // Arm near home, fingers open; the controller starts by holding this pose.
-  for (int j = 0; j < kArmDofs; ++j) d->qpos[j] = kHome[j] + 0.1 * (rng->Uniform() - 0.5);
-  for (int i = 0; i < 2; ++i) {
-    d->qpos[task_->finger_qpos(i)] = kFingerOpen;
-    d->ctrl[kArmDofs + i] = kFingerOpen;
-  }
+  double u[kArmDofs];
+  for (double& v : u) v = rng->Uniform();
+  arm_.SetHomePosture(u, d);
   mj_forward(m, d);
-  RefreshEe();
-  target_pos_ = ee_.pos;
-  target_quat_ = ee_.quat;
+  arm_.Hold(d);
   stages_ = 0;
-}
-
-void MultiInsertionEnv::RefreshEe() {
-  const mjModel* m = task_->model();
-  const mjData* d = d_.get();
-  const int s = task_->site();
-  for (int i = 0; i < 3; ++i) ee_.pos[i] = d->site_xpos[3 * s + i];
-  for (int i = 0; i < 9; ++i) ee_.mat[i] = d->site_xmat[9 * s + i];
-  mju_mat2Quat(ee_.quat.data(), ee_.mat);
-  mj_jacSite(m, d, jac_.data(), jac_.data() + 3 * m->nv, s);
-  for (int i = 0; i < 3; ++i) {
-    double v = 0, w = 0;
-    for (int j = 0; j < kHandTreeDofs; ++j) {
-      v += jac_[i * m->nv + j] * d->qvel[j];
-      w += jac_[(3 + i) * m->nv + j] * d->qvel[j];
-    }
-    ee_.linvel[i] = v;
-    ee_.angvel[i] = w;
-  }
 }
 
 [[gnu::always_inline]] inline bool MultiInsertionEnv::Inserted(int k) const {
@@ -269,18 +238,10 @@ void MultiInsertionEnv::RefreshEe() {
 }
 
 void MultiInsertionEnv::Observe(float* obs) const {
-  int o = 0;
+  arm_.Observe(d_.get(), obs);
+  int o = kCapsuleArmObsDim;
   auto put = [&](double v) { obs[o++] = static_cast<float>(v); };
-  for (int i = 0; i < 3; ++i) put(ee_.pos[i]);
-  for (int c = 0; c < 2; ++c) {
-    for (int r = 0; r < 3; ++r) put(ee_.mat[3 * r + c]);
-  }
-  for (int i = 0; i < 3; ++i) put(ee_.linvel[i]);
-  for (int i = 0; i < 3; ++i) put(ee_.angvel[i]);
-  put(finger_opening());
-  for (int i = 0; i < 3; ++i) put(target_pos_[i] - ee_.pos[i]);
-  const Vec3 rot = RotationError(target_quat_, ee_.quat);
-  for (int i = 0; i < 3; ++i) put(rot[i]);
+  const EeState& ee = arm_.ee();
   for (int k = 0; k < kNumPegs; ++k) {
     const Vec3 p = peg_pos(k);
     const Quat q = peg_quat(k);
@@ -297,7 +258,7 @@ void MultiInsertionEnv::Observe(float* obs) const {
   // poses above still say where things are.
   for (int k = 0; k < kNumPegs; ++k) {
     const Vec3 p = peg_pos(k);
-    for (int i = 0; i < 3; ++i) put(std::clamp(p[i] - ee_.pos[i], -kReachClip, kReachClip));
+    for (int i = 0; i < 3; ++i) put(std::clamp(p[i] - ee.pos[i], -kReachClip, kReachClip));
   }
   for (int k = 0; k < kNumPegs; ++k) {
     const Vec3 b = peg_bottom(k);
@@ -308,109 +269,20 @@ void MultiInsertionEnv::Observe(float* obs) const {
 void MultiInsertionEnv::Control(const float* action) {
   const mjModel* m = task_->model();
   mjData* d = d_.get();
-  // Move the target pose, then keep it within a lead of the hand so that a
-  // blocked hand never winds up an unbounded force.
-  for (int i = 0; i < 3; ++i) {
-    double t = target_pos_[i] + action[i] * task_->max_step();
-    t = std::clamp(t, ee_.pos[i] - kLeadPos, ee_.pos[i] + kLeadPos);
-    target_pos_[i] = std::clamp(t, kTargetLo[i], kTargetHi[i]);
-  }
-  const mjtNum omega[3] = {action[3] * task_->max_rot(), action[4] * task_->max_rot(),
-                           action[5] * task_->max_rot()};
-  const mjtNum angle = mju_norm3(omega);
-  if (angle > 0) {
-    mjtNum axis[3] = {omega[0] / angle, omega[1] / angle, omega[2] / angle}, dq[4], q[4];
-    mju_axisAngle2Quat(dq, axis, angle);
-    mju_mulQuat(q, dq, target_quat_.data());
-    mju_normalize4(q);
-    target_quat_ = {q[0], q[1], q[2], q[3]};
-  }
-  const Vec3 lead = RotationError(target_quat_, ee_.quat);
-  const double lead_angle = std::sqrt(lead[0] * lead[0] + lead[1] * lead[1] + lead[2] * lead[2]);
-  if (lead_angle > kLeadRot) {
-    // Pull the target back onto the cone of half-angle kLeadRot around the hand.
-    mjtNum axis[3] = {lead[0] / lead_angle, lead[1] / lead_angle, lead[2] / lead_angle}, dq[4],
-           q[4];
-    mju_axisAngle2Quat(dq, axis, kLeadRot);
-    mju_mulQuat(q, dq, ee_.quat.data());
-    target_quat_ = {q[0], q[1], q[2], q[3]};
-  }
-  const double grip = std::clamp(static_cast<double>(action[6]), -1.0, 1.0);
-  d->ctrl[kArmDofs] = d->ctrl[kArmDofs + 1] = kFingerOpen * (1.0 - grip) / 2;
-
+  arm_.Command(action, d);
   // The controller runs at the physics rate: mj_step1 computes kinematics,
   // the mass matrix factor and qfrc_bias for the current state, then the
   // torques are set and mj_step2 integrates.
   for (int s = 0; s < task_->spec().substeps; ++s) {
     mj_step1(m, d);
-    ApplyOsc();
+    arm_.ApplyTorques(d);
     mj_step2(m, d);
   }
   // Positions after the last integration (mj_step2 leaves them stale).
   mj_kinematics(m, d);
   mj_comPos(m, d);
-  RefreshEe();
+  arm_.Refresh(d);
   while (stages_ < kNumPegs && Inserted(stages_)) ++stages_;
-}
-
-// The same controller as CapsuleArmController::ApplyTorques (capsule_arm.h says
-// why this copy stays for now); tests/actor/golden_trace_test.cc holds it to
-// its published bits. Forced inline into Control, as it always was when the
-// class had internal linkage: the inlined code rounds as published.
-[[gnu::always_inline]] inline void MultiInsertionEnv::ApplyOsc() {
-  const mjModel* m = task_->model();
-  mjData* d = d_.get();
-  const int nv = m->nv, s = task_->site();
-  // jac_ rows: 3 translational, then 3 rotational, nv columns each.
-  mj_jacSite(m, d, jac_.data(), jac_.data() + 3 * nv, s);
-  // Rows of J M⁻¹ (M is symmetric, so solving M X = Jᵀ row by row).
-  mj_solveM(m, d, jminv_.data(), jac_.data(), 6);
-
-  Eigen::Matrix<double, 6, 6> lambda_inv;
-  Eigen::Matrix<double, 6, kArmDofs> J;
-  Eigen::Matrix<double, 6, kArmDofs> JMinv;
-  for (int r = 0; r < 6; ++r) {
-    for (int j = 0; j < kArmDofs; ++j) {
-      J(r, j) = jac_[r * nv + j];
-      JMinv(r, j) = jminv_[r * nv + j];
-    }
-  }
-  for (int r = 0; r < 6; ++r) {
-    for (int c = 0; c < 6; ++c) {
-      double sum = 0;
-      for (int j = 0; j < kHandTreeDofs; ++j) sum += jminv_[r * nv + j] * jac_[c * nv + j];
-      lambda_inv(r, c) = sum;
-    }
-  }
-  lambda_inv.diagonal().array() += kLambdaReg;
-  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> lambda_inv_ldlt(lambda_inv);
-
-  Eigen::Matrix<double, kArmDofs, 1> qd, q;
-  for (int j = 0; j < kArmDofs; ++j) {
-    q(j) = d->qpos[j];
-    qd(j) = d->qvel[j];
-  }
-  const Eigen::Matrix<double, 6, 1> v = J * qd;
-  Quat cur;
-  mju_mat2Quat(cur.data(), d->site_xmat + 9 * s);
-  const Vec3 er = RotationError(target_quat_, cur);
-  Eigen::Matrix<double, 6, 1> acc;
-  for (int i = 0; i < 3; ++i) {
-    acc(i) = kKpPos * (target_pos_[i] - d->site_xpos[3 * s + i]) - kKdPos * v(i);
-    acc(3 + i) = kKpRot * er[i] - kKdRot * v(3 + i);
-  }
-  const Eigen::Matrix<double, 6, 1> force = lambda_inv_ldlt.solve(acc);
-  Eigen::Matrix<double, kArmDofs, 1> tau = J.transpose() * force;
-
-  // Posture torque projected into the dynamically consistent null space:
-  // τ0 - Jᵀ Λ J M⁻¹ τ0.
-  Eigen::Matrix<double, kArmDofs, 1> tau0;
-  for (int j = 0; j < kArmDofs; ++j) tau0(j) = kKpNull * (kHome[j] - q(j)) - kKdNull * qd(j);
-  tau += tau0 - J.transpose() * lambda_inv_ldlt.solve(JMinv * tau0);
-
-  for (int j = 0; j < kArmDofs; ++j) {
-    d->ctrl[j] = std::clamp(tau(j) + d->qfrc_bias[j], -kTorqueLimit[j], kTorqueLimit[j]);
-  }
 }
 
 }  // namespace multi_insertion_internal

@@ -42,9 +42,9 @@ class MultiInsertionEnv : public TaskEnv {
   const mjData* data() const override { return d_.get(); }
 
   // State the expert and tests read.
-  const EeState& ee() const { return ee_; }
-  const Vec3& target_pos() const { return target_pos_; }
-  const Quat& target_quat() const { return target_quat_; }
+  const EeState& ee() const { return arm_.ee(); }
+  const Vec3& target_pos() const { return arm_.target_pos(); }
+  const Quat& target_quat() const { return arm_.target_quat(); }
   Vec3 peg_pos(int k) const;
   Quat peg_quat(int k) const;
   Vec3 peg_bottom(int k) const;
@@ -53,19 +53,13 @@ class MultiInsertionEnv : public TaskEnv {
   double finger_opening() const;
 
  private:
-  [[gnu::always_inline]] inline void ApplyOsc();
-  void RefreshEe();
   [[gnu::always_inline]] inline bool Inserted(int k) const;
 
   const MultiInsertionTask* task_;
   MjDataPtr d_;
-  EeState ee_;
-  Vec3 target_pos_{};
-  Quat target_quat_{};
+  CapsuleArmController arm_;
   std::array<std::array<double, 2>, kNumPegs> hole_{};
   int stages_ = 0;
-  // Scratch for the controller, nv x 6 each (row-major 6 x nv).
-  std::vector<mjtNum> jac_, jminv_;
 };
 
 // The scripted expert (multi_insertion_expert.cc).
@@ -83,6 +77,8 @@ class MultiInsertionTask : public Task {
   std::unique_ptr<Expert> NewExpert() const override { return NewMultiInsertionExpert(this); }
 
   int site() const { return site_; }
+  const CapsuleArmIds& arm_ids() const { return arm_ids_; }
+  const CapsuleArmLimits& arm_limits() const { return arm_limits_; }
   int peg_qpos(int k) const { return peg_qpos_[k]; }
   int hole_mocap(int k) const { return hole_mocap_[k]; }
   int finger_qpos(int i) const { return finger_qpos_[i]; }
@@ -97,6 +93,8 @@ class MultiInsertionTask : public Task {
   MjModelPtr model_;
   TaskSpec spec_;
   int site_ = -1;
+  CapsuleArmIds arm_ids_;
+  CapsuleArmLimits arm_limits_;
   int peg_qpos_[kNumPegs] = {0}, hole_mocap_[kNumPegs] = {0}, finger_qpos_[2] = {0};
   double hole_width_[kNumPegs] = {0};
   double max_step_ = 0, max_rot_ = 0, jitter_ = 0, yaw_range_ = 0;
