@@ -69,8 +69,8 @@ ABSL_FLAG(int, max_policy_lag, -1,
           "2)");
 ABSL_FLAG(int64_t, chunks_per_iteration, -1,
           "learn once this many usable chunks are buffered (sync: 0 = whole actor iterations; "
-          "async: 0 = about one sync iteration, envs * steps_per_env / 4 per actor; default: "
-          "the config's, 0)");
+          "async: 0 = about one sync iteration's chunks, estimated from the episode lengths "
+          "and horizons measured so far; default: the config's, 0)");
 ABSL_FLAG(double, actor_timeout_s, 60,
           "evict an actor that sent nothing, not even a heartbeat (actors send one every "
           "timeout/4 s while they collect or wait), for this many seconds; its partial data is "
@@ -254,10 +254,7 @@ absl::StatusOr<service::IterationBufferOptions> BufferOptions(const v1::TrainCon
   bo.iteration_timeout = absl::Seconds(absl::GetFlag(FLAGS_iteration_timeout_s));
   bo.expected_actors = absl::GetFlag(FLAGS_actors);
   bo.chunks_per_iteration = tc.chunks_per_iteration();
-  if (bo.async && bo.chunks_per_iteration <= 0) {
-    bo.chunks_per_iteration = static_cast<int64_t>(std::max(1, bo.expected_actors)) * tc.envs() *
-                              std::max(1, tc.steps_per_env() / 4);
-  }
+  bo.steps_per_env = tc.steps_per_env();
   bo.max_chunks = absl::GetFlag(FLAGS_max_buffered_chunks);
   bo.max_chunks_per_actor = absl::GetFlag(FLAGS_max_chunks_per_actor);
   bo.envs_per_actor = tc.envs();
@@ -443,8 +440,11 @@ absl::Status Run() {
   Log(LogLevel::kInfo,
       "dehp-learner: %s, %s mode%s, %s, listening on %s port %d, version %lld of %d\n",
       spec.name.c_str(), ModeName(tc.mode()),
-      async ? absl::StrCat(" (max lag ", max_lag, ", ", bo.chunks_per_iteration,
-                           " chunks per iteration)")
+      async ? absl::StrCat(" (max lag ", max_lag, ", ",
+                           bo.chunks_per_iteration > 0
+                               ? absl::StrCat(bo.chunks_per_iteration, " chunks per iteration")
+                               : std::string("iterations sized as sync's"),
+                           ")")
                   .c_str()
             : "",
       security->description.c_str(), host.c_str(), port,

@@ -1,6 +1,7 @@
 #include "learner/service/iteration_buffer.h"
 
 #include <algorithm>
+#include <cmath>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -235,6 +236,12 @@ absl::StatusOr<IterationBuffer::OfferOutcome> IterationBuffer::Offer(
              &have_total);
   if (options_.async) {
     AddSummary(batch.summary(), &a.summary);
+    // A hostile peer's counts must not overflow the estimate: a batch
+    // counts at most 2^31 env steps and episodes.
+    constexpr int64_t kCap = int64_t{1} << 31;
+    seen_env_steps_ += std::clamp<int64_t>(batch.summary().env_steps(), 0, kCap);
+    seen_episodes_ += std::clamp<int64_t>(batch.summary().episodes(), 0, kCap);
+    seen_chunks_ += out.accepted;
   } else if (batch.iteration_end() && batch.iteration_version() == version_ && !taken_) {
     a.iteration_ended = true;
     a.summary = batch.summary();
@@ -279,8 +286,38 @@ bool IterationBuffer::ReadyLocked() const {
   return ReadyBeforeDeadlineLocked() || (!options_.async && DeadlinePassedLocked());
 }
 
+int64_t IterationBuffer::AsyncIterationChunks() const {
+  absl::MutexLock lock(&mu_);
+  return AsyncIterationChunksLocked();
+}
+
+int64_t IterationBuffer::AsyncIterationChunksLocked() const {
+  if (!options_.async) return 0;
+  if (options_.chunks_per_iteration > 0) return options_.chunks_per_iteration;
+  int actors = options_.expected_actors;
+  if (actors <= 0) {
+    for (const auto& [id, a] : actors_) actors += a.streaming;
+  }
+  const double spe = std::max(1, options_.steps_per_env);
+  double steps = spe;  // per env
+  if (seen_episodes_ > 0) {
+    const double length = static_cast<double>(seen_env_steps_) / seen_episodes_;
+    steps = length >= spe ? length : spe + length / 2;
+  }
+  const double h = seen_chunks_ > 0 && seen_env_steps_ > 0
+                       ? static_cast<double>(seen_env_steps_) / seen_chunks_
+                       : 4.0;
+  const double chunks = std::max(1, actors) * std::max(1, options_.envs_per_actor) * steps / h;
+  // Never more than the buffer holds, so an iteration is always reachable.
+  return std::clamp<int64_t>(static_cast<int64_t>(std::ceil(chunks)), 1, options_.max_chunks);
+}
+
 bool IterationBuffer::ReadyBeforeDeadlineLocked() const {
   if (options_.chunks_per_iteration > 0 && buffered_ >= options_.chunks_per_iteration) return true;
+  if (options_.async && options_.chunks_per_iteration <= 0 &&
+      buffered_ >= AsyncIterationChunksLocked()) {
+    return true;
+  }
   if (buffered_ >= options_.max_chunks) return true;
   if (options_.max_chunks_per_actor > 0) {
     for (const auto& [id, a] : actors_) {

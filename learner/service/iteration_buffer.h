@@ -11,7 +11,8 @@
 //
 // Async mode: chunks sampled by versions v - max_policy_lag .. v are kept
 // (also across Advance, which drops those that fall out of the window); an
-// iteration is ready at `chunks_per_iteration` chunks.
+// iteration is ready at `chunks_per_iteration` chunks, or, when that is 0,
+// at about the chunks of one sync iteration (AsyncIterationChunks).
 //
 // Sync mode also has a deadline: once `iteration_timeout` (if > 0) has passed
 // since the version was published and at least one actor has ended its
@@ -54,6 +55,9 @@ struct IterationBufferOptions {
   absl::Duration iteration_timeout = absl::ZeroDuration();  // sync; 0: wait forever
   int expected_actors = 0;
   int64_t chunks_per_iteration = 0;
+  // Async with chunks_per_iteration 0: the actors' steps_per_env (see
+  // AsyncIterationChunks).
+  int steps_per_env = 64;
   int64_t max_chunks = 1 << 20;
   // One actor may hold at most this many buffered chunks (0 = only the
   // global bound); an actor at its bound also makes the iteration ready, so
@@ -156,6 +160,18 @@ class IterationBuffer {
   int64_t version() const;
   bool closed() const;
   int64_t buffered_chunks() const;
+  // Async: the chunks at which an iteration is ready. chunks_per_iteration
+  // if set; otherwise about what one sync iteration would hold, so that
+  // async makes as many PPO updates per env step as sync. A sync iteration
+  // runs each of the actors' envs for steps_per_env steps and then to its
+  // episode's end: with L the mean episode length (env steps per ended
+  // episode) that is L steps per env when L >= steps_per_env, else about
+  // steps_per_env + L / 2. Divided by the mean executed horizon (env steps
+  // per chunk), both measured over everything accepted so far, times envs
+  // and actors (expected_actors, else those streaming). Until an episode has
+  // ended L is taken as steps_per_env; until env steps are known the horizon
+  // is taken as 4. 0 in sync mode.
+  int64_t AsyncIterationChunks() const;
   BufferCounters counters() const;
   std::vector<ActorInfo> actors() const;
 
@@ -182,6 +198,7 @@ class IterationBuffer {
   bool ReadyBeforeDeadlineLocked() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   bool DeadlinePassedLocked() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   bool AllEndedLocked() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  int64_t AsyncIterationChunksLocked() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   int EndedLocked() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   bool LiveLocked(const PerActor& a, absl::Time now) const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   std::vector<std::function<void()>> TakeWaitersLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
@@ -194,6 +211,11 @@ class IterationBuffer {
   absl::Time version_start_ ABSL_GUARDED_BY(mu_);  // when version_ was published
   bool closed_ ABSL_GUARDED_BY(mu_) = false;
   int64_t buffered_ ABSL_GUARDED_BY(mu_) = 0;
+  // Async: env steps, ended episodes and chunks over every accepted batch
+  // (AsyncIterationChunks).
+  int64_t seen_env_steps_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t seen_episodes_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t seen_chunks_ ABSL_GUARDED_BY(mu_) = 0;
   BufferCounters counters_ ABSL_GUARDED_BY(mu_);
   absl::Time window_start_ ABSL_GUARDED_BY(mu_);
   int64_t window_chunks_ ABSL_GUARDED_BY(mu_) = 0;

@@ -295,6 +295,65 @@ TEST(IterationBufferTest, AsyncSumsEpisodeSummariesOfEveryBatch) {
   EXPECT_EQ(it.summary.stage_episodes(0), 4);
 }
 
+// Async with chunks_per_iteration 0 sizes an iteration as one sync
+// iteration: actors x envs x (episode length, or steps_per_env + L/2 when
+// episodes are shorter) / mean executed horizon, from what was accepted.
+TEST(IterationBufferTest, AsyncDefaultIterationHoldsAboutASyncIterationsChunks) {
+  IterationBufferOptions o = Async(2, 0);
+  o.expected_actors = 2;
+  o.envs_per_actor = 4;
+  o.steps_per_env = 64;
+  o.max_chunks = 100000;
+  IterationBuffer buf(o, 0);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
+  // Nothing measured yet: 2 actors x 4 envs x 64 steps / h 4.
+  EXPECT_EQ(buf.AsyncIterationChunks(), 128);
+  // 10 chunks over 50 env steps (h = 5), no episode ended: 2 x 4 x 64 / 5.
+  v1::TransitionBatch b = Batch("a", 1, 10, 0, false);
+  b.mutable_summary()->set_env_steps(50);
+  ASSERT_TRUE(Offer(&buf, b).ok());
+  EXPECT_EQ(buf.AsyncIterationChunks(), 103);  // ceil(102.4)
+  // Episodes of 640 steps (longer than steps_per_env): a sync iteration
+  // runs every env to its episode's end, 640 steps each, h still 5.
+  v1::TransitionBatch c = Batch("a", 1, 118, 0, false);
+  c.mutable_summary()->set_env_steps(590);
+  c.mutable_summary()->set_episodes(1);
+  ASSERT_TRUE(Offer(&buf, c).ok());
+  EXPECT_EQ(buf.AsyncIterationChunks(), 1024);  // 2 x 4 x 640 / 5
+  Iteration it;
+  EXPECT_FALSE(buf.TakeIteration(absl::Milliseconds(10), &it));  // 128 buffered
+  // Short episodes (16 steps): steps_per_env + 8 per env.
+  v1::TransitionBatch d = Batch("a", 1, 896, 0, false);
+  d.mutable_summary()->set_env_steps(4480);
+  d.mutable_summary()->set_episodes(319);
+  ASSERT_TRUE(Offer(&buf, d).ok());
+  EXPECT_EQ(buf.AsyncIterationChunks(), 116);  // ceil(2 x 4 x (64 + 8) / 5)
+  ASSERT_TRUE(buf.TakeIteration(absl::Milliseconds(10), &it));
+  EXPECT_EQ(it.transitions.size(), 1024u);
+  // A set chunks_per_iteration wins, and sync mode has no such size.
+  EXPECT_EQ(IterationBuffer(Async(2, 77), 0).AsyncIterationChunks(), 77);
+  EXPECT_EQ(IterationBuffer(Sync(1, 0, 1000, 2), 0).AsyncIterationChunks(), 0);
+}
+
+TEST(IterationBufferTest, AsyncDefaultIterationNeverExceedsTheBuffer) {
+  IterationBufferOptions o = Async(2, 0);
+  o.max_chunks = 50;
+  IterationBuffer buf(o, 0);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
+  // A peer claiming one endless episode (2^60 env steps over 40 chunks:
+  // 1 streaming actor x 2 envs x 40 chunks per episode = 80) cannot make the
+  // iteration unreachable.
+  v1::TransitionBatch b = Batch("a", 1, 40, 0, false);
+  b.mutable_summary()->set_env_steps(int64_t{1} << 60);
+  b.mutable_summary()->set_episodes(1);
+  ASSERT_TRUE(Offer(&buf, b).ok());
+  EXPECT_EQ(buf.AsyncIterationChunks(), 50);
+  Iteration it;
+  EXPECT_FALSE(buf.TakeIteration(absl::Milliseconds(10), &it));
+  ASSERT_TRUE(Offer(&buf, Batch("a", 1, 10, 0, false)).ok());
+  EXPECT_TRUE(buf.TakeIteration(absl::Milliseconds(10), &it));
+}
+
 TEST(IterationBufferTest, ALiveActorsIdIsNotTakenOver) {
   IterationBuffer buf(Sync(0, 0, 1000, 2), 0);
   ASSERT_TRUE(buf.Register("a", 1).ok());
