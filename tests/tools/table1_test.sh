@@ -43,4 +43,35 @@ assert g["train_runs"] == "1" and abs(float(g["success_std"]) - 0.03) < 1e-4
 assert s["eval_seeds"] == "7001-7003" and s["episodes"] == "30"
 PY
 grep -q "best_fixed" "$work/out/table1.md"
+# The other systems' tables: one stage (bimanual), their own h set, a leading
+# randomization column and another file name.
+cat > "$work/sweep1.csv" <<'CSV'
+h,noise,episodes,seeds,seed,policy_crc32c,success_mean,success_std,stage1_mean,stage1_std,mean_length,mean_executed_h,calls_per_episode
+1,0,10,3,7001,abcd,0.1,0.01,0.1,0.01,190,1,190
+8,0,10,3,7001,abcd,0.3,0.01,0.3,0.01,150,8,19
+16,0,10,3,7001,abcd,0.2,0.01,0.2,0.01,150,16,10
+CSV
+printf '{"episodes_per_seed": 10, "num_seeds": 3, "action_noise": 0, "success_mean": 0.5, "success_std": 0.05, "stage_mean": [0.5], "stage_std": [0.05], "mean_length": 120, "mean_executed_h": 6.0, "calls_per_episode": 20, "seeds": []}\n' > "$work/b_greedy.json"
+/usr/bin/python3 "$root/tools/experiments/table1.py" --sweep "$work/sweep1.csv" --seed 7001 \
+  --hs 1,8,16 --column randomization=low --name table --dehp "$work/b_greedy.json" \
+  --out "$work/out1" > /dev/null
+/usr/bin/python3 - "$work/out1/table.csv" <<'PY'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+assert list(rows[0].keys()) == ["randomization", "sigma", "method", "h", "episodes", "eval_seeds",
+    "train_runs", "success_mean", "success_std", "stage1_attempt", "calls_per_episode"], rows[0].keys()
+by = {r["method"]: r for r in rows}
+assert by["best_fixed"]["h"] == "8" and all(r["randomization"] == "low" for r in rows)
+assert by["dehp_greedy"]["stage1_attempt"] == "0.5000"
+PY
+grep -q "| randomization | σ |" "$work/out1/table.md"
+# Without h = 16 the sweep is incomplete: no best_fixed; a DEHP file with
+# another stage count is refused.
+/usr/bin/python3 "$root/tools/experiments/table1.py" --sweep "$work/sweep1.csv" --seed 7001 \
+  --hs 1,8,16,32 --out "$work/out2" > /dev/null 2>&1
+! grep -q best_fixed "$work/out2/table1.csv"
+if /usr/bin/python3 "$root/tools/experiments/table1.py" --sweep "$work/sweep1.csv" --seed 7001 \
+    --dehp "$work/run1_sampled.json" --out "$work/out3" > /dev/null 2>&1; then
+  echo "a 3-stage DEHP evaluation was accepted against a 1-stage sweep" >&2; exit 1
+fi
 echo "table1 test passed"

@@ -2,6 +2,7 @@
 """Table 1 of the paper (issue 13, item 3) from a fixed-h sweep and DEHP evaluations.
 
     table1.py --sweep SWEEP.csv --seed S [--dehp EVAL.json ...] --out DIR
+              [--hs 1,2,4,...] [--column NAME=VALUE ...] [--name table]
 
 SWEEP.csv is a `dehp sweep` CSV (rows carry h, noise, episodes, seeds, seed, per-stage
 completion means); only rows whose first evaluation seed is S are used. Each EVAL.json is a
@@ -13,7 +14,13 @@ deviation over runs are reported (with one run, the spread over evaluation seeds
 Writes DIR/table1.csv (one row per (sigma, method); method fixed_h<N>, best_fixed,
 dehp_sampled, dehp_greedy) and DIR/table1.md rendered from it. *_attempt columns are
 per-attempt rates: stage k completed given stage k-1 completed (ratio of the completion
-means, which is the pooled rate when every seed runs the same number of episodes).
+means, which is the pooled rate when every seed runs the same number of episodes); there
+is one per stage of the task (the sweep's stageK_mean columns).
+
+--hs is the complete sweep (default Table 1's 1,2,3,4,6,8,12,16): a sigma gets its
+best_fixed row only once every one of them is swept. Each --column NAME=VALUE adds a
+leading column with that value on every row (e.g. randomization=low). --name renames
+the outputs (DIR/NAME.csv, DIR/NAME.md; the other systems' tables are "table").
 """
 import argparse
 import csv
@@ -22,9 +29,11 @@ import os
 import statistics
 import sys
 
-COLUMNS = ["sigma", "method", "h", "episodes", "eval_seeds", "train_runs", "success_mean",
-           "success_std", "stage1_attempt", "stage2_attempt", "stage3_attempt",
-           "calls_per_episode"]
+def columns(stages, extra):
+    return ([name for name, _ in extra] +
+            ["sigma", "method", "h", "episodes", "eval_seeds", "train_runs", "success_mean",
+             "success_std"] + [f"stage{k}_attempt" for k in range(1, stages + 1)] +
+            ["calls_per_episode"])
 
 
 def attempts(stage_means):
@@ -48,7 +57,27 @@ def main():
     ap.add_argument("--seed", required=True, type=int, help="first evaluation seed of the final numbers")
     ap.add_argument("--dehp", nargs="*", default=[])
     ap.add_argument("--out", required=True)
+    ap.add_argument("--hs", default=",".join(str(h) for h in sorted(FULL_SWEEP)),
+                    help="the complete sweep's h, comma-separated")
+    ap.add_argument("--column", action="append", default=[], metavar="NAME=VALUE",
+                    help="a leading column with this value on every row")
+    ap.add_argument("--name", default="table1", help="output file stem")
     a = ap.parse_args()
+    try:
+        full_sweep = {int(h) for h in a.hs.split(",")}
+    except ValueError:
+        sys.exit(f"table1.py: --hs must be comma-separated integers, got '{a.hs}'")
+    extra = []
+    for c in a.column:
+        name, eq, value = c.partition("=")
+        if not eq or not name:
+            sys.exit(f"table1.py: --column wants NAME=VALUE, got '{c}'")
+        extra.append((name, value))
+    with open(a.sweep) as f:
+        header = next(csv.reader(f), [])
+    stages = sum(1 for k in range(1, 65) if f"stage{k}_mean" in header)
+    if stages == 0:
+        sys.exit(f"table1.py: {a.sweep} has no stage1_mean column: not a `dehp sweep` CSV")
 
     rows = []
     by_sigma = {}
@@ -57,7 +86,7 @@ def main():
             if int(r["seed"]) != a.seed:
                 continue
             seeds = int(r["seeds"])
-            st = [float(r[f"stage{k}_mean"]) for k in (1, 2, 3)]
+            st = [float(r[f"stage{k}_mean"]) for k in range(1, stages + 1)]
             row = {
                 "sigma": fmt_sigma(r["noise"]), "method": f"fixed_h{r['h']}", "h": r["h"],
                 "episodes": int(r["episodes"]) * seeds,
@@ -75,12 +104,12 @@ def main():
         rows.extend(cells)
         # The best fixed h comes from a complete sweep only: a row still being
         # swept gets no best_fixed (it would be the best of the cells so far).
-        if {int(r["h"]) for r in cells} >= FULL_SWEEP:
+        if {int(r["h"]) for r in cells} >= full_sweep:
             best = dict(max(cells, key=lambda r: r["success_mean"]))
             best["method"] = "best_fixed"
             rows.append(best)
         else:
-            print(f"table1.py: sigma {sigma}: {len(cells)} of {len(FULL_SWEEP)} h swept; "
+            print(f"table1.py: sigma {sigma}: {len(cells)} of {len(full_sweep)} h swept; "
                   "no best_fixed row yet", file=sys.stderr)
 
     groups = {}
@@ -95,7 +124,10 @@ def main():
             std = statistics.stdev(succ)
         else:
             std = runs[0]["success_std"]
-        stage = [statistics.mean(r["stage_mean"][k] for r in runs) for k in range(3)]
+        if any(len(r["stage_mean"]) != stages for r in runs):
+            sys.exit(f"table1.py: a DEHP evaluation at sigma {sigma} has a stage count other than "
+                     f"the sweep's {stages}")
+        stage = [statistics.mean(r["stage_mean"][k] for r in runs) for k in range(stages)]
         row = {
             "sigma": sigma, "method": method,
             "h": f"{statistics.mean(r['mean_executed_h'] for r in runs):.2f}",
@@ -109,27 +141,34 @@ def main():
         rows.append(row)
 
     os.makedirs(a.out, exist_ok=True)
-    with open(os.path.join(a.out, "table1.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=COLUMNS)
+    attempt_keys = [f"stage{k}_attempt" for k in range(1, stages + 1)]
+    with open(os.path.join(a.out, f"{a.name}.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns(stages, extra))
         w.writeheader()
         for r in rows:
-            out = dict(r)
-            for k in ("success_mean", "success_std", "stage1_attempt", "stage2_attempt", "stage3_attempt"):
+            out = dict(extra)
+            out.update(r)
+            for k in ["success_mean", "success_std"] + attempt_keys:
                 out[k] = f"{r[k]:.4f}"
             out["calls_per_episode"] = f"{r['calls_per_episode']:.1f}"
             w.writerow(out)
     pct = lambda v: f"{100 * v:.1f}"
-    lines = ["| σ | method | h | episodes | eval seeds | training runs | success | stage 1 | stage 2 given 1 | stage 3 given 2 | calls/episode |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    stage_heads = ["stage 1"] + [f"stage {k} given {k - 1}" for k in range(2, stages + 1)]
+    heads = ([name for name, _ in extra] + ["σ", "method", "h", "episodes", "eval seeds",
+             "training runs", "success"] + stage_heads + ["calls/episode"])
+    lines = ["| " + " | ".join(heads) + " |", "|" + " --- |" * len(heads)]
     for r in rows:
         bold = "**" if r["method"] in ("best_fixed", "dehp_sampled", "dehp_greedy") else ""
-        lines.append(
-            f"| {r['sigma']} | {bold}{r['method']}{bold} | {r['h']} | {r['episodes']} | {r['eval_seeds']} | "
-            f"{r['train_runs']} | {pct(r['success_mean'])} ± {pct(r['success_std'])}% | {pct(r['stage1_attempt'])}% | "
-            f"{pct(r['stage2_attempt'])}% | {pct(r['stage3_attempt'])}% | {r['calls_per_episode']:.1f} |")
+        cells = [value for _, value in extra] + [
+            r["sigma"], f"{bold}{r['method']}{bold}", str(r["h"]), str(r["episodes"]),
+            r["eval_seeds"], str(r["train_runs"]),
+            f"{pct(r['success_mean'])} ± {pct(r['success_std'])}%"]
+        cells += [f"{pct(r[k])}%" for k in attempt_keys]
+        cells.append(f"{r['calls_per_episode']:.1f}")
+        lines.append("| " + " | ".join(cells) + " |")
     note = ("\n± is the standard deviation over training runs where training runs > 1, otherwise over "
             "the evaluation seeds. Stage columns are per attempt (stage k given stage k−1).\n")
-    with open(os.path.join(a.out, "table1.md"), "w") as f:
+    with open(os.path.join(a.out, f"{a.name}.md"), "w") as f:
         f.write("\n".join(lines) + "\n" + note)
     print("\n".join(lines))
 
