@@ -15,6 +15,7 @@ add_library(dehp_actor
   tasks/bimanual_insertion.cc
   tasks/bimanual_insertion_expert.cc
   tasks/leg_assembly.cc
+  tasks/leg_assembly_expert.cc
   tasks/multi_insertion.cc
   tasks/multi_insertion_expert.cc
   tasks/point_insert.cc
