@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# tools/experiments/system_study.sh end to end on bimanual_insertion at toy sizes (4
+# demos, a [32]x3 policy for 20 steps, 2 h, 2 episodes, one DEHP iteration on 2 envs):
+# every stage runs, the table has the task's three stages, its sweep's h, the DEHP
+# rows and the 200-step limit of the tilted config, and a rerun skips what is done.
+set -euo pipefail
+root=$1
+dehp=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cd "$root"
+sed -e 's/mlp_dims: \[1024, 1024, 1024\]/mlp_dims: [32, 32, 32]/' \
+  -e 's/cond_mlp_dims: \[512, 64\]/cond_mlp_dims: [32, 16]/' -e 's/warmup_steps: 1000/warmup_steps: 5/' \
+  -e 's/batch_size: 256/batch_size: 16/' configs/bimanual_insertion_policy.textproto > "$work/policy.textproto"
+grep -q "mlp_dims: \[32, 32, 32\]" "$work/policy.textproto" || { echo "FAIL: policy config pattern" >&2; exit 1; }
+sed -e 's/^envs: .*/envs: 2/' -e 's/^eval_episodes: .*/eval_episodes: 2/' -e 's/minibatch_size: .*/minibatch_size: 16/' \
+  configs/bimanual_insertion_train.textproto > "$work/train.textproto"
+grep -q "^envs: 2$" "$work/train.textproto" || { echo "FAIL: train config pattern" >&2; exit 1; }
+export DEHP=$dehp DEMOS=4 POLICY_CONFIG=$work/policy.textproto TRAIN_CONFIG=$work/train.textproto \
+  PRETRAIN_STEPS=20 HS=1,16 EPISODES=2 SEEDS=1 STEPS=1 THREADS=1 OUT=$work/out
+tools/experiments/system_study.sh bimanual_insertion 1 > "$work/log1.txt" 2>&1 ||
+  { tail -20 "$work/log1.txt"; echo "FAIL: system_study.sh" >&2; exit 1; }
+/usr/bin/python3 - "$work/out" <<'PY'
+import csv, json, sys
+out = sys.argv[1]
+rows = list(csv.DictReader(open(f"{out}/table.csv")))
+methods = {r["method"] for r in rows}
+assert methods == {"fixed_h1", "fixed_h16", "best_fixed", "dehp_sampled", "dehp_greedy"}, methods
+assert "stage3_attempt" in rows[0] and "stage4_attempt" not in rows[0], rows[0].keys()
+ev = json.load(open(f"{out}/dehp/tilted_s0_r1/eval_greedy.json"))
+assert ev["mean_length"] <= 200, ev["mean_length"]  # the tilted config's limit
+assert ev["num_seeds"] == 1 and ev["episodes_per_seed"] == 2
+PY
+for f in checkpoints/policy_tilted.ckpt checkpoints/head_tilted_s0_r1.ckpt table.md \
+    dehp/tilted_s0_r1/learning_curve.png dehp/tilted_s0_r1/metrics.jsonl; do
+  [[ -s $work/out/$f ]] || { echo "FAIL: no $f" >&2; exit 1; }
+done
+# A rerun collects, pretrains, trains and evaluates nothing again.
+tools/experiments/system_study.sh bimanual_insertion 1 > "$work/log2.txt" 2>&1
+if grep -E "dehp (collect|pretrain|train|eval) " "$work/log2.txt"; then
+  echo "FAIL: the rerun repeated a finished step" >&2; exit 1
+fi
+if tools/experiments/system_study.sh no_such_system > /dev/null 2>&1; then
+  echo "FAIL: an unknown system was accepted" >&2; exit 1
+fi
+echo "system_study test passed"

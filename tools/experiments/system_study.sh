@@ -1,0 +1,144 @@
+#!/usr/bin/env bash
+# One of the paper's other systems end to end (issue 15 items 1-2), in the Table 1
+# protocol: demonstrations, the frozen base policy, the sigma 0 fixed-h sweep at
+# 1000 x 3 on the final evaluation seeds (7001-7003), DEHP with the paper's settings
+# for that system, the sampled and greedy heads at 1000 x 3 with their heatmaps, and
+# the table in Table 1's CSV format.
+#
+#   tools/experiments/system_study.sh SYSTEM [RUN]
+#
+#   SYSTEM  bimanual_insertion  configs/bimanual_insertion_tilted.textproto (randomised
+#                               meeting pose, 200 steps), 1000 demos, [1024]x3,
+#                               h in {1, 2, 3, 4, 6, 8, 12, 16}, gamma 0.983 lambda 0.985
+#           leg_assembly_low    configs/leg_assembly_low.textproto, 800 demos, [1024]x7 LN,
+#           leg_assembly_med    h in {1, 2, 4, 8, 16, 24, 32}, gamma 0.997 lambda 0.995;
+#                               both levels share results/leg_assembly/ and its table
+#                               has a randomization column
+#   RUN     the DEHP training seed (default 1; the train config's seed is replaced)
+#
+# Writes results/<system dir>/: commands.log, sweep_<level>.csv, dehp/<tag>/ (metrics,
+# evaluations, heatmaps, learning curve), checkpoints/ (the base policy when it is at
+# most 20 MB, the trained head) and table.csv / table.md (tools/experiments/table1.py);
+# work/ (demos, pretraining and DEHP state) is git-ignored. Resumable: every finished
+# step is skipped, pretraining and DEHP training continue from their checkpoints.
+#
+# Cost on 2 cores (results/PLAN.md rows 14 and 16): bimanual ~10 CPU-hours; each
+# leg_assembly level 15-25 (its [1024]x7 policy alone takes ~0.3-0.6 s per step). On a
+# cluster the sweep's cells and the levels are independent jobs.
+#
+# env: DEHP (binary, default build/tools/dehp), PYTHON, THREADS (default 2), and for
+#      smoke runs DEMOS, POLICY_CONFIG, PRETRAIN_STEPS (default the policy config's),
+#      HS, EPISODES / SEEDS (sweep and evaluations, default 1000 / 3), TRAIN_CONFIG,
+#      STEPS (DEHP iterations, default the train config's), OUT (default
+#      results/<system dir>).
+set -euo pipefail
+system=${1:-}
+run=${2:-1}
+dehp=${DEHP:-build/tools/dehp}
+py=${PYTHON:-/usr/bin/python3}
+threads=${THREADS:-2}
+column=()
+case $system in
+  bimanual_insertion)
+    task=configs/bimanual_insertion_tilted.textproto
+    policy_config=configs/bimanual_insertion_policy.textproto
+    train_config=configs/bimanual_insertion_train.textproto
+    hs=1,2,3,4,6,8,12,16 demos=1000 dir=results/bimanual_insertion level=tilted ;;
+  leg_assembly_low|leg_assembly_med)
+    level=${system#leg_assembly_}
+    task=configs/leg_assembly_$level.textproto
+    policy_config=configs/leg_assembly_policy.textproto
+    train_config=configs/leg_assembly_train.textproto
+    hs=1,2,4,8,16,24,32 demos=800 dir=results/leg_assembly
+    column=(--column "randomization=$level") ;;
+  *)
+    echo "usage: system_study.sh bimanual_insertion|leg_assembly_low|leg_assembly_med [RUN]" >&2
+    exit 2 ;;
+esac
+[[ $run =~ ^[0-9]+$ ]] || { echo "system_study.sh: RUN must be a number, got '$run'" >&2; exit 2; }
+demos=${DEMOS:-$demos}
+policy_config=${POLICY_CONFIG:-$policy_config}
+train_config=${TRAIN_CONFIG:-$train_config}
+hs=${HS:-$hs}
+episodes=${EPISODES:-1000}
+seeds=${SEEDS:-3}
+out=${OUT:-$dir}
+work=$out/work
+name=policy_$level
+mkdir -p "$work" "$out/checkpoints"
+log() { echo "[$(date +%T)] $*" | tee -a "$out/commands.log"; }
+run() { log "$*"; "$@"; }
+
+# 1. Demonstrations (the scripted expert at action noise 0.05, as for Table 1).
+[[ -f $work/demos_$level.h5 ]] ||
+  run "$dehp" collect --task=$task --episodes="$demos" --noise=0.05 --threads="$threads" \
+    --out="$work/demos_$level.h5"
+
+# 2. The frozen base policy.
+policy=$work/$name.ckpt
+if [[ ! -f $work/$name.done ]]; then
+  resume=(--force); [[ -f $policy ]] && resume=(--resume)
+  steps=(); [[ -n ${PRETRAIN_STEPS:-} ]] && steps=(--steps="$PRETRAIN_STEPS")
+  run "$dehp" pretrain --task=$task --demos="$work/demos_$level.h5" --config="$policy_config" \
+    --out="$policy" --threads="$threads" "${steps[@]}" "${resume[@]}"
+  touch "$work/$name.done"
+fi
+cp "$policy.loss.csv" "$out/${name}_pretrain_loss.csv" 2> /dev/null || true
+if (($(stat -c %s "$policy") <= 20 * 1024 * 1024)); then
+  cp "$policy" "$out/checkpoints/$name.ckpt"
+else
+  log "note: $policy is over 20 MB and is not copied into checkpoints/ (commit limit)"
+fi
+
+# 3. The sigma 0 sweep (resumes cell by cell).
+sweep=$out/sweep_$level.csv
+run "$dehp" sweep --task=$task --policy="$policy" --hs="$hs" --noises=0 --episodes="$episodes" \
+  --seeds="$seeds" --seed=7001 --threads="$threads" --out="$sweep"
+
+# 4. DEHP with the system's paper settings, then its heads on the final seeds.
+tag=${level}_s0_r$run
+dout=$out/dehp/$tag
+dwork=$work/dehp_$tag
+mkdir -p "$dout"
+cfg=$dout/train.textproto
+if [[ ! -f $cfg ]]; then
+  sed "s/^seed: .*/seed: $run/" "$train_config" > "$cfg"
+  grep -q "^seed: $run\$" "$cfg" || { echo "no seed line in $train_config" >&2; rm -f "$cfg"; exit 2; }
+fi
+if [[ ! -f $dwork/train.done ]]; then
+  steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
+  run "$dehp" train --task=$task --noise=0 --policy="$policy" --config="$cfg" --out="$dwork" \
+    --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}"
+  touch "$dwork/train.done"
+fi
+cp "$dwork/run/metrics.jsonl" "$dout/metrics.jsonl"
+head=$out/checkpoints/head_$tag.ckpt
+cp "$dwork/run/head.ckpt" "$head"
+for mode in sampled greedy; do
+  [[ -f $dout/eval_$mode.json ]] && continue
+  greedy=(); [[ $mode == greedy ]] && greedy=(--greedy)
+  run "$dehp" eval --task=$task --noise=0 --policy="$policy" --head="$head" "${greedy[@]}" \
+    --episodes="$episodes" --seeds="$seeds" --seed=7001 --threads="$threads" \
+    --out="$dout/eval_$mode.partial.json" | tee "$dout/eval_$mode.txt"
+  for f in "$dout"/eval_$mode.partial*; do mv "$f" "${f/.partial/}"; done
+done
+run "$py" tools/experiments/plot_dehp_curve.py "$dout/learning_curve.png" "$dout/metrics.jsonl" \
+  --title "$system, sigma 0, run $run"
+
+# 5. The table: this level's rows (every DEHP run of it), then all levels together.
+evals=()
+for d in "$out"/dehp/${level}_s0_r*; do
+  for f in "$d"/eval_sampled.json "$d"/eval_greedy.json; do [[ -f $f ]] && evals+=("$f"); done
+done
+run "$py" tools/experiments/table1.py --sweep "$sweep" --seed 7001 --hs "$hs" "${column[@]}" \
+  --name "table_$level" --dehp "${evals[@]}" --out "$out"
+first=1
+for t in "$out"/table_*.csv; do
+  if ((first)); then cat "$t"; first=0; else tail -n +2 "$t"; fi
+done > "$out/table.csv"
+first=1
+for t in "$out"/table_*.md; do
+  if ((first)); then grep "^|" "$t"; first=0; else grep "^|" "$t" | tail -n +3; fi
+done > "$out/table.md"
+grep -v "^|" "$t" >> "$out/table.md"  # the footnote
+log "done $system run $run: $out/table.csv"
