@@ -19,6 +19,7 @@ add_library(dehp_common
   nn/mlp.cc
   nn/packed_matrix.cc
   nn/tensor_codec.cc
+  nn/half.cc
   nn/residual_mlp.cc
   nn/time_embedding.cc
   dehp/categorical.cc

@@ -20,6 +20,7 @@ dehp_test(common_test
 
 dehp_test(common_nn_test
   common/nn/gemm_test.cc
+  common/nn/half_test.cc
   common/nn/layers_test.cc
   common/nn/optim_test.cc
   common/nn/packed_matrix_test.cc)

@@ -2,10 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <map>
+#include <string>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "common/nn/half.h"
 
 namespace dehp::nn {
 
@@ -30,6 +34,36 @@ void ExportTensors(const ParameterList<float>& params,
   }
 }
 
+void ConvertTensorsToHalf(google::protobuf::RepeatedPtrField<v1::Tensor>* tensors) {
+  for (v1::Tensor& t : *tensors) {
+    std::string bytes(2 * static_cast<size_t>(t.data_size()), '\0');
+    for (int i = 0; i < t.data_size(); ++i) {
+      const uint16_t h = FloatToHalf(t.data(i));
+      bytes[2 * i] = static_cast<char>(h & 0xff);
+      bytes[2 * i + 1] = static_cast<char>(h >> 8);
+    }
+    t.clear_data();
+    t.set_data_f16(std::move(bytes));
+  }
+}
+
+namespace {
+
+// The tensor's values as float32, from `data` or `data_f16`.
+std::vector<float> TensorFloats(const v1::Tensor& t) {
+  if (t.data_f16().empty()) return std::vector<float>(t.data().begin(), t.data().end());
+  const std::string& b = t.data_f16();
+  std::vector<float> out(b.size() / 2);
+  for (size_t i = 0; i < out.size(); ++i) {
+    const auto lo = static_cast<unsigned char>(b[2 * i]);
+    const auto hi = static_cast<unsigned char>(b[2 * i + 1]);
+    out[i] = HalfToFloat(static_cast<uint16_t>(lo | (hi << 8)));
+  }
+  return out;
+}
+
+}  // namespace
+
 absl::Status ImportTensors(const google::protobuf::RepeatedPtrField<v1::Tensor>& tensors,
                            const ParameterList<float>& params, const std::string& what) {
   std::map<std::string, const v1::Tensor*> by_name;
@@ -52,12 +86,22 @@ absl::Status ImportTensors(const google::protobuf::RepeatedPtrField<v1::Tensor>&
           absl::StrCat(what, ": tensor '", p->name, "' has shape [", absl::StrJoin(shape, ", "),
                        "], the model expects [", absl::StrJoin(p->shape, ", "), "]"));
     }
-    if (t.data_size() != p->size()) {
-      return absl::InvalidArgumentError(absl::StrCat(what, ": tensor '", p->name, "' holds ",
-                                                     t.data_size(), " values for shape [",
+    if (t.data_size() > 0 && !t.data_f16().empty()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          what, ": tensor '", p->name, "' holds both float32 and half-precision values"));
+    }
+    if (t.data_f16().size() % 2 != 0) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(what, ": tensor '", p->name, "' has ", t.data_f16().size(),
+                       " bytes of half-precision values, not a multiple of 2"));
+    }
+    const int64_t n = t.data_f16().empty() ? t.data_size() : t.data_f16().size() / 2;
+    if (n != p->size()) {
+      return absl::InvalidArgumentError(absl::StrCat(what, ": tensor '", p->name, "' holds ", n,
+                                                     " values for shape [",
                                                      absl::StrJoin(shape, ", "), "]"));
     }
-    for (float v : t.data()) {
+    for (float v : TensorFloats(t)) {
       if (!std::isfinite(v)) {
         return absl::InvalidArgumentError(
             absl::StrCat(what, ": tensor '", p->name, "' holds NaN or Inf"));
@@ -75,8 +119,8 @@ absl::Status ImportTensors(const google::protobuf::RepeatedPtrField<v1::Tensor>&
         what, ": unexpected tensors for this model config: ", absl::StrJoin(extra, ", ")));
   }
   for (Parameter<float>* p : params) {
-    const v1::Tensor& t = *by_name[p->name];
-    std::copy(t.data().begin(), t.data().end(), p->value.data());
+    const std::vector<float> v = TensorFloats(*by_name[p->name]);
+    std::copy(v.begin(), v.end(), p->value.data());
   }
   return absl::OkStatus();
 }

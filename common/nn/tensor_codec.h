@@ -21,9 +21,15 @@ void ExportTensors(const ParameterList<float>& params,
 void ExportMatrices(const ParameterList<float>& params, const std::vector<MatrixF>& values,
                     google::protobuf::RepeatedPtrField<v1::Tensor>* out);
 
+// Moves every tensor's values from `data` to `data_f16` (half precision,
+// rounded to nearest even; common/nn/half.h). For frozen policies whose float32
+// weights are too large to commit; the policy then runs on the rounded values.
+void ConvertTensorsToHalf(google::protobuf::RepeatedPtrField<v1::Tensor>* tensors);
+
 // Fills params from tensors by name. Every parameter must be present with its
-// exact shape and finite values; extra names are an error. On error params
-// are untouched. `what` prefixes messages (e.g. the file name).
+// exact shape and finite values, as float32 (`data`) or as half precision
+// (`data_f16`, widened exactly), never both; extra names are an error. On
+// error params are untouched. `what` prefixes messages (e.g. the file name).
 absl::Status ImportTensors(const google::protobuf::RepeatedPtrField<v1::Tensor>& tensors,
                            const ParameterList<float>& params, const std::string& what);
 

@@ -84,6 +84,13 @@ policy="$work/straight.ckpt"
 (( $(stat -c %s "$work/frozen.ckpt") * 2 < $(stat -c %s "$policy") ))
 expect_fail "holds no training state" "$dehp" "${pre[@]}" --demos="$work/demos.h5" \
     --out="$work/frozen.ckpt" --resume
+# --half: half the frozen size, reported as such, and it samples
+"$dehp" inspect "$work/frozen.ckpt" --out="$work/half.ckpt" --half | grep -q "half precision"
+(( $(stat -c %s "$work/half.ckpt") * 10 < $(stat -c %s "$work/frozen.ckpt") * 6 ))
+"$dehp" inspect "$work/half.ckpt" | grep -q "^weights: half precision"
+"$dehp" eval --task=point_insert --policy="$work/half.ckpt" --h=8 --episodes=4 --seeds=1 \
+    | grep -q "success"
+expect_fail "give --out" "$dehp" inspect "$work/frozen.ckpt" --half
 
 # eval and sweep (the sweep resumes: a second run reruns nothing)
 "$dehp" eval --task=point_insert --policy="$policy" --h=8 --episodes=8 --seeds=2 --out="$work/e.json" \

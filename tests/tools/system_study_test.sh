@@ -31,6 +31,11 @@ ev = json.load(open(f"{out}/dehp/tilted_s0_r1/eval_greedy.json"))
 assert ev["mean_length"] <= 200, ev["mean_length"]  # the tilted config's limit
 assert ev["num_seeds"] == 1 and ev["episodes_per_seed"] == 2
 PY
+# The sweep and DEHP ran on the committed frozen policy (no resume state).
+"$dehp" inspect "$work/out/checkpoints/policy_tilted.ckpt" | grep -q "^resume state: no" ||
+  { echo "FAIL: the committed policy holds resume state" >&2; exit 1; }
+grep -q -- "--policy=$work/out/checkpoints/policy_tilted.ckpt" "$work/out/commands.log" ||
+  { echo "FAIL: the runs did not use the committed policy" >&2; exit 1; }
 for f in checkpoints/policy_tilted.ckpt checkpoints/head_tilted_s0_r1.ckpt table.md \
     dehp/tilted_s0_r1/learning_curve.png dehp/tilted_s0_r1/metrics.jsonl; do
   [[ -s $work/out/$f ]] || { echo "FAIL: no $f" >&2; exit 1; }

@@ -12,10 +12,16 @@
 #include "common/dehp/distributional_critic.h"
 #include "common/dehp/execution_horizon_head.h"
 #include "common/diffusion/policy_checkpoint.h"
+#include "common/nn/tensor_codec.h"
 #include "common/text_config.h"
 #include "tools/dehp/command.h"
 #include "tools/dehp/flags.h"
 #include "tools/dehp/weights_dir.h"
+
+ABSL_FLAG(bool, half, false,
+          "inspect --out: store the frozen policy's weights at half precision (IEEE binary16, "
+          "rounded to nearest even): half the size, for policies whose float32 weights are "
+          "over a commit limit; evaluate and train on the half-precision file itself");
 
 namespace dehp::cli {
 namespace {
@@ -86,6 +92,11 @@ absl::Status RunInspect(const std::vector<std::string>& args) {
   std::string path = absl::GetFlag(FLAGS_policy);
   if (path.empty() && args.size() > 1) path = args[1];
   if (path.empty()) return absl::InvalidArgumentError("give a checkpoint: --policy=FILE");
+  const std::string out = absl::GetFlag(FLAGS_out);
+  const bool half = absl::GetFlag(FLAGS_half);
+  if (half && out.empty()) {
+    return absl::InvalidArgumentError("--half applies to the frozen copy: give --out=FROZEN.ckpt");
+  }
   v1::PolicyCheckpoint raw;
   absl::StatusOr<std::unique_ptr<diffusion::DiffusionPolicy>> policy =
       diffusion::LoadPolicy(path, &raw);
@@ -95,11 +106,12 @@ absl::Status RunInspect(const std::vector<std::string>& args) {
   }
   if (!policy.ok()) return policy.status();
   std::printf("checkpoint %s: valid (checksum ok)\n", path.c_str());
-  std::printf("task: %s\ntrain_step: %lld\nparameters: %lld\nresume state: %s\n",
+  const bool half_weights = raw.weights_size() > 0 && !raw.weights(0).data_f16().empty();
+  std::printf("task: %s\ntrain_step: %lld\nparameters: %lld\nweights: %s\nresume state: %s\n",
               raw.task().empty() ? "(none)" : raw.task().c_str(),
               static_cast<long long>(raw.train_step()),
               static_cast<long long>((*policy)->model().num_parameters()),
-              raw.has_training() ? "yes" : "no");
+              half_weights ? "half precision" : "float32", raw.has_training() ? "yes" : "no");
   v1::PolicySpec spec;
   *spec.mutable_model() = raw.model();
   ResolveChunkShape(spec.mutable_model());  // printed and written as today's format
@@ -108,7 +120,6 @@ absl::Status RunInspect(const std::vector<std::string>& args) {
   if (raw.has_task_config()) {
     std::printf("task config (demos):\n%s", ToTextConfig(raw.task_config()).c_str());
   }
-  const std::string out = absl::GetFlag(FLAGS_out);
   if (!out.empty()) {
     // The frozen policy: everything evaluation needs, without the optimiser
     // state (a quarter of the size), e.g. to commit next to a result.
@@ -117,9 +128,11 @@ absl::Status RunInspect(const std::vector<std::string>& args) {
           absl::StrCat("'", out, "' exists; pass --force to replace it"));
     }
     raw.clear_training();
+    if (half) nn::ConvertTensorsToHalf(raw.mutable_weights());
     absl::Status s = diffusion::SavePolicy(out, raw);
     if (!s.ok()) return s;
-    std::printf("wrote %s without the resume state\n", out.c_str());
+    std::printf("wrote %s without the resume state%s\n", out.c_str(),
+                half || half_weights ? ", weights at half precision" : "");
   }
   return absl::OkStatus();
 }
@@ -169,13 +182,16 @@ absl::Status RunExport(const std::vector<std::string>&) {
 
 const Command kInspectCommand = {
     "inspect", "validate a checkpoint (policy, head or learner) and print what it holds",
-    "dehp inspect --policy=FILE.ckpt [--out=FROZEN.ckpt [--force]]   (or: dehp inspect "
-    "FILE.ckpt)\n\n"
+    "dehp inspect --policy=FILE.ckpt [--out=FROZEN.ckpt [--half] [--force]]   (or: dehp "
+    "inspect FILE.ckpt)\n\n"
     "Checks magic, format version and checksum, rebuilds the model and checks every\n"
     "tensor's shape. A policy checkpoint (dehp pretrain): prints task, training step,\n"
     "parameter count, config and the task config the policy was trained for; --out writes\n"
     "a copy without the resume state (raw weights, Adam moments): the frozen policy, about\n"
-    "a quarter of the size. A head or learner checkpoint (head.ckpt, ckpt-NNNNNN.ckpt of\n"
+    "a quarter of the size; with --half its weights are stored at half precision (IEEE\n"
+    "binary16, rounded to nearest even), half that again. A half-precision policy runs on\n"
+    "the rounded weights: evaluate and train on that file, not on the float32 one. A head or "
+    "learner checkpoint (head.ckpt, ckpt-NNNNNN.ckpt of\n"
     "dehp train / train-local): prints task, base-policy CRC, shapes, iteration, env steps,\n"
     "parameter counts, whether every weight is finite, and the head/critic/PPO configs.\n",
     &RunInspect};

@@ -17,8 +17,9 @@
 #   RUN     the DEHP training seed (default 1; the train config's seed is replaced)
 #
 # Writes results/<system dir>/: commands.log, sweep_<level>.csv, dehp/<tag>/ (metrics,
-# evaluations, heatmaps, learning curve), checkpoints/ (the base policy when it is at
-# most 20 MB, the trained head) and table.csv / table.md (tools/experiments/table1.py);
+# evaluations, heatmaps, learning curve), checkpoints/ (the frozen base policy that every
+# later step runs on, at half precision when float32 would be over 20 MB, and the
+# trained head) and table.csv / table.md (tools/experiments/table1.py);
 # work/ (demos, pretraining and DEHP state) is git-ignored. Resumable: every finished
 # step is skipped, pretraining and DEHP training continue from their checkpoints.
 #
@@ -84,11 +85,19 @@ if [[ ! -f $work/$name.done ]]; then
   touch "$work/$name.done"
 fi
 cp "$policy.loss.csv" "$out/${name}_pretrain_loss.csv" 2> /dev/null || true
-if (($(stat -c %s "$policy") <= 20 * 1024 * 1024)); then
-  cp "$policy" "$out/checkpoints/$name.ckpt"
-else
-  log "note: $policy is over 20 MB and is not copied into checkpoints/ (commit limit)"
+# Everything below runs on the committed file itself: the frozen policy (no
+# resume state), at half precision when its float32 weights are over the 20 MB
+# commit limit (the [1024]x7 leg_assembly policy: 30 MB).
+frozen=$out/checkpoints/$name.ckpt
+if [[ ! -f $frozen ]]; then
+  run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --force > /dev/null
+  if (($(stat -c %s "$work/$name.frozen.ckpt") > 20 * 1024 * 1024)); then
+    run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --half --force > /dev/null
+    log "note: the float32 policy is over 20 MB; the frozen policy keeps its weights at half precision"
+  fi
+  cp "$work/$name.frozen.ckpt" "$frozen"
 fi
+policy=$frozen
 
 # 3. The sigma 0 sweep (resumes cell by cell).
 sweep=$out/sweep_$level.csv

@@ -9,6 +9,8 @@
 
 #include "common/checkpoint.h"
 #include "common/file_io.h"
+#include "common/nn/half.h"
+#include "common/nn/tensor_codec.h"
 #include "gtest/gtest.h"
 #include "tests/common/diffusion/test_policy.h"
 
@@ -129,6 +131,62 @@ TEST_F(PolicyCheckpointTest, RejectsWrongShapeMissingExtraAndNonFiniteTensors) {
   s = LoadModified(
       [](v1::PolicyCheckpoint* c) { c->mutable_norm()->mutable_obs_min()->RemoveLast(); });
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << s;
+}
+
+TEST_F(PolicyCheckpointTest, HalfPrecisionWeightsLoadAsTheirRoundedValues) {
+  v1::PolicyCheckpoint ckpt = MakePolicyCheckpoint(*policy_, 0, "unit");
+  const v1::PolicyCheckpoint full = ckpt;
+  nn::ConvertTensorsToHalf(ckpt.mutable_weights());
+  ASSERT_GT(ckpt.weights_size(), 0);
+  for (const v1::Tensor& t : ckpt.weights()) {
+    EXPECT_EQ(t.data_size(), 0) << t.name();
+    EXPECT_FALSE(t.data_f16().empty()) << t.name();
+  }
+  const std::string p = dir_ + "/half.ckpt";
+  ASSERT_TRUE(SavePolicy(p, ckpt).ok());
+  absl::StatusOr<std::unique_ptr<DiffusionPolicy>> loaded = LoadPolicy(p);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  // Every weight is the float32 one rounded to half, and some differ.
+  const auto& got = (*loaded)->model().parameters();
+  int64_t changed = 0;
+  for (size_t i = 0; i < got.size(); ++i) {
+    const v1::Tensor& t = full.weights(static_cast<int>(i));
+    ASSERT_EQ(t.name(), got[i]->name);
+    for (int k = 0; k < t.data_size(); ++k) {
+      const float want = nn::HalfToFloat(nn::FloatToHalf(t.data(k)));
+      ASSERT_EQ(got[i]->value.data()[k], want) << t.name() << "[" << k << "]";
+      changed += want != t.data(k);
+    }
+  }
+  EXPECT_GT(changed, 0);
+  // About half the bytes of the weights.
+  EXPECT_LT(ckpt.ByteSizeLong(), full.ByteSizeLong() * 0.6);
+}
+
+TEST_F(PolicyCheckpointTest, RejectsBadHalfPrecisionTensors) {
+  auto half = [](v1::PolicyCheckpoint* c) { nn::ConvertTensorsToHalf(c->mutable_weights()); };
+  absl::Status s = LoadModified([&](v1::PolicyCheckpoint* c) {
+    half(c);
+    c->mutable_weights(1)->add_data(1.0f);  // both encodings
+  });
+  EXPECT_NE(s.message().find("both"), absl::string_view::npos) << s;
+  s = LoadModified([&](v1::PolicyCheckpoint* c) {
+    half(c);
+    c->mutable_weights(1)->mutable_data_f16()->push_back('\0');  // odd byte count
+  });
+  EXPECT_NE(s.message().find("multiple of 2"), absl::string_view::npos) << s;
+  s = LoadModified([&](v1::PolicyCheckpoint* c) {
+    half(c);
+    c->mutable_weights(1)->mutable_data_f16()->resize(c->weights(1).data_f16().size() - 2);
+  });
+  EXPECT_NE(s.message().find("values for shape"), absl::string_view::npos) << s;
+  s = LoadModified([&](v1::PolicyCheckpoint* c) {
+    half(c);
+    std::string* b = c->mutable_weights(2)->mutable_data_f16();
+    (*b)[0] = 0x00;
+    (*b)[1] = 0x7c;  // +inf
+  });
+  EXPECT_NE(s.message().find("NaN or Inf"), absl::string_view::npos) << s;
 }
 
 TEST_F(PolicyCheckpointTest, FailedImportLeavesParametersUntouched) {
