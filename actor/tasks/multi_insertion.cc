@@ -35,9 +35,9 @@ constexpr double kInsertDepth = 0.015;
 constexpr double kPegNominal[kNumPegs][2] = {{0.40, 0.15}, {0.40, 0.0}, {0.40, -0.15}};
 constexpr double kHoleNominal[kNumPegs][2] = {{0.58, -0.15}, {0.58, 0.0}, {0.58, 0.15}};
 
-// The controller (gains, home posture, torque limits, the target's lead on
-// the hand) is CapsuleArmController's (capsule_arm.h); the target stays in
-// this box.
+// The controller is CapsuleArmController (capsule_arm.h: the target's lead on
+// the hand; capsule_arm_osc.h: gains, home posture, torque limits); the
+// target stays in this box.
 constexpr double kTargetLo[3] = {0.15, -0.40, 0.02};
 constexpr double kTargetHi[3] = {0.80, 0.40, 0.45};
 

@@ -1,5 +1,5 @@
 // multi_insertion's environment and task classes, shared by the task's two
-// files: multi_insertion.cc (model, controller, stages, MakeMultiInsertion)
+// files: multi_insertion.cc (model, control loop, stages, MakeMultiInsertion)
 // and multi_insertion_expert.cc (the scripted expert). Not an interface:
 // everything else reaches the task through MakeTask (actor/task.h).
 //
@@ -25,6 +25,7 @@ namespace dehp::actor::multi_insertion_internal {
 
 inline constexpr int kNumPegs = 3;
 inline constexpr int kArmDofs = 7;
+static_assert(kArmDofs == kCapsuleArmJoints, "multi_insertion drives the capsule arm");
 // Geometry, metres. The table surface is z = 0.
 inline constexpr double kPegHalf = 0.010;
 inline constexpr double kPegHalfHeight = 0.035;

@@ -34,8 +34,19 @@ void ExportTensors(const ParameterList<float>& params,
   }
 }
 
-void ConvertTensorsToHalf(google::protobuf::RepeatedPtrField<v1::Tensor>* tensors) {
+absl::Status ConvertTensorsToHalf(google::protobuf::RepeatedPtrField<v1::Tensor>* tensors) {
+  // Check everything before changing anything.
+  for (const v1::Tensor& t : *tensors) {
+    for (float v : t.data()) {
+      if (!std::isfinite(v) || std::abs(v) >= 65520.0f) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("tensor '", t.name(), "' holds ", v,
+                         ", which half precision cannot hold (|v| < 65520, finite)"));
+      }
+    }
+  }
   for (v1::Tensor& t : *tensors) {
+    if (t.data_size() == 0) continue;  // already half precision, or empty
     std::string bytes(2 * static_cast<size_t>(t.data_size()), '\0');
     for (int i = 0; i < t.data_size(); ++i) {
       const uint16_t h = FloatToHalf(t.data(i));
@@ -45,6 +56,7 @@ void ConvertTensorsToHalf(google::protobuf::RepeatedPtrField<v1::Tensor>* tensor
     t.clear_data();
     t.set_data_f16(std::move(bytes));
   }
+  return absl::OkStatus();
 }
 
 namespace {

@@ -24,7 +24,9 @@ void ExportMatrices(const ParameterList<float>& params, const std::vector<Matrix
 // Moves every tensor's values from `data` to `data_f16` (half precision,
 // rounded to nearest even; common/nn/half.h). For frozen policies whose float32
 // weights are too large to commit; the policy then runs on the rounded values.
-void ConvertTensorsToHalf(google::protobuf::RepeatedPtrField<v1::Tensor>* tensors);
+// Tensors already at half precision are kept. INVALID_ARGUMENT, and nothing
+// changes, if a value is not finite or beyond half's range (|v| >= 65520).
+absl::Status ConvertTensorsToHalf(google::protobuf::RepeatedPtrField<v1::Tensor>* tensors);
 
 // Fills params from tensors by name. Every parameter must be present with its
 // exact shape and finite values, as float32 (`data`) or as half precision

@@ -236,11 +236,14 @@ absl::StatusOr<IterationBuffer::OfferOutcome> IterationBuffer::Offer(
              &have_total);
   if (options_.async) {
     AddSummary(batch.summary(), &a.summary);
-    // A hostile peer's counts must not overflow the estimate: a batch
-    // counts at most 2^31 env steps and episodes.
-    constexpr int64_t kCap = int64_t{1} << 31;
-    seen_env_steps_ += std::clamp<int64_t>(batch.summary().env_steps(), 0, kCap);
-    seen_episodes_ += std::clamp<int64_t>(batch.summary().episodes(), 0, kCap);
+    // A peer's counts are bounded by what its chunks can hold, so a hostile
+    // one can neither overflow the estimate nor shrink iterations to nothing:
+    // each env ends at most one episode per chunk it sends (plus one in
+    // flight), and a chunk runs at most kMaxHorizon env steps.
+    constexpr int64_t kMaxHorizon = 256;  // ChunkShape's bound on H
+    const int64_t bound = out.accepted + std::max(1, options_.envs_per_actor);
+    seen_env_steps_ += std::clamp<int64_t>(batch.summary().env_steps(), 0, kMaxHorizon * bound);
+    seen_episodes_ += std::clamp<int64_t>(batch.summary().episodes(), 0, bound);
     seen_chunks_ += out.accepted;
   } else if (batch.iteration_end() && batch.iteration_version() == version_ && !taken_) {
     a.iteration_ended = true;
@@ -308,8 +311,10 @@ int64_t IterationBuffer::AsyncIterationChunksLocked() const {
                        ? static_cast<double>(seen_env_steps_) / seen_chunks_
                        : 4.0;
   const double chunks = std::max(1, actors) * std::max(1, options_.envs_per_actor) * steps / h;
-  // Never more than the buffer holds, so an iteration is always reachable.
-  return std::clamp<int64_t>(static_cast<int64_t>(std::ceil(chunks)), 1, options_.max_chunks);
+  // At most what the buffer holds (an offer the buffer cannot take also
+  // makes an async iteration ready: ReadyBeforeDeadlineLocked).
+  const double cap = static_cast<double>(std::max<int64_t>(1, options_.max_chunks));
+  return static_cast<int64_t>(std::clamp(std::ceil(chunks), 1.0, cap));
 }
 
 bool IterationBuffer::ReadyBeforeDeadlineLocked() const {
@@ -319,6 +324,9 @@ bool IterationBuffer::ReadyBeforeDeadlineLocked() const {
     return true;
   }
   if (buffered_ >= options_.max_chunks) return true;
+  // Async: an actor whose batch the buffer cannot take would otherwise wait
+  // for ever below the iteration size; learn from what is there.
+  if (options_.async && buffered_ > 0 && !waiters_.empty()) return true;
   if (options_.max_chunks_per_actor > 0) {
     for (const auto& [id, a] : actors_) {
       if (static_cast<int64_t>(a.chunks.size()) >= options_.max_chunks_per_actor) return true;

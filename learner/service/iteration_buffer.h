@@ -12,7 +12,8 @@
 // Async mode: chunks sampled by versions v - max_policy_lag .. v are kept
 // (also across Advance, which drops those that fall out of the window); an
 // iteration is ready at `chunks_per_iteration` chunks, or, when that is 0,
-// at about the chunks of one sync iteration (AsyncIterationChunks).
+// at about the chunks of one sync iteration (AsyncIterationChunks), or as
+// soon as an actor waits on buffer space.
 //
 // Sync mode also has a deadline: once `iteration_timeout` (if > 0) has passed
 // since the version was published and at least one actor has ended its

@@ -46,13 +46,17 @@ struct Case {
 };
 
 // The Table 1 task (its demos and every published multi_insertion_t1 number),
-// the default multi_insertion and the bimanual task, which shares the arm.
+// the default multi_insertion, and the bimanual and leg_assembly tasks, which
+// share the arm.
 const std::vector<Case>& Cases() {
   static const std::vector<Case> cases = {
       {"multi_insertion_rack_dt4.s0", "configs/multi_insertion_rack_dt4.textproto", 0.0, 11},
       {"multi_insertion_rack_dt4.s0.1", "configs/multi_insertion_rack_dt4.textproto", 0.1, 12},
       {"multi_insertion.s0.05", "name: 'multi_insertion'", 0.05, 13},
       {"bimanual_insertion.s0.05", "name: 'bimanual_insertion'", 0.05, 14},
+      // Frozen 2026-12-19, after the controller moved inline (capsule_arm_osc.h)
+      // and the expert into its own file; no leg_assembly result predates it.
+      {"leg_assembly_low.s0.05", "configs/leg_assembly_low.textproto", 0.05, 15},
   };
   return cases;
 }

@@ -40,11 +40,13 @@ for f in checkpoints/policy_tilted.ckpt checkpoints/head_tilted_s0_r1.ckpt table
     dehp/tilted_s0_r1/learning_curve.png dehp/tilted_s0_r1/metrics.jsonl; do
   [[ -s $work/out/$f ]] || { echo "FAIL: no $f" >&2; exit 1; }
 done
-# A rerun collects, pretrains, trains and evaluates nothing again.
+# A rerun collects, pretrains and evaluates nothing again; `dehp train` finds
+# its run finished.
 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/log2.txt" 2>&1
-if grep -E "dehp (collect|pretrain|train|eval) " "$work/log2.txt"; then
+if grep -E "dehp (collect|pretrain|eval) " "$work/log2.txt"; then
   echo "FAIL: the rerun repeated a finished step" >&2; exit 1
 fi
+grep -q "^train: done" "$work/log2.txt" || { echo "FAIL: the rerun trained again" >&2; exit 1; }
 if tools/experiments/system_study.sh no_such_system > /dev/null 2>&1; then
   echo "FAIL: an unknown system was accepted" >&2; exit 1
 fi

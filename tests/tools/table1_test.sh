@@ -69,9 +69,15 @@ grep -q "| randomization | σ |" "$work/out1/table.md"
 # another stage count is refused.
 /usr/bin/python3 "$root/tools/experiments/table1.py" --sweep "$work/sweep1.csv" --seed 7001 \
   --hs 1,8,16,32 --out "$work/out2" > /dev/null 2>&1
-! grep -q best_fixed "$work/out2/table1.csv"
+if grep -q best_fixed "$work/out2/table1.csv"; then
+  echo "an incomplete sweep got a best_fixed row" >&2; exit 1
+fi
 if /usr/bin/python3 "$root/tools/experiments/table1.py" --sweep "$work/sweep1.csv" --seed 7001 \
     --dehp "$work/run1_sampled.json" --out "$work/out3" > /dev/null 2>&1; then
   echo "a 3-stage DEHP evaluation was accepted against a 1-stage sweep" >&2; exit 1
+fi
+if /usr/bin/python3 "$root/tools/experiments/table1.py" --sweep "$work/sweep1.csv" --seed 7001 \
+    --column sigma=1 --out "$work/out4" > /dev/null 2>&1; then
+  echo "a --column named like a standard column was accepted" >&2; exit 1
 fi
 echo "table1 test passed"

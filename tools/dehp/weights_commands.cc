@@ -128,7 +128,10 @@ absl::Status RunInspect(const std::vector<std::string>& args) {
           absl::StrCat("'", out, "' exists; pass --force to replace it"));
     }
     raw.clear_training();
-    if (half) nn::ConvertTensorsToHalf(raw.mutable_weights());
+    if (half) {
+      absl::Status h = nn::ConvertTensorsToHalf(raw.mutable_weights());
+      if (!h.ok()) return absl::InvalidArgumentError(absl::StrCat(path, ": ", h.message()));
+    }
     absl::Status s = diffusion::SavePolicy(out, raw);
     if (!s.ok()) return s;
     std::printf("wrote %s without the resume state%s\n", out.c_str(),

@@ -33,6 +33,7 @@
 #      STEPS (DEHP iterations, default the train config's), OUT (default
 #      results/<system dir>).
 set -euo pipefail
+cd "$(dirname "$0")/../.."  # paths below are relative to the repository root
 system=${1:-}
 run=${2:-1}
 dehp=${DEHP:-build/tools/dehp}
@@ -89,13 +90,13 @@ cp "$policy.loss.csv" "$out/${name}_pretrain_loss.csv" 2> /dev/null || true
 # resume state), at half precision when its float32 weights are over the 20 MB
 # commit limit (the [1024]x7 leg_assembly policy: 30 MB).
 frozen=$out/checkpoints/$name.ckpt
-if [[ ! -f $frozen ]]; then
+if [[ ! -f $frozen || $policy -nt $frozen ]]; then
   run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --force > /dev/null
   if (($(stat -c %s "$work/$name.frozen.ckpt") > 20 * 1024 * 1024)); then
     run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --half --force > /dev/null
     log "note: the float32 policy is over 20 MB; the frozen policy keeps its weights at half precision"
   fi
-  cp "$work/$name.frozen.ckpt" "$frozen"
+  cp "$work/$name.frozen.ckpt" "$frozen.tmp" && mv "$frozen.tmp" "$frozen"
 fi
 policy=$frozen
 
@@ -114,12 +115,13 @@ if [[ ! -f $cfg ]]; then
   sed "s/^seed: .*/seed: $run/" "$train_config" > "$cfg"
   grep -q "^seed: $run\$" "$cfg" || { echo "no seed line in $train_config" >&2; rm -f "$cfg"; exit 2; }
 fi
-if [[ ! -f $dwork/train.done ]]; then
-  steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
-  run "$dehp" train --task=$task --noise=0 --policy="$policy" --config="$cfg" --out="$dwork" \
-    --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}"
-  touch "$dwork/train.done"
-fi
+# `dehp train` resumes an unfinished run and returns at once for a finished
+# one; it exits 0 when interrupted too, so its last line says which it was.
+steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
+run "$dehp" train --task=$task --noise=0 --policy="$policy" --config="$cfg" --out="$dwork" \
+  --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" | tee "$dwork.log"
+tail -n 1 "$dwork.log" | grep -Eq "^train: (training done|done)" ||
+  { log "training did not finish ($(tail -n 1 "$dwork.log")); rerun to resume"; exit 1; }
 cp "$dwork/run/metrics.jsonl" "$dout/metrics.jsonl"
 head=$out/checkpoints/head_$tag.ckpt
 cp "$dwork/run/head.ckpt" "$head"
@@ -129,7 +131,10 @@ for mode in sampled greedy; do
   run "$dehp" eval --task=$task --noise=0 --policy="$policy" --head="$head" "${greedy[@]}" \
     --episodes="$episodes" --seeds="$seeds" --seed=7001 --threads="$threads" \
     --out="$dout/eval_$mode.partial.json" | tee "$dout/eval_$mode.txt"
-  for f in "$dout"/eval_$mode.partial*; do mv "$f" "${f/.partial/}"; done
+  for f in "$dout"/eval_$mode.partial*; do
+    b=$(basename "$f")
+    mv "$f" "$dout/${b/.partial/}"
+  done
 done
 run "$py" tools/experiments/plot_dehp_curve.py "$dout/learning_curve.png" "$dout/metrics.jsonl" \
   --title "$system, sigma 0, run $run"

@@ -72,6 +72,8 @@ def main():
         name, eq, value = c.partition("=")
         if not eq or not name:
             sys.exit(f"table1.py: --column wants NAME=VALUE, got '{c}'")
+        if name in columns(64, []) or name in (n for n, _ in extra):
+            sys.exit(f"table1.py: --column {name} clashes with another column")
         extra.append((name, value))
     with open(a.sweep) as f:
         header = next(csv.reader(f), [])

@@ -65,8 +65,13 @@ if [[ ! -f $work/train.done ]] && ! ls "$work"/run/ckpt-*.ckpt > /dev/null 2>&1 
   log "resuming from the carried-over $(ls "$out"/carry/ckpt-*.ckpt | tail -n 1)"
 fi
 if [[ ! -f $work/train.done ]]; then
+  # `dehp train` exits 0 when interrupted too: its last line says whether the
+  # run finished ("train: training done ...", or "train: done" for a run that
+  # had finished before).
   run "$dehp" train --task=$task --noise="$sigma" --policy="$policy" --config="$cfg" \
-    --out="$work" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}"
+    --out="$work" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" | tee "$work.train.log"
+  tail -n 1 "$work.train.log" | grep -Eq "^train: (training done|done)" ||
+    { log "training did not finish ($(tail -n 1 "$work.train.log")); rerun to resume"; exit 1; }
   touch "$work/train.done"
 fi
 cp "$work/run/metrics.jsonl" "$out/metrics.jsonl"

@@ -136,7 +136,11 @@ TEST_F(PolicyCheckpointTest, RejectsWrongShapeMissingExtraAndNonFiniteTensors) {
 TEST_F(PolicyCheckpointTest, HalfPrecisionWeightsLoadAsTheirRoundedValues) {
   v1::PolicyCheckpoint ckpt = MakePolicyCheckpoint(*policy_, 0, "unit");
   const v1::PolicyCheckpoint full = ckpt;
-  nn::ConvertTensorsToHalf(ckpt.mutable_weights());
+  ASSERT_TRUE(nn::ConvertTensorsToHalf(ckpt.mutable_weights()).ok());
+  // Converting again keeps the half-precision values.
+  const std::string once = ckpt.SerializeAsString();
+  ASSERT_TRUE(nn::ConvertTensorsToHalf(ckpt.mutable_weights()).ok());
+  EXPECT_EQ(ckpt.SerializeAsString(), once);
   ASSERT_GT(ckpt.weights_size(), 0);
   for (const v1::Tensor& t : ckpt.weights()) {
     EXPECT_EQ(t.data_size(), 0) << t.name();
@@ -164,7 +168,9 @@ TEST_F(PolicyCheckpointTest, HalfPrecisionWeightsLoadAsTheirRoundedValues) {
 }
 
 TEST_F(PolicyCheckpointTest, RejectsBadHalfPrecisionTensors) {
-  auto half = [](v1::PolicyCheckpoint* c) { nn::ConvertTensorsToHalf(c->mutable_weights()); };
+  auto half = [](v1::PolicyCheckpoint* c) {
+    ASSERT_TRUE(nn::ConvertTensorsToHalf(c->mutable_weights()).ok());
+  };
   absl::Status s = LoadModified([&](v1::PolicyCheckpoint* c) {
     half(c);
     c->mutable_weights(1)->add_data(1.0f);  // both encodings
@@ -187,6 +193,14 @@ TEST_F(PolicyCheckpointTest, RejectsBadHalfPrecisionTensors) {
     (*b)[1] = 0x7c;  // +inf
   });
   EXPECT_NE(s.message().find("NaN or Inf"), absl::string_view::npos) << s;
+  // A weight beyond half's range is refused at conversion, nothing changed.
+  v1::PolicyCheckpoint big = MakePolicyCheckpoint(*policy_, 0, "");
+  big.mutable_weights(3)->set_data(0, 70000.0f);
+  const std::string before = big.SerializeAsString();
+  const absl::Status c = nn::ConvertTensorsToHalf(big.mutable_weights());
+  EXPECT_EQ(c.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(c.message().find("70000"), absl::string_view::npos) << c;
+  EXPECT_EQ(big.SerializeAsString(), before);
 }
 
 TEST_F(PolicyCheckpointTest, FailedImportLeavesParametersUntouched) {

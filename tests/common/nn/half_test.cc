@@ -4,14 +4,16 @@
 // every half value and on 2^24 floats spread over all exponents.
 #include "common/nn/half.h"
 
-#include <immintrin.h>
-
 #include <cmath>
 #include <cstring>
 #include <limits>
 
 #include "common/rng.h"
 #include "gtest/gtest.h"
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 namespace dehp::nn {
 namespace {
@@ -59,6 +61,7 @@ TEST(HalfTest, EveryHalfSurvivesTheRoundTrip) {
   }
 }
 
+#if defined(__x86_64__)
 __attribute__((target("f16c"))) uint16_t HardwareToHalf(float f) {
   return static_cast<uint16_t>(_mm_extract_epi16(_mm_cvtps_ph(_mm_set_ss(f), 0), 0));
 }
@@ -86,6 +89,7 @@ TEST(HalfTest, SameBitsAsF16c) {
     ASSERT_EQ(FloatToHalf(f), HardwareToHalf(f)) << std::hex << x;
   }
 }
+#endif  // __x86_64__
 
 }  // namespace
 }  // namespace dehp::nn

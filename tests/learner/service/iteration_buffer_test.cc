@@ -338,20 +338,63 @@ TEST(IterationBufferTest, AsyncDefaultIterationHoldsAboutASyncIterationsChunks) 
 TEST(IterationBufferTest, AsyncDefaultIterationNeverExceedsTheBuffer) {
   IterationBufferOptions o = Async(2, 0);
   o.max_chunks = 50;
+  o.envs_per_actor = 4;
   IterationBuffer buf(o, 0);
   ASSERT_TRUE(buf.Register("a", 1).ok());
-  // A peer claiming one endless episode (2^60 env steps over 40 chunks:
-  // 1 streaming actor x 2 envs x 40 chunks per episode = 80) cannot make the
-  // iteration unreachable.
+  // One episode over 40 chunks: 1 streaming actor x 4 envs x L / h = 4 x 40
+  // = 160 chunks per iteration, over the buffer's 50: capped at 50.
   v1::TransitionBatch b = Batch("a", 1, 40, 0, false);
-  b.mutable_summary()->set_env_steps(int64_t{1} << 60);
+  b.mutable_summary()->set_env_steps(40 * 640);
   b.mutable_summary()->set_episodes(1);
   ASSERT_TRUE(Offer(&buf, b).ok());
   EXPECT_EQ(buf.AsyncIterationChunks(), 50);
+}
+
+TEST(IterationBufferTest, AsyncLearnsWhenABatchCannotFitBelowTheIterationSize) {
+  // 45 chunks buffered of an iteration of 50, in a buffer of 50: a batch of
+  // 10 cannot get in, and the iteration would never fill. The waiting
+  // actor makes it ready.
+  IterationBufferOptions o = Async(2, 50);
+  o.max_chunks = 50;
+  IterationBuffer buf(o, 0);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
+  ASSERT_TRUE(Offer(&buf, Batch("a", 1, 45, 0, false)).ok());
   Iteration it;
   EXPECT_FALSE(buf.TakeIteration(absl::Milliseconds(10), &it));
-  ASSERT_TRUE(Offer(&buf, Batch("a", 1, 10, 0, false)).ok());
-  EXPECT_TRUE(buf.TakeIteration(absl::Milliseconds(10), &it));
+  int woken = 0;
+  const v1::TransitionBatch more = Batch("a", 1, 10, 0, false);
+  EXPECT_EQ(buf.Offer(more, Decoded(more), &woken, [&woken] { ++woken; })->result,
+            IterationBuffer::OfferResult::kFull);
+  ASSERT_TRUE(buf.TakeIteration(absl::Milliseconds(10), &it));
+  EXPECT_EQ(it.transitions.size(), 45u);
+  EXPECT_EQ(woken, 1);  // told to offer again
+}
+
+TEST(IterationBufferTest, AsyncDefaultIgnoresCountsNoChunkCouldHold) {
+  // 8 actors x 2 envs. A batch of 100 chunks (h = 128) claiming a million
+  // ended episodes counts as 102 (one per chunk and env in flight): L =
+  // 12800 / 102 = 125.5, so 16 x 125.5 / 128 -> 16 chunks, not the 9 that
+  // an unbounded count (L ~ 0, steps = steps_per_env 64) would give.
+  IterationBufferOptions o = Async(2, 0);
+  o.expected_actors = 8;
+  o.max_chunks = 100000;
+  {
+    IterationBuffer buf(o, 0);
+    ASSERT_TRUE(buf.Register("a", 1).ok());
+    v1::TransitionBatch b = Batch("a", 1, 100, 0, false);
+    b.mutable_summary()->set_env_steps(100 * 128);
+    b.mutable_summary()->set_episodes(1000000);
+    ASSERT_TRUE(Offer(&buf, b).ok());
+    EXPECT_EQ(buf.AsyncIterationChunks(), 16);
+  }
+  // Env steps count at most 256 per chunk (and env in flight): 2^60 over 10
+  // chunks counts as 3072, h = 307.2, so 16 x 64 / 307.2 -> 4 chunks, not 1.
+  IterationBuffer buf(o, 0);
+  ASSERT_TRUE(buf.Register("a", 1).ok());
+  v1::TransitionBatch c = Batch("a", 1, 10, 0, false);
+  c.mutable_summary()->set_env_steps(int64_t{1} << 60);
+  ASSERT_TRUE(Offer(&buf, c).ok());
+  EXPECT_EQ(buf.AsyncIterationChunks(), 4);
 }
 
 TEST(IterationBufferTest, ALiveActorsIdIsNotTakenOver) {
