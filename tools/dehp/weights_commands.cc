@@ -193,8 +193,8 @@ const Command kInspectCommand = {
     "a copy without the resume state (raw weights, Adam moments): the frozen policy, about\n"
     "a quarter of the size; with --half its weights are stored at half precision (IEEE\n"
     "binary16, rounded to nearest even), half that again. A half-precision policy runs on\n"
-    "the rounded weights: evaluate and train on that file, not on the float32 one. A head or "
-    "learner checkpoint (head.ckpt, ckpt-NNNNNN.ckpt of\n"
+    "the rounded weights: evaluate and train on that file, not on the float32 one.\n"
+    "A head or learner checkpoint (head.ckpt, ckpt-NNNNNN.ckpt of\n"
     "dehp train / train-local): prints task, base-policy CRC, shapes, iteration, env steps,\n"
     "parameter counts, whether every weight is finite, and the head/critic/PPO configs.\n",
     &RunInspect};
