@@ -85,7 +85,9 @@ absl::Status ImportTensors(const google::protobuf::RepeatedPtrField<v1::Tensor>&
           absl::StrCat(what, ": tensor '", t.name(), "' appears twice"));
     }
   }
-  // Validate everything before writing anything.
+  // Validate everything before writing anything; each tensor is decoded once.
+  std::vector<std::vector<float>> values;
+  values.reserve(params.size());
   for (const Parameter<float>* p : params) {
     auto it = by_name.find(p->name);
     if (it == by_name.end()) {
@@ -113,7 +115,8 @@ absl::Status ImportTensors(const google::protobuf::RepeatedPtrField<v1::Tensor>&
                                                      " values for shape [",
                                                      absl::StrJoin(shape, ", "), "]"));
     }
-    for (float v : TensorFloats(t)) {
+    values.push_back(TensorFloats(t));
+    for (float v : values.back()) {
       if (!std::isfinite(v)) {
         return absl::InvalidArgumentError(
             absl::StrCat(what, ": tensor '", p->name, "' holds NaN or Inf"));
@@ -130,9 +133,8 @@ absl::Status ImportTensors(const google::protobuf::RepeatedPtrField<v1::Tensor>&
     return absl::InvalidArgumentError(absl::StrCat(
         what, ": unexpected tensors for this model config: ", absl::StrJoin(extra, ", ")));
   }
-  for (Parameter<float>* p : params) {
-    const std::vector<float> v = TensorFloats(*by_name[p->name]);
-    std::copy(v.begin(), v.end(), p->value.data());
+  for (size_t i = 0; i < params.size(); ++i) {
+    std::copy(values[i].begin(), values[i].end(), params[i]->value.data());
   }
   return absl::OkStatus();
 }
