@@ -12,7 +12,8 @@ TEST(TextConfigTest, ParsesShippedConfigs) {
   for (const char* path :
        {"configs/policy_1024x3.textproto", "configs/policy_512x3.textproto",
         "configs/policy_ln7.textproto", "configs/demo_reach.textproto",
-        "configs/leg_assembly_policy.textproto", "configs/bimanual_insertion_policy.textproto"}) {
+        "configs/leg_assembly_policy.textproto", "configs/bimanual_insertion_policy.textproto",
+        "configs/point_insert_policy.textproto", "configs/point_insert_policy_h16.textproto"}) {
     v1::PolicySpec spec;
     const absl::Status s = LoadTextConfig(std::string(DEHP_SOURCE_DIR "/") + path, &spec);
     EXPECT_TRUE(s.ok()) << s;
@@ -24,7 +25,8 @@ TEST(TextConfigTest, ParsesShippedTaskAndTrainConfigs) {
   for (const char* path :
        {"configs/leg_assembly_low.textproto", "configs/leg_assembly_med.textproto",
         "configs/multi_insertion_rack_dt4.textproto", "configs/point_insert_post.textproto",
-        "configs/bimanual_insertion_tilted.textproto"}) {
+        "configs/bimanual_insertion_tilted.textproto",
+        "configs/point_insert_quickstart.textproto"}) {
     v1::TaskConfig task;
     const absl::Status s = LoadTextConfig(std::string(DEHP_SOURCE_DIR "/") + path, &task);
     EXPECT_TRUE(s.ok()) << s;
@@ -32,12 +34,31 @@ TEST(TextConfigTest, ParsesShippedTaskAndTrainConfigs) {
   }
   for (const char* path :
        {"configs/leg_assembly_train.textproto", "configs/multi_insertion_train.textproto",
-        "configs/bimanual_insertion_train.textproto"}) {
+        "configs/bimanual_insertion_train.textproto", "configs/point_insert_train.textproto"}) {
     v1::TrainConfig train;
     const absl::Status s = LoadTextConfig(std::string(DEHP_SOURCE_DIR "/") + path, &train);
     EXPECT_TRUE(s.ok()) << s;
     EXPECT_GT(train.ppo().gamma(), 0.9) << path;
   }
+}
+
+// tools/quickstart.sh pairs these two: the task's chunk length must be the
+// policy's H, and the task must keep what gives it a horizon trade-off (the
+// post and the memoryless precision law; results/README.md, quickstart).
+TEST(TextConfigTest, QuickstartTaskAndPolicyAgree) {
+  v1::TaskConfig task;
+  ASSERT_TRUE(
+      LoadTextConfig(DEHP_SOURCE_DIR "/configs/point_insert_quickstart.textproto", &task).ok());
+  v1::PolicySpec spec;
+  ASSERT_TRUE(
+      LoadTextConfig(DEHP_SOURCE_DIR "/configs/point_insert_policy_h16.textproto", &spec).ok());
+  EXPECT_EQ(task.name(), "point_insert");
+  EXPECT_EQ(task.point_insert().horizon(), 16);
+  EXPECT_EQ(spec.model().shape().horizon(), task.point_insert().horizon());
+  EXPECT_EQ(spec.model().shape().obs_dim(), 13);
+  EXPECT_EQ(spec.model().shape().action_dim(), 3);
+  EXPECT_TRUE(task.point_insert().obstacle());
+  EXPECT_TRUE(task.point_insert().feedback_descent());
 }
 
 TEST(TextConfigTest, UnknownFieldIsAnErrorWithPosition) {
