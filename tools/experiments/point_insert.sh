@@ -2,7 +2,9 @@
 # Regenerates results/point_insert/: demos -> base policy -> fixed-horizon
 # sweep -> DEHP head (train-local) -> DEHP eval on held-out seeds + the
 # h-vs-distance-to-hole profile -> plot. Every stage is resumable: rerun the
-# script after an interruption and finished stages are skipped.
+# script after an interruption and finished stages are skipped. The base policy
+# and the DEHP heads are copied to results/VARIANT/checkpoints/ (re-evaluation
+# by anyone: results/README.md).
 #
 #   tools/experiments/point_insert.sh VARIANT [EPISODES] [SEEDS] [NOISES]
 #
@@ -30,7 +32,9 @@ if [[ ! -f $work/policy.done ]]; then
   cp "$work/policy.ckpt.loss.csv" "$out/pretrain_loss.csv"
   touch "$work/policy.done"
 fi
-run "$dehp" sweep --task=$task --policy=$work/policy.ckpt --hs=1,2,3,4,6,8 \
+mkdir -p "$out/checkpoints"
+cp "$work/policy.ckpt" "$out/checkpoints/policy.ckpt"
+run "$dehp" sweep --task=$task --policy=$work/policy.ckpt --hs=1,2,3,4,5,6,7,8 \
   --noises=0,0.05,0.1,0.15 --episodes=$episodes --seeds=$seeds --out=$out/sweep.csv
 
 for noise in $dehp_noises; do
@@ -42,6 +46,7 @@ for noise in $dehp_noises; do
     touch "$run_dir/done"
   fi
   cp "$run_dir/metrics.csv" "$out/dehp_noise${noise}_metrics.csv"
+  cp "$run_dir/head.ckpt" "$out/checkpoints/head_noise${noise}.ckpt"
   cp "$run_dir/eval.jsonl" "$out/dehp_noise${noise}_eval_during_training.jsonl"
   run "$dehp" eval --task=$task --noise=$noise --policy=$work/policy.ckpt \
     --head=$run_dir/head.ckpt --episodes=$episodes --seeds=$seeds \
