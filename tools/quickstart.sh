@@ -21,7 +21,7 @@ step "1/4 collect 1000 expert demonstrations (action noise 0.05)"
 step "2/4 pretrain the diffusion base policy ([512]x3, 12000 steps)"
 if [[ ! -f $out/policy.done ]]; then
   resume=(); [[ -f $out/policy.ckpt ]] && resume=(--resume)
-  "$dehp" pretrain --task=$task --demos=$out/demos.h5 --config=configs/point_insert_policy_h16.textproto \
+  "$dehp" pretrain --task=$task --demos=$out/demos.h5 --config=configs/point_insert_policy.textproto \
     --steps=12000 --out=$out/policy.ckpt --force "${resume[@]}"
   touch $out/policy.done
 fi

@@ -1,5 +1,6 @@
 #include "common/text_config.h"
 
+#include "common/chunk_shape.h"
 #include "dehp/v1/dehp.pb.h"
 #include "dehp/v1/policy.pb.h"
 #include "dehp/v1/task.pb.h"
@@ -13,11 +14,11 @@ TEST(TextConfigTest, ParsesShippedConfigs) {
        {"configs/policy_1024x3.textproto", "configs/policy_512x3.textproto",
         "configs/policy_ln7.textproto", "configs/demo_reach.textproto",
         "configs/leg_assembly_policy.textproto", "configs/bimanual_insertion_policy.textproto",
-        "configs/point_insert_policy.textproto", "configs/point_insert_policy_h16.textproto"}) {
+        "configs/point_insert_policy.textproto"}) {
     v1::PolicySpec spec;
     const absl::Status s = LoadTextConfig(std::string(DEHP_SOURCE_DIR "/") + path, &spec);
     EXPECT_TRUE(s.ok()) << s;
-    EXPECT_GT(spec.model().shape().obs_dim(), 0) << path;
+    EXPECT_FALSE(spec.model().mlp_dims().empty()) << path;
   }
 }
 
@@ -42,21 +43,21 @@ TEST(TextConfigTest, ParsesShippedTaskAndTrainConfigs) {
   }
 }
 
-// tools/quickstart.sh pairs these two: the task's chunk length must be the
-// policy's H, and the task must keep what gives it a horizon trade-off (the
-// post and the memoryless precision law; results/README.md, quickstart).
+// tools/quickstart.sh pretrains configs/point_insert_policy.textproto on this
+// task: the policy config leaves the chunk shape to the task (dehp pretrain
+// fills it), so the policy's H is the task's 16 and the H = 8 tasks share the
+// config. The task must keep what gives it a horizon trade-off (the post and
+// the memoryless precision law; results/README.md, quickstart).
 TEST(TextConfigTest, QuickstartTaskAndPolicyAgree) {
   v1::TaskConfig task;
   ASSERT_TRUE(
       LoadTextConfig(DEHP_SOURCE_DIR "/configs/point_insert_quickstart.textproto", &task).ok());
   v1::PolicySpec spec;
-  ASSERT_TRUE(
-      LoadTextConfig(DEHP_SOURCE_DIR "/configs/point_insert_policy_h16.textproto", &spec).ok());
+  ASSERT_TRUE(LoadTextConfig(DEHP_SOURCE_DIR "/configs/point_insert_policy.textproto", &spec).ok());
   EXPECT_EQ(task.name(), "point_insert");
   EXPECT_EQ(task.point_insert().horizon(), 16);
-  EXPECT_EQ(spec.model().shape().horizon(), task.point_insert().horizon());
-  EXPECT_EQ(spec.model().shape().obs_dim(), 13);
-  EXPECT_EQ(spec.model().shape().action_dim(), 3);
+  EXPECT_FALSE(spec.model().has_shape());
+  EXPECT_EQ(ChunkShapeOf(spec.model()), ChunkShape{});  // nor the fields before it
   EXPECT_TRUE(task.point_insert().obstacle());
   EXPECT_TRUE(task.point_insert().feedback_descent());
 }

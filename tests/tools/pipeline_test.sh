@@ -78,6 +78,15 @@ expect_fail "does not exist" "$dehp" "${pre[@]}" --demos="$work/missing.h5" --ou
 cmp "$work/straight.ckpt" "$work/resumed.ckpt"
 [[ $(wc -l < "$work/straight.ckpt.loss.csv") -eq 3 ]]
 expect_fail "pass --resume" "$dehp" "${pre[@]}" --demos="$work/demos.h5" --out="$work/straight.ckpt"
+# a config without a chunk shape takes the task's: the same policy, byte for byte;
+# a shape field it does give must agree with the task
+grep -v "obs_dim\|action_dim\|horizon" tests/data/point_insert_tiny_policy.textproto > "$work/noshape.textproto"
+"$dehp" pretrain --task=point_insert --config="$work/noshape.textproto" --demos="$work/demos.h5" \
+    --out="$work/noshape.ckpt" --threads=1 > /dev/null
+cmp "$work/straight.ckpt" "$work/noshape.ckpt"
+sed 's/^model {/model {\n  shape { horizon: 16 }/' "$work/noshape.textproto" > "$work/h16.textproto"
+expect_fail "H 16 but task point_insert has obs 13, action 3, H 8" "$dehp" pretrain --task=point_insert \
+    --config="$work/h16.textproto" --demos="$work/demos.h5" --out="$work/h16.ckpt"
 policy="$work/straight.ckpt"
 # inspect --out: the frozen policy (no resume state), smaller, evaluates the same
 "$dehp" inspect "$policy" --out="$work/frozen.ckpt" | grep -q "task config (demos)"

@@ -78,6 +78,13 @@ absl::Status Run(const std::vector<std::string>&) {
   // A config written before ChunkShape is read, and the policy written, with
   // its shape in `shape`.
   ResolveChunkShape(spec.mutable_model());
+  // A config may leave its chunk shape, or any field of it, to the task: one
+  // config then serves a task's variants (point_insert at H = 8 and H = 16).
+  // The policy file records the shape in full; a field given must agree.
+  v1::ChunkShape* shape = spec.mutable_model()->mutable_shape();
+  if (shape->obs_dim() == 0) shape->set_obs_dim(ts.obs_dim);
+  if (shape->action_dim() == 0) shape->set_action_dim(ts.action_dim);
+  if (shape->horizon() == 0) shape->set_horizon(ts.horizon);
   s = CheckSameChunkShape(ChunkShapeOf(spec.model()), absl::StrCat(config_path, ": the model"), ts,
                           absl::StrCat("task ", ts.name));
   if (!s.ok()) return s;
@@ -288,7 +295,8 @@ usage: dehp pretrain --task=point_insert --demos=demos.h5
 
   --task=NAME|FILE  task the demos come from (checks obs/action widths and H)
   --demos=FILE      HDF5 dataset from `dehp collect` (robomimic layout)
-  --config=FILE     PolicySpec textproto: model, sampler and pretrain settings
+  --config=FILE     PolicySpec textproto: model, sampler and pretrain settings; a
+                    model.shape left out, whole or in part, is taken from --task
   --out=FILE        checkpoint, written atomically every 10% of training and at the end;
                     the loss curve goes to FILE.loss.csv
   --resume          continue the run stored in --out (same config and dataset)
