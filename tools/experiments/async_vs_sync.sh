@@ -3,16 +3,24 @@
 # action noise 0.1, 3 training seeds per mode, 2 actor processes, the same
 # iterations and config otherwise (configs/point_insert_train.textproto); and
 # async_cpi, async learning from a sync iteration's worth of chunks per update.
-# Writes results/async_vs_sync/: metrics_<mode>_s<seed>.jsonl (the learners'
-# per-iteration metrics), eval_<mode>_s<seed>.json (the trained head on held-out
-# seeds), curves.png (training success against env steps and wall time) and
-# summary.txt (tools/experiments/async_vs_sync.py).
+# Writes OUT (default results/async_vs_sync/): metrics_<mode>_s<seed>.jsonl (the
+# learners' per-iteration metrics), eval_<mode>_s<seed>.json (the trained head on
+# held-out seeds), curves.png (training success against env steps and wall time)
+# and summary.txt (tools/experiments/async_vs_sync.py).
 #
 #   tools/experiments/async_vs_sync.sh        (rerun resumes; finished runs are kept)
+#
+# env: DEHP (binary), OUT, MODES (default "sync async async_cpi"), ASYNC_STEPS
+#   (async iterations, default 200). Until 2026-12-19 an async iteration learned
+#   from a quarter of a sync iteration's chunks, and the 2026-12-18 runs in
+#   results/async_vs_sync/ used ASYNC_STEPS=880 to reach sync's env steps; since
+#   then (IterationBuffer::AsyncIterationChunks) it is sized as a sync iteration,
+#   so 200 async iterations cover about sync's 200 (results/async_vs_sync_v2/).
 set -euo pipefail
 dehp=${DEHP:-build/tools/dehp}
 py=${PYTHON:-/usr/bin/python3}
-out=results/async_vs_sync
+out=${OUT:-results/async_vs_sync}
+modes=(${MODES:-sync async async_cpi})
 work=$out/work
 task=configs/point_insert_post.textproto
 mkdir -p "$work"
@@ -34,17 +42,13 @@ for seed in 1 2 3; do
   # which separates the effect of stale weights from that of the update rate.
   { cat $work/train_s$seed.textproto; echo "chunks_per_iteration: 2048"; } \
     > $work/train_cpi_s$seed.textproto
-  for mode in sync async async_cpi; do
+  for mode in "${modes[@]}"; do
     run=$work/${mode}_s$seed
     [[ -f $run/done ]] && continue
     echo "== $mode, training seed $seed"
-    # An async iteration learns once about a quarter of a sync iteration's
-    # chunks have arrived (TrainConfig.chunks_per_iteration), so it covers
-    # ~4.4x fewer env steps (measured: 300k env steps at iteration 140 against
-    # 1.3M). 880 async iterations reach about the sync runs' env steps; the
-    # summary compares the curves at the env steps every run reached.
+    # The summary compares the curves at the env steps every run reached.
     steps=200 config=$work/train_s$seed.textproto learner_mode=$mode
-    [[ $mode == async ]] && steps=880
+    [[ $mode == async ]] && steps=${ASYNC_STEPS:-200}
     [[ $mode == async_cpi ]] && config=$work/train_cpi_s$seed.textproto learner_mode=async
     "$dehp" train --task=$task --noise=0.1 --policy=$work/policy.ckpt \
       --config=$config --mode=$learner_mode --actors=2 --out=$run --steps=$steps \
@@ -56,7 +60,7 @@ for seed in 1 2 3; do
 done
 
 files=() labels=()
-for mode in sync async async_cpi; do
+for mode in "${modes[@]}"; do
   for seed in 1 2 3; do files+=($out/metrics_${mode}_s$seed.jsonl); labels+=($mode); done
 done
 "$py" tools/experiments/plot_dehp_curve.py $out/curves.png "${files[@]}" \
