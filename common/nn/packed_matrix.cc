@@ -8,14 +8,17 @@
 namespace dehp::nn {
 namespace {
 
-constexpr int kPanel = 32;  // output columns per panel (two 16-float vectors)
+constexpr int kPanel = 32;  // output columns per panel (two 16-column halves)
+constexpr int kHalf = 16;   // columns per half; a half is K rows of 16 floats, contiguous
 constexpr int kRows = 8;    // batch rows per micro-tile
 
 #define DEHP_AVX512 __attribute__((target("avx512f")))
 #define DEHP_AVX2 __attribute__((target("avx2,fma")))
 constexpr int kRowsAvx2 = 6;  // 6 rows x 16 outputs: 12 accumulators of 16 ymm registers
 
-// y[r, 0:valid] (+)= sum_k x[r, k] * panel[k, 0:valid] for r < MR.
+// y[r, 0:valid] (+)= sum_k x[r, k] * panel[k, 0:valid] for r < MR. The
+// panel's halves lie one after the other: columns 0-15 of row k at
+// panel[16 k], columns 16-31 at panel[16 (K + k)].
 template <int MR>
 DEHP_AVX512 void Tile(const float* x, int ldx, const float* panel, int k, float* y, int ldy,
                       int valid, bool accumulate) {
@@ -23,6 +26,7 @@ DEHP_AVX512 void Tile(const float* x, int ldx, const float* panel, int k, float*
   const int rest = valid - 16;
   const __mmask16 m1 =
       rest >= 16 ? 0xFFFF : (rest <= 0 ? 0 : static_cast<__mmask16>((1u << rest) - 1));
+  const float* hi = panel + static_cast<size_t>(k) * kHalf;
   __m512 acc0[MR], acc1[MR];
 #pragma GCC unroll 8
   for (int r = 0; r < MR; ++r) {
@@ -30,8 +34,8 @@ DEHP_AVX512 void Tile(const float* x, int ldx, const float* panel, int k, float*
     acc1[r] = accumulate ? _mm512_maskz_loadu_ps(m1, y + r * ldy + 16) : _mm512_setzero_ps();
   }
   for (int kk = 0; kk < k; ++kk) {
-    const __m512 w0 = _mm512_load_ps(panel + kk * kPanel);
-    const __m512 w1 = _mm512_load_ps(panel + kk * kPanel + 16);
+    const __m512 w0 = _mm512_load_ps(panel + kk * kHalf);
+    const __m512 w1 = _mm512_load_ps(hi + kk * kHalf);
 #pragma GCC unroll 8
     for (int r = 0; r < MR; ++r) {
       const __m512 xb = _mm512_set1_ps(x[r * ldx + kk]);
@@ -50,25 +54,39 @@ using TileFn = void (*)(const float*, int, const float*, int, float*, int, int, 
 const TileFn kTiles[kRows + 1] = {nullptr,  &Tile<1>, &Tile<2>, &Tile<3>, &Tile<4>,
                                   &Tile<5>, &Tile<6>, &Tile<7>, &Tile<8>};
 
-// The AVX2 + FMA sibling: one half panel (16 of its 32 columns; `half`
-// points at them, rows kPanel floats apart), MR <= 6 batch rows. Each output
-// is the same chain of FMAs over k as in Tile, so both kernels give
-// bit-identical results.
+// The AVX2 + FMA sibling: one half panel (16 of its 32 columns, K rows of
+// 16 floats one after the other), MR <= 6 batch rows. Each output is the same
+// chain of FMAs over k as in Tile, so both kernels give bit-identical
+// results. The half is read as one sequential stream. Until 2026-12-21 the
+// halves were interleaved (rows 32 floats apart), so each pass over a half
+// pulled the other half's cache lines through too; the sequential layout gave
+// 1.3-2.9x the `[1024]x3` chunks/s at batch 1-256 and 1.1-1.6x `[512]x3`'s
+// (results/bench/policy_avx2_layout_2026-12-21.txt). Full halves load and
+// store y without masks.
 template <int MR>
 DEHP_AVX2 void TileAvx2(const float* x, int ldx, const float* half, int k, float* y, int ldy,
                         int valid, bool accumulate) {
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   const __m256i m0 = _mm256_cmpgt_epi32(_mm256_set1_epi32(valid), lane);
   const __m256i m1 = _mm256_cmpgt_epi32(_mm256_set1_epi32(valid - 8), lane);
+  const bool full = valid == kHalf;
   __m256 acc0[MR], acc1[MR];
 #pragma GCC unroll 8
   for (int r = 0; r < MR; ++r) {
-    acc0[r] = accumulate ? _mm256_maskload_ps(y + r * ldy, m0) : _mm256_setzero_ps();
-    acc1[r] = accumulate ? _mm256_maskload_ps(y + r * ldy + 8, m1) : _mm256_setzero_ps();
+    if (!accumulate) {
+      acc0[r] = _mm256_setzero_ps();
+      acc1[r] = _mm256_setzero_ps();
+    } else if (full) {
+      acc0[r] = _mm256_loadu_ps(y + r * ldy);
+      acc1[r] = _mm256_loadu_ps(y + r * ldy + 8);
+    } else {
+      acc0[r] = _mm256_maskload_ps(y + r * ldy, m0);
+      acc1[r] = _mm256_maskload_ps(y + r * ldy + 8, m1);
+    }
   }
   for (int kk = 0; kk < k; ++kk) {
-    const __m256 w0 = _mm256_load_ps(half + kk * kPanel);
-    const __m256 w1 = _mm256_load_ps(half + kk * kPanel + 8);
+    const __m256 w0 = _mm256_load_ps(half + kk * kHalf);
+    const __m256 w1 = _mm256_load_ps(half + kk * kHalf + 8);
 #pragma GCC unroll 8
     for (int r = 0; r < MR; ++r) {
       const __m256 xb = _mm256_broadcast_ss(x + r * ldx + kk);
@@ -78,8 +96,13 @@ DEHP_AVX2 void TileAvx2(const float* x, int ldx, const float* half, int k, float
   }
 #pragma GCC unroll 8
   for (int r = 0; r < MR; ++r) {
-    _mm256_maskstore_ps(y + r * ldy, m0, acc0[r]);
-    _mm256_maskstore_ps(y + r * ldy + 8, m1, acc1[r]);
+    if (full) {
+      _mm256_storeu_ps(y + r * ldy, acc0[r]);
+      _mm256_storeu_ps(y + r * ldy + 8, acc1[r]);
+    } else {
+      _mm256_maskstore_ps(y + r * ldy, m0, acc0[r]);
+      _mm256_maskstore_ps(y + r * ldy + 8, m1, acc1[r]);
+    }
   }
 }
 
@@ -155,10 +178,12 @@ PackedMatrix::PackedMatrix(ConstView<float> w) : n_(w.rows), k_(w.cols) {
   float* base = panels_.data();
   while (reinterpret_cast<uintptr_t>(base) % 64 != 0) ++base;
   for (int p = 0; p < num_panels; ++p) {
-    for (int kk = 0; kk < k_; ++kk) {
-      float* dst = base + (static_cast<size_t>(p) * k_ + kk) * kPanel;
-      for (int c = 0; c < kPanel && p * kPanel + c < n_; ++c)
-        dst[c] = w.data[(p * kPanel + c) * w.ld + kk];
+    for (int h = 0; h < 2; ++h) {
+      for (int kk = 0; kk < k_; ++kk) {
+        float* dst = base + ((static_cast<size_t>(p) * 2 + h) * k_ + kk) * kHalf;
+        const int c0 = p * kPanel + h * kHalf;
+        for (int c = 0; c < kHalf && c0 + c < n_; ++c) dst[c] = w.data[(c0 + c) * w.ld + kk];
+      }
     }
   }
 }
@@ -196,7 +221,8 @@ void PackedMatrix::MultiplyTransposed(ConstView<float> x, bool accumulate, Matri
     for (int h = 0; h < 2 && 16 * h < valid; ++h) {
       for (int t = 0, r0 = 0; t < tiles; ++t) {
         const int mr = EvenTile(batch, tiles, t);
-        kTilesAvx2[mr](x.data + static_cast<size_t>(r0) * x.ld, x.ld, panel + 16 * h, k_,
+        kTilesAvx2[mr](x.data + static_cast<size_t>(r0) * x.ld, x.ld,
+                       panel + static_cast<size_t>(h) * k_ * kHalf, k_,
                        y_panel + static_cast<size_t>(r0) * ldy + 16 * h, ldy,
                        std::min(16, valid - 16 * h), accumulate);
         r0 += mr;

@@ -1,9 +1,11 @@
 // A frozen weight matrix repacked for fast small-batch products y = x W^T.
 //
-// W (N, K) is stored as ceil(N / 32) panels, each K rows of 32 consecutive
-// output columns (zero-padded). The AVX-512 micro-kernel streams a panel
-// while keeping up to 8 batch rows x 32 outputs in registers; its AVX2 + FMA
-// sibling streams half a panel with up to 6 rows x 16 outputs. Both compute
+// W (N, K) is stored as ceil(N / 32) panels of 32 consecutive output columns
+// (zero-padded), each as two halves one after the other: K rows of columns
+// 0-15, then K rows of columns 16-31. The AVX-512 micro-kernel streams both
+// halves of a panel while keeping up to 8 batch rows x 32 outputs in
+// registers; its AVX2 + FMA sibling streams one half, as one sequential
+// stream, with up to 6 rows x 16 outputs. Both compute
 // every output as the same chain of FMAs, so their results are bit-identical.
 // The kernel is selected at run time; without AVX2 (or with a forced GEMM
 // backend) products go to Gemm().
