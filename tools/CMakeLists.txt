@@ -30,11 +30,20 @@ add_executable(dehp
   dehp/weights_dir.cc
 )
 target_compile_options(dehp PRIVATE ${DEHP_WARNINGS})
+# The commit this binary is built from, for benchmark records (bench_record.cc):
+# regenerated at every build, rewritten only when it changes.
+add_custom_target(dehp_build_info
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/generated/dehp_build_info.h
+          -P ${PROJECT_SOURCE_DIR}/cmake/build_info.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/generated/dehp_build_info.h
+  COMMENT "dehp: recording the source commit")
+add_dependencies(dehp dehp_build_info)
+target_include_directories(dehp PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # Where `dehp eval --head` finds its heatmap plotter when not run from the
 # repository root (DEHP_PLOT_HEATMAP overrides both).
 target_compile_definitions(dehp PRIVATE
-  DEHP_PLOT_HEATMAP_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/dehp/plot_heatmap.py"
-  DEHP_SOURCE_TREE="${PROJECT_SOURCE_DIR}")
+  DEHP_PLOT_HEATMAP_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/dehp/plot_heatmap.py")
 target_link_libraries(dehp PRIVATE dehp_common dehp_actor dehp_render dehp_actor_client dehp_dataset dehp_learner dehp_learner_service absl::flags absl::flags_parse absl::flags_reflection absl::flags_usage
                                    absl::str_format absl::time)
 install(TARGETS dehp EXPORT dehpTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

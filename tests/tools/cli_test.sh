@@ -74,7 +74,10 @@ expect_fail "--episodes must be >= 1, got 0" "$dehp" collect --episodes=0 --out=
 /usr/bin/python3 - "$work/bench.json" << 'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
-assert r["cpu_model"] and r["git_commit"] and "--record=" in r["command"], r
+assert r["cpu_model"] and "--record=" in r["command"], r
+# the commit the binary was built from (cmake/build_info.cmake), or "unknown" outside a checkout
+import re
+assert re.fullmatch(r"[0-9a-f]{40}(-dirty)?|unknown", r["git_commit"]), r["git_commit"]
 names = {f["name"] for f in r["figures"]}
 assert "envs/point_insert/runner_1t_ctl_per_s" in names, names
 assert all(f["value"] > 0 for f in r["figures"]), r["figures"]

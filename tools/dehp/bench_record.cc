@@ -15,10 +15,7 @@
 #include "absl/time/clock.h"
 #include "common/file_io.h"
 #include "common/metrics_file.h"
-
-#ifndef DEHP_SOURCE_TREE
-#define DEHP_SOURCE_TREE ""
-#endif
+#include "dehp_build_info.h"  // DEHP_BUILD_COMMIT, generated (cmake/build_info.cmake)
 
 namespace dehp::cli {
 namespace {
@@ -49,27 +46,6 @@ void Cpu(std::string* model, std::vector<std::string>* flags) {
       }
     }
   }
-}
-
-// `git rev-parse HEAD` of the source tree this binary was built from, with
-// "-dirty" when it has uncommitted changes; "unknown" outside a checkout.
-std::string GitCommit() {
-  const std::string tree = DEHP_SOURCE_TREE;
-  if (tree.empty()) return "unknown";
-  auto run = [](const std::string& cmd) {
-    std::string out;
-    FILE* p = popen(cmd.c_str(), "r");
-    if (p == nullptr) return out;
-    char buf[256];
-    while (std::fgets(buf, sizeof(buf), p) != nullptr) out += buf;
-    pclose(p);
-    return std::string(absl::StripAsciiWhitespace(out));
-  };
-  const std::string head = run(absl::StrCat("git -C '", tree, "' rev-parse HEAD 2>/dev/null"));
-  if (head.empty()) return "unknown";
-  const std::string dirty =
-      run(absl::StrCat("git -C '", tree, "' status --porcelain --untracked-files=no 2>/dev/null"));
-  return dirty.empty() ? head : head + "-dirty";
 }
 
 }  // namespace
@@ -109,7 +85,10 @@ absl::Status BenchRecord::Write(const std::string& path) const {
       "],\n  \"cores\": ", std::thread::hardware_concurrency(),
       ",\n  \"load_before\": ", JsonString(load_before_),
       ",\n  \"load_after\": ", JsonString(LoadAverage()),
-      ",\n  \"git_commit\": ", JsonString(GitCommit()),
+      // The commit the binary was built from (with "-dirty" for uncommitted
+      // changes then), not the tree's commit now: a record made with an older
+      // binary names that binary's commit.
+      ",\n  \"git_commit\": ", JsonString(DEHP_BUILD_COMMIT),
       ",\n  \"start_unix\": ", absl::StrFormat("%.0f", start_unix_), ",\n  \"figures\": [\n");
   for (size_t i = 0; i < figures_.size(); ++i) {
     const Figure& f = figures_[i];
