@@ -7,6 +7,8 @@
 #   2. the best cell per sigma (success, then stage progress) at 1000 x 3 on the
 #      final seeds 7001-7003, the seeds of the Table 1 rows.
 # Resumable: the screening CSV skips finished cells, a finished final JSON is kept.
+# The screening grids go to results/multi_insertion_t1/oracle_screen_NAME.md
+# (tools/experiments/oracle_table.py).
 #
 #   tools/experiments/table1_oracle.sh POLICY_NAME   (results/multi_insertion_t1/checkpoints/NAME.ckpt)
 #
@@ -24,6 +26,7 @@ log() { echo "[$(date +%T)] $*" | tee -a "$out/commands.log"; }
 log "$dehp sweep --task=$task --policy=$policy --oracle_radii_mm=20,50 --hs=1,2,4,8,16 --noises=0,0.1 --episodes=300 --seeds=1 --seed=9001 --threads=$threads --out=$screen"
 "$dehp" sweep --task=$task --policy="$policy" --oracle_radii_mm=20,50 --hs=1,2,4,8,16 \
   --noises=0,0.1 --episodes=300 --seeds=1 --seed=9001 --threads="$threads" --out="$screen"
+/usr/bin/python3 tools/experiments/oracle_table.py "$screen" "$out/oracle_screen_$name.md" > /dev/null
 for sigma in 0 0.1; do
   best=$(/usr/bin/python3 tools/experiments/best_cell.py "$screen" "$sigma" h_near h_far radius_mm)
   final=$out/oracle_best_${name}_s${sigma}.json
