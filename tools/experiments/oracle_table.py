@@ -8,7 +8,11 @@ the fixed-h cells (h_near == h_far) on its diagonal, and the best cell with its 
 and denoiser calls per episode. Writes OUT.md when given, and prints it.
 """
 import csv
+import os
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from best_cell import best as best_cell  # noqa: E402  the rule that picks the final cell
 
 
 def main():
@@ -38,9 +42,7 @@ def main():
                     r = cells.get((hn, hf))
                     vals.append("" if r is None else f"{100 * float(r['success_mean']):.1f}")
                 lines.append(f"| {hn} | " + " | ".join(vals) + " |")
-        # The rule of best_cell.py, which picks the cell for the final evaluation.
-        best = max(at, key=lambda r: (float(r["success_mean"]), sum(
-            float(v) for k, v in r.items() if k.startswith("stage") and k.endswith("_mean"))))
+        best = best_cell(at)
         lines += ["", f"Best at sigma {noise} ({len(at)} cells): h_near {best['h_near']}, "
                       f"h_far {best['h_far']}, radius {best['radius_mm']} mm: "
                       f"{100 * float(best['success_mean']):.1f}% (stages "
