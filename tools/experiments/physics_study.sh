@@ -8,6 +8,8 @@
 #   tools/experiments/physics_study.sh [OUT_DIR]   (default results/physics_study)
 #
 # A setting is a PhysicsConfig textproto fragment (proto/dehp/v1/task.proto).
+# env: DEHP (binary), TASKS / SETTINGS (space-separated labels: run only those rows of
+# the lists below; default all), EPISODES (expert episodes per sigma, default 200).
 set -euo pipefail
 out=${1:-results/physics_study}
 dehp=${DEHP:-build/tools/dehp}
@@ -23,27 +25,35 @@ settings=(
   "dt5ms|timestep_ms: 5"
   "dt8ms|timestep_ms: 8"
 )
+# label|task name|task body (any TaskConfig fields)|the body with a part too wide to fit
 tasks=(
-  "multi_insertion|multi_insertion { shared_jitter: true relative_features: true randomization_mm: 20 }|multi_insertion { shared_jitter: true relative_features: true randomization_mm: 20 peg1_clearance_mm: -1 allow_interference: true }"
-  "bimanual_insertion|bimanual_insertion { }|bimanual_insertion { tip_radius_mm: 3.5 allow_interference: true }"
+  "multi_insertion|multi_insertion|multi_insertion { shared_jitter: true relative_features: true randomization_mm: 20 }|multi_insertion { shared_jitter: true relative_features: true randomization_mm: 20 peg1_clearance_mm: -1 allow_interference: true }"
+  "bimanual_insertion|bimanual_insertion|bimanual_insertion { }|bimanual_insertion { tip_radius_mm: 3.5 allow_interference: true }"
+  # configs/bimanual_insertion_tilted.textproto, issue 15's variant (randomised meeting pose,
+  # the paper's 200-step limit)
+  "bimanual_insertion_tilted|bimanual_insertion|max_steps: 200 bimanual_insertion { meet_yaw_deg: 30 meet_pitch_deg: 20 }|max_steps: 200 bimanual_insertion { meet_yaw_deg: 30 meet_pitch_deg: 20 tip_radius_mm: 3.5 allow_interference: true }"
 )
+episodes=${EPISODES:-200}
+selected() { [[ -z $2 ]] || [[ " $2 " == *" $1 "* ]]; }
 
 # success fraction from collect's summary line "... N/M successful"
 success_of() { sed -n 's/.* \([0-9]*\)\/\([0-9]*\) successful.*/\1 \2/p' "$1" | tail -1 | awk '{printf "%.3f", $1 / $2}'; }
 
 for t in "${tasks[@]}"; do
-  IFS='|' read -r task body wide <<<"$t"
+  IFS='|' read -r task task_name body wide <<<"$t"
+  selected "$task" "${TASKS:-}" || continue
   for s in "${settings[@]}"; do
     IFS='|' read -r name phys <<<"$s"
+    selected "$name" "${SETTINGS:-}" || continue
     grep -q "^$task,$name," "$csv" && continue
     cfg=$work/${task}_$name.textproto
-    printf 'name: "%s"\n%s\nphysics { %s }\n' "$task" "$body" "$phys" >"$cfg"
+    printf 'name: "%s"\n%s\nphysics { %s }\n' "$task_name" "$body" "$phys" >"$cfg"
     wcfg=$work/${task}_${name}_wide.textproto
-    printf 'name: "%s"\n%s\nphysics { %s }\n' "$task" "$wide" "$phys" >"$wcfg"
+    printf 'name: "%s"\n%s\nphysics { %s }\n' "$task_name" "$wide" "$phys" >"$wcfg"
     echo "== $task $name: $phys"
-    "$dehp" collect --task="$cfg" --episodes=200 --noise=0 --seed=11 --threads=2 \
+    "$dehp" collect --task="$cfg" --episodes="$episodes" --noise=0 --seed=11 --threads=2 \
       --out="$work/x.h5" --force >"$work/${task}_${name}_s0.log" 2>&1
-    "$dehp" collect --task="$cfg" --episodes=200 --noise=0.1 --seed=12 --threads=2 \
+    "$dehp" collect --task="$cfg" --episodes="$episodes" --noise=0.1 --seed=12 --threads=2 \
       --out="$work/x.h5" --force >"$work/${task}_${name}_s01.log" 2>&1 || true
     "$dehp" collect --task="$wcfg" --episodes=20 --noise=0 --seed=13 --threads=2 \
       --out="$work/x.h5" --force --keep_failed >"$work/${task}_${name}_wide.log" 2>&1 || true
