@@ -50,10 +50,13 @@ const TaskCase kCases[] = {
     // The Table 1 task's 4 ms timestep (configs/multi_insertion_rack_dt4.textproto).
     {"multi_insertion_dt4", "name: 'multi_insertion' physics { timestep_ms: 4 }", 19, 0.1, 8, 150},
     {"bimanual_insertion", "name: 'bimanual_insertion'", 18, 0.1, 7, 120},
-    // A mid-air meeting at a drawn yaw and pitch (issue 15).
-    {"bimanual_insertion_tilted",
-     "name: 'bimanual_insertion' bimanual_insertion { meet_yaw_deg: 30 meet_pitch_deg: 20 }", 18,
-     0.1, 7, 120},
+    // A mid-air meeting at a drawn yaw and pitch (issue 15), at 4 ms as shipped
+    // (configs/bimanual_insertion_tilted.textproto; its 200-step limit is left
+    // out because the limit test sets its own).
+    {"bimanual_insertion_tilted_dt4",
+     "name: 'bimanual_insertion' physics { timestep_ms: 4 } "
+     "bimanual_insertion { meet_yaw_deg: 30 meet_pitch_deg: 20 }",
+     18, 0.1, 7, 120},
     // Pick, insert into a keyed thread, screw two turns (issue 15): the task's
     // defaults, and the medium randomisation at 4 ms as shipped
     // (configs/leg_assembly_med.textproto).
