@@ -32,7 +32,7 @@ ablation=${ABLATION:-}
 [[ -n $ablation ]] && tag=${tag}_$ablation
 out=$base/dehp/$tag
 work=$base/work/dehp_$tag
-mkdir -p "$out" "$base/checkpoints"
+mkdir -p "$out" "$base/checkpoints" "$base/work"
 log() { echo "[$(date +%T)] $*" | tee -a "$out/commands.log"; }
 run() { log "$*"; "$@"; }
 
@@ -55,6 +55,13 @@ if [[ ! -f $cfg ]]; then
   fi
 fi
 steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
+# $out/train.done (committed) says that training finished in an earlier session
+# and that its metrics and head are in $out and checkpoints/: a checkout without
+# work/ goes straight to the evaluations instead of training again.
+if [[ -f $out/train.done && ! -f $work/train.done ]]; then
+  log "training finished earlier ($out/train.done); evaluating the committed head"
+  mkdir -p "$work" && touch "$work/train.done" "$work/train.committed"
+fi
 # A run carried over from an earlier session (its newest learner checkpoint
 # and metrics committed under $out/carry/) continues from there.
 if [[ ! -f $work/train.done ]] && ! ls "$work"/run/ckpt-*.ckpt > /dev/null 2>&1 &&
@@ -74,8 +81,11 @@ if [[ ! -f $work/train.done ]]; then
     { log "training did not finish ($(tail -n 1 "$work.train.log")); rerun to resume"; exit 1; }
   touch "$work/train.done"
 fi
-cp "$work/run/metrics.jsonl" "$out/metrics.jsonl"
-cp "$work/run/head.ckpt" "$base/checkpoints/head_$tag.ckpt"
+if [[ ! -f $work/train.committed ]]; then
+  cp "$work/run/metrics.jsonl" "$out/metrics.jsonl"
+  cp "$work/run/head.ckpt" "$base/checkpoints/head_$tag.ckpt"
+  touch "$out/train.done" "$work/train.committed"
+fi
 head=$base/checkpoints/head_$tag.ckpt
 for mode in sampled greedy; do
   [[ -f $out/eval_$mode.json ]] && continue
