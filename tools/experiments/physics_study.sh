@@ -35,6 +35,15 @@ tasks=(
 )
 episodes=${EPISODES:-200}
 selected() { [[ -z $2 ]] || [[ " $2 " == *" $1 "* ]]; }
+# A label in TASKS or SETTINGS that names no row is a typo, not an empty study.
+known_tasks=" $(for t in "${tasks[@]}"; do printf '%s ' "${t%%|*}"; done)"
+known_settings=" $(for s in "${settings[@]}"; do printf '%s ' "${s%%|*}"; done)"
+for l in ${TASKS:-}; do
+  [[ $known_tasks == *" $l "* ]] || { echo "physics_study.sh: TASKS: unknown '$l' (known:$known_tasks)" >&2; exit 2; }
+done
+for l in ${SETTINGS:-}; do
+  [[ $known_settings == *" $l "* ]] || { echo "physics_study.sh: SETTINGS: unknown '$l' (known:$known_settings)" >&2; exit 2; }
+done
 
 # success fraction from collect's summary line "... N/M successful"
 success_of() { sed -n 's/.* \([0-9]*\)\/\([0-9]*\) successful.*/\1 \2/p' "$1" | tail -1 | awk '{printf "%.3f", $1 / $2}'; }
