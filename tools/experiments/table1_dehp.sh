@@ -55,36 +55,32 @@ if [[ ! -f $cfg ]]; then
   fi
 fi
 steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
-# $out/train.done (committed) says that training finished in an earlier session
-# and that its metrics and head are in $out and checkpoints/: a checkout without
-# work/ goes straight to the evaluations instead of training again.
-if [[ -f $out/train.done && ! -f $work/train.done ]]; then
-  log "training finished earlier ($out/train.done); evaluating the committed head"
-  mkdir -p "$work" && touch "$work/train.done" "$work/train.committed"
-fi
-# A run carried over from an earlier session (its newest learner checkpoint
-# and metrics committed under $out/carry/) continues from there.
-if [[ ! -f $work/train.done ]] && ! ls "$work"/run/ckpt-*.ckpt > /dev/null 2>&1 &&
-    ls "$out"/carry/ckpt-*.ckpt > /dev/null 2>&1; then
-  mkdir -p "$work/run"
-  cp "$out"/carry/ckpt-*.ckpt "$out/carry/metrics.jsonl" "$work/run/"
-  [[ -f $out/carry/head.ckpt ]] && cp "$out/carry/head.ckpt" "$work/run/"
-  log "resuming from the carried-over $(ls "$out"/carry/ckpt-*.ckpt | tail -n 1)"
-fi
-if [[ ! -f $work/train.done ]]; then
-  # `dehp train` exits 0 when interrupted too: its last line says whether the
-  # run finished ("train: training done ...", or "train: done" for a run that
-  # had finished before).
-  run "$dehp" train --task=$task --noise="$sigma" --policy="$policy" --config="$cfg" \
-    --out="$work" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" | tee "$work.train.log"
-  tail -n 1 "$work.train.log" | grep -Eq "^train: (training done|done)" ||
-    { log "training did not finish ($(tail -n 1 "$work.train.log")); rerun to resume"; exit 1; }
-  touch "$work/train.done"
-fi
-if [[ ! -f $work/train.committed ]]; then
+# $out/train.done (committed) says that training finished and that its metrics
+# and head are in $out and checkpoints/: a checkout without work/ goes straight
+# to the evaluations instead of training again.
+if [[ ! -f $out/train.done ]]; then
+  # A run carried over from an earlier session (its newest learner checkpoint
+  # and metrics committed under $out/carry/) continues from there.
+  if [[ ! -f $work/train.done ]] && ! ls "$work"/run/ckpt-*.ckpt > /dev/null 2>&1 &&
+      ls "$out"/carry/ckpt-*.ckpt > /dev/null 2>&1; then
+    mkdir -p "$work/run"
+    cp "$out"/carry/ckpt-*.ckpt "$out/carry/metrics.jsonl" "$work/run/"
+    [[ -f $out/carry/head.ckpt ]] && cp "$out/carry/head.ckpt" "$work/run/"
+    log "resuming from the carried-over $(ls "$out"/carry/ckpt-*.ckpt | tail -n 1)"
+  fi
+  if [[ ! -f $work/train.done ]]; then
+    # `dehp train` exits 0 when interrupted too: its last line says whether the
+    # run finished ("train: training done ...", or "train: done" for a run that
+    # had finished before).
+    run "$dehp" train --task=$task --noise="$sigma" --policy="$policy" --config="$cfg" \
+      --out="$work" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" | tee "$work.train.log"
+    tail -n 1 "$work.train.log" | grep -Eq "^train: (training done|done)" ||
+      { log "training did not finish ($(tail -n 1 "$work.train.log")); rerun to resume"; exit 1; }
+    touch "$work/train.done"
+  fi
   cp "$work/run/metrics.jsonl" "$out/metrics.jsonl"
   cp "$work/run/head.ckpt" "$base/checkpoints/head_$tag.ckpt"
-  touch "$out/train.done" "$work/train.committed"
+  touch "$out/train.done"
 fi
 head=$base/checkpoints/head_$tag.ckpt
 for mode in sampled greedy; do
