@@ -40,13 +40,29 @@ for f in checkpoints/policy_tilted.ckpt checkpoints/head_tilted_s0_r1.ckpt table
     dehp/tilted_s0_r1/learning_curve.png dehp/tilted_s0_r1/metrics.jsonl; do
   [[ -s $work/out/$f ]] || { echo "FAIL: no $f" >&2; exit 1; }
 done
-# A rerun collects, pretrains and evaluates nothing again; `dehp train` finds
-# its run finished.
+[[ -f $work/out/dehp/tilted_s0_r1/train.done ]] || { echo "FAIL: no train.done marker" >&2; exit 1; }
+# A rerun collects, pretrains, trains and evaluates nothing again.
 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/log2.txt" 2>&1
-if grep -E "dehp (collect|pretrain|eval) " "$work/log2.txt"; then
+if grep -E "dehp (collect|pretrain|train|eval) " "$work/log2.txt"; then
   echo "FAIL: the rerun repeated a finished step" >&2; exit 1
 fi
-grep -q "^train: done" "$work/log2.txt" || { echo "FAIL: the rerun trained again" >&2; exit 1; }
+grep -q "training skipped" "$work/log2.txt" || { echo "FAIL: the rerun did not say it skipped training" >&2; exit 1; }
+# So does one without work/ (a fresh clone of the committed files): it rebuilds
+# the table from the committed sweep and evaluations.
+rm -rf "$work/out/work" "$work/out/table.csv"
+tools/experiments/system_study.sh bimanual_insertion 1 > "$work/log3.txt" 2>&1 ||
+  { tail -20 "$work/log3.txt"; echo "FAIL: the rerun without work/" >&2; exit 1; }
+if grep -E "dehp (collect|pretrain|train|eval) " "$work/log3.txt"; then
+  echo "FAIL: the rerun without work/ repeated a finished step" >&2; exit 1
+fi
+grep -q "pretraining skipped" "$work/log3.txt" || { echo "FAIL: no word on the skipped pretraining" >&2; exit 1; }
+[[ -s $work/out/table.csv ]] || { echo "FAIL: the rerun without work/ wrote no table" >&2; exit 1; }
+# A marker without its head is an error that says what to do, not a retraining.
+mv "$work/out/checkpoints/head_tilted_s0_r1.ckpt" "$work/head.bak"
+if tools/experiments/system_study.sh bimanual_insertion 1 > "$work/log4.txt" 2>&1; then
+  echo "FAIL: a train.done without its head was accepted" >&2; exit 1
+fi
+grep -q "restore it from git" "$work/out/commands.log" || { echo "FAIL: no advice on the missing head" >&2; exit 1; }
 if tools/experiments/system_study.sh no_such_system > /dev/null 2>&1; then
   echo "FAIL: an unknown system was accepted" >&2; exit 1
 fi

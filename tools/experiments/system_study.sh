@@ -21,7 +21,9 @@
 # later step runs on, at half precision when float32 would be over 20 MB, and the
 # trained head) and table.csv / table.md (tools/experiments/table1.py);
 # work/ (demos, pretraining and DEHP state) is git-ignored. Resumable: every finished
-# step is skipped, pretraining and DEHP training continue from their checkpoints.
+# step is skipped, pretraining and DEHP training continue from their checkpoints, and
+# a clone without work/ runs only what the committed files (the frozen policy,
+# dehp/<tag>/train.done with the head, the sweep CSV, the evaluations) lack.
 #
 # Cost on 2 cores (results/PLAN.md rows 14 and 16): bimanual ~10 CPU-hours; each
 # leg_assembly level 15-25 (its [1024]x7 policy alone takes ~0.3-0.6 s per step). On a
@@ -71,32 +73,39 @@ mkdir -p "$work" "$out/checkpoints"
 log() { echo "[$(date +%T)] $*" | tee -a "$out/commands.log"; }
 run() { log "$*"; "$@"; }
 
-# 1. Demonstrations (the scripted expert at action noise 0.05, as for Table 1).
-[[ -f $work/demos_$level.h5 ]] ||
-  run "$dehp" collect --task=$task --episodes="$demos" --noise=0.05 --threads="$threads" \
-    --out="$work/demos_$level.h5"
-
-# 2. The frozen base policy.
+# 1-2. Demonstrations and the frozen base policy. The committed frozen policy
+# stands on its own: with it present and no pretraining state in work/ (a fresh
+# clone, or work/ lost), neither step runs again.
 policy=$work/$name.ckpt
-if [[ ! -f $work/$name.done ]]; then
-  resume=(--force); [[ -f $policy ]] && resume=(--resume)
-  steps=(); [[ -n ${PRETRAIN_STEPS:-} ]] && steps=(--steps="$PRETRAIN_STEPS")
-  run "$dehp" pretrain --task=$task --demos="$work/demos_$level.h5" --config="$policy_config" \
-    --out="$policy" --threads="$threads" "${steps[@]}" "${resume[@]}"
-  touch "$work/$name.done"
-fi
-cp "$policy.loss.csv" "$out/${name}_pretrain_loss.csv" 2> /dev/null || true
-# Everything below runs on the committed file itself: the frozen policy (no
-# resume state), at half precision when its float32 weights are over the 20 MB
-# commit limit (the [1024]x7 leg_assembly policy: 30 MB).
 frozen=$out/checkpoints/$name.ckpt
-if [[ ! -f $frozen || $policy -nt $frozen ]]; then
-  run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --force > /dev/null
-  if (($(stat -c %s "$work/$name.frozen.ckpt") > 20 * 1024 * 1024)); then
-    run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --half --force > /dev/null
-    log "note: the float32 policy is over 20 MB; the frozen policy keeps its weights at half precision"
+if [[ -f $frozen && ! -f $policy ]]; then
+  log "the frozen policy $frozen is committed and work/ has no pretraining state: demonstrations and pretraining skipped"
+else
+  # 1. Demonstrations (the scripted expert at action noise 0.05, as for Table 1).
+  [[ -f $work/demos_$level.h5 ]] ||
+    run "$dehp" collect --task=$task --episodes="$demos" --noise=0.05 --threads="$threads" \
+      --out="$work/demos_$level.h5"
+
+  # 2. The frozen base policy.
+  if [[ ! -f $work/$name.done ]]; then
+    resume=(--force); [[ -f $policy ]] && resume=(--resume)
+    steps=(); [[ -n ${PRETRAIN_STEPS:-} ]] && steps=(--steps="$PRETRAIN_STEPS")
+    run "$dehp" pretrain --task=$task --demos="$work/demos_$level.h5" --config="$policy_config" \
+      --out="$policy" --threads="$threads" "${steps[@]}" "${resume[@]}"
+    touch "$work/$name.done"
   fi
-  cp "$work/$name.frozen.ckpt" "$frozen.tmp" && mv "$frozen.tmp" "$frozen"
+  cp "$policy.loss.csv" "$out/${name}_pretrain_loss.csv" 2> /dev/null || true
+  # Everything below runs on the committed file itself: the frozen policy (no
+  # resume state), at half precision when its float32 weights are over the 20 MB
+  # commit limit (the [1024]x7 leg_assembly policy: 30 MB).
+  if [[ ! -f $frozen || $policy -nt $frozen ]]; then
+    run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --force > /dev/null
+    if (($(stat -c %s "$work/$name.frozen.ckpt") > 20 * 1024 * 1024)); then
+      run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --half --force > /dev/null
+      log "note: the float32 policy is over 20 MB; the frozen policy keeps its weights at half precision"
+    fi
+    cp "$work/$name.frozen.ckpt" "$frozen.tmp" && mv "$frozen.tmp" "$frozen"
+  fi
 fi
 policy=$frozen
 
@@ -115,16 +124,24 @@ if [[ ! -f $cfg ]]; then
   sed "s/^seed: .*/seed: $run/" "$train_config" > "$cfg"
   grep -q "^seed: $run\$" "$cfg" || { echo "no seed line in $train_config" >&2; rm -f "$cfg"; exit 2; }
 fi
-# `dehp train` resumes an unfinished run and returns at once for a finished
-# one; it exits 0 when interrupted too, so its last line says which it was.
-steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
-run "$dehp" train --task=$task --noise=0 --policy="$policy" --config="$cfg" --out="$dwork" \
-  --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" | tee "$dwork.log"
-tail -n 1 "$dwork.log" | grep -Eq "^train: (training done|done)" ||
-  { log "training did not finish ($(tail -n 1 "$dwork.log")); rerun to resume"; exit 1; }
-cp "$dwork/run/metrics.jsonl" "$dout/metrics.jsonl"
 head=$out/checkpoints/head_$tag.ckpt
-cp "$dwork/run/head.ckpt" "$head"
+# $dout/train.done (committed beside the metrics and the head) says that training
+# finished: a rerun without work/ goes straight to the evaluations.
+if [[ -f $dout/train.done ]]; then
+  log "DEHP run $tag finished earlier ($dout/train.done): training skipped"
+  [[ -f $head ]] || { log "$dout/train.done is there but $head is not: restore it from git"; exit 1; }
+else
+  # `dehp train` resumes an unfinished run and returns at once for a finished
+  # one; it exits 0 when interrupted too, so its last line says which it was.
+  steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
+  run "$dehp" train --task=$task --noise=0 --policy="$policy" --config="$cfg" --out="$dwork" \
+    --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" | tee "$dwork.log"
+  tail -n 1 "$dwork.log" | grep -Eq "^train: (training done|done)" ||
+    { log "training did not finish ($(tail -n 1 "$dwork.log")); rerun to resume"; exit 1; }
+  cp "$dwork/run/metrics.jsonl" "$dout/metrics.jsonl"
+  cp "$dwork/run/head.ckpt" "$head.tmp" && mv "$head.tmp" "$head"
+  touch "$dout/train.done"
+fi
 for mode in sampled greedy; do
   [[ -f $dout/eval_$mode.json ]] && continue
   greedy=(); [[ $mode == greedy ]] && greedy=(--greedy)
