@@ -3,6 +3,7 @@
 // threaded, with the machine's sgemm rate measured in the same run.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -35,6 +36,10 @@ ABSL_FLAG(std::string, packed_kernel, "auto",
 ABSL_FLAG(std::string, isa, "auto",
           "bench policy: auto (every side at its best) | avx2 (an AVX2-only machine emulated: "
           "our AVX2 kernel, OpenBLAS Haswell kernels, torch ATEN_CPU_CAPABILITY=avx2)");
+ABSL_FLAG(int, rounds, 3,
+          "bench policy: paired rounds per config (torch, sgemm, then ours, back to back); "
+          "the table shows each figure's median over the rounds and the ratio's range, so "
+          "that a load change on a shared machine shows as spread instead of as a ratio");
 ABSL_FLAG(std::string, record, "",
           "bench: also write the run as a JSON record to this file (CPU model and flags, load "
           "average before and after, git commit, every figure); compare two with "
@@ -58,6 +63,19 @@ double CallsPerSecond(Fn fn, double seconds) {
     elapsed = absl::ToDoubleSeconds(absl::Now() - start);
   } while (elapsed < seconds);
   return n / elapsed;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+double MinOf(const std::vector<double>& v) {
+  return v.empty() ? 0.0 : *std::min_element(v.begin(), v.end());
+}
+double MaxOf(const std::vector<double>& v) {
+  return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
 }
 
 double SgemmGflops(double seconds) {
@@ -259,6 +277,11 @@ absl::Status RunPolicyBench(const std::vector<std::string>& args) {
     }
     batches.push_back(v);
   }
+  const int rounds = absl::GetFlag(FLAGS_rounds);
+  if (rounds < 1 || rounds > 20) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--rounds must be 1 to 20 (paired torch/ours rounds), got ", rounds));
+  }
   const bool want_torch = absl::GetFlag(FLAGS_torch) != "off" &&
                           std::system("/usr/bin/python3 -c 'import torch' >/dev/null 2>&1") == 0;
 
@@ -301,59 +324,92 @@ absl::Status RunPolicyBench(const std::vector<std::string>& args) {
     const int k = (*policy)->sampler_config().ddim_steps();
     const double flops = ExecutedFlopsPerChunk(m, k);
 
-    TorchResult torch;
-    if (want_torch) torch = RunTorch(m, absl::GetFlag(FLAGS_batches), seconds, avx2);
-    if (want_torch && !torch.ok) std::printf("torch failed: %s\n", torch.error.c_str());
-
-    std::printf("== %s: [%d]x%d, obs %d, action %d, H %d, DDIM-%d, %lld parameters\n",
-                std::string(path).c_str(), m.mlp_dims(0), m.mlp_dims_size(), shape.obs_dim,
-                shape.action_dim, shape.horizon, k,
-                static_cast<long long>((*policy)->model().num_parameters()));
-    std::printf("  %6s %14s %14s %8s %10s %10s\n", "batch", "ours chunks/s", "torch chunks/s",
-                "ratio", "GFLOP/s", "of sgemm");
-    for (int b : batches) {
-      diffusion::ChunkSampler sampler(policy->get());
-      MatrixF obs = MatrixF::Random(b, shape.obs_dim);
-      std::vector<Rng> rngs;
-      for (int i = 0; i < b; ++i) rngs.emplace_back(7, i);
-      MatrixF chunks;
-      const double rate =
-          b *
-          CallsPerSecond([&] { sampler.SampleDdim(obs, absl::MakeSpan(rngs), &chunks); }, seconds);
-      const double gflops = rate * flops / 1e9;
-      const auto it = torch.sample.find(b);
-      const std::string key = absl::StrCat("policy/", path, "/batch", b);
-      BenchRecord::Get().Add(key + "/ours_chunks_per_s", rate, "chunks/s");
-      BenchRecord::Get().Add(key + "/of_sgemm", gflops / sgemm, "fraction");
-      if (it != torch.sample.end()) {
-        BenchRecord::Get().Add(key + "/torch_chunks_per_s", it->second, "chunks/s");
-        BenchRecord::Get().Add(key + "/ratio_to_torch", rate / it->second, "x");
-        std::printf("  %6d %14.1f %14.1f %8.2f %10.1f %9.0f%%\n", b, rate, it->second,
-                    rate / it->second, gflops, 100.0 * gflops / sgemm);
-      } else {
-        std::printf("  %6d %14.1f %14s %8s %10.1f %9.0f%%\n", b, rate, "-", "-", gflops,
-                    100.0 * gflops / sgemm);
-      }
-    }
-    // pretraining step: forward + backward + AdamW + EMA, batch 256
-    const int tb = 256;
+    std::map<int, MatrixF> obs;
+    for (int b : batches) obs[b] = MatrixF::Random(b, shape.obs_dim);
+    const int tb = 256;  // pretraining step: forward + backward + AdamW + EMA
     absl::StatusOr<std::unique_ptr<diffusion::DiffusionTrainer>> trainer =
         diffusion::DiffusionTrainer::Create(policy->get(), spec.pretrain());
     if (!trainer.ok()) return trainer.status();
     MatrixF obs_n = MatrixF::Random(tb, shape.obs_dim);
     MatrixF x0 = MatrixF::Random(tb, shape.chunk_size());
     Rng rng(3);
-    const double train = tb * CallsPerSecond([&] { (*trainer)->Step(obs_n, x0, &rng); }, seconds);
-    BenchRecord::Get().Add(absl::StrCat("policy/", path, "/train_samples_per_s"), train,
-                           "samples/s");
-    if (torch.ok) {
-      BenchRecord::Get().Add(absl::StrCat("policy/", path, "/train_ratio_to_torch"),
-                             train / torch.train, "x");
+
+    // Paired rounds: torch, the sgemm reference and ours back to back, so each
+    // round's ratios compare figures taken under the same load.
+    std::map<int, std::vector<double>> ours, theirs, ratio, share;
+    std::vector<double> sgemms, train, train_torch, train_ratio;
+    bool torch_ok = want_torch;
+    for (int r = 0; r < rounds; ++r) {
+      TorchResult torch;
+      if (torch_ok) torch = RunTorch(m, absl::GetFlag(FLAGS_batches), seconds, avx2);
+      if (torch_ok && !torch.ok) {
+        std::printf("torch failed: %s\n", torch.error.c_str());
+        torch_ok = false;
+      }
+      const double sg = SgemmGflops(seconds);
+      sgemms.push_back(sg);
+      for (int b : batches) {
+        diffusion::ChunkSampler sampler(policy->get());
+        std::vector<Rng> rngs;
+        for (int i = 0; i < b; ++i) rngs.emplace_back(7, i);
+        MatrixF chunks;
+        const double rate =
+            b * CallsPerSecond(
+                    [&] { sampler.SampleDdim(obs[b], absl::MakeSpan(rngs), &chunks); }, seconds);
+        ours[b].push_back(rate);
+        share[b].push_back(rate * flops / 1e9 / sg);
+        const auto it = torch.sample.find(b);
+        if (torch.ok && it != torch.sample.end()) {
+          theirs[b].push_back(it->second);
+          ratio[b].push_back(rate / it->second);
+        }
+      }
+      train.push_back(tb * CallsPerSecond([&] { (*trainer)->Step(obs_n, x0, &rng); }, seconds));
+      if (torch.ok) {
+        train_torch.push_back(torch.train);
+        train_ratio.push_back(train.back() / torch.train);
+      }
+    }
+
+    std::printf("== %s: [%d]x%d, obs %d, action %d, H %d, DDIM-%d, %lld parameters\n",
+                std::string(path).c_str(), m.mlp_dims(0), m.mlp_dims_size(), shape.obs_dim,
+                shape.action_dim, shape.horizon, k,
+                static_cast<long long>((*policy)->model().num_parameters()));
+    std::printf("   %d paired round(s) of %.1f s per figure: medians; sgemm %.1f GFLOP/s (%.1f-%.1f)\n",
+                rounds, seconds, Median(sgemms), MinOf(sgemms), MaxOf(sgemms));
+    const std::string pkey = absl::StrCat("policy/", path);
+    BenchRecord::Get().Add(pkey + "/sgemm_1024_gflops", Median(sgemms), "GFLOP/s");
+    std::printf("  %6s %14s %14s %8s %13s %10s %10s\n", "batch", "ours chunks/s", "torch chunks/s",
+                "ratio", "ratio range", "GFLOP/s", "of sgemm");
+    for (int b : batches) {
+      const double rate = Median(ours[b]);
+      const double gflops = rate * flops / 1e9;
+      const std::string key = absl::StrCat(pkey, "/batch", b);
+      BenchRecord::Get().Add(key + "/ours_chunks_per_s", rate, "chunks/s");
+      BenchRecord::Get().Add(key + "/of_sgemm", Median(share[b]), "fraction");
+      if (!ratio[b].empty()) {
+        BenchRecord::Get().Add(key + "/torch_chunks_per_s", Median(theirs[b]), "chunks/s");
+        BenchRecord::Get().Add(key + "/ratio_to_torch", Median(ratio[b]), "x");
+        BenchRecord::Get().Add(key + "/ratio_to_torch_min", MinOf(ratio[b]), "x");
+        BenchRecord::Get().Add(key + "/ratio_to_torch_max", MaxOf(ratio[b]), "x");
+        std::printf("  %6d %14.1f %14.1f %8.2f %6.2f-%-6.2f %10.1f %9.0f%%\n", b, rate,
+                    Median(theirs[b]), Median(ratio[b]), MinOf(ratio[b]), MaxOf(ratio[b]), gflops,
+                    100.0 * Median(share[b]));
+      } else {
+        std::printf("  %6d %14.1f %14s %8s %13s %10.1f %9.0f%%\n", b, rate, "-", "-", "-", gflops,
+                    100.0 * Median(share[b]));
+      }
+    }
+    BenchRecord::Get().Add(pkey + "/train_samples_per_s", Median(train), "samples/s");
+    if (!train_ratio.empty()) {
+      BenchRecord::Get().Add(pkey + "/train_ratio_to_torch", Median(train_ratio), "x");
       std::printf(
-          "  train step (batch %d): ours %.0f samples/s, torch %.0f samples/s, ratio %.2f\n\n", tb,
-          train, torch.train, train / torch.train);
+          "  train step (batch %d): ours %.0f samples/s, torch %.0f samples/s, ratio %.2f "
+          "(%.2f-%.2f)\n\n",
+          tb, Median(train), Median(train_torch), Median(train_ratio), MinOf(train_ratio),
+          MaxOf(train_ratio));
     } else {
-      std::printf("  train step (batch %d): ours %.0f samples/s\n\n", tb, train);
+      std::printf("  train step (batch %d): ours %.0f samples/s\n\n", tb, Median(train));
     }
   }
   return absl::OkStatus();
@@ -378,7 +434,10 @@ const Command kBenchCommand = {
     "re-executes itself). Run from the repository root. --isa=avx2 measures an AVX2-only\n"
     "machine on this one: our AVX2 + FMA kernel, OpenBLAS capped at its Haswell kernels\n"
     "(OPENBLAS_CORETYPE=Haswell) for the sgemm reference and torch, and torch with\n"
-    "ATEN_CPU_CAPABILITY=avx2.\n\n"
+    "ATEN_CPU_CAPABILITY=avx2. --rounds=R pairs the sides R times per config (torch,\n"
+    "sgemm, ours, back to back) and prints medians with the ratio's range over the rounds:\n"
+    "on a shared machine a wide range says the load moved, not the code. For a record,\n"
+    "pin it (`taskset -c 1 dehp bench policy ...`; torch inherits the pin).\n\n"
     "dehp bench service [--streams=1,2,4] [--batch=256] [--seconds=3]\n"
     "  the gRPC service on loopback with synthetic actors: chunk transitions/s ingested\n"
     "  (validated, decoded, buffered) per number of concurrent actor streams against the\n"
