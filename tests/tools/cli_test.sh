@@ -85,4 +85,18 @@ PY
 /usr/bin/python3 tools/bench/compare.py "$work/bench.json" "$work/bench.json" > "$work/compare.txt"
 grep -q "envs/point_insert/runner_1t_ctl_per_s .* 1.00x" "$work/compare.txt" ||
   { echo "compare.py output:"; cat "$work/compare.txt"; exit 1; }
+# bench policy pairs its rounds: medians per figure, and a bad --rounds is refused
+expect_fail "--rounds must be 1 to 20" "$dehp" bench policy --rounds=0
+"$dehp" bench policy --configs=configs/policy_512x3.textproto --batches=1,2 --seconds=0.05 \
+  --rounds=2 --torch=off --record="$work/bench_policy.json" > "$work/bench_policy.txt"
+grep -q "2 paired round(s)" "$work/bench_policy.txt" ||
+  { echo "bench policy output:"; cat "$work/bench_policy.txt"; exit 1; }
+/usr/bin/python3 - "$work/bench_policy.json" << 'PY'
+import json, sys
+names = {f["name"]: f["value"] for f in json.load(open(sys.argv[1]))["figures"]}
+for key in ["policy/configs/policy_512x3.textproto/batch1/ours_chunks_per_s",
+            "policy/configs/policy_512x3.textproto/batch2/of_sgemm",
+            "policy/configs/policy_512x3.textproto/sgemm_1024_gflops"]:
+    assert names.get(key, 0) > 0, (key, names)
+PY
 echo "cli_test: OK"
