@@ -51,4 +51,43 @@ grep -q "common budget: 500 env steps" <<< "$out" || { echo "$out" >&2; exit 1; 
 # The last fifth of 500 env steps is [400, 500]: sync's 0.2 at 400 and 0.8 at 500.
 grep -Eq "^sync +1 +1000 .* 50\.0%" <<< "$out" || { echo "$out" >&2; exit 1; }
 grep -Eq "^async +1 +500 .* 50\.0%" <<< "$out" || { echo "$out" >&2; exit 1; }
+# strategies_table.py: the best fixed h per sigma, a strategy row, a DEHP run; rows at a
+# sigma outside --sigmas are left out, and --timing's ms/episode replaces the rows' own.
+st=$work/st
+mkdir -p "$st/runs/p_s0_r1"
+hdr="h,noise,episodes,seeds,seed,policy_crc32c,success_mean,success_std,stage1_mean,stage2_mean,stage1_std,stage2_std,mean_length,mean_executed_h,calls_per_episode"
+{
+  echo "$hdr"
+  echo "2,0,1000,3,7001,abc,0.60,0.01,0.9,0.6,0.01,0.01,500,2,200,"
+  echo "3,0,1000,3,7001,abc,0.70,0.01,0.9,0.7,0.01,0.01,450,3,150,"
+  echo "3,0.05,1000,3,7001,abc,0.50,0.01,0.9,0.5,0.01,0.01,450,3,150,"
+} | sed 's/,$//' > "$st/sweep.csv"
+{
+  echo "strategy,params,noise,episodes,seeds,seed,policy_crc32c,success_mean,success_std,stage1_mean,stage2_mean,stage1_std,stage2_std,mean_length,mean_executed_h,calls_per_episode,ms_per_episode"
+  echo "speed_cut,fraction=0.5,0,1000,3,7001,abc,0.65,0.02,0.9,0.65,0.01,0.02,460,4,120,999.0"
+} > "$st/final.csv"
+cat > "$st/runs/p_s0_r1/eval_sampled.json" <<'JSON'
+{"action_noise": 0, "success_mean": 0.8, "success_std": 0.01, "stage_mean": [0.95, 0.8],
+ "episodes_per_seed": 1000, "num_seeds": 3, "mean_executed_h": 3.5, "calls_per_episode": 130,
+ "ms_per_episode": 777.0}
+JSON
+{
+  echo "sigma,strategy,params,episodes,threads,ms_per_episode,calls_per_episode,load_before,load_after"
+  echo "0,best_fixed,h=3,30,1,100.00,150,0.1,0.1"
+  echo "0,speed_cut,fraction=0.5,30,1,80.00,120,0.1,0.1"
+} > "$st/timing.csv"
+$py "$root/tools/experiments/strategies_table.py" --sweep "$st/sweep.csv" --strategies "$st/final.csv" \
+  --seed 7001 --dehp "$st/runs/p_s0_r1/eval_sampled.json" --timing "$st/timing.csv" --out "$st/out" > /dev/null
+$py - "$st/out/table.csv" <<'PY'
+import csv, sys
+rows = {r["strategy"]: r for r in csv.DictReader(open(sys.argv[1]))}
+assert set(rows) == {"best_fixed", "speed_cut", "dehp_sampled"}, rows  # no sigma 0.05 row
+assert rows["best_fixed"]["params"] == "h=3" and rows["best_fixed"]["success_mean"] == "0.7000"
+assert rows["speed_cut"]["ms_per_episode"] == "80.0", rows["speed_cut"]   # the timing pass's
+assert rows["best_fixed"]["ms_per_episode"] == "100.0"
+assert rows["dehp_sampled"]["ms_per_episode"] == "", rows["dehp_sampled"]  # no timing row
+assert abs(float(rows["dehp_sampled"]["stage2_attempt"]) - 0.8 / 0.95) < 1e-3
+PY
+grep -q "one timing pass" "$st/out/table.md" || { echo "no timing note in table.md" >&2; exit 1; }
+test -s "$st/out/pareto.png"
 echo "experiment summaries test passed"

@@ -67,8 +67,14 @@ def main():
     ap.add_argument("--strategies", help="strategies.sh final CSV (absent: no strategy rows yet)")
     ap.add_argument("--seed", required=True, type=int)
     ap.add_argument("--dehp", nargs="*", default=[])
+    ap.add_argument("--timing", help="strategies_timing.sh CSV: its ms/episode replaces each row's "
+                    "own (one short pass under one load, so the rows compare)")
+    ap.add_argument("--sigmas", default="0,0.1",
+                    help="the noise levels of the table (default 0,0.1, the issue's); rows at "
+                    "others, e.g. the Table 1 sweep's, are left out")
     ap.add_argument("--out", required=True)
     a = ap.parse_args()
+    keep = {f"{float(x):g}" for x in a.sigmas.split(",") if x}
 
     rows = []
     fixed = sweep_rows(a.sweep, a.seed, lambda r: f"fixed_h{r['h']}")
@@ -115,8 +121,18 @@ def main():
         for k, v in enumerate(attempts(stages), 1):
             row[f"stage{k}_attempt"] = v
         rows.append(row)
+    rows = [r for r in rows if r["sigma"] in keep]
     rows.sort(key=lambda r: (float(r["sigma"]), r["method"] != "best_fixed",
                              -r["success_mean"]))
+    timed = None
+    if a.timing:
+        timed = {}
+        with open(a.timing) as f:
+            for t in csv.DictReader(f):
+                timed[(f"{float(t['sigma']):g}", t["strategy"])] = t
+        for r in rows:
+            t = timed.get((r["sigma"], r["method"]))
+            r["ms_per_episode"] = float(t["ms_per_episode"]) if t else None
 
     os.makedirs(a.out, exist_ok=True)
     stage_cols = [c for c in COLUMNS if c.endswith("_attempt")]
@@ -144,8 +160,12 @@ def main():
                      f"{r['mean_executed_h']:.2f} | {r['calls_per_episode']:.1f} | {ms} |")
     note = (f"\nEvaluation seeds {a.seed}-{a.seed + 2} (1000 episodes each), never used for tuning. ± is "
             "the standard deviation over training runs where there are several, otherwise over the "
-            "evaluation seeds. ms/episode is wall time on the evaluation's threads, empty where the "
-            "binary that made the row did not record it.\n")
+            "evaluation seeds. " + (
+                f"ms/episode is wall time per episode from one timing pass ({os.path.basename(a.timing)}: "
+                "every row back to back on one pinned core and one thread, a few episodes each), "
+                "empty where that pass has no row.\n" if timed is not None else
+                "ms/episode is wall time on the evaluation's threads, empty where the "
+                "binary that made the row did not record it.\n"))
     with open(os.path.join(a.out, "table.md"), "w") as f:
         f.write("\n".join(lines) + "\n" + note)
     print("\n".join(lines))
