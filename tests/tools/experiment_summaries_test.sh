@@ -59,7 +59,9 @@ hdr="h,noise,episodes,seeds,seed,policy_crc32c,success_mean,success_std,stage1_m
 {
   echo "$hdr"
   echo "2,0,1000,3,7001,abc,0.60,0.01,0.9,0.6,0.01,0.01,500,2,200,"
+  echo "4,0,1000,3,7001,abc,0.70,0.01,0.8,0.7,0.01,0.01,450,4,120,"
   echo "3,0,1000,3,7001,abc,0.70,0.01,0.9,0.7,0.01,0.01,450,3,150,"
+  echo "8,0,1000,3,9001,abc,0.90,0.01,0.9,0.9,0.01,0.01,450,8,80,"
   echo "3,0.05,1000,3,7001,abc,0.50,0.01,0.9,0.5,0.01,0.01,450,3,150,"
 } | sed 's/,$//' > "$st/sweep.csv"
 {
@@ -75,19 +77,45 @@ JSON
   echo "sigma,strategy,params,episodes,threads,ms_per_episode,calls_per_episode,load_before,load_after"
   echo "0,best_fixed,h=3,30,1,100.00,150,0.1,0.1"
   echo "0,speed_cut,fraction=0.5,30,1,80.00,120,0.1,0.1"
+  echo "0,dehp_sampled,,30,1,70.00,130,0.1,0.1"
+  echo "0,speed_cut,fraction=0.9,30,1,60.00,120,0.1,0.1"
 } > "$st/timing.csv"
 $py "$root/tools/experiments/strategies_table.py" --sweep "$st/sweep.csv" --strategies "$st/final.csv" \
   --seed 7001 --dehp "$st/runs/p_s0_r1/eval_sampled.json" --timing "$st/timing.csv" --out "$st/out" > /dev/null
 $py - "$st/out/table.csv" <<'PY'
 import csv, sys
-rows = {r["strategy"]: r for r in csv.DictReader(open(sys.argv[1]))}
-assert set(rows) == {"best_fixed", "speed_cut", "dehp_sampled"}, rows  # no sigma 0.05 row
+table = list(csv.DictReader(open(sys.argv[1])))
+assert len(table) == 3, table  # no sigma 0.05 row, no seed 9001 cell
+rows = {r["strategy"]: r for r in table}
+assert set(rows) == {"best_fixed", "speed_cut", "dehp_sampled"}, rows
+# the tie at 0.70 goes to h = 3 (more stage progress), as in best_cell.py
 assert rows["best_fixed"]["params"] == "h=3" and rows["best_fixed"]["success_mean"] == "0.7000"
 assert rows["speed_cut"]["ms_per_episode"] == "80.0", rows["speed_cut"]   # the timing pass's
 assert rows["best_fixed"]["ms_per_episode"] == "100.0"
-assert rows["dehp_sampled"]["ms_per_episode"] == "", rows["dehp_sampled"]  # no timing row
+assert rows["dehp_sampled"]["ms_per_episode"] == "70.0", rows["dehp_sampled"]
 assert abs(float(rows["dehp_sampled"]["stage2_attempt"]) - 0.8 / 0.95) < 1e-3
 PY
+# best_cell.py --seed picks by the same rule
+[[ $($py "$root/tools/experiments/best_cell.py" --seed=7001 "$st/sweep.csv" 0 h) == 3 ]] ||
+  { echo "best_cell.py --seed=7001 did not pick h = 3" >&2; exit 1; }
+[[ $($py "$root/tools/experiments/best_cell.py" "$st/sweep.csv" 0 h) == 8 ]] ||
+  { echo "best_cell.py without --seed did not see every seed" >&2; exit 1; }
+# A timing row with other knobs than the table's is not used, and says so.
+sed -i 's/^0,speed_cut,fraction=0.5,/0,speed_cut,fraction=0.2,/' "$st/timing.csv"
+$py "$root/tools/experiments/strategies_table.py" --sweep "$st/sweep.csv" --strategies "$st/final.csv" \
+  --seed 7001 --timing "$st/timing.csv" --out "$st/out2" > /dev/null 2> "$st/err.txt"
+grep -q "other knobs" "$st/err.txt" || { echo "no warning on stale timing" >&2; exit 1; }
+$py - "$st/out2/table.csv" <<'PY'
+import csv, sys
+rows = {r["strategy"]: r for r in csv.DictReader(open(sys.argv[1]))}
+assert rows["speed_cut"]["ms_per_episode"] == "", rows["speed_cut"]
+assert rows["best_fixed"]["ms_per_episode"] == "100.0", rows["best_fixed"]
+PY
+if $py "$root/tools/experiments/strategies_table.py" --sweep "$st/sweep.csv" --seed 7001 \
+    --sigmas 0.3 --out "$st/out3" 2> "$st/err3.txt"; then
+  echo "a table without rows was written" >&2; exit 1
+fi
+grep -q "no rows at sigma" "$st/err3.txt" || { cat "$st/err3.txt" >&2; exit 1; }
 grep -q "one timing pass" "$st/out/table.md" || { echo "no timing note in table.md" >&2; exit 1; }
 test -s "$st/out/pareto.png"
 echo "experiment summaries test passed"

@@ -377,6 +377,10 @@ absl::Status RunPolicyBench(const std::vector<std::string>& args) {
                 static_cast<long long>((*policy)->model().num_parameters()));
     std::printf("   %d paired round(s) of %.1f s per figure: medians; sgemm %.1f GFLOP/s (%.1f-%.1f)\n",
                 rounds, seconds, Median(sgemms), MinOf(sgemms), MaxOf(sgemms));
+    if (want_torch && static_cast<int>(train_torch.size()) < rounds) {
+      std::printf("   torch ran in %zu of the %d rounds: its medians and ratios are over those\n",
+                  train_torch.size(), rounds);
+    }
     const std::string pkey = absl::StrCat("policy/", path);
     BenchRecord::Get().Add(pkey + "/sgemm_1024_gflops", Median(sgemms), "GFLOP/s");
     std::printf("  %6s %14s %14s %8s %13s %10s %10s\n", "batch", "ours chunks/s", "torch chunks/s",

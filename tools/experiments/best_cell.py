@@ -2,7 +2,10 @@
 """The best cell of a `dehp sweep` CSV at one noise level: highest success, ties to more stage
 progress. Prints the cell's key columns joined by commas (e.g. h_near,h_far,radius_mm).
 
-    best_cell.py SWEEP.csv SIGMA COLUMN [COLUMN ...]
+    best_cell.py [--seed=S] SWEEP.csv SIGMA COLUMN [COLUMN ...]
+
+--seed=S keeps only the cells whose first evaluation seed is S (a sweep CSV may hold cells of
+tuning and of final seeds).
 """
 import csv
 import sys
@@ -16,10 +19,18 @@ def best(rows):
 
 
 def main():
-    path, sigma, cols = sys.argv[1], float(sys.argv[2]), sys.argv[3:]
-    rows = [r for r in csv.DictReader(open(path)) if float(r["noise"]) == sigma]
+    args = sys.argv[1:]
+    seed = None
+    if args and args[0].startswith("--seed="):
+        seed = int(args.pop(0)[len("--seed="):])
+    if len(args) < 3:
+        sys.exit("usage: best_cell.py [--seed=S] SWEEP.csv SIGMA COLUMN [COLUMN ...]")
+    path, sigma, cols = args[0], float(args[1]), args[2:]
+    rows = [r for r in csv.DictReader(open(path)) if float(r["noise"]) == sigma and
+            (seed is None or int(r["seed"]) == seed)]
     if not rows:
-        sys.exit(f"best_cell.py: no rows at noise {sigma} in {path}")
+        sys.exit(f"best_cell.py: no rows at noise {sigma}"
+                 f"{'' if seed is None else f' and seed {seed}'} in {path}")
     print(",".join(best(rows)[c].replace(" ", ",") for c in cols))
 
 

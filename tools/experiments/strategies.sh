@@ -52,7 +52,7 @@ sweep=results/multi_insertion_t1/table1_sweep_$name.csv
 for s in "${strategies[@]}"; do
   if [[ $s == fixed ]]; then
     for sigma in 0 0.1; do
-      h=$(/usr/bin/python3 tools/experiments/best_cell.py "$sweep" "$sigma" h)
+      h=$(/usr/bin/python3 tools/experiments/best_cell.py --seed=7001 "$sweep" "$sigma" h)
       log "best fixed h at sigma $sigma (Table 1 sweep, $sweep): $h"
       log "$dehp sweep --task=$task --policy=$policy --strategy=fixed --strategy_args=h=$h --noises=$sigma --episodes=1000 --seeds=3 --seed=7001 --threads=$threads --out=$out/final_$name.csv"
       nice -n 5 "$dehp" sweep --task=$task --policy="$policy" --strategy=fixed --strategy_args="h=$h" \

@@ -28,6 +28,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from table1 import attempts  # noqa: E402  (one definition of the per-attempt rates)
+from best_cell import best as best_cell  # noqa: E402  (one rule for the best fixed h)
 
 # The columns, in its order (training runs and mean h are in table.md).
 COLUMNS = ["sigma", "strategy", "params", "episodes", "eval_seeds", "success_mean", "success_std",
@@ -53,6 +54,7 @@ def sweep_rows(path, seed, key):
                 "mean_executed_h": float(r["mean_executed_h"]),
                 "calls_per_episode": float(r["calls_per_episode"]),
                 "ms_per_episode": float(r["ms_per_episode"]) if r.get("ms_per_episode") else None,
+                "stage_sum": sum(stages),
             }
             for k, v in enumerate(attempts(stages), 1):
                 row[f"stage{k}_attempt"] = v
@@ -80,11 +82,15 @@ def main():
     fixed = sweep_rows(a.sweep, a.seed, lambda r: f"fixed_h{r['h']}")
     if not fixed:
         sys.exit(f"strategies_table.py: no rows with seed {a.seed} in {a.sweep}")
+    # best_cell.py's rule (highest success, ties to more stage progress), the one
+    # strategies.sh and strategies_timing.sh use to pick the h they run
     by_sigma = {}
     for r in fixed:
         by_sigma.setdefault(r["sigma"], []).append(r)
     for sigma, cells in by_sigma.items():
-        best = dict(max(cells, key=lambda r: r["success_mean"]))
+        keyed = [{"success_mean": c["success_mean"], "stage_mean": c["stage_sum"], "i": i}
+                 for i, c in enumerate(cells)]
+        best = dict(cells[best_cell(keyed)["i"]])
         best["method"] = "best_fixed"
         rows.append(best)
     if a.strategies and os.path.exists(a.strategies):
@@ -122,6 +128,8 @@ def main():
             row[f"stage{k}_attempt"] = v
         rows.append(row)
     rows = [r for r in rows if r["sigma"] in keep]
+    if not rows:
+        sys.exit(f"strategies_table.py: no rows at sigma {a.sigmas}")
     rows.sort(key=lambda r: (float(r["sigma"]), r["method"] != "best_fixed",
                              -r["success_mean"]))
     timed = None
@@ -129,9 +137,13 @@ def main():
         timed = {}
         with open(a.timing) as f:
             for t in csv.DictReader(f):
-                timed[(f"{float(t['sigma']):g}", t["strategy"])] = t
+                timed[(f"{float(t['sigma']):g}", t["strategy"], t["params"])] = t
         for r in rows:
-            t = timed.get((r["sigma"], r["method"]))
+            t = timed.get((r["sigma"], r["method"], r["params"]))
+            if t is None and any(k[:2] == (r["sigma"], r["method"]) for k in timed):
+                print(f"strategies_table.py: warning: {a.timing} times {r['method']} at sigma "
+                      f"{r['sigma']} with other knobs than '{r['params']}' (rerun "
+                      "strategies_timing.sh); its ms/episode is left empty", file=sys.stderr)
             r["ms_per_episode"] = float(t["ms_per_episode"]) if t else None
 
     os.makedirs(a.out, exist_ok=True)

@@ -9,7 +9,7 @@
 #
 #   tools/experiments/strategies_timing.sh POLICY_NAME
 #
-# Rows: the best fixed h of the Table 1 sweep and every (sigma, strategy, params) of
+# Rows: the best fixed h of the Table 1 sweep (best_cell.py at seed 7001) and every (sigma, strategy, params) of
 # final_<policy>.csv, at sigma 0 and 0.1, plus the sampled and greedy heads of DEHP run 1 at
 # each of those sigma (results/multi_insertion_t1/checkpoints/head_<policy>_s<sigma>_r1.ckpt;
 # the DEHP ablations' heads too when they exist). For a fair figure, run it on an otherwise
@@ -52,7 +52,7 @@ time_row() {
   fi
   taskset -c "$cpu" "$dehp" eval --task=$task --policy="$policy" --noise="$sigma" \
     --episodes="$episodes" --seeds=1 --seed="$seed" --threads=1 --envs=32 "$@" \
-    --out="$tmp/row.json" > "$tmp/row.txt" 2>&1 ||
+    --out="$tmp/row.json" < /dev/null > "$tmp/row.txt" 2>&1 ||
     { cat "$tmp/row.txt" >&2; echo "strategies_timing.sh: eval failed for $strategy at sigma $sigma" >&2; exit 1; }
   after=$(load1)
   /usr/bin/python3 - "$tmp/row.json" "$sigma" "$strategy" "$params" "$episodes" "$before" "$after" \
@@ -68,17 +68,23 @@ PY
 }
 
 for sigma in 0 0.1; do
-  h=$(/usr/bin/python3 tools/experiments/best_cell.py "$sweep" "$sigma" h)
-  time_row "$sigma" best_fixed "h=$h" -- --h="$h"
+  # the rule and the seed strategies.sh and strategies_table.py use; through the
+  # strategy loop, as every other row
+  h=$(/usr/bin/python3 tools/experiments/best_cell.py --seed=7001 "$sweep" "$sigma" h)
+  time_row "$sigma" best_fixed "h=$h" -- --strategy=fixed --strategy_args="h=$h"
   if [[ -f $final ]]; then
     # strategy,params of every final row at this sigma (params may hold commas, so csv)
     /usr/bin/python3 - "$final" "$sigma" > "$tmp/rows.txt" <<'PY'
 import csv, sys
 for r in csv.DictReader(open(sys.argv[1])):
-    if float(r["noise"]) == float(sys.argv[2]) and r["strategy"] != "fixed":
+    if float(r["noise"]) == float(sys.argv[2]):
         print(r["strategy"] + "\t" + r["params"])
 PY
     while IFS=$'\t' read -r strategy params; do
+      if [[ $strategy == fixed && $params == "h=$h" ]]; then  # the row just timed
+        grep "^$sigma,best_fixed," "$tmp/timing.csv" | sed 's/,best_fixed,/,fixed,/' >> "$tmp/timing.csv"
+        continue
+      fi
       # the CSV names BID's weak policy by file name; hand it the path again
       args=$(echo "$params" | sed "s|weak=[^,]*|weak=$weak|")
       time_row "$sigma" "$strategy" "$params" -- --strategy="$strategy" --strategy_args="$args"
@@ -87,6 +93,7 @@ PY
   shopt -s nullglob
   for head in results/multi_insertion_t1/checkpoints/head_${name}_s${sigma}_r1.ckpt \
       results/multi_insertion_t1/checkpoints/head_${name}_s${sigma}_r1_*.ckpt; do
+    [[ -f $head ]] || continue  # no run 1 at this sigma (yet)
     tag=$(basename "$head" .ckpt)
     ablation=${tag#head_${name}_s${sigma}_r1}
     ablation=${ablation#_}
