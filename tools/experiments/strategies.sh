@@ -12,9 +12,10 @@
 #   tools/experiments/strategies.sh POLICY_NAME [STRATEGY ...]
 #
 #   POLICY_NAME  results/multi_insertion_t1/checkpoints/NAME.ckpt
-#   STRATEGY     default all: fixed speed_cut temporal_ensemble similarity entropy queue bid
-#                (fixed: the best fixed h of the Table 1 sweep at each sigma, rerun through the
-#                strategy loop so that its wall time per episode is measured beside the others)
+#   STRATEGY     default all: speed_cut temporal_ensemble similarity entropy queue bid
+#                (also fixed: the best fixed h of the Table 1 sweep at each sigma, rerun
+#                through the strategy loop; it repeats the sweep's episodes exactly, so it is
+#                not in the default: strategies_timing.sh times the best fixed h instead)
 # env: DEHP (binary, default build/tools/dehp), THREADS (default 2),
 #      WEAK (BID's weaker policy, default results/multi_insertion_t1/checkpoints/p512.ckpt:
 #      the 120k-step checkpoint of the run that p512x240k continues).
@@ -22,7 +23,7 @@ set -euo pipefail
 name=$1
 shift
 strategies=("$@")
-[[ ${#strategies[@]} -gt 0 ]] || strategies=(fixed speed_cut temporal_ensemble similarity entropy queue bid)
+[[ ${#strategies[@]} -gt 0 ]] || strategies=(speed_cut temporal_ensemble similarity entropy queue bid)
 dehp=${DEHP:-build/tools/dehp}
 threads=${THREADS:-2}
 weak=${WEAK:-results/multi_insertion_t1/checkpoints/p512.ckpt}
