@@ -85,8 +85,9 @@ PY
         grep "^$sigma,best_fixed," "$tmp/timing.csv" | sed 's/,best_fixed,/,fixed,/' >> "$tmp/timing.csv"
         continue
       fi
-      # the CSV names BID's weak policy by file name; hand it the path again
-      args=$(echo "$params" | sed "s|weak=[^,]*|weak=$weak|")
+      # the CSV writes knobs space-separated and names BID's weak policy by file name:
+      # commas for --strategy_args, and the weak policy's path again
+      args=$(echo "$params" | tr ' ' ',' | sed "s|weak=[^,]*|weak=$weak|")
       time_row "$sigma" "$strategy" "$params" -- --strategy="$strategy" --strategy_args="$args"
     done < "$tmp/rows.txt"
   fi
