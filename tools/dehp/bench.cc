@@ -285,10 +285,10 @@ absl::Status RunPolicyBench(const std::vector<std::string>& args) {
   const bool want_torch = absl::GetFlag(FLAGS_torch) != "off" &&
                           std::system("/usr/bin/python3 -c 'import torch' >/dev/null 2>&1") == 0;
 
-  const double sgemm = SgemmGflops(seconds);
-  BenchRecord::Get().Add("policy/sgemm_1024_gflops", sgemm, "GFLOP/s");
-  std::printf("single-thread sgemm 1024^3 (%s): %.1f GFLOP/s\n",
-              nn::HaveBlas() && gemm != "eigen" ? "OpenBLAS" : "Eigen", sgemm);
+  // The sgemm reference is measured in every round, beside the figures it scales.
+  std::vector<double> all_sgemms;
+  std::printf("single-thread sgemm 1024^3 reference: %s, measured in each round\n",
+              nn::HaveBlas() && gemm != "eigen" ? "OpenBLAS" : "Eigen");
   if (avx2) {
     std::printf(
         "isa: avx2 (an AVX2 machine emulated: our AVX2 kernel, OpenBLAS Haswell kernels for "
@@ -348,14 +348,15 @@ absl::Status RunPolicyBench(const std::vector<std::string>& args) {
       }
       const double sg = SgemmGflops(seconds);
       sgemms.push_back(sg);
+      all_sgemms.push_back(sg);
       for (int b : batches) {
         diffusion::ChunkSampler sampler(policy->get());
         std::vector<Rng> rngs;
         for (int i = 0; i < b; ++i) rngs.emplace_back(7, i);
         MatrixF chunks;
         const double rate =
-            b * CallsPerSecond(
-                    [&] { sampler.SampleDdim(obs[b], absl::MakeSpan(rngs), &chunks); }, seconds);
+            b * CallsPerSecond([&] { sampler.SampleDdim(obs[b], absl::MakeSpan(rngs), &chunks); },
+                               seconds);
         ours[b].push_back(rate);
         share[b].push_back(rate * flops / 1e9 / sg);
         const auto it = torch.sample.find(b);
@@ -375,8 +376,9 @@ absl::Status RunPolicyBench(const std::vector<std::string>& args) {
                 std::string(path).c_str(), m.mlp_dims(0), m.mlp_dims_size(), shape.obs_dim,
                 shape.action_dim, shape.horizon, k,
                 static_cast<long long>((*policy)->model().num_parameters()));
-    std::printf("   %d paired round(s) of %.1f s per figure: medians; sgemm %.1f GFLOP/s (%.1f-%.1f)\n",
-                rounds, seconds, Median(sgemms), MinOf(sgemms), MaxOf(sgemms));
+    std::printf(
+        "   %d paired round(s) of %.1f s per figure: medians; sgemm %.1f GFLOP/s (%.1f-%.1f)\n",
+        rounds, seconds, Median(sgemms), MinOf(sgemms), MaxOf(sgemms));
     if (want_torch && static_cast<int>(train_torch.size()) < rounds) {
       std::printf("   torch ran in %zu of the %d rounds: its medians and ratios are over those\n",
                   train_torch.size(), rounds);
@@ -416,6 +418,8 @@ absl::Status RunPolicyBench(const std::vector<std::string>& args) {
       std::printf("  train step (batch %d): ours %.0f samples/s\n\n", tb, Median(train));
     }
   }
+  // every round of every config: the figure earlier records carry under this name
+  BenchRecord::Get().Add("policy/sgemm_1024_gflops", Median(all_sgemms), "GFLOP/s");
   return absl::OkStatus();
 }
 

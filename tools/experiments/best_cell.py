@@ -11,11 +11,15 @@ import csv
 import sys
 
 
+def rank(r):
+    """The rule's key for one sweep CSV row: success_mean, then the sum of stage*_mean."""
+    return (float(r["success_mean"]),
+            sum(float(v) for k, v in r.items() if k.startswith("stage") and k.endswith("_mean")))
+
+
 def best(rows):
     """The rule: highest success_mean, ties to the larger sum of stage*_mean."""
-    stages = lambda r: sum(float(v) for k, v in r.items()
-                           if k.startswith("stage") and k.endswith("_mean"))
-    return max(rows, key=lambda r: (float(r["success_mean"]), stages(r)))
+    return max(rows, key=rank)
 
 
 def main():

@@ -28,7 +28,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from table1 import attempts  # noqa: E402  (one definition of the per-attempt rates)
-from best_cell import best as best_cell  # noqa: E402  (one rule for the best fixed h)
+from best_cell import rank  # noqa: E402  (one rule for the best fixed h)
 
 # The columns, in its order (training runs and mean h are in table.md).
 COLUMNS = ["sigma", "strategy", "params", "episodes", "eval_seeds", "success_mean", "success_std",
@@ -54,7 +54,7 @@ def sweep_rows(path, seed, key):
                 "mean_executed_h": float(r["mean_executed_h"]),
                 "calls_per_episode": float(r["calls_per_episode"]),
                 "ms_per_episode": float(r["ms_per_episode"]) if r.get("ms_per_episode") else None,
-                "stage_sum": sum(stages),
+                "rank": rank(r),
             }
             for k, v in enumerate(attempts(stages), 1):
                 row[f"stage{k}_attempt"] = v
@@ -88,9 +88,7 @@ def main():
     for r in fixed:
         by_sigma.setdefault(r["sigma"], []).append(r)
     for sigma, cells in by_sigma.items():
-        keyed = [{"success_mean": c["success_mean"], "stage_mean": c["stage_sum"], "i": i}
-                 for i, c in enumerate(cells)]
-        best = dict(cells[best_cell(keyed)["i"]])
+        best = dict(max(cells, key=lambda c: c["rank"]))
         best["method"] = "best_fixed"
         rows.append(best)
     if a.strategies and os.path.exists(a.strategies):
