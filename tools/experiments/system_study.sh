@@ -72,6 +72,8 @@ name=policy_$level
 mkdir -p "$work" "$out/checkpoints"
 log() { echo "[$(date +%T)] $*" | tee -a "$out/commands.log"; }
 run() { log "$*"; "$@"; }
+# shellcheck source=tools/experiments/dehp_run_lib.sh
+source tools/experiments/dehp_run_lib.sh
 
 # 1-2. Demonstrations and the frozen base policy. The committed frozen policy
 # stands on its own: with it present and no pretraining state in work/ (a fresh
@@ -131,28 +133,15 @@ if [[ -f $dout/train.done ]]; then
   log "DEHP run $tag finished earlier ($dout/train.done): training skipped"
   [[ -f $head ]] || { log "$dout/train.done is there but $head is not: restore it from git"; exit 1; }
 else
-  # `dehp train` resumes an unfinished run and returns at once for a finished
-  # one; it exits 0 when interrupted too, so its last line says which it was.
   steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
-  run "$dehp" train --task=$task --noise=0 --policy="$policy" --config="$cfg" --out="$dwork" \
-    --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" | tee "$dwork.log"
-  tail -n 1 "$dwork.log" | grep -Eq "^train: (training done|done)" ||
-    { log "training did not finish ($(tail -n 1 "$dwork.log")); rerun to resume"; exit 1; }
+  dehp_train "$dwork.log" "$dehp" train --task=$task --noise=0 --policy="$policy" --config="$cfg" \
+    --out="$dwork" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" || exit 1
   cp "$dwork/run/metrics.jsonl" "$dout/metrics.jsonl"
   cp "$dwork/run/head.ckpt" "$head.tmp" && mv "$head.tmp" "$head"
   touch "$dout/train.done"
 fi
-for mode in sampled greedy; do
-  [[ -f $dout/eval_$mode.json ]] && continue
-  greedy=(); [[ $mode == greedy ]] && greedy=(--greedy)
-  run "$dehp" eval --task=$task --noise=0 --policy="$policy" --head="$head" "${greedy[@]}" \
-    --episodes="$episodes" --seeds="$seeds" --seed=7001 --threads="$threads" \
-    --out="$dout/eval_$mode.partial.json" | tee "$dout/eval_$mode.txt"
-  for f in "$dout"/eval_$mode.partial*; do
-    b=$(basename "$f")
-    mv "$f" "$dout/${b/.partial/}"
-  done
-done
+dehp_eval_heads "$dout" "$head" "$dehp" eval --task=$task --noise=0 --policy="$policy" \
+  --episodes="$episodes" --seeds="$seeds" --seed=7001 --threads="$threads"
 run "$py" tools/experiments/plot_dehp_curve.py "$dout/learning_curve.png" "$dout/metrics.jsonl" \
   --title "$system, sigma 0, run $run"
 

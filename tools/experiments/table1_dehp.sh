@@ -35,6 +35,8 @@ work=$base/work/dehp_$tag
 mkdir -p "$out" "$base/checkpoints" "$base/work"
 log() { echo "[$(date +%T)] $*" | tee -a "$out/commands.log"; }
 run() { log "$*"; "$@"; }
+# shellcheck source=tools/experiments/dehp_run_lib.sh
+source tools/experiments/dehp_run_lib.sh
 
 cfg=$out/train.textproto
 if [[ ! -f $cfg ]]; then
@@ -69,13 +71,8 @@ if [[ ! -f $out/train.done ]]; then
     log "resuming from the carried-over $(ls "$out"/carry/ckpt-*.ckpt | tail -n 1)"
   fi
   if [[ ! -f $work/train.done ]]; then
-    # `dehp train` exits 0 when interrupted too: its last line says whether the
-    # run finished ("train: training done ...", or "train: done" for a run that
-    # had finished before).
-    run "$dehp" train --task=$task --noise="$sigma" --policy="$policy" --config="$cfg" \
-      --out="$work" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" | tee "$work.train.log"
-    tail -n 1 "$work.train.log" | grep -Eq "^train: (training done|done)" ||
-      { log "training did not finish ($(tail -n 1 "$work.train.log")); rerun to resume"; exit 1; }
+    dehp_train "$work.train.log" "$dehp" train --task=$task --noise="$sigma" --policy="$policy" \
+      --config="$cfg" --out="$work" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" || exit 1
     touch "$work/train.done"
   fi
   cp "$work/run/metrics.jsonl" "$out/metrics.jsonl"
@@ -83,14 +80,8 @@ if [[ ! -f $out/train.done ]]; then
   touch "$out/train.done"
 fi
 head=$base/checkpoints/head_$tag.ckpt
-for mode in sampled greedy; do
-  [[ -f $out/eval_$mode.json ]] && continue
-  greedy=(); [[ $mode == greedy ]] && greedy=(--greedy)
-  run "$dehp" eval --task=$task --noise="$sigma" --policy="$policy" --head="$head" "${greedy[@]}" \
-    --episodes="${EVAL_EPISODES:-1000}" --seeds="${EVAL_SEEDS:-3}" --seed=7001 --threads=2 \
-    --out="$out/eval_$mode.partial.json" | tee "$out/eval_$mode.txt"
-  for f in "$out"/eval_$mode.partial*; do mv "$f" "${f/.partial/}"; done
-done
+dehp_eval_heads "$out" "$head" "$dehp" eval --task=$task --noise="$sigma" --policy="$policy" \
+  --episodes="${EVAL_EPISODES:-1000}" --seeds="${EVAL_SEEDS:-3}" --seed=7001 --threads=2
 run /usr/bin/python3 tools/experiments/plot_dehp_curve.py "$out/learning_curve.png" \
   "$out/metrics.jsonl" --title "multi_insertion (Table 1 task), sigma $sigma, run $run"
 log "done $tag"

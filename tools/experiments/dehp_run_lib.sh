@@ -1,0 +1,37 @@
+# The DEHP training and evaluation steps that table1_dehp.sh and system_study.sh
+# share. Source it from the repository root after defining `log MESSAGE` (append to
+# the experiment's commands.log) and `run COMMAND...` (log, then run).
+
+# dehp_train LOG COMMAND...: runs a `dehp train` command, its output copied to
+# LOG. `dehp train` resumes an unfinished run, returns at once for a finished one,
+# and exits 0 when interrupted too, so its last line says which it was: returns 1,
+# having logged why, unless that line says the run finished.
+dehp_train() {
+  local train_log=$1
+  shift
+  run "$@" | tee "$train_log"
+  tail -n 1 "$train_log" | grep -Eq "^train: (training done|done)" ||
+    { log "training did not finish ($(tail -n 1 "$train_log")); rerun to resume"; return 1; }
+}
+
+# dehp_eval_heads DIR HEAD COMMAND...: the sampled, then the greedy head through a
+# `dehp eval` command that lacks --head, --greedy and --out. Each writes
+# DIR/eval_MODE.partial.json (and its heatmaps), renamed to eval_MODE.* only when
+# the evaluation is complete, so a finished mode is skipped on a rerun and an
+# interrupted one starts again.
+dehp_eval_heads() {
+  local dir=$1 head=$2
+  shift 2
+  local mode f b
+  for mode in sampled greedy; do
+    [[ -f $dir/eval_$mode.json ]] && continue
+    local greedy=()
+    [[ $mode == greedy ]] && greedy=(--greedy)
+    run "$@" --head="$head" "${greedy[@]}" --out="$dir/eval_$mode.partial.json" |
+      tee "$dir/eval_$mode.txt"
+    for f in "$dir"/eval_$mode.partial*; do
+      b=$(basename "$f")
+      mv "$f" "$dir/${b/.partial/}"
+    done
+  done
+}
