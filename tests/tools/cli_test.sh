@@ -99,4 +99,24 @@ for key in ["policy/configs/policy_512x3.textproto/batch1/ours_chunks_per_s",
             "policy/configs/policy_512x3.textproto/sgemm_1024_gflops"]:
     assert names.get(key, 0) > 0, (key, names)
 PY
+# With torch, each round pairs ours with torch at the same batch: the ratio of the
+# two medians (over 2 rounds, the mediant of the two rounds' ratios) lies within the
+# recorded range of the per-round ratios, batch by batch.
+"$dehp" bench policy --configs=configs/policy_512x3.textproto --batches=1,4 --seconds=0.05 \
+  --rounds=2 --torch=auto --record="$work/bench_torch.json" > "$work/bench_torch.txt"
+if grep -q "torch ran in\|torch: not measured" "$work/bench_torch.txt"; then
+  echo "bench policy ran without torch in some round:"; cat "$work/bench_torch.txt"; exit 1
+fi
+/usr/bin/python3 - "$work/bench_torch.json" << 'PY'
+import json, sys
+f = {x["name"]: x["value"] for x in json.load(open(sys.argv[1]))["figures"]}
+p = "policy/configs/policy_512x3.textproto"
+for b in (1, 4):
+    k = f"{p}/batch{b}"
+    ours, torch = f[f"{k}/ours_chunks_per_s"], f[f"{k}/torch_chunks_per_s"]
+    lo, mid, hi = (f[f"{k}/ratio_to_torch{s}"] for s in ("_min", "", "_max"))
+    assert torch > 0 and lo <= mid <= hi, (b, lo, mid, hi)
+    assert lo * (1 - 1e-4) <= ours / torch <= hi * (1 + 1e-4), (b, ours / torch, lo, hi)
+assert f[f"{p}/train_ratio_to_torch"] > 0
+PY
 echo "cli_test: OK"
