@@ -2,7 +2,8 @@
 # tools/experiments/demo_scale.py and async_vs_sync.py on small synthetic
 # inputs: demo_scale keeps only sigma 0 rows, puts the demos column first and
 # refuses a missing table; async_vs_sync compares every run at the fewest env
-# steps any run reached and averages its last fifth.
+# steps any run reached and averages its last fifth. Also tools/experiments/queue.sh
+# in a fake checkout (order, private copies, the stop at a failing step).
 set -euo pipefail
 root=$1
 py=/usr/bin/python3
@@ -118,4 +119,47 @@ fi
 grep -q "no rows at sigma" "$st/err3.txt" || { cat "$st/err3.txt" >&2; exit 1; }
 grep -q "one timing pass" "$st/out/table.md" || { echo "no timing note in table.md" >&2; exit 1; }
 test -s "$st/out/pareto.png"
+# queue.sh runs each step from a private copy of tools/experiments/ (so an edit
+# of the working tree mid-run changes nothing), in order, with ABLATION set per
+# ablation run, and stops at the first failing step. Here in a fake checkout
+# whose step scripts only record how they were called.
+fake=$work/fake_repo
+mkdir -p "$fake/tools/experiments"
+cp "$root/tools/experiments/queue.sh" "$fake/tools/experiments/"
+cat > "$fake/tools/experiments/strategies.sh" <<'SH'
+#!/usr/bin/env bash
+echo "strategies $0 $*" >> "$DEHP_ROOT/ran.txt"
+echo 'echo "EDITED $0" >> "$DEHP_ROOT/ran.txt"' >> "$DEHP_ROOT/tools/experiments/table1_dehp.sh"
+SH
+cat > "$fake/tools/experiments/table1_dehp.sh" <<'SH'
+#!/usr/bin/env bash
+echo "table1_dehp ${ABLATION:-none} $*" >> "$DEHP_ROOT/ran.txt"
+SH
+cat > "$fake/tools/experiments/system_study.sh" <<'SH'
+#!/usr/bin/env bash
+echo "system_study $*" >> "$DEHP_ROOT/ran.txt"
+exit 3
+SH
+touch "$fake/tools/experiments/demo_scale.sh" "$fake/tools/experiments/x.py"
+chmod +x "$fake"/tools/experiments/*.sh
+printf '#!/bin/sh\n' > "$work/fake_dehp" && chmod +x "$work/fake_dehp"
+if DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" > "$work/queue.txt" 2>&1; then
+  echo "FAIL: queue.sh went on past a failing step" >&2; exit 1
+fi
+grep -q "queue: bimanual failed" "$work/queue.txt" || { cat "$work/queue.txt" >&2; exit 1; }
+grep -q "^strategies $work/dehp-queue\.[^/]*/strategies.sh p512x240k speed_cut" "$fake/ran.txt" ||
+  { echo "FAIL: strategies did not run from the copy:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
+grep -q EDITED "$fake/ran.txt" && { echo "FAIL: the edited working-tree script ran" >&2; exit 1; }
+[[ $(grep -c "^table1_dehp " "$fake/ran.txt") == 4 ]] && grep -q "^table1_dehp warm_h3 p512x240k 0 1$" "$fake/ran.txt" ||
+  { echo "FAIL: the four ablations:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
+grep -q "^system_study bimanual_insertion$" "$fake/ran.txt" && ! grep -q demo_scale "$work/queue.txt" ||
+  { echo "FAIL: the queue did not stop at the failing step" >&2; cat "$work/queue.txt" >&2; exit 1; }
+# FIRST_STEP skips the earlier steps; an unknown one is refused.
+rm "$fake/ran.txt"
+DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" bimanual > /dev/null 2>&1 || true
+[[ $(cat "$fake/ran.txt") == "system_study bimanual_insertion" ]] ||
+  { echo "FAIL: FIRST_STEP:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
+if "$fake/tools/experiments/queue.sh" no_such_step > /dev/null 2>&1; then
+  echo "FAIL: an unknown step was accepted" >&2; exit 1
+fi
 echo "experiment summaries test passed"

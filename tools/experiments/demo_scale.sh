@@ -17,6 +17,7 @@
 # About 8 CPU-hours per size on 2 cores (results/PLAN.md, row 15).
 # env: DEHP (binary, default build/tools/dehp), THREADS (default 2), PYTHON.
 set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)  # its sibling scripts (a queue runs copies)
 dehp=${DEHP:-build/tools/dehp}
 py=${PYTHON:-/usr/bin/python3}
 threads=${THREADS:-2}
@@ -56,7 +57,7 @@ for n in ${sizes//,/ }; do
     sweep=$out/sweep_d$n.csv
     run "$dehp" sweep --task=$task --policy="$ckpt" --hs=1,2,3,4,6,8,12,16 --noises=0 \
       --episodes=1000 --seeds=3 --seed=7001 --threads="$threads" --out="$sweep"
-    [[ -f $t1/dehp/${name}_s0_r1/eval_greedy.json ]] || run tools/experiments/table1_dehp.sh "$name" 0 1
+    [[ -f $t1/dehp/${name}_s0_r1/eval_greedy.json ]] || run "$here/table1_dehp.sh" "$name" 0 1
   fi
   # This size's DEHP runs at sigma 0 (not the ablations, whose tags go on).
   evals=()

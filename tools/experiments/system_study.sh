@@ -33,9 +33,14 @@
 #      smoke runs DEMOS, POLICY_CONFIG, PRETRAIN_STEPS (default the policy config's),
 #      HS, EPISODES / SEEDS (sweep and evaluations, default 1000 / 3), TRAIN_CONFIG,
 #      STEPS (DEHP iterations, default the train config's), OUT (default
-#      results/<system dir>).
+#      results/<system dir>), DEHP_ROOT (the repository to run in, default this
+#      script's).
 set -euo pipefail
-cd "$(dirname "$0")/../.."  # paths below are relative to the repository root
+here=$(cd "$(dirname "$0")" && pwd)
+# Paths below are relative to the repository root: DEHP_ROOT when set (a queue
+# runs a copy of this script from elsewhere, tools/experiments/queue.sh), else
+# the checkout this script is in.
+cd "${DEHP_ROOT:-$here/../..}"
 system=${1:-}
 run=${2:-1}
 dehp=${DEHP:-build/tools/dehp}
@@ -73,7 +78,7 @@ mkdir -p "$work" "$out/checkpoints"
 log() { echo "[$(date +%T)] $*" | tee -a "$out/commands.log"; }
 run() { log "$*"; "$@"; }
 # shellcheck source=tools/experiments/dehp_run_lib.sh
-source tools/experiments/dehp_run_lib.sh
+source "$here/dehp_run_lib.sh"
 
 # 1-2. Demonstrations and the frozen base policy. The committed frozen policy
 # stands on its own: with it present and no pretraining state in work/ (a fresh

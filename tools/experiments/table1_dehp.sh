@@ -36,7 +36,7 @@ mkdir -p "$out" "$base/checkpoints" "$base/work"
 log() { echo "[$(date +%T)] $*" | tee -a "$out/commands.log"; }
 run() { log "$*"; "$@"; }
 # shellcheck source=tools/experiments/dehp_run_lib.sh
-source tools/experiments/dehp_run_lib.sh
+source "$(dirname "$0")/dehp_run_lib.sh"  # beside this script (a queue runs a copy)
 
 cfg=$out/train.textproto
 if [[ ! -f $cfg ]]; then
