@@ -140,7 +140,7 @@ cat > "$fake/tools/experiments/system_study.sh" <<'SH'
 echo "system_study $*" >> "$DEHP_ROOT/ran.txt"
 exit 3
 SH
-touch "$fake/tools/experiments/demo_scale.sh" "$fake/tools/experiments/x.py"
+touch "$fake/tools/experiments/demo_scale.sh"
 chmod +x "$fake"/tools/experiments/*.sh
 printf '#!/bin/sh\n' > "$work/fake_dehp" && chmod +x "$work/fake_dehp"
 if DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" > "$work/queue.txt" 2>&1; then
@@ -159,7 +159,23 @@ rm "$fake/ran.txt"
 DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" bimanual > /dev/null 2>&1 || true
 [[ $(cat "$fake/ran.txt") == "system_study bimanual_insertion" ]] ||
   { echo "FAIL: FIRST_STEP:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
-if "$fake/tools/experiments/queue.sh" no_such_step > /dev/null 2>&1; then
+if DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" no_such_step \
+    > "$work/queue_bad.txt" 2>&1; then
   echo "FAIL: an unknown step was accepted" >&2; exit 1
 fi
+grep -q "no step 'no_such_step'" "$work/queue_bad.txt" || { cat "$work/queue_bad.txt" >&2; exit 1; }
+# A failing ablation other than the last stops the queue with its status.
+cat > "$fake/tools/experiments/table1_dehp.sh" <<'SH'
+#!/usr/bin/env bash
+echo "table1_dehp ${ABLATION:-none} $*" >> "$DEHP_ROOT/ran.txt"
+[[ $ABLATION != obs_only ]] || exit 5
+SH
+rm "$fake/ran.txt"
+rc=0
+DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" ablations \
+  > "$work/queue_abl.txt" 2>&1 || rc=$?
+[[ $rc == 5 && $(cat "$fake/ran.txt") == "table1_dehp obs_only p512x240k 0 1" ]] ||
+  { echo "FAIL: a failed first ablation (rc $rc):" >&2; cat "$fake/ran.txt" "$work/queue_abl.txt" >&2; exit 1; }
+grep -q "ablations failed with status 5" "$work/queue_abl.txt" || { cat "$work/queue_abl.txt" >&2; exit 1; }
+ls "$work"/dehp-queue.* > /dev/null 2>&1 && { echo "FAIL: the queue left its copy behind" >&2; exit 1; }
 echo "experiment summaries test passed"

@@ -4,12 +4,13 @@
 
 # dehp_train LOG COMMAND...: runs a `dehp train` command, its output copied to
 # LOG. `dehp train` resumes an unfinished run, returns at once for a finished one,
-# and exits 0 when interrupted too, so its last line says which it was: returns 1,
-# having logged why, unless that line says the run finished.
+# and exits 0 when interrupted too, so its last line says which it was: returns
+# the command's status if it failed, else 1, having logged why, unless that line
+# says the run finished.
 dehp_train() {
   local train_log=$1
   shift
-  run "$@" | tee "$train_log"
+  run "$@" | tee "$train_log" || return  # a failed `dehp train` keeps its exit status
   tail -n 1 "$train_log" | grep -Eq "^train: (training done|done)" ||
     { log "training did not finish ($(tail -n 1 "$train_log")); rerun to resume"; return 1; }
 }

@@ -57,7 +57,7 @@ for n in ${sizes//,/ }; do
     sweep=$out/sweep_d$n.csv
     run "$dehp" sweep --task=$task --policy="$ckpt" --hs=1,2,3,4,6,8,12,16 --noises=0 \
       --episodes=1000 --seeds=3 --seed=7001 --threads="$threads" --out="$sweep"
-    [[ -f $t1/dehp/${name}_s0_r1/eval_greedy.json ]] || run "$here/table1_dehp.sh" "$name" 0 1
+    [[ -f $t1/dehp/${name}_s0_r1/eval_greedy.json ]] || ABLATION= run "$here/table1_dehp.sh" "$name" 0 1
   fi
   # This size's DEHP runs at sigma 0 (not the ablations, whose tags go on).
   evals=()

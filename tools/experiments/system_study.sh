@@ -140,7 +140,7 @@ if [[ -f $dout/train.done ]]; then
 else
   steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
   dehp_train "$dwork.log" "$dehp" train --task=$task --noise=0 --policy="$policy" --config="$cfg" \
-    --out="$dwork" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" || exit 1
+    --out="$dwork" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" || exit
   cp "$dwork/run/metrics.jsonl" "$dout/metrics.jsonl"
   cp "$dwork/run/head.ckpt" "$head.tmp" && mv "$head.tmp" "$head"
   touch "$dout/train.done"

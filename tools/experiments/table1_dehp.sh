@@ -72,7 +72,7 @@ if [[ ! -f $out/train.done ]]; then
   fi
   if [[ ! -f $work/train.done ]]; then
     dehp_train "$work.train.log" "$dehp" train --task=$task --noise="$sigma" --policy="$policy" \
-      --config="$cfg" --out="$work" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" || exit 1
+      --config="$cfg" --out="$work" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" || exit
     touch "$work/train.done"
   fi
   cp "$work/run/metrics.jsonl" "$out/metrics.jsonl"
