@@ -37,7 +37,8 @@ PY
 grep -q -- "--policy=$work/out/checkpoints/policy_tilted.ckpt" "$work/out/commands.log" ||
   { echo "FAIL: the runs did not use the committed policy" >&2; exit 1; }
 for f in checkpoints/policy_tilted.ckpt checkpoints/head_tilted_s0_r1.ckpt table.md \
-    dehp/tilted_s0_r1/learning_curve.png dehp/tilted_s0_r1/metrics.jsonl; do
+    dehp/tilted_s0_r1/learning_curve.png dehp/tilted_s0_r1/metrics.jsonl \
+    dehp/tilted_s0_r1/train_eval.jsonl; do
   [[ -s $work/out/$f ]] || { echo "FAIL: no $f" >&2; exit 1; }
 done
 [[ -f $work/out/dehp/tilted_s0_r1/train.done ]] || { echo "FAIL: no train.done marker" >&2; exit 1; }

@@ -36,3 +36,16 @@ dehp_eval_heads() {
     done
   done
 }
+
+# dehp_keep_training RUN_DIR OUT HEAD: a finished run's files that are committed,
+# from RUN_DIR (`dehp train --out=X` writes X/run/): metrics.jsonl and the
+# in-training evaluations (eval.jsonl, as OUT/train_eval.jsonl) into OUT, the
+# head to HEAD (whole or not at all), then OUT/train.done, which tells a checkout
+# without work/ that training finished.
+dehp_keep_training() {
+  local run_dir=$1 out=$2 head=$3
+  cp "$run_dir/metrics.jsonl" "$out/metrics.jsonl"
+  if [[ -f $run_dir/eval.jsonl ]]; then cp "$run_dir/eval.jsonl" "$out/train_eval.jsonl"; fi
+  cp "$run_dir/head.ckpt" "$head.tmp" && mv "$head.tmp" "$head"
+  touch "$out/train.done"
+}

@@ -141,9 +141,7 @@ else
   steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
   dehp_train "$dwork.log" "$dehp" train --task=$task --noise=0 --policy="$policy" --config="$cfg" \
     --out="$dwork" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" || exit
-  cp "$dwork/run/metrics.jsonl" "$dout/metrics.jsonl"
-  cp "$dwork/run/head.ckpt" "$head.tmp" && mv "$head.tmp" "$head"
-  touch "$dout/train.done"
+  dehp_keep_training "$dwork/run" "$dout" "$head"
 fi
 dehp_eval_heads "$dout" "$head" "$dehp" eval --task=$task --noise=0 --policy="$policy" \
   --episodes="$episodes" --seeds="$seeds" --seed=7001 --threads="$threads"

@@ -75,9 +75,7 @@ if [[ ! -f $out/train.done ]]; then
       --config="$cfg" --out="$work" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" || exit
     touch "$work/train.done"
   fi
-  cp "$work/run/metrics.jsonl" "$out/metrics.jsonl"
-  cp "$work/run/head.ckpt" "$base/checkpoints/head_$tag.ckpt"
-  touch "$out/train.done"
+  dehp_keep_training "$work/run" "$out" "$base/checkpoints/head_$tag.ckpt"
 fi
 head=$base/checkpoints/head_$tag.ckpt
 dehp_eval_heads "$out" "$head" "$dehp" eval --task=$task --noise="$sigma" --policy="$policy" \
