@@ -119,6 +119,68 @@ fi
 grep -q "no rows at sigma" "$st/err3.txt" || { cat "$st/err3.txt" >&2; exit 1; }
 grep -q "one timing pass" "$st/out/table.md" || { echo "no timing note in table.md" >&2; exit 1; }
 test -s "$st/out/pareto.png"
+# strategies_timing.sh in a fake checkout, with a fake dehp that records its arguments and
+# writes the two figures the pass reads: one row for the best fixed h of the sweep (at seed
+# 7001 only), one per final row (the best fixed h's own final row copied, BID's weak policy
+# named by its path again), two per run-1 head (ablations included); --if-incomplete then
+# runs nothing, and a new head makes it time every row again.
+tf=$work/timing_repo
+mkdir -p "$tf/tools/experiments" "$tf/results/multi_insertion_t1/checkpoints" "$tf/results/horizon_strategies"
+cp "$root/tools/experiments/strategies_timing.sh" "$root/tools/experiments/best_cell.py" "$tf/tools/experiments/"
+ck=$tf/results/multi_insertion_t1/checkpoints
+touch "$ck/p.ckpt" "$ck/head_p_s0_r1.ckpt" "$ck/head_p_s0_r1_obs_only.ckpt" "$ck/head_p_s0_r2.ckpt"
+{
+  echo "h,noise,episodes,seeds,seed,success_mean,stage1_mean"
+  echo "3,0,1000,3,7001,0.80,0.9"
+  echo "4,0,1000,3,7001,0.70,0.9"
+  echo "4,0,300,1,9001,0.99,0.9"
+  echo "2,0.1,1000,3,7001,0.50,0.9"
+  echo "3,0.1,1000,3,7001,0.40,0.9"
+} > "$tf/results/multi_insertion_t1/table1_sweep_p.csv"
+{
+  echo "strategy,params,noise,success_mean"
+  echo "speed_cut,fraction=0.95 min_h=1,0,0.6"
+  echo "fixed,h=3,0,0.8"
+  echo "bid,n=8 h=3 weak=p512.ckpt,0.1,0.3"
+} > "$tf/results/horizon_strategies/final_p.csv"
+cat > "$work/timing_dehp" <<'SH'
+#!/bin/sh
+echo "$*" >> "$CALLS"
+for a in "$@"; do case $a in --out=*) out=${a#--out=} ;; esac; done
+echo '{"ms_per_episode": 12.5, "calls_per_episode": 100}' > "$out"
+SH
+chmod +x "$work/timing_dehp"
+(cd "$tf" && CALLS=$work/calls.txt DEHP=$work/timing_dehp EPISODES=2 CPU=0 \
+  tools/experiments/strategies_timing.sh p > "$work/timing.txt" 2>&1) ||
+  { cat "$work/timing.txt" >&2; exit 1; }
+$py - "$tf/results/horizon_strategies/timing_p.csv" "$work/calls.txt" <<'PY'
+import csv, sys
+rows = [(r["sigma"], r["strategy"], r["params"]) for r in csv.DictReader(open(sys.argv[1]))]
+assert rows == [("0", "best_fixed", "h=3"), ("0", "speed_cut", "fraction=0.95 min_h=1"),
+                ("0", "fixed", "h=3"), ("0", "dehp_sampled", ""), ("0", "dehp_greedy", ""),
+                ("0", "dehp_obs_only_sampled", ""), ("0", "dehp_obs_only_greedy", ""),
+                ("0.1", "best_fixed", "h=2"), ("0.1", "bid", "n=8 h=3 weak=p512.ckpt")], rows
+calls = open(sys.argv[2]).read().splitlines()
+assert len(calls) == 8, calls  # the fixed final row is the best fixed h's, not timed twice
+assert "--strategy=fixed --strategy_args=h=3" in calls[0] and "--noise=0 " in calls[0], calls[0]
+assert "--strategy_args=fraction=0.95,min_h=1" in calls[1], calls[1]
+assert calls[3].endswith("--greedy --out=" + calls[3].split("--out=")[1]) and "head_p_s0_r1.ckpt" in calls[3]
+assert "head_p_s0_r1_obs_only.ckpt" in calls[4] and "--greedy" not in calls[4], calls[4]
+assert "--strategy_args=n=8,h=3,weak=results/multi_insertion_t1/checkpoints/p512.ckpt" in calls[7], calls[7]
+PY
+rm "$work/calls.txt"
+(cd "$tf" && CALLS=$work/calls.txt DEHP=$work/timing_dehp tools/experiments/strategies_timing.sh \
+  --if-incomplete p > "$work/timing2.txt" 2>&1) || { cat "$work/timing2.txt" >&2; exit 1; }
+[[ ! -e $work/calls.txt ]] && grep -q "already times all 9 rows" "$work/timing2.txt" ||
+  { echo "FAIL: --if-incomplete timed a complete pass again" >&2; cat "$work/timing2.txt" >&2; exit 1; }
+touch "$ck/head_p_s0.1_r1.ckpt"
+(cd "$tf" && CALLS=$work/calls.txt DEHP=$work/timing_dehp EPISODES=2 CPU=0 \
+  tools/experiments/strategies_timing.sh --if-incomplete p > "$work/timing3.txt" 2>&1) ||
+  { cat "$work/timing3.txt" >&2; exit 1; }
+[[ $(wc -l < "$work/calls.txt") == 10 ]] && grep -q "lacks sigma 0.1 dehp_sampled" "$work/timing3.txt" ||
+  { echo "FAIL: a new head did not start a whole new pass" >&2; cat "$work/timing3.txt" >&2; exit 1; }
+[[ $(wc -l < "$tf/results/horizon_strategies/timing_p.csv") == 12 ]] ||
+  { echo "FAIL: the new pass has not 11 rows" >&2; cat "$tf/results/horizon_strategies/timing_p.csv" >&2; exit 1; }
 # queue.sh runs each step from a private copy of tools/experiments/ (so an edit
 # of the working tree mid-run changes nothing), in order, with ABLATION set per
 # ablation run, and stops at the first failing step. Here in a fake checkout
@@ -134,6 +196,10 @@ SH
 cat > "$fake/tools/experiments/table1_dehp.sh" <<'SH'
 #!/usr/bin/env bash
 echo "table1_dehp ${ABLATION:-none} $*" >> "$DEHP_ROOT/ran.txt"
+SH
+cat > "$fake/tools/experiments/strategies_timing.sh" <<'SH'
+#!/usr/bin/env bash
+echo "timing $*" >> "$DEHP_ROOT/ran.txt"
 SH
 cat > "$fake/tools/experiments/system_study.sh" <<'SH'
 #!/usr/bin/env bash
@@ -152,6 +218,10 @@ grep -q "^strategies $work/dehp-queue\.[^/]*/strategies.sh p512x240k speed_cut" 
 grep -q EDITED "$fake/ran.txt" && { echo "FAIL: the edited working-tree script ran" >&2; exit 1; }
 [[ $(grep -c "^table1_dehp " "$fake/ran.txt") == 4 ]] && grep -q "^table1_dehp warm_h3 p512x240k 0 1$" "$fake/ran.txt" ||
   { echo "FAIL: the four ablations:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
+# the wall-time pass after the ablations, then the table again through strategies.sh
+[[ $(grep -v EDITED "$fake/ran.txt" | cut -d' ' -f1,2 | sed 's|/[^ ]*/||' | tr '\n' ';') == \
+   "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;system_study bimanual_insertion;" ]] ||
+  { echo "FAIL: the order of the steps:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 grep -q "^system_study bimanual_insertion$" "$fake/ran.txt" && ! grep -q demo_scale "$work/queue.txt" ||
   { echo "FAIL: the queue did not stop at the failing step" >&2; cat "$work/queue.txt" >&2; exit 1; }
 # FIRST_STEP skips the earlier steps; an unknown one is refused.

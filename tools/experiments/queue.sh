@@ -12,13 +12,14 @@
 #                (strategies.sh p512x240k; finished cells are skipped)
 #   ablations    issue 14: the four DEHP ablations at sigma 0, training run 1
 #                (table1_dehp.sh p512x240k 0 1 with ABLATION=...)
+#   timing       issue 14: the wall-time pass over every row of the strategy table
+#                (strategies_timing.sh --if-incomplete, nothing else of the queue
+#                beside it), then the table with its ms/episode column (strategies.sh
+#                again: every cell is skipped, the table is rewritten)
 #   bimanual     issue 15 item 1 (system_study.sh bimanual_insertion)
 #   demo_scale   issue 15 item 3 (demo_scale.sh)
 #   leg_low      issue 15 item 2 (system_study.sh leg_assembly_low)
 #   leg_med      issue 15 item 2 (system_study.sh leg_assembly_med)
-# Not here: the strategies' wall-time pass (strategies_timing.sh), which wants
-# the machine to itself.
-#
 # The queue first copies the step scripts (tools/experiments/*.sh) to a private
 # directory and runs them from there, so that editing or checking out the working
 # tree while it runs never changes (or kills) a running bash script; bash reads a
@@ -33,7 +34,8 @@
 #      it), LOGDIR (default /tmp), TMPDIR (where the copy goes, default /tmp).
 set -euo pipefail
 
-steps=(strategies ablations bimanual demo_scale leg_low leg_med)
+steps=(strategies ablations timing bimanual demo_scale leg_low leg_med)
+strategies=(speed_cut temporal_ensemble similarity entropy queue bid)
 
 # Runs (or, with --list, prints) one command of a step.
 go() {
@@ -43,12 +45,15 @@ go() {
 # One step's commands, scripts from $snap; returns the first failure's status.
 step() {
   case $1 in
-    strategies) go "$snap/strategies.sh" p512x240k speed_cut temporal_ensemble similarity entropy queue bid ;;
+    strategies) go "$snap/strategies.sh" p512x240k "${strategies[@]}" ;;
     ablations)
       local a
       for a in obs_only mse_critic warm_h3 no_warmup; do
         ABLATION=$a go "$snap/table1_dehp.sh" p512x240k 0 1 || return
       done ;;
+    timing)
+      go "$snap/strategies_timing.sh" --if-incomplete p512x240k || return
+      go "$snap/strategies.sh" p512x240k "${strategies[@]}" ;;
     bimanual) go "$snap/system_study.sh" bimanual_insertion ;;
     demo_scale) ABLATION= go "$snap/demo_scale.sh" ;;
     leg_low) go "$snap/system_study.sh" leg_assembly_low ;;

@@ -81,5 +81,8 @@ done
 log "strategies done: $name ${strategies[*]}"
 shopt -s nullglob
 evals=(results/multi_insertion_t1/dehp/"$name"_s*/eval_{sampled,greedy}.json)
+# the wall-time pass's figures, once it has run (tools/experiments/queue.sh, step timing)
+timing=()
+[[ -f $out/timing_$name.csv ]] && timing=(--timing "$out/timing_$name.csv")
 /usr/bin/python3 tools/experiments/strategies_table.py --sweep "$sweep" \
-  --strategies "$out/final_$name.csv" --seed 7001 --dehp "${evals[@]}" --out "$out"
+  --strategies "$out/final_$name.csv" --seed 7001 --dehp "${evals[@]}" "${timing[@]}" --out "$out"

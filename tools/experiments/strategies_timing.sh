@@ -7,7 +7,11 @@
 # thread, and writes results/horizon_strategies/timing_<policy>.csv; strategies_table.py
 # --timing puts those figures in the table's ms_per_episode column.
 #
-#   tools/experiments/strategies_timing.sh POLICY_NAME
+#   tools/experiments/strategies_timing.sh [--if-incomplete] POLICY_NAME
+#
+#   --if-incomplete  do nothing when timing_<policy>.csv already holds every row this pass
+#                    would time (tools/experiments/queue.sh runs it so); otherwise time
+#                    them all again, since the figures must come from one pass
 #
 # Rows: the best fixed h of the Table 1 sweep (best_cell.py at seed 7001) and every (sigma, strategy, params) of
 # final_<policy>.csv, at sigma 0 and 0.1, plus the sampled and greedy heads of DEHP run 1 at
@@ -20,8 +24,10 @@
 #      core to pin to, default 1), SEED (evaluation seed, default 8001: a timing seed, not one
 #      of the final seeds, and no success figure is read from this pass).
 set -euo pipefail
+if_incomplete=0
+[[ ${1:-} == --if-incomplete ]] && { if_incomplete=1; shift; }
 name=${1:-}
-[[ -n $name ]] || { echo "usage: strategies_timing.sh POLICY_NAME" >&2; exit 2; }
+[[ -n $name && $name != -* ]] || { echo "usage: strategies_timing.sh [--if-incomplete] POLICY_NAME" >&2; exit 2; }
 dehp=${DEHP:-build/tools/dehp}
 episodes=${EPISODES:-30}
 cpu=${CPU:-1}
@@ -67,11 +73,15 @@ PY
   echo "[$(date +%T)] sigma $sigma $strategy ${params:-}: $(tail -n 1 "$tmp/timing.csv" | awk -F, '{print $(NF-3)}') ms/episode"
 }
 
+# The plan, one row per line: sigma, strategy, params and the dehp eval arguments, separated by '|'
+# (not IFS whitespace, so an empty params field stays a field; no knob holds a '|').
+plan=$tmp/plan.tsv
+: > "$plan"
 for sigma in 0 0.1; do
   # the rule and the seed strategies.sh and strategies_table.py use; through the
   # strategy loop, as every other row
   h=$(/usr/bin/python3 tools/experiments/best_cell.py --seed=7001 "$sweep" "$sigma" h)
-  time_row "$sigma" best_fixed "h=$h" -- --strategy=fixed --strategy_args="h=$h"
+  printf '%s|best_fixed|h=%s|--strategy=fixed --strategy_args=h=%s\n' "$sigma" "$h" "$h" >> "$plan"
   if [[ -f $final ]]; then
     # strategy,params of every final row at this sigma (params may hold commas, so csv)
     /usr/bin/python3 - "$final" "$sigma" > "$tmp/rows.txt" <<'PY'
@@ -81,14 +91,15 @@ for r in csv.DictReader(open(sys.argv[1])):
         print(r["strategy"] + "\t" + r["params"])
 PY
     while IFS=$'\t' read -r strategy params; do
-      if [[ $strategy == fixed && $params == "h=$h" ]]; then  # the row just timed
-        grep "^$sigma,best_fixed," "$tmp/timing.csv" | sed 's/,best_fixed,/,fixed,/' >> "$tmp/timing.csv"
+      if [[ $strategy == fixed && $params == "h=$h" ]]; then  # the best fixed h's row
+        printf '%s|fixed|%s|same-as-best_fixed\n' "$sigma" "$params" >> "$plan"
         continue
       fi
       # the CSV writes knobs space-separated and names BID's weak policy by file name:
       # commas for --strategy_args, and the weak policy's path again
       args=$(echo "$params" | tr ' ' ',' | sed "s|weak=[^,]*|weak=$weak|")
-      time_row "$sigma" "$strategy" "$params" -- --strategy="$strategy" --strategy_args="$args"
+      printf '%s|%s|%s|--strategy=%s --strategy_args=%s\n' "$sigma" "$strategy" "$params" \
+        "$strategy" "$args" >> "$plan"
     done < "$tmp/rows.txt"
   fi
   shopt -s nullglob
@@ -99,11 +110,37 @@ PY
     ablation=${tag#head_${name}_s${sigma}_r1}
     ablation=${ablation#_}
     method=dehp${ablation:+_$ablation}
-    time_row "$sigma" "${method}_sampled" "" -- --head="$head"
-    time_row "$sigma" "${method}_greedy" "" -- --head="$head" --greedy
+    printf '%s|%s_sampled||--head=%s\n' "$sigma" "$method" "$head" >> "$plan"
+    printf '%s|%s_greedy||--head=%s --greedy\n' "$sigma" "$method" "$head" >> "$plan"
   done
   shopt -u nullglob
 done
+
+# --if-incomplete: every planned (sigma, strategy, params) already has a row in the CSV
+if ((if_incomplete)) && [[ -f $csv ]] &&
+    /usr/bin/python3 - "$csv" "$plan" <<'PY'
+import csv, sys
+have = {(f"{float(r['sigma']):g}", r["strategy"], r["params"]) for r in csv.DictReader(open(sys.argv[1]))}
+want = [(f"{float(f[0]):g}", f[1], f[2])
+        for f in (l.split("|") for l in open(sys.argv[2]).read().splitlines())]
+missing = [w for w in want if w not in have]
+for w in missing:
+    print(f"strategies_timing.sh: {sys.argv[1]} lacks sigma {w[0]} {w[1]} {w[2]}".rstrip(), file=sys.stderr)
+sys.exit(1 if missing else 0)
+PY
+then
+  echo "strategies_timing.sh: $csv already times all $(wc -l < "$plan") rows; nothing to do"
+  exit 0
+fi
+
+while IFS='|' read -r sigma strategy params args; do
+  if [[ $args == same-as-best_fixed ]]; then  # the row just timed
+    grep "^$sigma,best_fixed," "$tmp/timing.csv" | sed 's/,best_fixed,/,fixed,/' >> "$tmp/timing.csv"
+    continue
+  fi
+  # shellcheck disable=SC2086  # the arguments are space-separated on purpose
+  time_row "$sigma" "$strategy" "$params" -- $args
+done < "$plan"
 mkdir -p "$out"
 cp "$tmp/timing.csv" "$csv.tmp" && mv "$csv.tmp" "$csv"
 echo "wrote $csv ($(($(wc -l < "$csv") - 1)) rows; $episodes episodes each, one thread on core $cpu)"
