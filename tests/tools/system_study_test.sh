@@ -2,7 +2,8 @@
 # tools/experiments/system_study.sh end to end on bimanual_insertion at toy sizes (4
 # demos, a [32]x3 policy for 20 steps, 2 h, 2 episodes, one DEHP iteration on 2 envs):
 # every stage runs, the table has the task's three stages, its sweep's h, the DEHP
-# rows and the 200-step limit of the tilted config, and a rerun skips what is done.
+# rows and the 200-step limit of the tilted config, and a rerun skips what is done;
+# tools/experiments/carry.sh carries unfinished runs over a lost work/.
 set -euo pipefail
 root=$1
 dehp=$2
@@ -64,6 +65,49 @@ if tools/experiments/system_study.sh bimanual_insertion 1 > "$work/log4.txt" 2>&
   echo "FAIL: a train.done without its head was accepted" >&2; exit 1
 fi
 grep -q "restore it from git" "$work/out/commands.log" || { echo "FAIL: no advice on the missing head" >&2; exit 1; }
+# tools/experiments/carry.sh and a machine that lost work/. First an unfinished
+# pretraining (its resume state is under 20 MB) is carried into the committed
+# tree, and a rerun without work/ continues it from step 20 to 30 instead of
+# starting over, then drops the carry; then the same for an unfinished DEHP run,
+# from iteration 3 to 5.
+export OUT=$work/out2 STEPS=3
+tools/experiments/system_study.sh bimanual_insertion 1 > "$work/c1.txt" 2>&1 ||
+  { tail -20 "$work/c1.txt"; echo "FAIL: system_study.sh (carry run)" >&2; exit 1; }
+o=$OUT
+# an unfinished pretraining, as at the end of a session: nothing after it yet
+rm -r "$o/work/policy_tilted.done" "$o/checkpoints" "$o"/sweep_*.csv "$o/dehp" "$o/work"/dehp_*
+tools/experiments/carry.sh "$o" > "$work/carry.txt" 2>&1 || { cat "$work/carry.txt" >&2; exit 1; }
+grep -q "then: git add $o/carry/policy_tilted$" "$work/carry.txt" ||
+  { echo "FAIL: carry.sh did not carry the pretraining:" >&2; cat "$work/carry.txt" >&2; exit 1; }
+rm -rf "$o/work"
+PRETRAIN_STEPS=30 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/c2.txt" 2>&1 ||
+  { tail -20 "$work/c2.txt"; echo "FAIL: the rerun from the pretraining carry" >&2; exit 1; }
+grep -q "resuming pretraining from the carried-over" "$work/c2.txt" && grep -q "(resuming at 20)" "$work/c2.txt" ||
+  { echo "FAIL: pretraining did not resume from its carry" >&2; cat "$work/c2.txt" >&2; exit 1; }
+[[ ! -e $o/carry/policy_tilted ]] || { echo "FAIL: the finished pretraining's carry was kept" >&2; exit 1; }
+# an unfinished DEHP run on the finished policy
+rm "$o/dehp/tilted_s0_r1/train.done" "$o"/dehp/tilted_s0_r1/eval_*
+tools/experiments/carry.sh "$o" > "$work/carry2.txt" 2>&1 || { cat "$work/carry2.txt" >&2; exit 1; }
+grep -q "then: git add $o/dehp/tilted_s0_r1/carry$" "$work/carry2.txt" ||
+  { echo "FAIL: carry.sh did not carry (only) the DEHP run:" >&2; cat "$work/carry2.txt" >&2; exit 1; }
+for f in ckpt-000003.ckpt metrics.jsonl head.ckpt; do
+  [[ -s $o/dehp/tilted_s0_r1/carry/$f ]] || { echo "FAIL: carry.sh wrote no $f" >&2; exit 1; }
+done
+rm -rf "$o/work"
+STEPS=5 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/c3.txt" 2>&1 ||
+  { tail -20 "$work/c3.txt"; echo "FAIL: the rerun from the DEHP carry" >&2; exit 1; }
+grep -q "resuming from the carried-over .*ckpt-000003.ckpt" "$work/c3.txt" ||
+  { echo "FAIL: DEHP did not resume from its carry" >&2; cat "$work/c3.txt" >&2; exit 1; }
+[[ ! -e $o/dehp/tilted_s0_r1/carry ]] || { echo "FAIL: the finished DEHP run's carry was kept" >&2; exit 1; }
+/usr/bin/python3 - "$o" <<'PY'
+import csv, json, sys
+o = sys.argv[1]
+its = [json.loads(l)["iteration"] for l in open(f"{o}/dehp/tilted_s0_r1/metrics.jsonl") if l.strip()]
+assert its == [0, 1, 2, 3, 4], its  # iterations 0-2 carried, 3-4 trained after the resume
+steps = [int(r["step"]) for r in csv.DictReader(open(f"{o}/policy_tilted_pretrain_loss.csv"))]
+assert steps and steps[-1] == 30 and len(steps) == len(set(steps)), steps
+PY
+unset STEPS
 if tools/experiments/system_study.sh no_such_system > /dev/null 2>&1; then
   echo "FAIL: an unknown system was accepted" >&2; exit 1
 fi

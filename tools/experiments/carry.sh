@@ -1,45 +1,66 @@
 #!/usr/bin/env bash
-# Carries every unfinished DEHP run of results/multi_insertion_t1/ into the next
-# session (results/PLAN.md, "Carrying runs across sessions"). For each
-# work/dehp_TAG/ without train.done, it copies into dehp/TAG/carry/:
+# Carries every unfinished long run into the next session (results/PLAN.md,
+# "Carrying runs across sessions"): work/ is git-ignored and a session's machine
+# may be a fresh one, so what is not committed is lost.
+#
+# DEHP runs, in every experiment directory that has them (results/*/work/dehp_TAG/
+# without train.done: Table 1 and its ablations, the demonstration-scale runs,
+# bimanual_insertion, leg_assembly), into DIR/dehp/TAG/carry/:
 #   - the newest learner checkpoint that `dehp inspect` reads back whole;
 #   - metrics.jsonl, cut to the iterations that checkpoint holds (ckpt-N holds
 #     iterations 0..N-1), so that the resumed run appends without repeats;
 #   - head.ckpt.
-# The old carry/ is replaced only once the new one is complete. table1_dehp.sh
-# resumes from carry/ when its work directory is gone. Commit carry/ afterwards;
-# the script prints the `git add` line.
+# table1_dehp.sh and system_study.sh resume from carry/ when their work directory
+# is gone (dehp_restore_carry in dehp_run_lib.sh).
 #
-#   tools/experiments/carry.sh [BASE]     (default results/multi_insertion_t1)
+# Pretraining runs whose checkpoint, resume state included, is at most 20 MB (the
+# commit limit): the demonstration-scale policies (results/multi_insertion_demo_scale/
+# work/p512x240k_d<N>.ckpt, 12 MB) and a system study's policy (results/<system>/work/
+# policy_<level>.ckpt) while it is unfinished, into DIR/carry/NAME/: the checkpoint, its
+# loss curve and the finished segments' markers (dehp_restore_pretrain). A larger one
+# (bimanual's [1024]x3, ~40 MB) is named and left: it restarts if work/ is lost.
+#
+# An old carry is replaced only once the new one is complete. Commit the carries
+# afterwards; the script prints the `git add` line.
+#
+#   tools/experiments/carry.sh [DIR ...]     (default every results/*/ with a work/)
 #
 # env: DEHP (binary, default build/tools/dehp)
 set -euo pipefail
-base=${1:-results/multi_insertion_t1}
 dehp=${DEHP:-build/tools/dehp}
+limit=$((20 * 1024 * 1024))
+dirs=("$@")
+if ((${#dirs[@]} == 0)); then
+  for d in results/*/work; do [[ -d $d ]] && dirs+=("${d%/work}"); done
+fi
 carried=()
-for work in "$base"/work/dehp_*/; do
-  [[ -d $work ]] || continue
-  work=${work%/}
-  tag=${work##*/dehp_}
-  [[ -f $work/train.done ]] && continue
-  # The newest checkpoint that reads back whole (the learner resumes from the
-  # same one; a file cut short by the end of a session is skipped).
-  ckpt=
-  for c in $(ls -r "$work"/run/ckpt-*.ckpt 2> /dev/null); do
-    if "$dehp" inspect "$c" > /dev/null 2>&1; then ckpt=$c; break; fi
-    echo "carry: $c does not read back; trying an older one" >&2
-  done
-  if [[ -z $ckpt ]]; then
-    echo "carry: $tag has no readable learner checkpoint; nothing to carry"
-    continue
-  fi
-  n=$(basename "$ckpt" .ckpt)
-  n=$((10#${n#ckpt-}))
-  carry=$base/dehp/$tag/carry
-  rm -rf "$carry.new"
-  mkdir -p "$carry.new"
-  cp "$ckpt" "$carry.new/"
-  /usr/bin/python3 - "$work/run/metrics.jsonl" "$n" "$carry.new/metrics.jsonl" << 'PY'
+
+# carry_dehp DIR: every unfinished DEHP run in DIR/work/.
+carry_dehp() {
+  local base=$1 work tag ckpt c n carry
+  for work in "$base"/work/dehp_*/; do
+    [[ -d $work ]] || continue
+    work=${work%/}
+    tag=${work##*/dehp_}
+    [[ -f $work/train.done || -f $base/dehp/$tag/train.done ]] && continue
+    # The newest checkpoint that reads back whole (the learner resumes from the
+    # same one; a file cut short by the end of a session is skipped).
+    ckpt=
+    for c in $(ls -r "$work"/run/ckpt-*.ckpt 2> /dev/null); do
+      if "$dehp" inspect "$c" > /dev/null 2>&1; then ckpt=$c; break; fi
+      echo "carry: $c does not read back; trying an older one" >&2
+    done
+    if [[ -z $ckpt ]]; then
+      echo "carry: $base $tag has no readable learner checkpoint; nothing to carry"
+      continue
+    fi
+    n=$(basename "$ckpt" .ckpt)
+    n=$((10#${n#ckpt-}))
+    carry=$base/dehp/$tag/carry
+    rm -rf "$carry.new"
+    mkdir -p "$carry.new"
+    cp "$ckpt" "$carry.new/"
+    /usr/bin/python3 - "$work/run/metrics.jsonl" "$n" "$carry.new/metrics.jsonl" << 'PY'
 import json, sys
 src, n, dst = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 kept = [line for line in open(src) if line.strip() and json.loads(line)["iteration"] < n]
@@ -47,11 +68,62 @@ if len(kept) != n:
     sys.exit(f"carry: {src} has {len(kept)} rows below iteration {n}, expected {n}")
 open(dst, "w").writelines(kept)
 PY
-  [[ -f $work/run/head.ckpt ]] && cp "$work/run/head.ckpt" "$carry.new/"
+    if [[ -f $work/run/head.ckpt ]]; then cp "$work/run/head.ckpt" "$carry.new/"; fi
+    rm -rf "$carry"
+    mv "$carry.new" "$carry"
+    echo "carry: $tag at $(basename "$ckpt") (iterations 0..$((n - 1))) -> $carry"
+    carried+=("$carry")
+  done
+}
+
+# carry_pretrain DIR NAME: DIR/work/NAME.ckpt (an unfinished pretraining) into
+# DIR/carry/NAME/, if it reads back whole and fits the commit limit.
+carry_pretrain() {
+  local base=$1 name=$2
+  local part=$base/work/$name.ckpt carry=$base/carry/$name size
+  [[ -f $part ]] || return 0
+  if ! "$dehp" inspect "$part" > /dev/null 2>&1; then
+    echo "carry: $part does not read back; nothing to carry" >&2
+    return 0
+  fi
+  size=$(stat -c %s "$part")
+  if ((size > limit)); then
+    echo "carry: $part is $((size / 1024 / 1024)) MB with its resume state, over the 20 MB commit limit: not carried (it restarts if work/ is lost)"
+    return 0
+  fi
+  rm -rf "$carry.new"
+  mkdir -p "$carry.new"
+  cp "$part" "$carry.new/"
+  if [[ -f $part.loss.csv ]]; then cp "$part.loss.csv" "$carry.new/"; fi
+  local m
+  for m in "$base/work/$name".*.done; do [[ -f $m ]] && cp "$m" "$carry.new/"; done
   rm -rf "$carry"
   mv "$carry.new" "$carry"
-  echo "carry: $tag at $(basename "$ckpt") (iterations 0..$((n - 1))) -> $carry"
+  echo "carry: pretraining $name -> $carry"
   carried+=("$carry")
+}
+
+for base in "${dirs[@]}"; do
+  base=${base%/}
+  [[ -d $base/work ]] || { echo "carry: $base has no work/" >&2; continue; }
+  carry_dehp "$base"
+  shopt -s nullglob
+  case $base in
+    */multi_insertion_demo_scale)
+      for part in "$base"/work/p512x240k_d*.ckpt; do
+        name=$(basename "$part" .ckpt)
+        # finished: demo_scale.sh copied it to the Table 1 checkpoints
+        [[ -f results/multi_insertion_t1/checkpoints/$name.ckpt ]] || carry_pretrain "$base" "$name"
+      done ;;
+    *)
+      for part in "$base"/work/policy_*.ckpt; do
+        name=$(basename "$part" .ckpt)
+        [[ $name == *.frozen ]] && continue
+        # finished: system_study.sh marks it and commits the frozen policy
+        [[ -f $base/work/$name.done ]] || carry_pretrain "$base" "$name"
+      done ;;
+  esac
+  shopt -u nullglob
 done
 ((${#carried[@]})) && echo "then: git add ${carried[*]}"
 exit 0

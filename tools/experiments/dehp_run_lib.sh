@@ -2,6 +2,33 @@
 # share. Source it from the repository root after defining `log MESSAGE` (append to
 # the experiment's commands.log) and `run COMMAND...` (log, then run).
 
+# dehp_restore_carry OUT WORK: a DEHP run carried over from an earlier session
+# (tools/experiments/carry.sh committed its newest learner checkpoint, metrics and
+# head under OUT/carry/) goes back into WORK/run/, from where `dehp train` resumes,
+# when WORK has neither a finished run nor a checkpoint of its own (a fresh
+# checkout, or a machine that lost work/).
+dehp_restore_carry() {
+  local out=$1 work=$2
+  [[ -f $work/train.done ]] && return 0
+  ls "$work"/run/ckpt-*.ckpt > /dev/null 2>&1 && return 0
+  ls "$out"/carry/ckpt-*.ckpt > /dev/null 2>&1 || return 0
+  mkdir -p "$work/run"
+  cp "$out"/carry/ckpt-*.ckpt "$out/carry/metrics.jsonl" "$work/run/"
+  if [[ -f $out/carry/head.ckpt ]]; then cp "$out/carry/head.ckpt" "$work/run/"; fi
+  log "resuming from the carried-over $(ls "$out"/carry/ckpt-*.ckpt | tail -n 1)"
+}
+
+# dehp_restore_pretrain CARRY WORK NAME: a pretraining carried over by carry.sh
+# (CARRY/NAME/: the checkpoint with its resume state, the loss curve and the
+# finished segments' markers) goes back into WORK when WORK has no NAME.ckpt.
+dehp_restore_pretrain() {
+  local carry=$1/$3 work=$2 name=$3
+  [[ -f $work/$name.ckpt || ! -f $carry/$name.ckpt ]] && return 0
+  mkdir -p "$work"
+  cp "$carry"/* "$work/"
+  log "resuming pretraining from the carried-over $carry/$name.ckpt"
+}
+
 # dehp_train LOG COMMAND...: runs a `dehp train` command, its output copied to
 # LOG. `dehp train` resumes an unfinished run, returns at once for a finished one,
 # and exits 0 when interrupted too, so its last line says which it was: returns
@@ -41,11 +68,13 @@ dehp_eval_heads() {
 # from RUN_DIR (`dehp train --out=X` writes X/run/): metrics.jsonl and the
 # in-training evaluations (eval.jsonl, as OUT/train_eval.jsonl) into OUT, the
 # head to HEAD (whole or not at all), then OUT/train.done, which tells a checkout
-# without work/ that training finished.
+# without work/ that training finished. A carry of the run (OUT/carry/) is spent
+# and goes.
 dehp_keep_training() {
   local run_dir=$1 out=$2 head=$3
   cp "$run_dir/metrics.jsonl" "$out/metrics.jsonl"
   if [[ -f $run_dir/eval.jsonl ]]; then cp "$run_dir/eval.jsonl" "$out/train_eval.jsonl"; fi
   cp "$run_dir/head.ckpt" "$head.tmp" && mv "$head.tmp" "$head"
   touch "$out/train.done"
+  rm -rf "$out/carry"
 }

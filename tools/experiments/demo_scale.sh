@@ -30,6 +30,8 @@ work=$out/work
 mkdir -p "$work"
 log() { echo "[$(date +%T)] $*" | tee -a "$out/commands.log"; }
 run() { log "$*"; "$@"; }
+# shellcheck source=tools/experiments/dehp_run_lib.sh
+source "$here/dehp_run_lib.sh"
 
 tables=()
 for n in ${sizes//,/ }; do
@@ -41,6 +43,9 @@ for n in ${sizes//,/ }; do
     [[ -f $demos ]] ||
       run "$dehp" collect --task=$task --episodes="$n" --noise=0.05 --out="$demos" --threads="$threads"
     part=$work/$name.ckpt
+    # a pretraining carried over by tools/experiments/carry.sh (its 12 MB resume
+    # state is committed) continues; the demos regenerate identically
+    dehp_restore_pretrain "$out/carry" "$work" "$name"
     for steps in 60000 120000 240000; do
       [[ -f $work/$name.$steps.done ]] && continue
       resume=(--force); [[ -f $part ]] && resume=(--resume)
@@ -50,6 +55,7 @@ for n in ${sizes//,/ }; do
     done
     cp "$part.loss.csv" "$out/${name}_pretrain_loss.csv"
     cp "$part" "$ckpt"
+    rm -rf "$out/carry/$name"  # a carried-over part of it is spent
   fi
   if [[ $n == 1000 ]]; then
     sweep=$t1/table1_sweep_p512x240k.csv

@@ -93,13 +93,16 @@ else
     run "$dehp" collect --task=$task --episodes="$demos" --noise=0.05 --threads="$threads" \
       --out="$work/demos_$level.h5"
 
-  # 2. The frozen base policy.
+  # 2. The frozen base policy (a pretraining carried over by carry.sh, when its
+  # resume state is small enough to commit, continues).
+  dehp_restore_pretrain "$out/carry" "$work" "$name"
   if [[ ! -f $work/$name.done ]]; then
     resume=(--force); [[ -f $policy ]] && resume=(--resume)
     steps=(); [[ -n ${PRETRAIN_STEPS:-} ]] && steps=(--steps="$PRETRAIN_STEPS")
     run "$dehp" pretrain --task=$task --demos="$work/demos_$level.h5" --config="$policy_config" \
       --out="$policy" --threads="$threads" "${steps[@]}" "${resume[@]}"
     touch "$work/$name.done"
+    rm -rf "$out/carry/$name"  # a carried-over part of it is spent
   fi
   cp "$policy.loss.csv" "$out/${name}_pretrain_loss.csv" 2> /dev/null || true
   # Everything below runs on the committed file itself: the frozen policy (no
@@ -139,6 +142,7 @@ if [[ -f $dout/train.done ]]; then
   [[ -f $head ]] || { log "$dout/train.done is there but $head is not: restore it from git"; exit 1; }
 else
   steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
+  dehp_restore_carry "$dout" "$dwork"  # a run carried over by tools/experiments/carry.sh
   dehp_train "$dwork.log" "$dehp" train --task=$task --noise=0 --policy="$policy" --config="$cfg" \
     --out="$dwork" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" || exit
   dehp_keep_training "$dwork/run" "$dout" "$head"

@@ -61,15 +61,9 @@ steps=(); [[ -n ${STEPS:-} ]] && steps=(--steps="$STEPS")
 # and head are in $out and checkpoints/: a checkout without work/ goes straight
 # to the evaluations instead of training again.
 if [[ ! -f $out/train.done ]]; then
-  # A run carried over from an earlier session (its newest learner checkpoint
-  # and metrics committed under $out/carry/) continues from there.
-  if [[ ! -f $work/train.done ]] && ! ls "$work"/run/ckpt-*.ckpt > /dev/null 2>&1 &&
-      ls "$out"/carry/ckpt-*.ckpt > /dev/null 2>&1; then
-    mkdir -p "$work/run"
-    cp "$out"/carry/ckpt-*.ckpt "$out/carry/metrics.jsonl" "$work/run/"
-    [[ -f $out/carry/head.ckpt ]] && cp "$out/carry/head.ckpt" "$work/run/"
-    log "resuming from the carried-over $(ls "$out"/carry/ckpt-*.ckpt | tail -n 1)"
-  fi
+  # A run carried over from an earlier session (tools/experiments/carry.sh)
+  # continues from there.
+  dehp_restore_carry "$out" "$work"
   if [[ ! -f $work/train.done ]]; then
     dehp_train "$work.train.log" "$dehp" train --task=$task --noise="$sigma" --policy="$policy" \
       --config="$cfg" --out="$work" --actors=2 --actor_threads=1 --compare_hs= "${steps[@]}" || exit
