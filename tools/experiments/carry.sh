@@ -14,10 +14,11 @@
 # is gone (dehp_restore_carry in dehp_run_lib.sh).
 #
 # Pretraining runs whose checkpoint, resume state included, is at most 20 MB (the
-# commit limit): the demonstration-scale policies (results/multi_insertion_demo_scale/
-# work/p512x240k_d<N>.ckpt, 12 MB) and a system study's policy (results/<system>/work/
-# policy_<level>.ckpt) while it is unfinished, into DIR/carry/NAME/: the checkpoint, its
-# loss curve and the finished segments' markers (dehp_restore_pretrain). A larger one
+# commit limit) and that their script has not marked finished (work/NAME.done): the
+# demonstration-scale policies (results/multi_insertion_demo_scale/work/
+# p512x240k_d<N>.ckpt, 12 MB) and a system study's policy (results/<system>/work/
+# policy_<level>.ckpt), into DIR/carry/NAME/: the checkpoint, its loss curve and the
+# finished segments' markers (dehp_restore_pretrain in dehp_run_lib.sh). A larger one
 # (bimanual's [1024]x3, ~40 MB) is named and left: it restarts if work/ is lost.
 #
 # An old carry is replaced only once the new one is complete. Commit the carries
@@ -108,21 +109,13 @@ for base in "${dirs[@]}"; do
   [[ -d $base/work ]] || { echo "carry: $base has no work/" >&2; continue; }
   carry_dehp "$base"
   shopt -s nullglob
-  case $base in
-    */multi_insertion_demo_scale)
-      for part in "$base"/work/p512x240k_d*.ckpt; do
-        name=$(basename "$part" .ckpt)
-        # finished: demo_scale.sh copied it to the Table 1 checkpoints
-        [[ -f results/multi_insertion_t1/checkpoints/$name.ckpt ]] || carry_pretrain "$base" "$name"
-      done ;;
-    *)
-      for part in "$base"/work/policy_*.ckpt; do
-        name=$(basename "$part" .ckpt)
-        [[ $name == *.frozen ]] && continue
-        # finished: system_study.sh marks it and commits the frozen policy
-        [[ -f $base/work/$name.done ]] || carry_pretrain "$base" "$name"
-      done ;;
-  esac
+  # pretraining parts: system_study.sh's policy_<level>.ckpt, demo_scale.sh's
+  # p512x240k_d<N>.ckpt; each script marks a finished one work/NAME.done
+  for part in "$base"/work/policy_*.ckpt "$base"/work/p512x240k_d*.ckpt; do
+    name=$(basename "$part" .ckpt)
+    [[ $name == *.frozen ]] && continue
+    [[ -f $base/work/$name.done ]] || carry_pretrain "$base" "$name"
+  done
   shopt -u nullglob
 done
 ((${#carried[@]})) && echo "then: git add ${carried[*]}"

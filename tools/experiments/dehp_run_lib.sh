@@ -74,7 +74,8 @@ dehp_keep_training() {
   local run_dir=$1 out=$2 head=$3
   cp "$run_dir/metrics.jsonl" "$out/metrics.jsonl"
   if [[ -f $run_dir/eval.jsonl ]]; then cp "$run_dir/eval.jsonl" "$out/train_eval.jsonl"; fi
-  cp "$run_dir/head.ckpt" "$head.tmp" && mv "$head.tmp" "$head"
+  cp "$run_dir/head.ckpt" "$head.tmp"
+  mv "$head.tmp" "$head"
   touch "$out/train.done"
   rm -rf "$out/carry"
 }

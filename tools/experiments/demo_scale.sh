@@ -15,7 +15,12 @@
 # and results/multi_insertion_demo_scale/: sweep_d<N>.csv, d<N>/table1.csv,
 # table.csv and table.md (a demos column first), success_vs_demos.png.
 # About 8 CPU-hours per size on 2 cores (results/PLAN.md, row 15).
-# env: DEHP (binary, default build/tools/dehp), THREADS (default 2), PYTHON.
+# env: DEHP (binary, default build/tools/dehp), THREADS (default 2), PYTHON, and for
+#      smoke runs (tests/tools/demo_scale_test.sh) POLICY_CONFIG, SEGMENTS (the
+#      pretraining's warm-restart steps, default 60000,120000,240000), HS, EPISODES /
+#      SEEDS (sweep, default 1000 / 3), OUT, T1 (where the policies and the DEHP runs
+#      go, default results/multi_insertion_t1), and table1_dehp.sh's STEPS,
+#      EVAL_EPISODES, EVAL_SEEDS and TRAIN_CONFIG.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)  # its sibling scripts (a queue runs copies)
 dehp=${DEHP:-build/tools/dehp}
@@ -23,11 +28,15 @@ py=${PYTHON:-/usr/bin/python3}
 threads=${THREADS:-2}
 sizes=${1:-300,500,700,1000}
 task=configs/multi_insertion_rack_dt4.textproto
-config=configs/multi_insertion_rack_policy.textproto
-t1=results/multi_insertion_t1
-out=results/multi_insertion_demo_scale
+config=${POLICY_CONFIG:-configs/multi_insertion_rack_policy.textproto}
+t1=${T1:-results/multi_insertion_t1}
+out=${OUT:-results/multi_insertion_demo_scale}
+segments=${SEGMENTS:-60000,120000,240000}
+hs=${HS:-1,2,3,4,6,8,12,16}
+episodes=${EPISODES:-1000}
+seeds=${SEEDS:-3}
 work=$out/work
-mkdir -p "$work"
+mkdir -p "$work" "$t1/checkpoints"
 log() { echo "[$(date +%T)] $*" | tee -a "$out/commands.log"; }
 run() { log "$*"; "$@"; }
 # shellcheck source=tools/experiments/dehp_run_lib.sh
@@ -46,7 +55,7 @@ for n in ${sizes//,/ }; do
     # a pretraining carried over by tools/experiments/carry.sh (its 12 MB resume
     # state is committed) continues; the demos regenerate identically
     dehp_restore_pretrain "$out/carry" "$work" "$name"
-    for steps in 60000 120000 240000; do
+    for steps in ${segments//,/ }; do
       [[ -f $work/$name.$steps.done ]] && continue
       resume=(--force); [[ -f $part ]] && resume=(--resume)
       run "$dehp" pretrain --task=$task --demos="$demos" --config=$config --out="$part" \
@@ -54,16 +63,19 @@ for n in ${sizes//,/ }; do
       touch "$work/$name.$steps.done"
     done
     cp "$part.loss.csv" "$out/${name}_pretrain_loss.csv"
-    cp "$part" "$ckpt"
+    cp "$part" "$ckpt.tmp"
+    mv "$ckpt.tmp" "$ckpt"
+    touch "$work/$name.done"  # tells carry.sh that the pretraining is finished
     rm -rf "$out/carry/$name"  # a carried-over part of it is spent
   fi
   if [[ $n == 1000 ]]; then
     sweep=$t1/table1_sweep_p512x240k.csv
   else
     sweep=$out/sweep_d$n.csv
-    run "$dehp" sweep --task=$task --policy="$ckpt" --hs=1,2,3,4,6,8,12,16 --noises=0 \
-      --episodes=1000 --seeds=3 --seed=7001 --threads="$threads" --out="$sweep"
-    [[ -f $t1/dehp/${name}_s0_r1/eval_greedy.json ]] || ABLATION= run "$here/table1_dehp.sh" "$name" 0 1
+    run "$dehp" sweep --task=$task --policy="$ckpt" --hs="$hs" --noises=0 \
+      --episodes="$episodes" --seeds="$seeds" --seed=7001 --threads="$threads" --out="$sweep"
+    [[ -f $t1/dehp/${name}_s0_r1/eval_greedy.json ]] ||
+      ABLATION= BASE=$t1 run "$here/table1_dehp.sh" "$name" 0 1
   fi
   # This size's DEHP runs at sigma 0 (not the ablations, whose tags go on).
   evals=()
@@ -71,7 +83,7 @@ for n in ${sizes//,/ }; do
     [[ $(basename "$d") =~ ^${name}_s0_r[0-9]+$ ]] || continue
     for f in "$d"/eval_sampled.json "$d"/eval_greedy.json; do [[ -f $f ]] && evals+=("$f"); done
   done
-  run "$py" tools/experiments/table1.py --sweep "$sweep" --seed 7001 --dehp "${evals[@]}" \
+  run "$py" tools/experiments/table1.py --sweep "$sweep" --seed 7001 --hs "$hs" --dehp "${evals[@]}" \
     --out "$out/d$n"
   tables+=("$n=$out/d$n/table1.csv")
 done

@@ -142,5 +142,6 @@ while IFS='|' read -r sigma strategy params args; do
   time_row "$sigma" "$strategy" "$params" -- $args
 done < "$plan"
 mkdir -p "$out"
-cp "$tmp/timing.csv" "$csv.tmp" && mv "$csv.tmp" "$csv"
+cp "$tmp/timing.csv" "$csv.tmp"
+mv "$csv.tmp" "$csv"
 echo "wrote $csv ($(($(wc -l < "$csv") - 1)) rows; $episodes episodes each, one thread on core $cpu)"

@@ -114,7 +114,8 @@ else
       run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --half --force > /dev/null
       log "note: the float32 policy is over 20 MB; the frozen policy keeps its weights at half precision"
     fi
-    cp "$work/$name.frozen.ckpt" "$frozen.tmp" && mv "$frozen.tmp" "$frozen"
+    cp "$work/$name.frozen.ckpt" "$frozen.tmp"
+    mv "$frozen.tmp" "$frozen"
   fi
 fi
 policy=$frozen

@@ -12,7 +12,9 @@
 #
 #   RUN  1, 2, 3, ...: the training seed (the config's seed is replaced by RUN)
 # env: DEHP (binary, default build/tools/dehp), STEPS (iterations, default the config's),
-#      EVAL_EPISODES / EVAL_SEEDS (default 1000 / 3),
+#      EVAL_EPISODES / EVAL_SEEDS (default 1000 / 3), and for smoke runs BASE (the
+#      experiment directory, default results/multi_insertion_t1) and TRAIN_CONFIG
+#      (default configs/multi_insertion_train.textproto),
 #      ABLATION (issue 14, item 3; the run is tagged NAME_sSIGMA_rRUN_ABLATION):
 #        obs_only    the head sees the observation only, not the chunk
 #        mse_critic  a scalar critic trained by squared error instead of the distributional one
@@ -24,7 +26,8 @@ sigma=$2
 run=$3
 dehp=${DEHP:-build/tools/dehp}
 task=configs/multi_insertion_rack_dt4.textproto
-base=results/multi_insertion_t1
+base=${BASE:-results/multi_insertion_t1}
+train_config=${TRAIN_CONFIG:-configs/multi_insertion_train.textproto}
 policy=$base/checkpoints/$name.ckpt
 [[ -f $policy ]] || { echo "no $policy" >&2; exit 2; }
 tag=${name}_s${sigma}_r${run}
@@ -40,7 +43,7 @@ source "$(dirname "$0")/dehp_run_lib.sh"  # beside this script (a queue runs a c
 
 cfg=$out/train.textproto
 if [[ ! -f $cfg ]]; then
-  sed "s/^seed: .*/seed: $run/" configs/multi_insertion_train.textproto > "$cfg"
+  sed "s/^seed: .*/seed: $run/" "$train_config" > "$cfg"
   grep -q "^seed: $run\$" "$cfg" || { echo "no seed line in the train config" >&2; exit 2; }
   case $ablation in
     "") ;;
@@ -50,7 +53,7 @@ if [[ ! -f $cfg ]]; then
     no_warmup) sed -i 's/^  critic_warmup_iterations: .*/  critic_warmup_iterations: 0/' "$cfg" ;;
     *) echo "unknown ABLATION '$ablation'" >&2; rm -f "$cfg"; exit 2 ;;
   esac
-  if [[ -n $ablation ]] && cmp -s "$cfg" <(sed "s/^seed: .*/seed: $run/" configs/multi_insertion_train.textproto); then
+  if [[ -n $ablation ]] && cmp -s "$cfg" <(sed "s/^seed: .*/seed: $run/" "$train_config"); then
     echo "ABLATION=$ablation changed nothing in the config (its pattern no longer matches)" >&2
     rm -f "$cfg"
     exit 2
