@@ -108,6 +108,34 @@ steps = [int(r["step"]) for r in csv.DictReader(open(f"{o}/policy_tilted_pretrai
 assert steps and steps[-1] == 30 and len(steps) == len(set(steps)), steps
 PY
 unset STEPS
+# leg_assembly_low at toy sizes: the H = 32 task with its 1100-step limit, its own
+# sweep of h and a randomization column; with a commit limit below the toy policy's
+# size, the frozen policy is kept at half precision, as the [1024]x7 one will be.
+sed -e 's/mlp_dims: \[1024, 1024, 1024, 1024, 1024, 1024, 1024\]/mlp_dims: [32, 32, 32, 32, 32, 32, 32]/' \
+  -e 's/cond_mlp_dims: \[512, 64\]/cond_mlp_dims: [32, 16]/' -e 's/warmup_steps: 1000/warmup_steps: 5/' \
+  -e 's/batch_size: 256/batch_size: 16/' configs/leg_assembly_policy.textproto > "$work/leg_policy.textproto"
+grep -q "mlp_dims: \[32, 32, 32, 32, 32, 32, 32\]" "$work/leg_policy.textproto" &&
+  grep -q "use_layernorm: true" "$work/leg_policy.textproto" || { echo "FAIL: leg policy config pattern" >&2; exit 1; }
+sed -e 's/^envs: .*/envs: 2/' -e 's/^eval_episodes: .*/eval_episodes: 2/' -e 's/minibatch_size: .*/minibatch_size: 16/' \
+  -e 's/^steps_per_env: .*/steps_per_env: 8/' configs/leg_assembly_train.textproto > "$work/leg_train.textproto"
+grep -q "^steps_per_env: 8$" "$work/leg_train.textproto" || { echo "FAIL: leg train config pattern" >&2; exit 1; }
+OUT=$work/leg DEMOS=2 POLICY_CONFIG=$work/leg_policy.textproto TRAIN_CONFIG=$work/leg_train.textproto \
+  HS=1,32 EPISODES=1 STEPS=1 COMMIT_LIMIT=1000 \
+  tools/experiments/system_study.sh leg_assembly_low 1 > "$work/leg.txt" 2>&1 ||
+  { tail -20 "$work/leg.txt"; echo "FAIL: system_study.sh leg_assembly_low" >&2; exit 1; }
+grep -q "keeps its weights at half precision" "$work/leg.txt" ||
+  { echo "FAIL: the frozen leg policy is not at half precision" >&2; tail -20 "$work/leg.txt" >&2; exit 1; }
+"$dehp" inspect "$work/leg/checkpoints/policy_low.ckpt" | grep -q "half precision" ||
+  { echo "FAIL: dehp inspect does not report half precision" >&2; "$dehp" inspect "$work/leg/checkpoints/policy_low.ckpt" >&2; exit 1; }
+/usr/bin/python3 - "$work/leg" <<'PY'
+import csv, json, sys
+out = sys.argv[1]
+rows = list(csv.DictReader(open(f"{out}/table.csv")))
+assert {r["method"] for r in rows} == {"fixed_h1", "fixed_h32", "best_fixed", "dehp_sampled", "dehp_greedy"}, rows
+assert all(r["randomization"] == "low" for r in rows), rows
+ev = json.load(open(f"{out}/dehp/low_s0_r1/eval_greedy.json"))
+assert ev["mean_length"] <= 1100, ev["mean_length"]
+PY
 if tools/experiments/system_study.sh no_such_system > /dev/null 2>&1; then
   echo "FAIL: an unknown system was accepted" >&2; exit 1
 fi

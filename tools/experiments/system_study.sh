@@ -32,7 +32,8 @@
 # env: DEHP (binary, default build/tools/dehp), PYTHON, THREADS (default 2), and for
 #      smoke runs DEMOS, POLICY_CONFIG, PRETRAIN_STEPS (default the policy config's),
 #      HS, EPISODES / SEEDS (sweep and evaluations, default 1000 / 3), TRAIN_CONFIG,
-#      STEPS (DEHP iterations, default the train config's), OUT (default
+#      STEPS (DEHP iterations, default the train config's), COMMIT_LIMIT (bytes above
+#      which the frozen policy is kept at half precision, default 20 MiB), OUT (default
 #      results/<system dir>), DEHP_ROOT (the repository to run in, default this
 #      script's).
 set -euo pipefail
@@ -110,7 +111,7 @@ else
   # commit limit (the [1024]x7 leg_assembly policy: 30 MB).
   if [[ ! -f $frozen || $policy -nt $frozen ]]; then
     run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --force > /dev/null
-    if (($(stat -c %s "$work/$name.frozen.ckpt") > 20 * 1024 * 1024)); then
+    if (($(stat -c %s "$work/$name.frozen.ckpt") > ${COMMIT_LIMIT:-20 * 1024 * 1024})); then
       run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --half --force > /dev/null
       log "note: the float32 policy is over 20 MB; the frozen policy keeps its weights at half precision"
     fi
