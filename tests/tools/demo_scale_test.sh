@@ -56,7 +56,7 @@ rm -r "$t1/checkpoints/p512x240k_d3.ckpt" "$out/sweep_d3.csv" "$t1/dehp/p512x240
   --config="$POLICY_CONFIG" --out="$out/work/p512x240k_d3.ckpt" --threads=1 --steps=10 > /dev/null 2>&1
 touch "$out/work/p512x240k_d3.10.done"
 tools/experiments/carry.sh "$out" > "$work/carry.txt" 2>&1 || { cat "$work/carry.txt" >&2; exit 1; }
-grep -q "then: git add $out/carry/p512x240k_d3$" "$work/carry.txt" ||
+grep -q "then: git add -A $out/carry/p512x240k_d3$" "$work/carry.txt" ||
   { echo "FAIL: carry.sh did not carry (only) the unfinished pretraining:" >&2; cat "$work/carry.txt" >&2; exit 1; }
 [[ -f $out/carry/p512x240k_d3/p512x240k_d3.10.done ]] ||
   { echo "FAIL: the carry lacks the finished segment's marker" >&2; ls "$out/carry/p512x240k_d3" >&2; exit 1; }

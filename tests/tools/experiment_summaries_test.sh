@@ -150,6 +150,8 @@ for a in "$@"; do case $a in --out=*) out=${a#--out=} ;; esac; done
 echo '{"ms_per_episode": 12.5, "calls_per_episode": 100}' > "$out"
 SH
 chmod +x "$work/timing_dehp"
+# IDLE_LOAD high: this machine is busy while tests run, and no row may count as loaded here
+export IDLE_LOAD=1000 WAIT=0
 (cd "$tf" && CALLS=$work/calls.txt DEHP=$work/timing_dehp EPISODES=2 CPU=0 \
   tools/experiments/strategies_timing.sh p > "$work/timing.txt" 2>&1) ||
   { cat "$work/timing.txt" >&2; exit 1; }
@@ -169,8 +171,8 @@ assert "head_p_s0_r1_obs_only.ckpt" in calls[4] and "--greedy" not in calls[4], 
 assert "--strategy_args=n=8,h=3,weak=results/multi_insertion_t1/checkpoints/p512.ckpt" in calls[7], calls[7]
 PY
 rm "$work/calls.txt"
-(cd "$tf" && CALLS=$work/calls.txt DEHP=$work/timing_dehp tools/experiments/strategies_timing.sh \
-  --if-incomplete p > "$work/timing2.txt" 2>&1) || { cat "$work/timing2.txt" >&2; exit 1; }
+(cd "$tf" && CALLS=$work/calls.txt DEHP=$work/timing_dehp EPISODES=2 tools/experiments/strategies_timing.sh \
+  p --if-incomplete > "$work/timing2.txt" 2>&1) || { cat "$work/timing2.txt" >&2; exit 1; }
 [[ ! -e $work/calls.txt ]] && grep -q "already times all 9 rows" "$work/timing2.txt" ||
   { echo "FAIL: --if-incomplete timed a complete pass again" >&2; cat "$work/timing2.txt" >&2; exit 1; }
 touch "$ck/head_p_s0.1_r1.ckpt"
@@ -181,6 +183,23 @@ touch "$ck/head_p_s0.1_r1.ckpt"
   { echo "FAIL: a new head did not start a whole new pass" >&2; cat "$work/timing3.txt" >&2; exit 1; }
 [[ $(wc -l < "$tf/results/horizon_strategies/timing_p.csv") == 12 ]] ||
   { echo "FAIL: the new pass has not 11 rows" >&2; cat "$tf/results/horizon_strategies/timing_p.csv" >&2; exit 1; }
+# Rows taken under load, or at another episode count, do not count as timed.
+rm "$work/calls.txt"
+(cd "$tf" && CALLS=$work/calls.txt DEHP=$work/timing_dehp EPISODES=3 CPU=0 \
+  tools/experiments/strategies_timing.sh --if-incomplete p > "$work/timing4.txt" 2>&1) ||
+  { cat "$work/timing4.txt" >&2; exit 1; }
+[[ $(wc -l < "$work/calls.txt") == 10 ]] || { echo "FAIL: another episode count was not timed again" >&2; exit 1; }
+rm "$work/calls.txt"
+(cd "$tf" && CALLS=$work/calls.txt DEHP=$work/timing_dehp EPISODES=3 CPU=0 IDLE_LOAD=0 \
+  tools/experiments/strategies_timing.sh --if-incomplete p > "$work/timing5.txt" 2>&1) ||
+  { cat "$work/timing5.txt" >&2; exit 1; }
+[[ $(wc -l < "$work/calls.txt") == 10 ]] && grep -q "not from an idle machine" "$work/timing5.txt" ||
+  { echo "FAIL: a pass under load was not timed again, or not flagged" >&2; cat "$work/timing5.txt" >&2; exit 1; }
+if (cd "$tf" && DEHP=$work/timing_dehp tools/experiments/strategies_timing.sh --no-such-flag p) 2> "$work/timing6.txt"; then
+  echo "FAIL: an unknown flag was accepted" >&2; exit 1
+fi
+grep -q "unknown flag '--no-such-flag'" "$work/timing6.txt" || { cat "$work/timing6.txt" >&2; exit 1; }
+unset IDLE_LOAD WAIT
 # queue.sh runs each step from a private copy of tools/experiments/ (so an edit
 # of the working tree mid-run changes nothing), in order, with ABLATION set per
 # ablation run, and stops at the first failing step. Here in a fake checkout
@@ -196,6 +215,7 @@ SH
 cat > "$fake/tools/experiments/table1_dehp.sh" <<'SH'
 #!/usr/bin/env bash
 echo "table1_dehp ${ABLATION:-none} $*" >> "$DEHP_ROOT/ran.txt"
+[[ -z ${EVAL_EPISODES:-} ]] || exit 9  # a smoke-run size from the caller's shell
 SH
 cat > "$fake/tools/experiments/strategies_timing.sh" <<'SH'
 #!/usr/bin/env bash
@@ -209,7 +229,8 @@ SH
 touch "$fake/tools/experiments/demo_scale.sh"
 chmod +x "$fake"/tools/experiments/*.sh
 printf '#!/bin/sh\n' > "$work/fake_dehp" && chmod +x "$work/fake_dehp"
-if DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" > "$work/queue.txt" 2>&1; then
+# (EVAL_EPISODES, exported by the caller, does not reach the steps)
+if EVAL_EPISODES=2 DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" > "$work/queue.txt" 2>&1; then
   echo "FAIL: queue.sh went on past a failing step" >&2; exit 1
 fi
 grep -q "queue: bimanual failed" "$work/queue.txt" || { cat "$work/queue.txt" >&2; exit 1; }

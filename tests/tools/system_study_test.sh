@@ -77,7 +77,7 @@ o=$OUT
 # an unfinished pretraining, as at the end of a session: nothing after it yet
 rm -r "$o/work/policy_tilted.done" "$o/checkpoints" "$o"/sweep_*.csv "$o/dehp" "$o/work"/dehp_*
 tools/experiments/carry.sh "$o" > "$work/carry.txt" 2>&1 || { cat "$work/carry.txt" >&2; exit 1; }
-grep -q "then: git add $o/carry/policy_tilted$" "$work/carry.txt" ||
+grep -q "then: git add -A $o/carry/policy_tilted$" "$work/carry.txt" ||
   { echo "FAIL: carry.sh did not carry the pretraining:" >&2; cat "$work/carry.txt" >&2; exit 1; }
 rm -rf "$o/work"
 PRETRAIN_STEPS=30 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/c2.txt" 2>&1 ||
@@ -88,7 +88,7 @@ grep -q "resuming pretraining from the carried-over" "$work/c2.txt" && grep -q "
 # an unfinished DEHP run on the finished policy
 rm "$o/dehp/tilted_s0_r1/train.done" "$o"/dehp/tilted_s0_r1/eval_*
 tools/experiments/carry.sh "$o" > "$work/carry2.txt" 2>&1 || { cat "$work/carry2.txt" >&2; exit 1; }
-grep -q "then: git add $o/dehp/tilted_s0_r1/carry$" "$work/carry2.txt" ||
+grep -q "then: git add -A $o/dehp/tilted_s0_r1/carry$" "$work/carry2.txt" ||
   { echo "FAIL: carry.sh did not carry (only) the DEHP run:" >&2; cat "$work/carry2.txt" >&2; exit 1; }
 for f in ckpt-000003.ckpt metrics.jsonl head.ckpt; do
   [[ -s $o/dehp/tilted_s0_r1/carry/$f ]] || { echo "FAIL: carry.sh wrote no $f" >&2; exit 1; }
@@ -107,6 +107,20 @@ assert its == [0, 1, 2, 3, 4], its  # iterations 0-2 carried, 3-4 trained after 
 steps = [int(r["step"]) for r in csv.DictReader(open(f"{o}/policy_tilted_pretrain_loss.csv"))]
 assert steps and steps[-1] == 30 and len(steps) == len(set(steps)), steps
 PY
+# carry.sh removes a carry that a finished run has spent, stages the removal, and
+# names a run it cannot carry (metrics that do not match its checkpoint) with
+# status 1, carrying the others all the same.
+mkdir -p "$o/dehp/tilted_s0_r1/carry" "$o/work/dehp_broken_s0_r1/run"
+touch "$o/dehp/tilted_s0_r1/carry/ckpt-000001.ckpt"
+cp "$o/work/dehp_tilted_s0_r1/run/ckpt-000005.ckpt" "$o/work/dehp_broken_s0_r1/run/"
+: > "$o/work/dehp_broken_s0_r1/run/metrics.jsonl"
+rc=0
+tools/experiments/carry.sh "$o" > "$work/carry3.txt" 2>&1 || rc=$?
+[[ $rc == 1 ]] && grep -q "broken_s0_r1 NOT carried" "$work/carry3.txt" &&
+  grep -q "then: git add -A $o/dehp/tilted_s0_r1/carry$" "$work/carry3.txt" &&
+  [[ ! -e $o/dehp/tilted_s0_r1/carry && ! -e $o/dehp/broken_s0_r1/carry.new ]] ||
+  { echo "FAIL: carry.sh on a spent carry and a broken run (rc $rc):" >&2; cat "$work/carry3.txt" >&2; exit 1; }
+rm -r "$o/work/dehp_broken_s0_r1"
 unset STEPS
 # leg_assembly_low at toy sizes: the H = 32 task with its 1100-step limit, its own
 # sweep of h and a randomization column; with a commit limit below the toy policy's

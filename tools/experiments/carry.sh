@@ -21,8 +21,10 @@
 # finished segments' markers (dehp_restore_pretrain in dehp_run_lib.sh). A larger one
 # (bimanual's [1024]x3, ~40 MB) is named and left: it restarts if work/ is lost.
 #
-# An old carry is replaced only once the new one is complete. Commit the carries
-# afterwards; the script prints the `git add` line.
+# An old carry is replaced only once the new one is complete; one that a finished
+# run has spent is removed. A run that cannot be carried is named, the others are
+# still carried, and the exit status is 1. Commit the carries afterwards; the
+# script prints the `git add -A` line (it stages the removals too).
 #
 #   tools/experiments/carry.sh [DIR ...]     (default every results/*/ with a work/)
 #
@@ -35,6 +37,8 @@ if ((${#dirs[@]} == 0)); then
   for d in results/*/work; do [[ -d $d ]] && dirs+=("${d%/work}"); done
 fi
 carried=()
+spent=()
+failed=0
 
 # carry_dehp DIR: every unfinished DEHP run in DIR/work/.
 carry_dehp() {
@@ -61,7 +65,7 @@ carry_dehp() {
     rm -rf "$carry.new"
     mkdir -p "$carry.new"
     cp "$ckpt" "$carry.new/"
-    /usr/bin/python3 - "$work/run/metrics.jsonl" "$n" "$carry.new/metrics.jsonl" << 'PY'
+    if ! /usr/bin/python3 - "$work/run/metrics.jsonl" "$n" "$carry.new/metrics.jsonl" << 'PY'
 import json, sys
 src, n, dst = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 kept = [line for line in open(src) if line.strip() and json.loads(line)["iteration"] < n]
@@ -69,6 +73,12 @@ if len(kept) != n:
     sys.exit(f"carry: {src} has {len(kept)} rows below iteration {n}, expected {n}")
 open(dst, "w").writelines(kept)
 PY
+    then
+      echo "carry: $base $tag NOT carried (its metrics do not match $(basename "$ckpt")); the old carry, if any, is kept" >&2
+      rm -rf "$carry.new"
+      failed=1
+      continue
+    fi
     if [[ -f $work/run/head.ckpt ]]; then cp "$work/run/head.ckpt" "$carry.new/"; fi
     rm -rf "$carry"
     mv "$carry.new" "$carry"
@@ -92,21 +102,48 @@ carry_pretrain() {
     echo "carry: $part is $((size / 1024 / 1024)) MB with its resume state, over the 20 MB commit limit: not carried (it restarts if work/ is lost)"
     return 0
   fi
+  # The finished segments' markers are listed before the checkpoint is copied: a
+  # segment that finishes in between then leaves its marker out (the restored run
+  # resumes that segment, already at its end), never a marker without its steps.
+  local markers=() m
+  for m in "$base/work/$name".*.done; do [[ -f $m ]] && markers+=("$m"); done
   rm -rf "$carry.new"
   mkdir -p "$carry.new"
   cp "$part" "$carry.new/"
   if [[ -f $part.loss.csv ]]; then cp "$part.loss.csv" "$carry.new/"; fi
-  local m
-  for m in "$base/work/$name".*.done; do [[ -f $m ]] && cp "$m" "$carry.new/"; done
+  if ((${#markers[@]})); then cp "${markers[@]}" "$carry.new/"; fi
   rm -rf "$carry"
   mv "$carry.new" "$carry"
   echo "carry: pretraining $name -> $carry"
   carried+=("$carry")
 }
 
+# drop_spent DIR: carries whose run has finished since (a DEHP run with
+# dehp/TAG/train.done; a pretraining marked work/NAME.done or whose policy is
+# in checkpoints/) are removed; their deletion is in the printed `git add -A`.
+drop_spent() {
+  local base=$1 c name
+  for c in "$base"/dehp/*/carry "$base"/carry/*; do
+    [[ -d $c ]] || continue
+    if [[ $c == */dehp/*/carry ]]; then
+      [[ -f ${c%/carry}/train.done ]] || continue
+    else
+      name=$(basename "$c")
+      [[ -f $base/work/$name.done || -f $base/checkpoints/$name.ckpt ||
+         -f results/multi_insertion_t1/checkpoints/$name.ckpt ]] || continue
+    fi
+    rm -rf "$c"
+    echo "carry: $c is spent (its run has finished): removed"
+    spent+=("$c")
+  done
+}
+
 for base in "${dirs[@]}"; do
   base=${base%/}
   [[ -d $base/work ]] || { echo "carry: $base has no work/" >&2; continue; }
+  shopt -s nullglob
+  drop_spent "$base"
+  shopt -u nullglob
   carry_dehp "$base"
   shopt -s nullglob
   # pretraining parts: system_study.sh's policy_<level>.ckpt, demo_scale.sh's
@@ -118,5 +155,6 @@ for base in "${dirs[@]}"; do
   done
   shopt -u nullglob
 done
-((${#carried[@]})) && echo "then: git add ${carried[*]}"
-exit 0
+staged=("${carried[@]}" "${spent[@]}")
+if ((${#staged[@]})); then echo "then: git add -A ${staged[*]}"; fi
+exit "$failed"

@@ -31,7 +31,9 @@
 # Run it in the background, niced, as the results/PLAN.md rows do:
 #   DEHP=/tmp/exp2/dehp setsid nohup nice -n 5 tools/experiments/queue.sh > /dev/null 2>&1 &
 # env: DEHP (binary, default build/tools/dehp; dehp-learner and dehp-actor beside
-#      it), LOGDIR (default /tmp), TMPDIR (where the copy goes, default /tmp).
+#      it), LOGDIR (default /tmp), TMPDIR (where the copy goes, default /tmp), THREADS
+#      (the steps' threads, default 2). The steps' other knobs (their tests' toy sizes:
+#      OUT, HS, EPISODES, STEPS, ...) are unset: a queue runs the real experiments.
 set -euo pipefail
 
 steps=(strategies ablations timing bimanual demo_scale leg_low leg_med)
@@ -93,6 +95,10 @@ main() {
   trap 'rm -rf "$snap"' EXIT
   cp tools/experiments/*.sh "$snap/"
   export DEHP=$dehp DEHP_ROOT=$root
+  # The steps' smoke-run knobs (toy sizes for their tests): a queue runs the real
+  # experiments, whatever the shell it starts from has exported.
+  unset OUT BASE T1 HS EPISODES SEEDS STEPS EVAL_EPISODES EVAL_SEEDS TRAIN_CONFIG POLICY_CONFIG \
+    SEGMENTS DEMOS PRETRAIN_STEPS COMMIT_LIMIT ABLATION WEAK CPU SEED WAIT IDLE_LOAD
   local rev
   rev=$(git rev-parse --short HEAD 2> /dev/null || echo '?')
   [[ -n $(git status --porcelain -- tools/experiments 2> /dev/null) ]] && rev="$rev with uncommitted changes"

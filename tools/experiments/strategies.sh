@@ -5,9 +5,10 @@
 # 7001-7003. Writes results/horizon_strategies/tune_<strategy>_<policy>.csv and
 # final_<policy>.csv (strategy, params, success, stages, calls and ms per episode).
 # Resumable: the CSVs skip finished cells.
-# The final cells' own ms/episode depend on the load they ran under; for the table's
-# ms_per_episode column run tools/experiments/strategies_timing.sh on an idle machine
-# afterwards and pass its CSV to strategies_table.py --timing.
+# The final cells' own ms/episode depend on the load they ran under; the table's
+# ms_per_episode column comes from tools/experiments/strategies_timing.sh, one pass on an
+# idle machine (tools/experiments/queue.sh, step timing), whose CSV this script passes to
+# strategies_table.py --timing once it exists.
 #
 #   tools/experiments/strategies.sh POLICY_NAME [STRATEGY ...]
 #

@@ -10,24 +10,40 @@
 #   tools/experiments/strategies_timing.sh [--if-incomplete] POLICY_NAME
 #
 #   --if-incomplete  do nothing when timing_<policy>.csv already holds every row this pass
-#                    would time (tools/experiments/queue.sh runs it so); otherwise time
-#                    them all again, since the figures must come from one pass
+#                    would time, each at EPISODES episodes and taken at a 1-minute load
+#                    below IDLE_LOAD (1.5); otherwise wait (up to WAIT seconds) for the load to fall
+#                    below it and time them all again, since the figures must come from
+#                    one pass (tools/experiments/queue.sh runs it so)
 #
 # Rows: the best fixed h of the Table 1 sweep (best_cell.py at seed 7001) and every (sigma, strategy, params) of
 # final_<policy>.csv, at sigma 0 and 0.1, plus the sampled and greedy heads of DEHP run 1 at
 # each of those sigma (results/multi_insertion_t1/checkpoints/head_<policy>_s<sigma>_r1.ckpt;
 # the DEHP ablations' heads too when they exist). For a fair figure, run it on an otherwise
 # idle machine: it records the load average before and after each row and warns when the
-# 1-minute load before a row is at or above 1.5.
+# 1-minute load before a row is at or above IDLE_LOAD.
 #
 # env: DEHP (binary, default build/tools/dehp), EPISODES (per row, default 30), CPU (the
 #      core to pin to, default 1), SEED (evaluation seed, default 8001: a timing seed, not one
-#      of the final seeds, and no success figure is read from this pass).
+#      of the final seeds, and no success figure is read from this pass), WAIT (seconds
+#      --if-incomplete waits for an idle machine, default 1800; then it times anyway, and
+#      the rows taken under load count as missing for the next --if-incomplete),
+#      IDLE_LOAD (the 1-minute load average below which the machine counts as idle, 1.5).
 set -euo pipefail
+usage="usage: strategies_timing.sh [--if-incomplete] POLICY_NAME"
 if_incomplete=0
-[[ ${1:-} == --if-incomplete ]] && { if_incomplete=1; shift; }
-name=${1:-}
-[[ -n $name && $name != -* ]] || { echo "usage: strategies_timing.sh [--if-incomplete] POLICY_NAME" >&2; exit 2; }
+name=
+for a in "$@"; do
+  case $a in
+    --if-incomplete) if_incomplete=1 ;;
+    -*) echo "strategies_timing.sh: unknown flag '$a'; $usage" >&2; exit 2 ;;
+    *) [[ -z $name ]] || { echo "strategies_timing.sh: one policy name only; $usage" >&2; exit 2; }
+       name=$a ;;
+  esac
+done
+[[ -n $name ]] || { echo "$usage" >&2; exit 2; }
+wait_max=${WAIT:-1800}
+idle=${IDLE_LOAD:-1.5}
+[[ $wait_max =~ ^[0-9]+$ ]] || { echo "WAIT must be a number of seconds" >&2; exit 2; }
 dehp=${DEHP:-build/tools/dehp}
 episodes=${EPISODES:-30}
 cpu=${CPU:-1}
@@ -53,7 +69,7 @@ time_row() {
   shift 4
   local before after
   before=$(load1)
-  if awk -v l="$before" 'BEGIN { exit !(l >= 1.5) }'; then
+  if awk -v l="$before" -v m="$idle" 'BEGIN { exit !(l >= m) }'; then
     echo "warning: load average $before before $strategy at sigma $sigma: the figure is not from an idle machine" >&2
   fi
   taskset -c "$cpu" "$dehp" eval --task=$task --policy="$policy" --noise="$sigma" \
@@ -73,15 +89,16 @@ PY
   echo "[$(date +%T)] sigma $sigma $strategy ${params:-}: $(tail -n 1 "$tmp/timing.csv" | awk -F, '{print $(NF-3)}') ms/episode"
 }
 
-# The plan, one row per line: sigma, strategy, params and the dehp eval arguments, separated by '|'
-# (not IFS whitespace, so an empty params field stays a field; no knob holds a '|').
+# The plan, one row per line: sigma, strategy, params, then each dehp eval argument, separated
+# by '|' (not IFS whitespace, so an empty params field stays a field, and an argument is one
+# field whatever it holds; no knob or path holds a '|').
 plan=$tmp/plan.tsv
 : > "$plan"
 for sigma in 0 0.1; do
   # the rule and the seed strategies.sh and strategies_table.py use; through the
   # strategy loop, as every other row
   h=$(/usr/bin/python3 tools/experiments/best_cell.py --seed=7001 "$sweep" "$sigma" h)
-  printf '%s|best_fixed|h=%s|--strategy=fixed --strategy_args=h=%s\n' "$sigma" "$h" "$h" >> "$plan"
+  printf '%s|best_fixed|h=%s|--strategy=fixed|--strategy_args=h=%s\n' "$sigma" "$h" "$h" >> "$plan"
   if [[ -f $final ]]; then
     # strategy,params of every final row at this sigma (params may hold commas, so csv)
     /usr/bin/python3 - "$final" "$sigma" > "$tmp/rows.txt" <<'PY'
@@ -98,7 +115,7 @@ PY
       # the CSV writes knobs space-separated and names BID's weak policy by file name:
       # commas for --strategy_args, and the weak policy's path again
       args=$(echo "$params" | tr ' ' ',' | sed "s|weak=[^,]*|weak=$weak|")
-      printf '%s|%s|%s|--strategy=%s --strategy_args=%s\n' "$sigma" "$strategy" "$params" \
+      printf '%s|%s|%s|--strategy=%s|--strategy_args=%s\n' "$sigma" "$strategy" "$params" \
         "$strategy" "$args" >> "$plan"
     done < "$tmp/rows.txt"
   fi
@@ -111,16 +128,18 @@ PY
     ablation=${ablation#_}
     method=dehp${ablation:+_$ablation}
     printf '%s|%s_sampled||--head=%s\n' "$sigma" "$method" "$head" >> "$plan"
-    printf '%s|%s_greedy||--head=%s --greedy\n' "$sigma" "$method" "$head" >> "$plan"
+    printf '%s|%s_greedy||--head=%s|--greedy\n' "$sigma" "$method" "$head" >> "$plan"
   done
   shopt -u nullglob
 done
 
-# --if-incomplete: every planned (sigma, strategy, params) already has a row in the CSV
+# --if-incomplete: every planned (sigma, strategy, params) already has a row in the CSV, at
+# this many episodes and taken on an idle machine
 if ((if_incomplete)) && [[ -f $csv ]] &&
-    /usr/bin/python3 - "$csv" "$plan" <<'PY'
+    /usr/bin/python3 - "$csv" "$plan" "$episodes" "$idle" <<'PY'
 import csv, sys
-have = {(f"{float(r['sigma']):g}", r["strategy"], r["params"]) for r in csv.DictReader(open(sys.argv[1]))}
+have = {(f"{float(r['sigma']):g}", r["strategy"], r["params"]) for r in csv.DictReader(open(sys.argv[1]))
+        if int(r["episodes"]) == int(sys.argv[3]) and float(r["load_before"]) < float(sys.argv[4])}
 want = [(f"{float(f[0]):g}", f[1], f[2])
         for f in (l.split("|") for l in open(sys.argv[2]).read().splitlines())]
 missing = [w for w in want if w not in have]
@@ -132,16 +151,29 @@ then
   echo "strategies_timing.sh: $csv already times all $(wc -l < "$plan") rows; nothing to do"
   exit 0
 fi
+if ((if_incomplete)); then
+  # a pass that others share the CPU with measures them too: wait for an idle machine
+  waited=0
+  while awk -v l="$(load1)" -v m="$idle" 'BEGIN { exit !(l >= m) }' && ((waited < wait_max)); do
+    ((waited % 300 == 0)) && echo "[$(date +%T)] strategies_timing.sh: load average $(load1); waiting for it to fall below $idle (up to ${wait_max} s)"
+    sleep 30
+    waited=$((waited + 30))
+  done
+fi
 
-while IFS='|' read -r sigma strategy params args; do
-  if [[ $args == same-as-best_fixed ]]; then  # the row just timed
+while IFS='|' read -r -a f; do
+  sigma=${f[0]} strategy=${f[1]} params=${f[2]}
+  if [[ ${f[3]} == same-as-best_fixed ]]; then  # the row just timed
     grep "^$sigma,best_fixed," "$tmp/timing.csv" | sed 's/,best_fixed,/,fixed,/' >> "$tmp/timing.csv"
     continue
   fi
-  # shellcheck disable=SC2086  # the arguments are space-separated on purpose
-  time_row "$sigma" "$strategy" "$params" -- $args
+  time_row "$sigma" "$strategy" "$params" -- "${f[@]:3}"
 done < "$plan"
 mkdir -p "$out"
 cp "$tmp/timing.csv" "$csv.tmp"
 mv "$csv.tmp" "$csv"
 echo "wrote $csv ($(($(wc -l < "$csv") - 1)) rows; $episodes episodes each, one thread on core $cpu)"
+loaded=$(awk -F, -v m="$idle" 'NR > 1 && $(NF-1) >= m' "$csv" | wc -l)
+if ((loaded)); then
+  echo "warning: $loaded row(s) began at a load average of $idle or more: their figures are not from an idle machine, and --if-incomplete will time the pass again" >&2
+fi
