@@ -186,7 +186,12 @@ def plot(rows, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import math
     sigmas = sorted({r["sigma"] for r in rows}, key=float)
+    # one colour per method in every panel
+    methods = sorted({r["method"] for r in rows})
+    cmap = plt.get_cmap("tab20")
+    colour = {m: cmap(i % 20) for i, m in enumerate(methods)}
     fig, axes = plt.subplots(1, len(sigmas), figsize=(6 * len(sigmas), 4.5), squeeze=False)
     for ax, sigma in zip(axes[0], sigmas):
         pts = [r for r in rows if r["sigma"] == sigma]
@@ -194,12 +199,19 @@ def plot(rows, path):
                                            o["calls_per_episode"] <= r["calls_per_episode"]
                                            for o in pts)]
         front.sort(key=lambda r: r["calls_per_episode"])
-        for r in pts:
+        placed = []  # (log10 calls, success) of the labels so far
+        span = max(100 * r["success_mean"] for r in pts) - min(100 * r["success_mean"] for r in pts)
+        for r in sorted(pts, key=lambda r: -r["success_mean"]):
             kind = "o" if r["method"].startswith("dehp") else ("s" if r["method"] == "best_fixed" else "^")
-            ax.errorbar(r["calls_per_episode"], 100 * r["success_mean"], yerr=100 * r["success_std"],
-                        fmt=kind, capsize=3)
-            ax.annotate(r["method"], (r["calls_per_episode"], 100 * r["success_mean"]),
-                        textcoords="offset points", xytext=(4, 4), fontsize=7)
+            x, y = r["calls_per_episode"], 100 * r["success_mean"]
+            ax.errorbar(x, y, yerr=100 * r["success_std"], fmt=kind, capsize=3,
+                        color=colour[r["method"]])
+            # a label near another one (points close in calls and success) goes below
+            near = sum(1 for lx, ly in placed
+                       if abs(lx - math.log10(x)) < 0.25 and abs(ly - y) < max(1.0, 0.06 * span))
+            placed.append((math.log10(x), y))
+            ax.annotate(r["method"], (x, y), textcoords="offset points", xytext=(4, 4 - 11 * near),
+                        fontsize=7)
         ax.plot([r["calls_per_episode"] for r in front], [100 * r["success_mean"] for r in front],
                 "k--", lw=1, label="Pareto front")
         ax.set_xscale("log")
