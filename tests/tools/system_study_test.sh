@@ -43,6 +43,10 @@ for f in checkpoints/policy_tilted.ckpt checkpoints/head_tilted_s0_r1.ckpt table
   [[ -s $work/out/$f ]] || { echo "FAIL: no $f" >&2; exit 1; }
 done
 [[ -f $work/out/dehp/tilted_s0_r1/train.done ]] || { echo "FAIL: no train.done marker" >&2; exit 1; }
+# the evaluation's printed output names its files by their final names
+grep -q "eval_greedy_heatmap.png" "$work/out/dehp/tilted_s0_r1/eval_greedy.txt" &&
+  ! grep -q "partial" "$work/out/dehp/tilted_s0_r1/eval_greedy.txt" ||
+  { echo "FAIL: eval_greedy.txt names the .partial files" >&2; cat "$work/out/dehp/tilted_s0_r1/eval_greedy.txt" >&2; exit 1; }
 # A rerun collects, pretrains, trains and evaluates nothing again.
 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/log2.txt" 2>&1
 if grep -E "dehp (collect|pretrain|train|eval) " "$work/log2.txt"; then

@@ -61,6 +61,8 @@ dehp_eval_heads() {
       b=$(basename "$f")
       mv "$f" "$dir/${b/.partial/}"
     done
+    # the printed output names the files it wrote; they have their final names now
+    sed -i 's/eval_\([a-z]*\)\.partial/eval_\1/g' "$dir/eval_$mode.txt"
   done
 }
 
