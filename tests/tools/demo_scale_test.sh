@@ -12,13 +12,9 @@ dehp=$2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cd "$root"
-sed -e 's/mlp_dims: \[512, 512, 512\]/mlp_dims: [32, 32, 32]/' \
-  -e 's/cond_mlp_dims: \[512, 64\]/cond_mlp_dims: [32, 16]/' -e 's/warmup_steps: 1000/warmup_steps: 5/' \
-  -e 's/batch_size: 256/batch_size: 16/' configs/multi_insertion_rack_policy.textproto > "$work/policy.textproto"
-grep -q "mlp_dims: \[32, 32, 32\]" "$work/policy.textproto" || { echo "FAIL: policy config pattern" >&2; exit 1; }
-sed -e 's/^envs: .*/envs: 2/' -e 's/^eval_episodes: .*/eval_episodes: 2/' -e 's/minibatch_size: .*/minibatch_size: 16/' \
-  configs/multi_insertion_train.textproto > "$work/train.textproto"
-grep -q "^envs: 2$" "$work/train.textproto" || { echo "FAIL: train config pattern" >&2; exit 1; }
+source "$(dirname "$0")/lib.sh"  # toy_policy_config, toy_train_config
+toy_policy_config configs/multi_insertion_rack_policy.textproto "$work/policy.textproto"
+toy_train_config configs/multi_insertion_train.textproto "$work/train.textproto"
 out=$work/multi_insertion_demo_scale
 t1=$work/t1
 export DEHP=$dehp POLICY_CONFIG=$work/policy.textproto TRAIN_CONFIG=$work/train.textproto \

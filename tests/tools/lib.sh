@@ -47,3 +47,21 @@ start_munge() {
     fail "munged did not start: $(tail -n 3 "$m/key/munged.log" 2> /dev/null)"
   wait_for 10 test -S "$munge_sock" || fail "no munge socket"
 }
+
+# toy_policy_config SRC OUT: the policy config SRC at toy size (every hidden layer 32
+# wide, the conditioning MLP [32, 16], batch 16, 5 warm-up steps), for end-to-end
+# runs of the experiment scripts in seconds.
+toy_policy_config() {
+  sed -E -e '/^  mlp_dims:/s/[0-9]+/32/g' -e 's/cond_mlp_dims: \[512, 64\]/cond_mlp_dims: [32, 16]/' \
+    -e 's/warmup_steps: [0-9]+/warmup_steps: 5/' -e 's/batch_size: [0-9]+/batch_size: 16/' "$1" > "$2"
+  grep -q "^  mlp_dims: \[32" "$2" && grep -q "batch_size: 16$" "$2" ||
+    { echo "FAIL: toy_policy_config: $1 has no mlp_dims or batch_size line" >&2; return 1; }
+}
+
+# toy_train_config SRC OUT: the DEHP train config SRC at toy size (2 envs, 2
+# evaluation episodes, minibatch 16).
+toy_train_config() {
+  sed -e 's/^envs: .*/envs: 2/' -e 's/^eval_episodes: .*/eval_episodes: 2/' \
+    -e 's/minibatch_size: .*/minibatch_size: 16/' "$1" > "$2"
+  grep -q "^envs: 2$" "$2" || { echo "FAIL: toy_train_config: $1 has no envs line" >&2; return 1; }
+}

@@ -10,13 +10,9 @@ dehp=$2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cd "$root"
-sed -e 's/mlp_dims: \[1024, 1024, 1024\]/mlp_dims: [32, 32, 32]/' \
-  -e 's/cond_mlp_dims: \[512, 64\]/cond_mlp_dims: [32, 16]/' -e 's/warmup_steps: 1000/warmup_steps: 5/' \
-  -e 's/batch_size: 256/batch_size: 16/' configs/bimanual_insertion_policy.textproto > "$work/policy.textproto"
-grep -q "mlp_dims: \[32, 32, 32\]" "$work/policy.textproto" || { echo "FAIL: policy config pattern" >&2; exit 1; }
-sed -e 's/^envs: .*/envs: 2/' -e 's/^eval_episodes: .*/eval_episodes: 2/' -e 's/minibatch_size: .*/minibatch_size: 16/' \
-  configs/bimanual_insertion_train.textproto > "$work/train.textproto"
-grep -q "^envs: 2$" "$work/train.textproto" || { echo "FAIL: train config pattern" >&2; exit 1; }
+source "$(dirname "$0")/lib.sh"  # toy_policy_config, toy_train_config
+toy_policy_config configs/bimanual_insertion_policy.textproto "$work/policy.textproto"
+toy_train_config configs/bimanual_insertion_train.textproto "$work/train.textproto"
 export DEHP=$dehp DEMOS=4 POLICY_CONFIG=$work/policy.textproto TRAIN_CONFIG=$work/train.textproto \
   PRETRAIN_STEPS=20 HS=1,16 EPISODES=2 SEEDS=1 STEPS=1 THREADS=1 OUT=$work/out
 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/log1.txt" 2>&1 ||
@@ -129,13 +125,10 @@ unset STEPS
 # leg_assembly_low at toy sizes: the H = 32 task with its 1100-step limit, its own
 # sweep of h and a randomization column; with a commit limit below the toy policy's
 # size, the frozen policy is kept at half precision, as the [1024]x7 one will be.
-sed -e 's/mlp_dims: \[1024, 1024, 1024, 1024, 1024, 1024, 1024\]/mlp_dims: [32, 32, 32, 32, 32, 32, 32]/' \
-  -e 's/cond_mlp_dims: \[512, 64\]/cond_mlp_dims: [32, 16]/' -e 's/warmup_steps: 1000/warmup_steps: 5/' \
-  -e 's/batch_size: 256/batch_size: 16/' configs/leg_assembly_policy.textproto > "$work/leg_policy.textproto"
-grep -q "mlp_dims: \[32, 32, 32, 32, 32, 32, 32\]" "$work/leg_policy.textproto" &&
-  grep -q "use_layernorm: true" "$work/leg_policy.textproto" || { echo "FAIL: leg policy config pattern" >&2; exit 1; }
-sed -e 's/^envs: .*/envs: 2/' -e 's/^eval_episodes: .*/eval_episodes: 2/' -e 's/minibatch_size: .*/minibatch_size: 16/' \
-  -e 's/^steps_per_env: .*/steps_per_env: 8/' configs/leg_assembly_train.textproto > "$work/leg_train.textproto"
+toy_policy_config configs/leg_assembly_policy.textproto "$work/leg_policy.textproto"
+grep -q "use_layernorm: true" "$work/leg_policy.textproto" || { echo "FAIL: the toy leg policy lost its layer norm" >&2; exit 1; }
+toy_train_config configs/leg_assembly_train.textproto "$work/leg_train.textproto"
+sed -i 's/^steps_per_env: .*/steps_per_env: 8/' "$work/leg_train.textproto"
 grep -q "^steps_per_env: 8$" "$work/leg_train.textproto" || { echo "FAIL: leg train config pattern" >&2; exit 1; }
 OUT=$work/leg DEMOS=2 POLICY_CONFIG=$work/leg_policy.textproto TRAIN_CONFIG=$work/leg_train.textproto \
   HS=1,32 EPISODES=1 STEPS=1 COMMIT_LIMIT=1000 \
