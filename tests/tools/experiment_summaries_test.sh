@@ -119,6 +119,31 @@ fi
 grep -q "no rows at sigma" "$st/err3.txt" || { cat "$st/err3.txt" >&2; exit 1; }
 grep -q "one timing pass" "$st/out/table.md" || { echo "no timing note in table.md" >&2; exit 1; }
 test -s "$st/out/pareto.png"
+# strategies.sh --table-only (the queue's timing step) rewrites the table from the CSVs
+# already there, the timing pass's included, and runs no cell: its dehp fails if called.
+tf=$work/table_only
+mkdir -p "$tf/tools/experiments" "$tf/results/multi_insertion_t1/checkpoints" \
+  "$tf/results/multi_insertion_t1/dehp/p_s0_r1" "$tf/results/horizon_strategies"
+cp "$root"/tools/experiments/{strategies.sh,strategies_table.py,table1.py,best_cell.py} "$tf/tools/experiments/"
+touch "$tf/results/multi_insertion_t1/checkpoints/p.ckpt"
+cp "$st/sweep.csv" "$tf/results/multi_insertion_t1/table1_sweep_p.csv"
+cp "$st/final.csv" "$tf/results/horizon_strategies/final_p.csv"
+sed 's/^0,speed_cut,fraction=0.2,/0,speed_cut,fraction=0.5,/' "$st/timing.csv" > "$tf/results/horizon_strategies/timing_p.csv"
+cp "$st/runs/p_s0_r1/eval_sampled.json" "$tf/results/multi_insertion_t1/dehp/p_s0_r1/"
+printf '#!/bin/sh\necho "dehp ran: $*" >&2; exit 7\n' > "$work/failing_dehp" && chmod +x "$work/failing_dehp"
+(cd "$tf" && DEHP=$work/failing_dehp bash tools/experiments/strategies.sh --table-only p > "$work/table_only.txt" 2>&1) ||
+  { echo "FAIL: strategies.sh --table-only:" >&2; cat "$work/table_only.txt" >&2; exit 1; }
+$py - "$tf/results/horizon_strategies/table.csv" <<'PY'
+import csv, sys
+rows = {r["strategy"]: r for r in csv.DictReader(open(sys.argv[1]))}
+assert set(rows) == {"best_fixed", "speed_cut", "dehp_sampled"}, rows
+assert rows["speed_cut"]["ms_per_episode"] == "80.0", rows["speed_cut"]
+PY
+[[ ! -e $tf/results/horizon_strategies/commands.log ]] || ! grep -q sweep "$tf/results/horizon_strategies/commands.log" ||
+  { echo "FAIL: --table-only logged a cell" >&2; exit 1; }
+if (cd "$tf" && DEHP=$work/failing_dehp bash tools/experiments/strategies.sh --table-only) > /dev/null 2>&1; then
+  echo "FAIL: strategies.sh without a policy name was accepted" >&2; exit 1
+fi
 # strategies_timing.sh in a fake checkout, with a fake dehp that records its arguments and
 # writes the two figures the pass reads: one row for the best fixed h of the sweep (at seed
 # 7001 only), one per final row (the best fixed h's own final row copied, BID's weak policy
@@ -239,10 +264,12 @@ grep -q "^strategies $work/dehp-queue\.[^/]*/strategies.sh p512x240k speed_cut" 
 grep -q EDITED "$fake/ran.txt" && { echo "FAIL: the edited working-tree script ran" >&2; exit 1; }
 [[ $(grep -c "^table1_dehp " "$fake/ran.txt") == 4 ]] && grep -q "^table1_dehp warm_h3 p512x240k 0 1$" "$fake/ran.txt" ||
   { echo "FAIL: the four ablations:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
-# the wall-time pass after the ablations, then the table again through strategies.sh
+# the wall-time pass after the ablations, then the table again (strategies.sh --table-only)
 [[ $(grep -v EDITED "$fake/ran.txt" | cut -d' ' -f1,2 | sed 's|/[^ ]*/||' | tr '\n' ';') == \
    "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;system_study bimanual_insertion;" ]] ||
   { echo "FAIL: the order of the steps:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
+grep -q "^strategies [^ ]*/strategies.sh --table-only p512x240k$" "$fake/ran.txt" ||
+  { echo "FAIL: the timing step's table is not --table-only:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 grep -q "^system_study bimanual_insertion$" "$fake/ran.txt" && ! grep -q demo_scale "$work/queue.txt" ||
   { echo "FAIL: the queue did not stop at the failing step" >&2; cat "$work/queue.txt" >&2; exit 1; }
 # FIRST_STEP skips the earlier steps; an unknown one is refused.

@@ -14,8 +14,8 @@
 #                (table1_dehp.sh p512x240k 0 1 with ABLATION=...)
 #   timing       issue 14: the wall-time pass over every row of the strategy table
 #                (strategies_timing.sh --if-incomplete, nothing else of the queue
-#                beside it), then the table with its ms/episode column (strategies.sh
-#                again: every cell is skipped, the table is rewritten)
+#                beside it), then the table with its ms/episode column
+#                (strategies.sh --table-only: no cell is run)
 #   bimanual     issue 15 item 1 (system_study.sh bimanual_insertion)
 #   demo_scale   issue 15 item 3 (demo_scale.sh)
 #   leg_low      issue 15 item 2 (system_study.sh leg_assembly_low)
@@ -44,24 +44,23 @@ go() {
   if ((list)); then echo "  ${ABLATION:+ABLATION=$ABLATION }$*"; else "$@"; fi
 }
 
-# One step's commands, scripts from $snap; returns the first failure's status.
-step() {
-  case $1 in
-    strategies) go "$snap/strategies.sh" p512x240k "${strategies[@]}" ;;
-    ablations)
-      local a
-      for a in obs_only mse_critic warm_h3 no_warmup; do
-        ABLATION=$a go "$snap/table1_dehp.sh" p512x240k 0 1 || return
-      done ;;
-    timing)
-      go "$snap/strategies_timing.sh" --if-incomplete p512x240k || return
-      go "$snap/strategies.sh" p512x240k "${strategies[@]}" ;;
-    bimanual) go "$snap/system_study.sh" bimanual_insertion ;;
-    demo_scale) ABLATION= go "$snap/demo_scale.sh" ;;
-    leg_low) go "$snap/system_study.sh" leg_assembly_low ;;
-    leg_med) go "$snap/system_study.sh" leg_assembly_med ;;
-  esac
+# One function per step, step_NAME, its scripts from $snap; each returns the first
+# failure's status. main checks that every name in steps has one before it runs any.
+step_strategies() { go "$snap/strategies.sh" p512x240k "${strategies[@]}"; }
+step_ablations() {
+  local a
+  for a in obs_only mse_critic warm_h3 no_warmup; do
+    ABLATION=$a go "$snap/table1_dehp.sh" p512x240k 0 1 || return
+  done
 }
+step_timing() {
+  go "$snap/strategies_timing.sh" --if-incomplete p512x240k || return
+  go "$snap/strategies.sh" --table-only p512x240k
+}
+step_bimanual() { go "$snap/system_study.sh" bimanual_insertion; }
+step_demo_scale() { ABLATION= go "$snap/demo_scale.sh"; }
+step_leg_low() { go "$snap/system_study.sh" leg_assembly_low; }
+step_leg_med() { go "$snap/system_study.sh" leg_assembly_med; }
 
 # The whole queue is one function, read by bash before it runs: an edit of this
 # file while it runs changes nothing.
@@ -84,9 +83,12 @@ main() {
     return 2
   fi
   local s
+  for s in "${steps[@]}"; do
+    declare -F "step_$s" > /dev/null || { echo "queue.sh: step '$s' has no function step_$s" >&2; return 2; }
+  done
   if ((list)); then
     snap=tools/experiments
-    for s in "${steps[@]}"; do echo "$s:"; step "$s"; done
+    for s in "${steps[@]}"; do echo "$s:"; "step_$s"; done
     return 0
   fi
   local dehp=${DEHP:-build/tools/dehp} logdir=${LOGDIR:-/tmp}
@@ -111,7 +113,7 @@ main() {
     log=$logdir/queue_$s.log
     echo "[$(date +%T)] queue: $s -> $log"
     rc=0
-    step "$s" >> "$log" 2>&1 || rc=$?
+    "step_$s" >> "$log" 2>&1 || rc=$?
     if ((rc != 0)); then
       echo "[$(date +%T)] queue: $s failed with status $rc (see $log)"
       return "$rc"

@@ -10,8 +10,10 @@
 # idle machine (tools/experiments/queue.sh, step timing), whose CSV this script passes to
 # strategies_table.py --timing once it exists.
 #
-#   tools/experiments/strategies.sh POLICY_NAME [STRATEGY ...]
+#   tools/experiments/strategies.sh [--table-only] POLICY_NAME [STRATEGY ...]
 #
+#   --table-only only rewrite table.csv / table.md / pareto.png from the CSVs already
+#                written (no cell is run; the queue's timing step uses it)
 #   POLICY_NAME  results/multi_insertion_t1/checkpoints/NAME.ckpt
 #   STRATEGY     default all: speed_cut temporal_ensemble similarity entropy queue bid
 #                (also fixed: the best fixed h of the Table 1 sweep at each sigma, rerun
@@ -21,6 +23,10 @@
 #      WEAK (BID's weaker policy, default results/multi_insertion_t1/checkpoints/p512.ckpt:
 #      the 120k-step checkpoint of the run that p512x240k continues).
 set -euo pipefail
+table_only=0
+if [[ ${1:-} == --table-only ]]; then table_only=1; shift; fi
+[[ $# -ge 1 && ${1:-} != -* ]] || {
+  echo "usage: strategies.sh [--table-only] POLICY_NAME [STRATEGY ...]" >&2; exit 2; }
 name=$1
 shift
 strategies=("$@")
@@ -51,6 +57,7 @@ grid() {
 }
 
 sweep=results/multi_insertion_t1/table1_sweep_$name.csv
+((table_only)) && strategies=()
 for s in "${strategies[@]}"; do
   if [[ $s == fixed ]]; then
     for sigma in 0 0.1; do
@@ -79,7 +86,7 @@ for s in "${strategies[@]}"; do
       --out="$out/final_$name.csv"
   done
 done
-log "strategies done: $name ${strategies[*]}"
+((table_only)) || log "strategies done: $name ${strategies[*]}"
 shopt -s nullglob
 evals=(results/multi_insertion_t1/dehp/"$name"_s*/eval_{sampled,greedy}.json)
 # the wall-time pass's figures, once it has run (tools/experiments/queue.sh, step timing)
