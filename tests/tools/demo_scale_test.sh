@@ -71,4 +71,10 @@ import csv, sys
 steps = [int(r["step"]) for r in csv.DictReader(open(sys.argv[1]))]
 assert steps[-1] == 20 and len(steps) == len(set(steps)), steps
 PY
+# A carry left behind although the policy exists (say, committed by a session that
+# finished the pretraining elsewhere) is dropped by the next run, which pretrains nothing.
+mkdir -p "$out/carry/p512x240k_d3" && touch "$out/carry/p512x240k_d3/p512x240k_d3.10.done"
+tools/experiments/demo_scale.sh 3 > "$work/log4.txt" 2>&1 || { tail -30 "$work/log4.txt"; exit 1; }
+[[ ! -e $out/carry/p512x240k_d3 ]] && ! grep -q "dehp pretrain " "$work/log4.txt" ||
+  { echo "FAIL: a spent carry beside a finished policy was kept, or pretraining ran" >&2; exit 1; }
 echo "demo_scale test passed"

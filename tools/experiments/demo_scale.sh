@@ -66,8 +66,8 @@ for n in ${sizes//,/ }; do
     cp "$part" "$ckpt.tmp"
     mv "$ckpt.tmp" "$ckpt"
     touch "$work/$name.done"  # tells carry.sh that the pretraining is finished
-    rm -rf "$out/carry/$name"  # a carried-over part of it is spent
   fi
+  rm -rf "$out/carry/$name"  # the policy exists: a carried-over part of its pretraining is spent
   if [[ $n == 1000 ]]; then
     sweep=$t1/table1_sweep_p512x240k.csv
   else
