@@ -262,11 +262,12 @@ grep -q "queue: bimanual failed" "$work/queue.txt" || { cat "$work/queue.txt" >&
 grep -q "^strategies $work/dehp-queue\.[^/]*/strategies.sh p512x240k speed_cut" "$fake/ran.txt" ||
   { echo "FAIL: strategies did not run from the copy:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 grep -q EDITED "$fake/ran.txt" && { echo "FAIL: the edited working-tree script ran" >&2; exit 1; }
-[[ $(grep -c "^table1_dehp " "$fake/ran.txt") == 4 ]] && grep -q "^table1_dehp warm_h3 p512x240k 0 1$" "$fake/ran.txt" ||
-  { echo "FAIL: the four ablations:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
+[[ $(grep -c "^table1_dehp " "$fake/ran.txt") == 8 ]] && grep -q "^table1_dehp warm_h3 p512x240k 0 1$" "$fake/ran.txt" &&
+  grep -q "^table1_dehp no_warmup p512x240k 0.1 1$" "$fake/ran.txt" ||
+  { echo "FAIL: the four ablations at sigma 0 and 0.1:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 # the wall-time pass after the ablations, then the table again (strategies.sh --table-only)
 [[ $(grep -v EDITED "$fake/ran.txt" | cut -d' ' -f1,2 | sed 's|/[^ ]*/||' | tr '\n' ';') == \
-   "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;system_study bimanual_insertion;" ]] ||
+   "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;system_study bimanual_insertion;" ]] ||
   { echo "FAIL: the order of the steps:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 grep -q "^strategies [^ ]*/strategies.sh --table-only p512x240k$" "$fake/ran.txt" ||
   { echo "FAIL: the timing step's table is not --table-only:" >&2; cat "$fake/ran.txt" >&2; exit 1; }

@@ -16,6 +16,9 @@
 #                (strategies_timing.sh --if-incomplete, nothing else of the queue
 #                beside it), then the table with its ms/episode column
 #                (strategies.sh --table-only: no cell is run)
+#   ablations_s01  issue 14: the same four ablations at sigma 0.1 (~2 h each); their
+#                heads make the timing pass incomplete, so the next queue run's timing
+#                step times every row again, the new ones included
 #   bimanual     issue 15 item 1 (system_study.sh bimanual_insertion)
 #   demo_scale   issue 15 item 3 (demo_scale.sh)
 #   leg_low      issue 15 item 2 (system_study.sh leg_assembly_low)
@@ -36,7 +39,7 @@
 #      OUT, HS, EPISODES, STEPS, ...) are unset: a queue runs the real experiments.
 set -euo pipefail
 
-steps=(strategies ablations timing bimanual demo_scale leg_low leg_med)
+steps=(strategies ablations timing ablations_s01 bimanual demo_scale leg_low leg_med)
 strategies=(speed_cut temporal_ensemble similarity entropy queue bid)
 
 # Runs (or, with --list, prints) one command of a step.
@@ -47,12 +50,15 @@ go() {
 # One function per step, step_NAME, its scripts from $snap; each returns the first
 # failure's status. main checks that every name in steps has one before it runs any.
 step_strategies() { go "$snap/strategies.sh" p512x240k "${strategies[@]}"; }
-step_ablations() {
+# The four DEHP ablations at one sigma, training run 1.
+ablation_runs() {
   local a
   for a in obs_only mse_critic warm_h3 no_warmup; do
-    ABLATION=$a go "$snap/table1_dehp.sh" p512x240k 0 1 || return
+    ABLATION=$a go "$snap/table1_dehp.sh" p512x240k "$1" 1 || return
   done
 }
+step_ablations() { ablation_runs 0; }
+step_ablations_s01() { ablation_runs 0.1; }
 step_timing() {
   go "$snap/strategies_timing.sh" --if-incomplete p512x240k || return
   go "$snap/strategies.sh" --table-only p512x240k
