@@ -93,6 +93,9 @@ add_test(NAME demo_scale_end_to_end
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/demo_scale_test.sh ${PROJECT_SOURCE_DIR}
                  $<TARGET_FILE:dehp>)
 set_tests_properties(demo_scale_end_to_end PROPERTIES TIMEOUT 300)
+add_test(NAME experiment_session
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/session_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(experiment_session PROPERTIES TIMEOUT 60)
 add_test(NAME experiment_summaries
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/experiment_summaries_test.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(parity_with_pytorch cli_end_to_end pipeline_end_to_end PROPERTIES TIMEOUT 600)

@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# tools/experiments/session.sh in a fake checkout (a git repo holding only the script
+# and a fake tools/setup.sh), always with --dry-run or --no-start and a fake binary
+# directory, so that nothing is built, installed or started: it keeps a complete binary
+# and names its REV, plans the build of a missing one into build-exp/, refuses to build
+# one from uncommitted C++ changes, finds a running queue, and refuses unknown flags.
+set -euo pipefail
+root=$1
+work=$(mktemp -d)
+sleeper=
+trap '[[ -z $sleeper ]] || kill "$sleeper" 2> /dev/null || true; rm -rf "$work"' EXIT
+fake=$work/repo
+mkdir -p "$fake/tools/experiments" "$fake/actor"
+cp "$root/tools/experiments/session.sh" "$fake/tools/experiments/"
+printf '#!/bin/sh\necho "setup $*" >> "%s/setup.txt"\nexit 0\n' "$work" > "$fake/tools/setup.sh"
+chmod +x "$fake/tools/setup.sh" "$fake/tools/experiments/session.sh"
+echo 'int main() {}' > "$fake/actor/a.cc"
+git -C "$fake" init -q && git -C "$fake" add -A &&
+  git -C "$fake" -c user.name=t -c user.email=t@t commit -qm init
+s=$fake/tools/experiments/session.sh
+fail() { echo "FAIL: $1" >&2; cat "$work/out.txt" >&2; exit 1; }
+
+# A complete binary directory is kept, and its REV named.
+bin=$work/bin
+mkdir -p "$bin"
+for b in dehp dehp-actor dehp-learner; do printf '#!/bin/sh\n' > "$bin/$b"; chmod +x "$bin/$b"; done
+echo "main at abc1234" > "$bin/REV"
+BIN=$bin "$s" --no-start > "$work/out.txt" 2>&1 || fail "--no-start with a complete binary"
+grep -q "binary: $bin (main at abc1234)" "$work/out.txt" || fail "the kept binary's REV"
+grep -q "^setup --check" "$work/setup.txt" || fail "setup.sh --check was not asked"
+grep -qE "would|queue" "$work/out.txt" && fail "--no-start went on to the queue"
+
+# One of the three missing: the build is planned into build-exp/, from HEAD.
+rm "$bin/dehp-actor"
+BIN=$bin "$s" --dry-run > "$work/out.txt" 2>&1 || fail "--dry-run with a missing binary"
+grep -q "building $(git -C "$fake" rev-parse --short HEAD) into build-exp" "$work/out.txt" || fail "the planned build"
+grep -q "would run: cmake --build build-exp -j2 --target dehp dehp-actor dehp-learner" "$work/out.txt" ||
+  fail "the build command"
+[[ ! -e $fake/build-exp && ! -e $bin/dehp-actor ]] || fail "--dry-run built something"
+
+# ... but not from uncommitted C++ changes.
+echo '// edited' >> "$fake/actor/a.cc"
+if BIN=$bin "$s" --dry-run > "$work/out.txt" 2>&1; then fail "a build from uncommitted C++ was planned"; fi
+grep -q "uncommitted C++ changes" "$work/out.txt" || fail "the refusal names the cause"
+git -C "$fake" checkout -q -- actor/a.cc
+
+# A running queue is found and not started twice.
+printf '#!/bin/sh\n' > "$bin/dehp-actor" && chmod +x "$bin/dehp-actor"
+bash -c "exec -a 'bash $fake/tools/experiments/queue.sh' sleep 60" &
+sleeper=$!
+sleep 0.3
+BIN=$bin LOGDIR=$work "$s" --dry-run > "$work/out.txt" 2>&1 || fail "--dry-run with a running queue"
+grep -q "a queue is already running (pid .*\b$sleeper\b" "$work/out.txt" || fail "the running queue's pid"
+grep -q "would start" "$work/out.txt" && fail "a second queue was planned"
+kill "$sleeper"; wait "$sleeper" 2> /dev/null || true; sleeper=
+# Without one (unless a real queue runs on this machine), the start is planned.
+if ! pgrep -f "tools/experiments/queue.sh" > /dev/null; then
+  BIN=$bin LOGDIR=$work NICE=7 "$s" --dry-run > "$work/out.txt" 2>&1 || fail "--dry-run"
+  grep -q "would start: DEHP=$bin/dehp setsid nohup nice -n 7 tools/experiments/queue.sh > $work/queue.log" \
+    "$work/out.txt" || fail "the planned queue start"
+fi
+
+if "$s" --bogus > "$work/out.txt" 2>&1; then fail "an unknown flag was accepted"; fi
+grep -q "unknown argument '--bogus'" "$work/out.txt" || fail "the unknown flag's message"
+if NICE=x BIN=$bin "$s" --dry-run > "$work/out.txt" 2>&1; then fail "NICE=x was accepted"; fi
+"$s" --help | grep -q "Starts (or finds already running)" || fail "--help"
+echo "session test passed"
