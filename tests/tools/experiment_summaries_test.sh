@@ -248,7 +248,8 @@ echo "timing $*" >> "$DEHP_ROOT/ran.txt"
 SH
 cat > "$fake/tools/experiments/system_study.sh" <<'SH'
 #!/usr/bin/env bash
-echo "system_study $*" >> "$DEHP_ROOT/ran.txt"
+echo "system_study ${POLICY_ONLY:+policy_only }$*" >> "$DEHP_ROOT/ran.txt"
+[[ ${POLICY_ONLY:-} == 1 ]] && exit 75  # deferred: the queue goes on
 exit 3
 SH
 touch "$fake/tools/experiments/demo_scale.sh"
@@ -267,10 +268,14 @@ grep -q EDITED "$fake/ran.txt" && { echo "FAIL: the edited working-tree script r
   { echo "FAIL: the four ablations at sigma 0 and 0.1:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 # the wall-time pass after the ablations, then the table again (strategies.sh --table-only)
 [[ $(grep -v EDITED "$fake/ran.txt" | cut -d' ' -f1,2 | sed 's|/[^ ]*/||' | tr '\n' ';') == \
-   "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;system_study bimanual_insertion;" ]] ||
+   "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;system_study policy_only;system_study policy_only;system_study policy_only;system_study bimanual_insertion;" ]] ||
   { echo "FAIL: the order of the steps:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 grep -q "^strategies [^ ]*/strategies.sh --table-only p512x240k$" "$fake/ran.txt" ||
   { echo "FAIL: the timing step's table is not --table-only:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
+# the policies step defers each policy (status 75) and the queue goes on
+grep -q "^system_study policy_only leg_assembly_med$" "$fake/ran.txt" &&
+  grep -q "queue: policies done" "$work/queue.txt" ||
+  { echo "FAIL: the deferred policies:" >&2; cat "$fake/ran.txt" "$work/queue.txt" >&2; exit 1; }
 grep -q "^system_study bimanual_insertion$" "$fake/ran.txt" && ! grep -q demo_scale "$work/queue.txt" ||
   { echo "FAIL: the queue did not stop at the failing step" >&2; cat "$work/queue.txt" >&2; exit 1; }
 # FIRST_STEP skips the earlier steps; an unknown one is refused.
@@ -283,6 +288,18 @@ if DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue
   echo "FAIL: an unknown step was accepted" >&2; exit 1
 fi
 grep -q "no step 'no_such_step'" "$work/queue_bad.txt" || { cat "$work/queue_bad.txt" >&2; exit 1; }
+# A step that exits 75 (system_study.sh past DEADLINE) is deferred: the queue goes on.
+cat > "$fake/tools/experiments/system_study.sh" <<'SH'
+#!/usr/bin/env bash
+echo "system_study $*" >> "$DEHP_ROOT/ran.txt"
+exit 75
+SH
+rm -f "$fake/ran.txt"
+DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" bimanual \
+  > "$work/queue_def.txt" 2>&1 || { echo "FAIL: deferred steps stopped the queue" >&2; cat "$work/queue_def.txt" >&2; exit 1; }
+grep -q "queue: bimanual deferred" "$work/queue_def.txt" && grep -q "queue: demo_scale done" "$work/queue_def.txt" &&
+  grep -q "queue: all steps done" "$work/queue_def.txt" && grep -q "^system_study leg_assembly_med$" "$fake/ran.txt" ||
+  { echo "FAIL: the deferred steps:" >&2; cat "$work/queue_def.txt" "$fake/ran.txt" >&2; exit 1; }
 # A failing ablation other than the last stops the queue with its status.
 cat > "$fake/tools/experiments/table1_dehp.sh" <<'SH'
 #!/usr/bin/env bash

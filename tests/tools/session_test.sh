@@ -58,7 +58,13 @@ if ! pgrep -f "tools/experiments/queue.sh" > /dev/null; then
   BIN=$bin LOGDIR=$work NICE=7 "$s" --dry-run > "$work/out.txt" 2>&1 || fail "--dry-run"
   grep -q "would start: DEHP=$bin/dehp setsid nohup nice -n 7 tools/experiments/queue.sh > $work/queue.log" \
     "$work/out.txt" || fail "the planned queue start"
+  BIN=$bin LOGDIR=$work "$s" --dry-run --ends-in=30 > "$work/out.txt" 2>&1 || fail "--ends-in=30"
+  deadline=$(sed -n 's/.*would start: DEADLINE=\([0-9]*\) DEHP=.*/\1/p' "$work/out.txt")
+  [[ -n $deadline ]] && ((deadline >= $(date +%s) + 29 * 60 && deadline <= $(date +%s) + 30 * 60)) ||
+    fail "the queue's DEADLINE from --ends-in=30"
 fi
+if "$s" --ends-in=soon > "$work/out.txt" 2>&1; then fail "--ends-in=soon was accepted"; fi
+grep -q "whole minutes" "$work/out.txt" || fail "the --ends-in message"
 
 if "$s" --bogus > "$work/out.txt" 2>&1; then fail "an unknown flag was accepted"; fi
 grep -q "unknown argument '--bogus'" "$work/out.txt" || fail "the unknown flag's message"

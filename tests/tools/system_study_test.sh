@@ -15,7 +15,25 @@ toy_policy_config configs/bimanual_insertion_policy.textproto "$work/policy.text
 toy_train_config configs/bimanual_insertion_train.textproto "$work/train.textproto"
 export DEHP=$dehp DEMOS=4 POLICY_CONFIG=$work/policy.textproto TRAIN_CONFIG=$work/train.textproto \
   PRETRAIN_STEPS=20 HS=1,16 EPISODES=2 SEEDS=1 STEPS=1 THREADS=1 OUT=$work/out
-tools/experiments/system_study.sh bimanual_insertion 1 > "$work/log1.txt" 2>&1 ||
+# With the session's DEADLINE a minute away, a policy that could not be carried over
+# is not started: nothing runs and the status is 75 (deferred).
+rc=0
+DEADLINE=$(($(date +%s) + 60)) tools/experiments/system_study.sh bimanual_insertion 1 > "$work/log0.txt" 2>&1 || rc=$?
+[[ $rc == 75 ]] && grep -q "deferred: the demonstrations and pretraining of policy_tilted" "$work/log0.txt" &&
+  ! grep -q "dehp collect" "$work/log0.txt" && [[ ! -e $work/out/work/demos_tilted.h5 ]] ||
+  { echo "FAIL: past the deadline (rc $rc):" >&2; cat "$work/log0.txt" >&2; exit 1; }
+if DEADLINE=soon tools/experiments/system_study.sh bimanual_insertion 1 > /dev/null 2>&1; then
+  echo "FAIL: DEADLINE=soon was accepted" >&2; exit 1
+fi
+# POLICY_ONLY, with time enough: the frozen policy and nothing after it.
+DEADLINE=$(($(date +%s) + 3600)) PRETRAIN_MINUTES=1 POLICY_ONLY=1 \
+  tools/experiments/system_study.sh bimanual_insertion 1 > "$work/log0b.txt" 2>&1 ||
+  { tail -20 "$work/log0b.txt"; echo "FAIL: POLICY_ONLY=1" >&2; exit 1; }
+[[ -s $work/out/checkpoints/policy_tilted.ckpt && ! -e $work/out/sweep_tilted.csv ]] &&
+  grep -q "POLICY_ONLY: the frozen policy" "$work/log0b.txt" ||
+  { echo "FAIL: POLICY_ONLY did not stop at the frozen policy" >&2; cat "$work/log0b.txt" >&2; exit 1; }
+# Then the rest, the policy done (past a deadline too: nothing left to defer).
+DEADLINE=$(($(date +%s) + 60)) tools/experiments/system_study.sh bimanual_insertion 1 > "$work/log1.txt" 2>&1 ||
   { tail -20 "$work/log1.txt"; echo "FAIL: system_study.sh" >&2; exit 1; }
 /usr/bin/python3 - "$work/out" <<'PY'
 import csv, json, sys

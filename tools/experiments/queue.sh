@@ -19,6 +19,10 @@
 #   ablations_s01  issue 14: the same four ablations at sigma 0.1 (~2 h each); their
 #                heads make the timing pass incomplete, so the next queue run's timing
 #                step times every row again, the new ones included
+#   policies     issue 15: the base policies of bimanual and of both leg_assembly levels
+#                (system_study.sh with POLICY_ONLY=1), whose resume state cannot be
+#                carried over a session's end: each one only when it fits before
+#                DEADLINE, else deferred to the next queue run
 #   bimanual     issue 15 item 1 (system_study.sh bimanual_insertion)
 #   demo_scale   issue 15 item 3 (demo_scale.sh)
 #   leg_low      issue 15 item 2 (system_study.sh leg_assembly_low)
@@ -29,22 +33,25 @@
 # script as it goes, python reads its whole file at start. The python helpers
 # (tools/experiments/*.py) and configs/ are read from the working tree when a step
 # calls them. Each step's output goes to LOGDIR/queue_<step>.log. A step that
-# fails (any one of its runs) stops the queue with that step's status.
+# fails (any one of its runs) stops the queue with that step's status; one that
+# exits 75 is deferred (it would not finish before DEADLINE) and the queue goes on.
 #
 # Run it in the background, niced, as the results/PLAN.md rows do:
 #   DEHP=/tmp/exp2/dehp setsid nohup nice -n 5 tools/experiments/queue.sh > /dev/null 2>&1 &
 # env: DEHP (binary, default build/tools/dehp; dehp-learner and dehp-actor beside
 #      it), LOGDIR (default /tmp), TMPDIR (where the copy goes, default /tmp), THREADS
-#      (the steps' threads, default 2). The steps' other knobs (their tests' toy sizes:
-#      OUT, HS, EPISODES, STEPS, ...) are unset: a queue runs the real experiments.
+#      (the steps' threads, default 2), DEADLINE (seconds since the epoch when this
+#      machine's session ends, unset: none; tools/experiments/session.sh --ends-in sets
+#      it). The steps' other knobs (their tests' toy sizes: OUT, HS, EPISODES, STEPS,
+#      ...) are unset: a queue runs the real experiments.
 set -euo pipefail
 
-steps=(strategies ablations timing ablations_s01 bimanual demo_scale leg_low leg_med)
+steps=(strategies ablations timing ablations_s01 policies bimanual demo_scale leg_low leg_med)
 strategies=(speed_cut temporal_ensemble similarity entropy queue bid)
 
 # Runs (or, with --list, prints) one command of a step.
 go() {
-  if ((list)); then echo "  ${ABLATION:+ABLATION=$ABLATION }$*"; else "$@"; fi
+  if ((list)); then echo "  ${ABLATION:+ABLATION=$ABLATION }${POLICY_ONLY:+POLICY_ONLY=$POLICY_ONLY }$*"; else "$@"; fi
 }
 
 # One function per step, step_NAME, its scripts from $snap; each returns the first
@@ -62,6 +69,17 @@ step_ablations_s01() { ablation_runs 0.1; }
 step_timing() {
   go "$snap/strategies_timing.sh" --if-incomplete p512x240k || return
   go "$snap/strategies.sh" --table-only p512x240k
+}
+# The base policies whose resume state is too big to carry over a session's end
+# (system_study.sh, DEADLINE): each is pretrained here, early, when it fits before
+# DEADLINE, and deferred (status 75) otherwise, for the next queue run.
+step_policies() {
+  local sys rc
+  for sys in bimanual_insertion leg_assembly_low leg_assembly_med; do
+    rc=0
+    POLICY_ONLY=1 go "$snap/system_study.sh" "$sys" || rc=$?
+    ((rc == 0 || rc == 75)) || return "$rc"
+  done
 }
 step_bimanual() { go "$snap/system_study.sh" bimanual_insertion; }
 step_demo_scale() { ABLATION= go "$snap/demo_scale.sh"; }
@@ -106,7 +124,8 @@ main() {
   # The steps' smoke-run knobs (toy sizes for their tests): a queue runs the real
   # experiments, whatever the shell it starts from has exported.
   unset OUT BASE T1 HS EPISODES SEEDS STEPS EVAL_EPISODES EVAL_SEEDS TRAIN_CONFIG POLICY_CONFIG \
-    SEGMENTS DEMOS PRETRAIN_STEPS COMMIT_LIMIT ABLATION WEAK CPU SEED WAIT IDLE_LOAD
+    SEGMENTS DEMOS PRETRAIN_STEPS COMMIT_LIMIT ABLATION WEAK CPU SEED WAIT IDLE_LOAD POLICY_ONLY \
+    PRETRAIN_MINUTES
   local rev
   rev=$(git rev-parse --short HEAD 2> /dev/null || echo '?')
   [[ -n $(git status --porcelain -- tools/experiments 2> /dev/null) ]] && rev="$rev with uncommitted changes"
@@ -120,6 +139,10 @@ main() {
     echo "[$(date +%T)] queue: $s -> $log"
     rc=0
     "step_$s" >> "$log" 2>&1 || rc=$?
+    if ((rc == 75)); then
+      echo "[$(date +%T)] queue: $s deferred: it would not finish before DEADLINE (see $log); the next queue run starts it again"
+      continue
+    fi
     if ((rc != 0)); then
       echo "[$(date +%T)] queue: $s failed with status $rc (see $log)"
       return "$rc"

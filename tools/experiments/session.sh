@@ -2,10 +2,13 @@
 # Starts (or finds already running) the experiment queue of results/PLAN.md on this
 # machine, whatever state the machine is in: one command at the start of a session.
 #
-#   tools/experiments/session.sh [--dry-run] [--no-start]
+#   tools/experiments/session.sh [--dry-run] [--no-start] [--ends-in=MINUTES]
 #
-#   --dry-run   say what would be done, do nothing
-#   --no-start  make sure of the binary (steps 1-3) but do not start the queue
+#   --dry-run          say what would be done, do nothing
+#   --no-start         make sure of the binary (steps 1-3) but do not start the queue
+#   --ends-in=MINUTES  this machine's session (and every background job with it) ends
+#                      in MINUTES: the queue gets DEADLINE, and defers the steps whose
+#                      state could not be carried over past it (queue.sh, system_study.sh)
 #
 # 1. Turns the kernel's autogroup scheduling off when it can (root), so that `nice`
 #    orders the queue against builds and tests (results/PLAN.md, "Carrying runs").
@@ -23,13 +26,15 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 cd "$root"
-dry=0 start=1
+dry=0 start=1 ends_in=
 for a in "$@"; do
   case $a in
+    --ends-in=*) ends_in=${a#--ends-in=}
+      [[ $ends_in =~ ^[0-9]+$ ]] || { echo "session.sh: --ends-in takes whole minutes, got '$ends_in'" >&2; exit 2; } ;;
     --dry-run) dry=1 ;;
     --no-start) start=0 ;;
     -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; exit 0 ;;
-    *) echo "session.sh: unknown argument '$a' (--dry-run, --no-start, --help)" >&2; exit 2 ;;
+    *) echo "session.sh: unknown argument '$a' (--dry-run, --no-start, --ends-in=MINUTES, --help)" >&2; exit 2 ;;
   esac
 done
 bin=${BIN:-/tmp/exp2}
@@ -87,11 +92,16 @@ if [[ -n $running ]]; then
   say "a queue is already running (pid $(echo $running)); log $logdir/queue.log"
   exit 0
 fi
+deadline=()
+if [[ -n $ends_in ]]; then
+  deadline=(DEADLINE=$(($(date +%s) + ends_in * 60)))
+  say "the session ends at $(date -d "@${deadline[0]#DEADLINE=}" +%T): ${deadline[0]}"
+fi
 if ((dry)); then
-  say "would start: DEHP=$bin/dehp setsid nohup nice -n $niceness tools/experiments/queue.sh > $logdir/queue.log"
+  say "would start: ${deadline[*]:+${deadline[*]} }DEHP=$bin/dehp setsid nohup nice -n $niceness tools/experiments/queue.sh > $logdir/queue.log"
   exit 0
 fi
-DEHP=$bin/dehp setsid nohup nice -n "$niceness" tools/experiments/queue.sh > "$logdir/queue.log" 2>&1 < /dev/null &
+env "${deadline[@]}" DEHP=$bin/dehp setsid nohup nice -n "$niceness" tools/experiments/queue.sh > "$logdir/queue.log" 2>&1 < /dev/null &
 sleep 2
 say "queue started (pid $!), log $logdir/queue.log:"
 sed 's/^/  /' "$logdir/queue.log"

@@ -36,6 +36,15 @@
 #      which the frozen policy is kept at half precision, default 20 MiB), OUT (default
 #      results/<system dir>), DEHP_ROOT (the repository to run in, default this
 #      script's).
+#      POLICY_ONLY=1 stops after the frozen base policy (steps 1-2).
+#      DEADLINE (seconds since the epoch; unset: none) is when this machine's session ends,
+#      and with it every background job and maybe work/. A base policy whose resume state
+#      is too big to carry over (bimanual ~40 MB, leg_assembly ~110 MB) is lost when cut
+#      off, so when its demonstrations and pretraining (PRETRAIN_MINUTES, default 50 for
+#      bimanual, 100 for a leg_assembly level: about 1.5x the measured pace) would end
+#      after DEADLINE, nothing is run and the script exits with status 75 ("deferred"):
+#      tools/experiments/queue.sh then goes on with its next step and starts this one
+#      again in its next run, early in a session (tools/experiments/session.sh sets it).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 # Paths below are relative to the repository root: DEHP_ROOT when set (a queue
@@ -53,19 +62,26 @@ case $system in
     task=configs/bimanual_insertion_tilted.textproto
     policy_config=configs/bimanual_insertion_policy.textproto
     train_config=configs/bimanual_insertion_train.textproto
-    hs=1,2,3,4,6,8,12,16 demos=1000 dir=results/bimanual_insertion level=tilted ;;
+    hs=1,2,3,4,6,8,12,16 demos=1000 dir=results/bimanual_insertion level=tilted
+    pretrain_minutes=50 ;;
   leg_assembly_low|leg_assembly_med)
     level=${system#leg_assembly_}
     task=configs/leg_assembly_$level.textproto
     policy_config=configs/leg_assembly_policy.textproto
     train_config=configs/leg_assembly_train.textproto
     hs=1,2,4,8,16,24,32 demos=800 dir=results/leg_assembly
-    column=(--column "randomization=$level") ;;
+    column=(--column "randomization=$level")
+    pretrain_minutes=100 ;;
   *)
     echo "usage: system_study.sh bimanual_insertion|leg_assembly_low|leg_assembly_med [RUN]" >&2
     exit 2 ;;
 esac
 [[ $run =~ ^[0-9]+$ ]] || { echo "system_study.sh: RUN must be a number, got '$run'" >&2; exit 2; }
+pretrain_minutes=${PRETRAIN_MINUTES:-$pretrain_minutes}
+deadline=${DEADLINE:-}
+[[ $pretrain_minutes =~ ^[0-9]+$ ]] || { echo "system_study.sh: PRETRAIN_MINUTES must be a number" >&2; exit 2; }
+[[ -z $deadline || $deadline =~ ^[0-9]+$ ]] ||
+  { echo "system_study.sh: DEADLINE must be seconds since the epoch (date +%s), got '$deadline'" >&2; exit 2; }
 demos=${DEMOS:-$demos}
 policy_config=${POLICY_CONFIG:-$policy_config}
 train_config=${TRAIN_CONFIG:-$train_config}
@@ -88,6 +104,10 @@ policy=$work/$name.ckpt
 frozen=$out/checkpoints/$name.ckpt
 if [[ -f $frozen && ! -f $policy ]]; then
   log "the frozen policy $frozen is committed and work/ has no pretraining state: demonstrations and pretraining skipped"
+elif [[ -n $deadline && ! -f $work/$name.done && ! -d $out/carry/$name ]] &&
+    (($(date +%s) + pretrain_minutes * 60 > deadline)); then
+  log "deferred: the demonstrations and pretraining of $name (~$pretrain_minutes min) would end after the session's deadline ($(date -d "@$deadline" +%T)), and their resume state cannot be carried over; run this again early in a session"
+  exit 75
 else
   # 1. Demonstrations (the scripted expert at action noise 0.05, as for Table 1).
   [[ -f $work/demos_$level.h5 ]] ||
@@ -120,6 +140,10 @@ else
   fi
 fi
 policy=$frozen
+if [[ ${POLICY_ONLY:-} == 1 ]]; then
+  log "POLICY_ONLY: the frozen policy $frozen is ready; sweep and DEHP not run"
+  exit 0
+fi
 
 # 3. The sigma 0 sweep (resumes cell by cell).
 sweep=$out/sweep_$level.csv
