@@ -71,8 +71,9 @@ step_timing() {
   go "$snap/strategies.sh" --table-only p512x240k
 }
 # The base policies whose resume state is too big to carry over a session's end
-# (system_study.sh, DEADLINE): each is pretrained here, early, when it fits before
-# DEADLINE, and deferred (status 75) otherwise, for the next queue run.
+# (system_study.sh, DEADLINE): each is pretrained here, before the studies that
+# need it, when it fits before DEADLINE, and deferred (status 75) otherwise, for the
+# next queue run; the carryable work of the later steps goes on meanwhile.
 step_policies() {
   local sys rc
   for sys in bimanual_insertion leg_assembly_low leg_assembly_med; do
