@@ -125,7 +125,7 @@ tf=$work/table_only
 mkdir -p "$tf/tools/experiments" "$tf/results/multi_insertion_t1/checkpoints" \
   "$tf/results/multi_insertion_t1/dehp/p_s0_r1" "$tf/results/horizon_strategies"
 cp "$root"/tools/experiments/{strategies.sh,strategies_table.py,table1.py,best_cell.py} "$tf/tools/experiments/"
-touch "$tf/results/multi_insertion_t1/checkpoints/p.ckpt"
+# (no policy checkpoint: the table does not read it)
 cp "$st/sweep.csv" "$tf/results/multi_insertion_t1/table1_sweep_p.csv"
 cp "$st/final.csv" "$tf/results/horizon_strategies/final_p.csv"
 sed 's/^0,speed_cut,fraction=0.2,/0,speed_cut,fraction=0.5,/' "$st/timing.csv" > "$tf/results/horizon_strategies/timing_p.csv"
@@ -144,6 +144,10 @@ PY
 if (cd "$tf" && DEHP=$work/failing_dehp bash tools/experiments/strategies.sh --table-only) > /dev/null 2>&1; then
   echo "FAIL: strategies.sh without a policy name was accepted" >&2; exit 1
 fi
+if (cd "$tf" && DEHP=$work/failing_dehp bash tools/experiments/strategies.sh --table-only p bid) > "$work/to2.txt" 2>&1; then
+  echo "FAIL: strategies.sh --table-only with a strategy was accepted" >&2; exit 1
+fi
+grep -q "takes no STRATEGY" "$work/to2.txt" || { cat "$work/to2.txt" >&2; exit 1; }
 # strategies_timing.sh in a fake checkout, with a fake dehp that records its arguments and
 # writes the two figures the pass reads: one row for the best fixed h of the sweep (at seed
 # 7001 only), one per final row (the best fixed h's own final row copied, BID's weak policy
@@ -266,20 +270,21 @@ grep -q EDITED "$fake/ran.txt" && { echo "FAIL: the edited working-tree script r
 [[ $(grep -c "^table1_dehp " "$fake/ran.txt") == 8 ]] && grep -q "^table1_dehp warm_h3 p512x240k 0 1$" "$fake/ran.txt" &&
   grep -q "^table1_dehp no_warmup p512x240k 0.1 1$" "$fake/ran.txt" ||
   { echo "FAIL: the four ablations at sigma 0 and 0.1:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
-# the wall-time pass after the ablations, then the table again (strategies.sh --table-only)
+# the base policies before the sigma 0.1 ablations, the wall-time pass after them, then
+# the table again (strategies.sh --table-only)
 [[ $(grep -v EDITED "$fake/ran.txt" | cut -d' ' -f1,2 | sed 's|/[^ ]*/||' | tr '\n' ';') == \
-   "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;system_study policy_only;system_study policy_only;system_study policy_only;system_study bimanual_insertion;" ]] ||
+   "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;system_study policy_only;system_study policy_only;system_study policy_only;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;system_study bimanual_insertion;" ]] ||
   { echo "FAIL: the order of the steps:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 grep -q "^strategies [^ ]*/strategies.sh --table-only p512x240k$" "$fake/ran.txt" ||
   { echo "FAIL: the timing step's table is not --table-only:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 # the policies step defers each policy (status 75) and the queue goes on
 grep -q "^system_study policy_only leg_assembly_med$" "$fake/ran.txt" &&
-  grep -q "queue: policies done" "$work/queue.txt" ||
+  grep -q "queue: policies deferred" "$work/queue.txt" ||
   { echo "FAIL: the deferred policies:" >&2; cat "$fake/ran.txt" "$work/queue.txt" >&2; exit 1; }
 grep -q "^system_study bimanual_insertion$" "$fake/ran.txt" && ! grep -q demo_scale "$work/queue.txt" ||
   { echo "FAIL: the queue did not stop at the failing step" >&2; cat "$work/queue.txt" >&2; exit 1; }
 # FIRST_STEP skips the earlier steps; an unknown one is refused.
-rm "$fake/ran.txt"
+rm -f "$fake/ran.txt"
 DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" bimanual > /dev/null 2>&1 || true
 [[ $(cat "$fake/ran.txt") == "system_study bimanual_insertion" ]] ||
   { echo "FAIL: FIRST_STEP:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
@@ -298,15 +303,26 @@ rm -f "$fake/ran.txt"
 DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" bimanual \
   > "$work/queue_def.txt" 2>&1 || { echo "FAIL: deferred steps stopped the queue" >&2; cat "$work/queue_def.txt" >&2; exit 1; }
 grep -q "queue: bimanual deferred" "$work/queue_def.txt" && grep -q "queue: demo_scale done" "$work/queue_def.txt" &&
-  grep -q "queue: all steps done" "$work/queue_def.txt" && grep -q "^system_study leg_assembly_med$" "$fake/ran.txt" ||
+  grep -q "queue: all steps done but 3 deferred: bimanual leg_low leg_med" "$work/queue_def.txt" &&
+  grep -q "^system_study leg_assembly_med$" "$fake/ran.txt" ||
   { echo "FAIL: the deferred steps:" >&2; cat "$work/queue_def.txt" "$fake/ran.txt" >&2; exit 1; }
+# One queue per LOGDIR: a second one, while the lock is held, runs nothing.
+rm -f "$fake/ran.txt"
+exec 8> "$work/queue.lock"
+flock -n 8
+rc=0
+DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" bimanual \
+  > "$work/queue_lock.txt" 2>&1 8>&- || rc=$?
+exec 8>&-
+[[ $rc == 3 && ! -e $fake/ran.txt ]] && grep -q "another queue is running" "$work/queue_lock.txt" ||
+  { echo "FAIL: a second queue (rc $rc):" >&2; cat "$work/queue_lock.txt" >&2; exit 1; }
 # A failing ablation other than the last stops the queue with its status.
 cat > "$fake/tools/experiments/table1_dehp.sh" <<'SH'
 #!/usr/bin/env bash
 echo "table1_dehp ${ABLATION:-none} $*" >> "$DEHP_ROOT/ran.txt"
 [[ $ABLATION != obs_only ]] || exit 5
 SH
-rm "$fake/ran.txt"
+rm -f "$fake/ran.txt"
 rc=0
 DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" ablations \
   > "$work/queue_abl.txt" 2>&1 || rc=$?

@@ -12,17 +12,16 @@
 #                (strategies.sh p512x240k; finished cells are skipped)
 #   ablations    issue 14: the four DEHP ablations at sigma 0, training run 1
 #                (table1_dehp.sh p512x240k 0 1 with ABLATION=...)
-#   timing       issue 14: the wall-time pass over every row of the strategy table
-#                (strategies_timing.sh --if-incomplete, nothing else of the queue
-#                beside it), then the table with its ms/episode column
-#                (strategies.sh --table-only: no cell is run)
-#   ablations_s01  issue 14: the same four ablations at sigma 0.1 (~2 h each); their
-#                heads make the timing pass incomplete, so the next queue run's timing
-#                step times every row again, the new ones included
 #   policies     issue 15: the base policies of bimanual and of both leg_assembly levels
 #                (system_study.sh with POLICY_ONLY=1), whose resume state cannot be
 #                carried over a session's end: each one only when it fits before
-#                DEADLINE, else deferred to the next queue run
+#                DEADLINE, else deferred to the next queue run (early in the queue, so
+#                that it meets a session's start, where the time is)
+#   ablations_s01  issue 14: the same four ablations at sigma 0.1 (~2 h each)
+#   timing       issue 14: the wall-time pass over every row of the strategy table,
+#                the ablations at both sigma included (strategies_timing.sh
+#                --if-incomplete, nothing else of the queue beside it), then the table
+#                with its ms/episode column (strategies.sh --table-only: no cell is run)
 #   bimanual     issue 15 item 1 (system_study.sh bimanual_insertion)
 #   demo_scale   issue 15 item 3 (demo_scale.sh)
 #   leg_low      issue 15 item 2 (system_study.sh leg_assembly_low)
@@ -46,7 +45,7 @@
 #      ...) are unset: a queue runs the real experiments.
 set -euo pipefail
 
-steps=(strategies ablations timing ablations_s01 policies bimanual demo_scale leg_low leg_med)
+steps=(strategies ablations policies ablations_s01 timing bimanual demo_scale leg_low leg_med)
 strategies=(speed_cut temporal_ensemble similarity entropy queue bid)
 
 # Runs (or, with --list, prints) one command of a step.
@@ -72,15 +71,17 @@ step_timing() {
 }
 # The base policies whose resume state is too big to carry over a session's end
 # (system_study.sh, DEADLINE): each is pretrained here, before the studies that
-# need it, when it fits before DEADLINE, and deferred (status 75) otherwise, for the
-# next queue run; the carryable work of the later steps goes on meanwhile.
+# need it, when it fits before DEADLINE; otherwise it is left for the next queue run
+# and the step returns 75 (deferred) once the others have had their turn.
 step_policies() {
-  local sys rc
+  local sys rc deferred=0
   for sys in bimanual_insertion leg_assembly_low leg_assembly_med; do
     rc=0
     POLICY_ONLY=1 go "$snap/system_study.sh" "$sys" || rc=$?
+    ((rc == 75)) && deferred=1
     ((rc == 0 || rc == 75)) || return "$rc"
   done
+  return $((deferred ? 75 : 0))
 }
 step_bimanual() { go "$snap/system_study.sh" bimanual_insertion; }
 step_demo_scale() { ABLATION= go "$snap/demo_scale.sh"; }
@@ -111,6 +112,10 @@ main() {
   for s in "${steps[@]}"; do
     declare -F "step_$s" > /dev/null || { echo "queue.sh: step '$s' has no function step_$s" >&2; return 2; }
   done
+  # The steps' smoke-run knobs (toy sizes for their tests): a queue runs the real
+  # experiments, whatever the shell it starts from has exported.
+  unset OUT BASE T1 HS EPISODES SEEDS STEPS EVAL_EPISODES EVAL_SEEDS TRAIN_CONFIG POLICY_CONFIG \
+    SEGMENTS DEMOS PRETRAIN_STEPS COMMIT_LIMIT ABLATION WEAK CPU SEED WAIT IDLE_LOAD POLICY_ONLY
   if ((list)); then
     snap=tools/experiments
     for s in "${steps[@]}"; do echo "$s:"; "step_$s"; done
@@ -118,20 +123,19 @@ main() {
   fi
   local dehp=${DEHP:-build/tools/dehp} logdir=${LOGDIR:-/tmp}
   [[ -x $dehp ]] || { echo "queue.sh: no dehp binary at '$dehp' (set DEHP)" >&2; return 2; }
+  # One queue per LOGDIR: the lock is held for the queue's life (and by the steps it
+  # starts, which inherit it); tools/experiments/session.sh tests it.
+  exec 9> "$logdir/queue.lock"
+  flock -n 9 || { echo "queue.sh: another queue is running (it holds $logdir/queue.lock)" >&2; return 3; }
   snap=$(mktemp -d "${TMPDIR:-/tmp}/dehp-queue.XXXXXX")
   trap 'rm -rf "$snap"' EXIT
   cp tools/experiments/*.sh "$snap/"
   export DEHP=$dehp DEHP_ROOT=$root
-  # The steps' smoke-run knobs (toy sizes for their tests): a queue runs the real
-  # experiments, whatever the shell it starts from has exported.
-  unset OUT BASE T1 HS EPISODES SEEDS STEPS EVAL_EPISODES EVAL_SEEDS TRAIN_CONFIG POLICY_CONFIG \
-    SEGMENTS DEMOS PRETRAIN_STEPS COMMIT_LIMIT ABLATION WEAK CPU SEED WAIT IDLE_LOAD POLICY_ONLY \
-    PRETRAIN_MINUTES
   local rev
   rev=$(git rev-parse --short HEAD 2> /dev/null || echo '?')
   [[ -n $(git status --porcelain -- tools/experiments 2> /dev/null) ]] && rev="$rev with uncommitted changes"
   echo "[$(date +%T)] queue: scripts of $rev copied to $snap, binary $dehp"
-  local started=0 log rc
+  local started=0 log rc deferred=()
   [[ -z $first ]] && started=1
   for s in "${steps[@]}"; do
     [[ $s == "$first" ]] && started=1
@@ -142,6 +146,7 @@ main() {
     "step_$s" >> "$log" 2>&1 || rc=$?
     if ((rc == 75)); then
       echo "[$(date +%T)] queue: $s deferred: it would not finish before DEADLINE (see $log); the next queue run starts it again"
+      deferred+=("$s")
       continue
     fi
     if ((rc != 0)); then
@@ -150,7 +155,11 @@ main() {
     fi
     echo "[$(date +%T)] queue: $s done"
   done
-  echo "[$(date +%T)] queue: all steps done"
+  if ((${#deferred[@]})); then
+    echo "[$(date +%T)] queue: all steps done but ${#deferred[@]} deferred: ${deferred[*]}"
+  else
+    echo "[$(date +%T)] queue: all steps done"
+  fi
 }
 
 main "$@"

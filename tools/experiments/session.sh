@@ -22,7 +22,8 @@
 #    sessions keep one binary. To change it on purpose, remove BIN first.
 # 4. Starts tools/experiments/queue.sh in the background (setsid, nohup, nice 5), its
 #    log in LOGDIR/queue.log (default /tmp), unless a queue is already running.
-# env: BIN, BUILD, LOGDIR, NICE (default 5).
+# env: BIN, BUILD, LOGDIR (the queue's logs and its lock, queue.lock), NICE (default 5),
+#      AUTOGROUP (the sysctl file, default /proc/sys/kernel/sched_autogroup_enabled).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 cd "$root"
@@ -46,7 +47,7 @@ say() { echo "session: $*"; }
 do_() { if ((dry)); then say "would run: $*"; else "$@"; fi; }
 
 # 1
-ag=/proc/sys/kernel/sched_autogroup_enabled
+ag=${AUTOGROUP:-/proc/sys/kernel/sched_autogroup_enabled}
 if [[ -r $ag && $(cat "$ag") != 0 ]]; then
   if [[ -w $ag ]]; then
     if ((dry)); then say "would turn autogroup off"; else echo 0 > "$ag"; say "autogroup off"; fi
@@ -69,16 +70,26 @@ if ((have)); then
   say "binary: $bin ($(cat "$bin/REV" 2> /dev/null || echo 'no REV file'))"
 else
   rev=$(git rev-parse --short HEAD)
-  if [[ -n $(git status --porcelain -- CMakeLists.txt proto actor learner common tools/dehp 2> /dev/null) ]]; then
+  if [[ -n $(git status --porcelain -- CMakeLists.txt cmake proto actor learner common tools/CMakeLists.txt \
+      tools/dehp 2> /dev/null) ]]; then
     echo "session.sh: $bin lacks a binary and the checkout has uncommitted C++ changes;" \
       "commit or stash them first, so that the experiments' binary is one commit's" >&2
     exit 2
   fi
   say "no binary in $bin: building $rev into $build (about 3 minutes on 2 cores)"
-  do_ cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release > /dev/null
+  if ((dry)); then
+    say "would run: cmake -S . -B $build -DCMAKE_BUILD_TYPE=Release"
+  else
+    cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release > /dev/null
+  fi
   do_ cmake --build "$build" -j2 --target dehp dehp-actor dehp-learner
   do_ mkdir -p "$bin"
-  for t in "${targets[@]}"; do do_ cp "$build/$t" "$bin/"; done
+  # through a temporary name: a binary a running process executes cannot be written over
+  for t in "${targets[@]}"; do
+    b=$(basename "$t")
+    do_ cp "$build/$t" "$bin/.$b.tmp"
+    do_ mv "$bin/.$b.tmp" "$bin/$b"
+  done
   if ((dry)); then say "would write $bin/REV"; else
     echo "main at $rev, built $(date -u +%FT%TZ)" > "$bin/REV"
     say "binary: $bin ($(cat "$bin/REV"))"
@@ -87,9 +98,11 @@ fi
 
 # 4
 ((start)) || exit 0
-running=$(pgrep -f "tools/experiments/queue.sh" | grep -vx "$$" || true)
-if [[ -n $running ]]; then
-  say "a queue is already running (pid $(echo $running)); log $logdir/queue.log"
+# a running queue holds LOGDIR/queue.lock (tools/experiments/queue.sh)
+if [[ -e $logdir/queue.lock ]] && ! flock -n "$logdir/queue.lock" true; then
+  say "a queue is already running (it holds $logdir/queue.lock); log $logdir/queue.log"
+  [[ -z $ends_in ]] ||
+    say "warning: --ends-in does not reach the running queue; it keeps the DEADLINE it started with (if any)"
   exit 0
 fi
 deadline=()

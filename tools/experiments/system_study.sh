@@ -37,14 +37,15 @@
 #      results/<system dir>), DEHP_ROOT (the repository to run in, default this
 #      script's).
 #      POLICY_ONLY=1 stops after the frozen base policy (steps 1-2).
-#      DEADLINE (seconds since the epoch; unset: none) is when this machine's session ends,
-#      and with it every background job and maybe work/. A base policy whose resume state
-#      is too big to carry over (bimanual ~40 MB, leg_assembly ~110 MB) is lost when cut
-#      off, so when its demonstrations and pretraining (PRETRAIN_MINUTES, default 50 for
-#      bimanual, 100 for a leg_assembly level: about 1.5x the measured pace) would end
-#      after DEADLINE, nothing is run and the script exits with status 75 ("deferred"):
-#      tools/experiments/queue.sh then goes on with its next step and starts this one
-#      again in its next run, early in a session (tools/experiments/session.sh sets it).
+#      DEADLINE (seconds since the epoch; unset: none) is when this machine's session
+#      ends, and with it every background job and maybe work/. A base policy whose
+#      resume state is too big to carry over (bimanual ~40 MB, leg_assembly ~110 MB) is
+#      lost when cut off. So when its demonstrations and pretraining would end after
+#      DEADLINE, nothing is run and the script exits with status 75 ("deferred");
+#      tools/experiments/queue.sh goes on with its next step and tries this one again in
+#      its next run (tools/experiments/session.sh --ends-in sets DEADLINE). The time
+#      budgeted is PRETRAIN_MINUTES: default 50 for bimanual and 120 for a leg_assembly
+#      level, about 1.5x the estimated ~35 and ~77 min.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 # Paths below are relative to the repository root: DEHP_ROOT when set (a queue
@@ -71,7 +72,7 @@ case $system in
     train_config=configs/leg_assembly_train.textproto
     hs=1,2,4,8,16,24,32 demos=800 dir=results/leg_assembly
     column=(--column "randomization=$level")
-    pretrain_minutes=100 ;;
+    pretrain_minutes=120 ;;
   *)
     echo "usage: system_study.sh bimanual_insertion|leg_assembly_low|leg_assembly_med [RUN]" >&2
     exit 2 ;;
@@ -105,7 +106,7 @@ frozen=$out/checkpoints/$name.ckpt
 if [[ -f $frozen && ! -f $policy ]]; then
   log "the frozen policy $frozen is committed and work/ has no pretraining state: demonstrations and pretraining skipped"
 elif [[ -n $deadline && ! -f $work/$name.done && ! -d $out/carry/$name ]] &&
-    (($(date +%s) + pretrain_minutes * 60 > deadline)); then
+    (($(date +%s) + 10#$pretrain_minutes * 60 > deadline)); then
   log "deferred: the demonstrations and pretraining of $name (~$pretrain_minutes min) would end after the session's deadline ($(date -d "@$deadline" +%T)), and their resume state cannot be carried over; run this again early in a session"
   exit 75
 else
