@@ -30,7 +30,7 @@ if [[ ${1:-} == --table-only ]]; then table_only=1; shift; fi
 name=$1
 shift
 strategies=("$@")
-strategies_given=("$@")
+n_given=$#
 [[ ${#strategies[@]} -gt 0 ]] || strategies=(speed_cut temporal_ensemble similarity entropy queue bid)
 dehp=${DEHP:-build/tools/dehp}
 threads=${THREADS:-2}
@@ -39,7 +39,7 @@ task=configs/multi_insertion_rack_dt4.textproto
 policy=results/multi_insertion_t1/checkpoints/$name.ckpt
 out=results/horizon_strategies
 if ((table_only)); then
-  ((${#strategies_given[@]} == 0)) ||
+  ((n_given == 0)) ||
     { echo "strategies.sh: --table-only takes no STRATEGY (the table has every row of the CSVs)" >&2; exit 2; }
 else
   [[ -f $policy ]] || { echo "no $policy" >&2; exit 2; }
