@@ -2,23 +2,30 @@
 
 #include <unistd.h>
 
-#include <cstdio>
+#include <utility>
 
 #include "absl/strings/str_format.h"
 
 namespace dehp::cli {
 
-Progress::Progress(std::string label, int64_t total)
+Progress::Progress(std::string label, int64_t total) : Progress(std::move(label), total, Sink{}) {}
+
+Progress::Progress(std::string label, int64_t total, Sink sink)
     : label_(std::move(label)),
       total_(total > 0 ? total : 1),
-      start_(absl::Now()),
-      last_draw_(absl::InfinitePast()),
-      tty_(::isatty(::fileno(stderr)) != 0) {}
+      out_(sink.out != nullptr ? sink.out : stderr),
+      tty_(sink.tty >= 0 ? sink.tty != 0 : ::isatty(::fileno(out_)) != 0),
+      now_(std::move(sink.now)),
+      log_every_(sink.log_every),
+      start_(Now()),
+      last_draw_(absl::InfinitePast()) {}
 
 void Progress::Update(int64_t done, const std::string& text) {
-  const absl::Time now = absl::Now();
+  const absl::Time now = Now();
   const int64_t decile = done * 10 / total_;
-  if (tty_ ? now - last_draw_ < absl::Milliseconds(200) : decile == last_decile_) return;
+  const bool draw = tty_ ? now - last_draw_ >= absl::Milliseconds(200)
+                         : decile != last_decile_ || now - last_draw_ >= log_every_;
+  if (!draw) return;
   last_draw_ = now;
   last_decile_ = decile;
   const double secs = absl::ToDoubleSeconds(now - start_);
@@ -28,16 +35,17 @@ void Progress::Update(int64_t done, const std::string& text) {
   const int filled = static_cast<int>(width * done / total_);
   std::string bar(filled, '#');
   bar.resize(width, '.');
-  std::fprintf(stderr, "%s%s [%s] %lld/%lld %.0f/s eta %.0fs %s%s", tty_ ? "\r" : "",
+  std::fprintf(out_, "%s%s [%s] %lld/%lld %.0f/s eta %.0fs %s%s", tty_ ? "\r" : "",
                label_.c_str(), bar.c_str(), static_cast<long long>(done),
                static_cast<long long>(total_), rate, eta, text.c_str(), tty_ ? "\033[K" : "\n");
-  std::fflush(stderr);
+  std::fflush(out_);
 }
 
 void Progress::Finish(const std::string& text) {
-  const double secs = absl::ToDoubleSeconds(absl::Now() - start_);
-  std::fprintf(stderr, "%s%s done: %lld in %.1fs %s%s\n", tty_ ? "\r" : "", label_.c_str(),
+  const double secs = absl::ToDoubleSeconds(Now() - start_);
+  std::fprintf(out_, "%s%s done: %lld in %.1fs %s%s\n", tty_ ? "\r" : "", label_.c_str(),
                static_cast<long long>(total_), secs, text.c_str(), tty_ ? "\033[K" : "");
+  std::fflush(out_);
 }
 
 }  // namespace dehp::cli

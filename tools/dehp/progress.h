@@ -1,9 +1,13 @@
-// A one-line progress display for long loops: rate, ETA and a status text,
-// redrawn in place on a terminal and printed every ~10% otherwise.
+// A one-line progress display for long loops: rate, ETA and a status text.
+// On a terminal it is redrawn in place; in a log it gets a line at every
+// tenth of the work, and at least one a minute between them, so that a log of
+// a 2-hour job still says within a minute whether the job is alive.
 #ifndef DEHP_TOOLS_DEHP_PROGRESS_H_
 #define DEHP_TOOLS_DEHP_PROGRESS_H_
 
 #include <cstdint>
+#include <cstdio>
+#include <functional>
 #include <string>
 
 #include "absl/time/clock.h"
@@ -13,18 +17,32 @@ namespace dehp::cli {
 
 class Progress {
  public:
+  // Where and how it draws; the defaults are stderr and the wall clock.
+  struct Sink {
+    std::FILE* out = nullptr;                 // nullptr: stderr
+    int tty = -1;                             // -1: ask isatty(out)
+    std::function<absl::Time()> now;          // empty: absl::Now
+    absl::Duration log_every = absl::Minutes(1);  // the most a log waits for a line
+  };
+
   Progress(std::string label, int64_t total);
+  Progress(std::string label, int64_t total, Sink sink);
   // done units so far; text is appended (e.g. "loss 0.031").
   void Update(int64_t done, const std::string& text);
   void Finish(const std::string& text);
 
  private:
+  absl::Time Now() const { return now_ ? now_() : absl::Now(); }
+
   std::string label_;
   int64_t total_;
+  std::FILE* out_;
+  bool tty_;
+  std::function<absl::Time()> now_;
+  absl::Duration log_every_;
   absl::Time start_;
   absl::Time last_draw_;
   int64_t last_decile_ = -1;
-  bool tty_;
 };
 
 }  // namespace dehp::cli

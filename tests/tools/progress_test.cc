@@ -1,0 +1,99 @@
+#include "tools/dehp/progress.h"
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_split.h"
+#include "gtest/gtest.h"
+
+namespace dehp::cli {
+namespace {
+
+// A Progress that draws into a temporary file on a clock the test moves.
+class ProgressTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    file_ = std::tmpfile();
+    ASSERT_NE(file_, nullptr);
+  }
+  void TearDown() override { std::fclose(file_); }
+
+  Progress Make(int64_t total, bool tty) {
+    Progress::Sink sink;
+    sink.out = file_;
+    sink.tty = tty ? 1 : 0;
+    sink.now = [this] { return now_; };
+    return Progress("work", total, sink);
+  }
+
+  std::string Text() {
+    std::fflush(file_);
+    std::rewind(file_);
+    std::string text;
+    char buf[4096];
+    size_t n;
+    while ((n = std::fread(buf, 1, sizeof(buf), file_)) > 0) text.append(buf, n);
+    return text;
+  }
+
+  std::vector<std::string> Lines() {
+    return absl::StrSplit(Text(), '\n', absl::SkipEmpty());
+  }
+
+  std::FILE* file_ = nullptr;
+  absl::Time now_ = absl::FromUnixSeconds(1'000'000);
+};
+
+TEST_F(ProgressTest, AFastLoopInALogGetsOneLinePerTenth) {
+  Progress p = Make(1000, /*tty=*/false);
+  for (int done = 1; done <= 1000; ++done) {
+    now_ += absl::Milliseconds(1);
+    p.Update(done, "");
+  }
+  const std::vector<std::string> lines = Lines();
+  ASSERT_EQ(lines.size(), 11u) << Text();  // tenths 0 (the first update) to 10
+  EXPECT_NE(lines.front().find("work [........................] 1/1000"), std::string::npos)
+      << lines.front();
+  EXPECT_NE(lines.back().find("1000/1000"), std::string::npos) << lines.back();
+}
+
+TEST_F(ProgressTest, ASlowLoopInALogStillGetsALineAMinute) {
+  // 100 units, one every 30 s: a tenth takes 5 minutes, so a line only per
+  // tenth would leave the log silent for 5 minutes at a time.
+  Progress p = Make(100, /*tty=*/false);
+  std::vector<absl::Time> drawn;
+  for (int done = 0; done < 100; ++done) {
+    const size_t before = Lines().size();
+    p.Update(done, "loss 0.5");
+    if (Lines().size() > before) drawn.push_back(now_);
+    now_ += absl::Seconds(30);
+  }
+  ASSERT_EQ(drawn.size(), 50u) << Text();  // every second update: each minute
+  for (size_t i = 1; i < drawn.size(); ++i) {
+    EXPECT_EQ(drawn[i] - drawn[i - 1], absl::Minutes(1)) << "line " << i;
+  }
+  EXPECT_NE(Lines().back().find("loss 0.5"), std::string::npos);
+}
+
+TEST_F(ProgressTest, ATerminalIsRedrawnInPlaceAtMostFiveTimesASecond) {
+  Progress p = Make(1000, /*tty=*/true);
+  for (int done = 1; done <= 1000; ++done) {
+    now_ += absl::Milliseconds(10);  // 10 s in all
+    p.Update(done, "");
+  }
+  const std::string text = Text();
+  EXPECT_EQ(text.find('\n'), std::string::npos);  // one line, redrawn
+  std::vector<std::string> frames = absl::StrSplit(text, '\r', absl::SkipEmpty());
+  EXPECT_EQ(frames.size(), 50u);  // 10 s at one frame per 200 ms
+}
+
+TEST_F(ProgressTest, FinishPrintsTheTotalAndTheTime) {
+  Progress p = Make(60000, /*tty=*/false);
+  now_ += absl::Seconds(90);
+  p.Finish("loss 0.08");
+  EXPECT_EQ(Text(), "work done: 60000 in 90.0s loss 0.08\n");
+}
+
+}  // namespace
+}  // namespace dehp::cli
