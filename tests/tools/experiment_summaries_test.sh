@@ -254,27 +254,31 @@ cat > "$fake/tools/experiments/system_study.sh" <<'SH'
 #!/usr/bin/env bash
 echo "system_study ${POLICY_ONLY:+policy_only }$*" >> "$DEHP_ROOT/ran.txt"
 [[ ${POLICY_ONLY:-} == 1 ]] && exit 75  # deferred: the queue goes on
-[[ $1 != leg_assembly_low ]] || exit 3
+exit 0
 SH
-touch "$fake/tools/experiments/demo_scale.sh"
+cat > "$fake/tools/experiments/demo_scale.sh" <<'SH'
+#!/usr/bin/env bash
+echo "demo_scale${*:+ $*}" >> "$DEHP_ROOT/ran.txt"
+exit 3
+SH
 chmod +x "$fake"/tools/experiments/*.sh
 printf '#!/bin/sh\n' > "$work/fake_dehp" && chmod +x "$work/fake_dehp"
 # (EVAL_EPISODES, exported by the caller, does not reach the steps)
 if EVAL_EPISODES=2 DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" > "$work/queue.txt" 2>&1; then
   echo "FAIL: queue.sh went on past a failing step" >&2; exit 1
 fi
-grep -q "queue: leg_low failed" "$work/queue.txt" || { cat "$work/queue.txt" >&2; exit 1; }
+grep -q "queue: demo_scale failed" "$work/queue.txt" || { cat "$work/queue.txt" >&2; exit 1; }
 grep -q "^strategies $work/dehp-queue\.[^/]*/strategies.sh p512x240k speed_cut" "$fake/ran.txt" ||
   { echo "FAIL: strategies did not run from the copy:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 grep -q EDITED "$fake/ran.txt" && { echo "FAIL: the edited working-tree script ran" >&2; exit 1; }
 [[ $(grep -c "^table1_dehp " "$fake/ran.txt") == 8 ]] && grep -q "^table1_dehp warm_h3 p512x240k 0 1$" "$fake/ran.txt" &&
   grep -q "^table1_dehp no_warmup p512x240k 0.1 1$" "$fake/ran.txt" ||
   { echo "FAIL: the four ablations at sigma 0 and 0.1:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
-# the base policies, then bimanual (its policy is pretrained by then) before the sigma
-# 0.1 ablations, the wall-time pass after them, then the table again (strategies.sh
-# --table-only)
+# the base policies, then bimanual and leg_assembly (their policies are pretrained by
+# then) before the sigma 0.1 ablations, the wall-time pass after them, the table again
+# (strategies.sh --table-only), then the demonstration-scale study
 [[ $(grep -v EDITED "$fake/ran.txt" | cut -d' ' -f1,2 | sed 's|/[^ ]*/||' | tr '\n' ';') == \
-   "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;system_study policy_only;system_study policy_only;system_study policy_only;system_study bimanual_insertion;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;system_study leg_assembly_low;" ]] ||
+   "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;system_study policy_only;system_study policy_only;system_study policy_only;system_study bimanual_insertion;system_study leg_assembly_low;system_study leg_assembly_med;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;demo_scale;" ]] ||
   { echo "FAIL: the order of the steps:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 grep -q "^strategies [^ ]*/strategies.sh --table-only p512x240k$" "$fake/ran.txt" ||
   { echo "FAIL: the timing step's table is not --table-only:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
@@ -282,13 +286,13 @@ grep -q "^strategies [^ ]*/strategies.sh --table-only p512x240k$" "$fake/ran.txt
 grep -q "^system_study policy_only leg_assembly_med$" "$fake/ran.txt" &&
   grep -q "queue: policies deferred" "$work/queue.txt" ||
   { echo "FAIL: the deferred policies:" >&2; cat "$fake/ran.txt" "$work/queue.txt" >&2; exit 1; }
-grep -q "queue: demo_scale done" "$work/queue.txt" && ! grep -q "^system_study leg_assembly_med$" "$fake/ran.txt" &&
-  ! grep -q "queue: leg_med" "$work/queue.txt" ||
+grep -q "queue: demo_scale failed with status 3" "$work/queue.txt" &&
+  grep -q "queue: leg_med done" "$work/queue.txt" ||
   { echo "FAIL: the queue did not stop at the failing step" >&2; cat "$work/queue.txt" >&2; exit 1; }
 # FIRST_STEP skips the earlier steps; an unknown one is refused.
 rm -f "$fake/ran.txt"
-DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" leg_low > /dev/null 2>&1 || true
-[[ $(cat "$fake/ran.txt") == "system_study leg_assembly_low" ]] ||
+DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" demo_scale > /dev/null 2>&1 || true
+[[ $(cat "$fake/ran.txt") == "demo_scale" ]] ||
   { echo "FAIL: FIRST_STEP:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 if DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" no_such_step \
     > "$work/queue_bad.txt" 2>&1; then
@@ -301,10 +305,13 @@ cat > "$fake/tools/experiments/system_study.sh" <<'SH'
 echo "system_study $*" >> "$DEHP_ROOT/ran.txt"
 exit 75
 SH
+printf '#!/usr/bin/env bash
+' > "$fake/tools/experiments/demo_scale.sh"
 rm -f "$fake/ran.txt"
 DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" bimanual \
   > "$work/queue_def.txt" 2>&1 || { echo "FAIL: deferred steps stopped the queue" >&2; cat "$work/queue_def.txt" >&2; exit 1; }
-grep -q "queue: bimanual deferred" "$work/queue_def.txt" && grep -q "queue: demo_scale done" "$work/queue_def.txt" &&
+grep -q "queue: bimanual deferred" "$work/queue_def.txt" && grep -q "queue: ablations_s01 done" "$work/queue_def.txt" &&
+  grep -q "queue: demo_scale done" "$work/queue_def.txt" &&
   grep -q "queue: all steps done but 3 deferred: bimanual leg_low leg_med" "$work/queue_def.txt" &&
   grep -q "^system_study leg_assembly_med$" "$fake/ran.txt" ||
   { echo "FAIL: the deferred steps:" >&2; cat "$work/queue_def.txt" "$fake/ran.txt" >&2; exit 1; }

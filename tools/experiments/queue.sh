@@ -17,17 +17,18 @@
 #                carried over a session's end: each one only when it fits before
 #                DEADLINE, else deferred to the next queue run (early in the queue, so
 #                that it meets a session's start, where the time is)
-#   bimanual     issue 15 item 1 (system_study.sh bimanual_insertion): its sweep and
-#                DEHP, ~1 h in all, before the ~8 h below, so that the risk of issue
-#                15 shows early (its base policy was pretrained in the step above)
+#   bimanual     issue 15 item 1 (system_study.sh bimanual_insertion)
+#   leg_low      issue 15 item 2 (system_study.sh leg_assembly_low)
+#   leg_med      issue 15 item 2 (system_study.sh leg_assembly_med)
+#                These three (sweep and DEHP, ~1-2 h each once their policies exist)
+#                come before the ~8 h of sigma 0.1 ablations, so that issue 15's
+#                risks show early.
 #   ablations_s01  issue 14: the same four ablations at sigma 0.1 (~2 h each)
 #   timing       issue 14: the wall-time pass over every row of the strategy table,
 #                the ablations at both sigma included (strategies_timing.sh
 #                --if-incomplete, nothing else of the queue beside it), then the table
 #                with its ms/episode column (strategies.sh --table-only: no cell is run)
 #   demo_scale   issue 15 item 3 (demo_scale.sh)
-#   leg_low      issue 15 item 2 (system_study.sh leg_assembly_low)
-#   leg_med      issue 15 item 2 (system_study.sh leg_assembly_med)
 # The queue first copies the step scripts (tools/experiments/*.sh) to a private
 # directory and runs them from there, so that editing or checking out the working
 # tree while it runs never changes (or kills) a running bash script; bash reads a
@@ -47,7 +48,7 @@
 #      ...) are unset: a queue runs the real experiments.
 set -euo pipefail
 
-steps=(strategies ablations policies bimanual ablations_s01 timing demo_scale leg_low leg_med)
+steps=(strategies ablations policies bimanual leg_low leg_med ablations_s01 timing demo_scale)
 strategies=(speed_cut temporal_ensemble similarity entropy queue bid)
 
 # Runs (or, with --list, prints) one command of a step.
