@@ -338,5 +338,29 @@ DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh
 [[ $rc == 5 && $(cat "$fake/ran.txt") == "table1_dehp obs_only p512x240k 0 1" ]] ||
   { echo "FAIL: a failed first ablation (rc $rc):" >&2; cat "$fake/ran.txt" "$work/queue_abl.txt" >&2; exit 1; }
 grep -q "ablations failed with status 5" "$work/queue_abl.txt" || { cat "$work/queue_abl.txt" >&2; exit 1; }
+# queue.sh --stop: refused when no queue runs; from inside a step (the lock is
+# held), the queue stops before its next step; a stale request does not stop a new queue.
+rc=0
+DEHP=$work/fake_dehp LOGDIR=$work "$fake/tools/experiments/queue.sh" --stop > "$work/stop0.txt" 2>&1 || rc=$?
+[[ $rc == 1 && ! -e $work/queue.stop ]] && grep -q "no queue is running" "$work/stop0.txt" ||
+  { echo "FAIL: --stop without a queue (rc $rc):" >&2; cat "$work/stop0.txt" >&2; exit 1; }
+cat > "$fake/tools/experiments/strategies.sh" <<'SH'
+#!/usr/bin/env bash
+echo "strategies $*" >> "$DEHP_ROOT/ran.txt"
+"$DEHP_ROOT/tools/experiments/queue.sh" --stop >> "$DEHP_ROOT/ran.txt" 2>&1
+SH
+rm -f "$fake/ran.txt"
+DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" > "$work/queue_stop.txt" 2>&1 ||
+  { echo "FAIL: a stopped queue did not exit 0" >&2; cat "$work/queue_stop.txt" >&2; exit 1; }
+grep -q "queue: strategies done" "$work/queue_stop.txt" &&
+  grep -q "queue: stopped before ablations, as asked" "$work/queue_stop.txt" &&
+  ! grep -q "^table1_dehp" "$fake/ran.txt" && [[ ! -e $work/queue.stop ]] &&
+  grep -q "stops once its current step ends" "$fake/ran.txt" ||
+  { echo "FAIL: --stop from a step:" >&2; cat "$work/queue_stop.txt" "$fake/ran.txt" >&2; exit 1; }
+touch "$work/queue.stop"
+rm -f "$fake/ran.txt"
+DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" demo_scale > "$work/queue_stale.txt" 2>&1
+grep -q "queue: demo_scale done" "$work/queue_stale.txt" && [[ ! -e $work/queue.stop ]] ||
+  { echo "FAIL: a stale stop request stopped a new queue:" >&2; cat "$work/queue_stale.txt" >&2; exit 1; }
 ls "$work"/dehp-queue.* > /dev/null 2>&1 && { echo "FAIL: the queue left its copy behind" >&2; exit 1; }
 echo "experiment summaries test passed"

@@ -2,9 +2,13 @@
 # Every experiment still open in results/PLAN.md, one after another, each step
 # resumable and skipped once finished: rerun the same command each session.
 #
-#   tools/experiments/queue.sh [--list] [FIRST_STEP]
+#   tools/experiments/queue.sh [--list | --stop] [FIRST_STEP]
 #
 #   --list      print the steps and each one's command, run nothing
+#   --stop      ask the running queue to stop once its current step ends (it
+#               writes LOGDIR/queue.stop, which the queue reads between steps):
+#               the way to change the order, the binary or DEADLINE without
+#               killing a step; rerun the queue afterwards to go on
 #   FIRST_STEP  start at this step's name (the earlier ones are not run)
 #
 # Steps, in the order of results/PLAN.md:
@@ -98,12 +102,13 @@ main() {
   root=$(cd "$(dirname "$0")/../.." && pwd)
   cd "$root"
   list=0
-  local first= a
+  local first= a stop=0
   for a in "$@"; do
     case $a in
       --list) list=1 ;;
+      --stop) stop=1 ;;
       -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; return 0 ;;
-      -*) echo "queue.sh: unknown flag '$a' (--list, --help)" >&2; return 2 ;;
+      -*) echo "queue.sh: unknown flag '$a' (--list, --stop, --help)" >&2; return 2 ;;
       *) first=$a ;;
     esac
   done
@@ -125,11 +130,21 @@ main() {
     return 0
   fi
   local dehp=${DEHP:-build/tools/dehp} logdir=${LOGDIR:-/tmp}
+  if ((stop)); then
+    if [[ ! -e $logdir/queue.lock ]] || flock -n "$logdir/queue.lock" true; then
+      echo "queue.sh: no queue is running (none holds $logdir/queue.lock); nothing to stop" >&2
+      return 1
+    fi
+    touch "$logdir/queue.stop"
+    echo "queue.sh: the running queue stops once its current step ends ($logdir/queue.stop)"
+    return 0
+  fi
   [[ -x $dehp ]] || { echo "queue.sh: no dehp binary at '$dehp' (set DEHP)" >&2; return 2; }
   # One queue per LOGDIR: the lock is held for the queue's life (and by the steps it
   # starts, which inherit it); tools/experiments/session.sh tests it.
   exec 9> "$logdir/queue.lock"
   flock -n 9 || { echo "queue.sh: another queue is running (it holds $logdir/queue.lock)" >&2; return 3; }
+  rm -f "$logdir/queue.stop"  # a request to a queue that has ended
   snap=$(mktemp -d "${TMPDIR:-/tmp}/dehp-queue.XXXXXX")
   trap 'rm -rf "$snap"' EXIT
   cp tools/experiments/*.sh "$snap/"
@@ -143,6 +158,11 @@ main() {
   for s in "${steps[@]}"; do
     [[ $s == "$first" ]] && started=1
     ((started)) || continue
+    if [[ -e $logdir/queue.stop ]]; then
+      rm -f "$logdir/queue.stop"
+      echo "[$(date +%T)] queue: stopped before $s, as asked (queue.sh --stop); run the queue again to go on"
+      return 0
+    fi
     log=$logdir/queue_$s.log
     echo "[$(date +%T)] queue: $s -> $log"
     rc=0
