@@ -289,11 +289,19 @@ grep -q "^system_study policy_only leg_assembly_med$" "$fake/ran.txt" &&
 grep -q "queue: demo_scale failed with status 3" "$work/queue.txt" &&
   grep -q "queue: leg_med done" "$work/queue.txt" ||
   { echo "FAIL: the queue did not stop at the failing step" >&2; cat "$work/queue.txt" >&2; exit 1; }
-# FIRST_STEP skips the earlier steps; an unknown one is refused.
+# FIRST_STEP skips the earlier steps; a failing step in the middle stops the queue
+# (leg_med, after it, does not run); an unknown step is refused.
+cat > "$fake/tools/experiments/system_study.sh" <<'SH'
+#!/usr/bin/env bash
+echo "system_study $*" >> "$DEHP_ROOT/ran.txt"
+[[ $1 != leg_assembly_low ]] || exit 4
+SH
 rm -f "$fake/ran.txt"
-DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" demo_scale > /dev/null 2>&1 || true
-[[ $(cat "$fake/ran.txt") == "demo_scale" ]] ||
-  { echo "FAIL: FIRST_STEP:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
+rc=0
+DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" leg_low > "$work/queue_first.txt" 2>&1 || rc=$?
+[[ $rc == 4 && $(cat "$fake/ran.txt") == "system_study leg_assembly_low" ]] &&
+  grep -q "queue: leg_low failed with status 4" "$work/queue_first.txt" ||
+  { echo "FAIL: FIRST_STEP, or a failing middle step (rc $rc):" >&2; cat "$fake/ran.txt" "$work/queue_first.txt" >&2; exit 1; }
 if DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" no_such_step \
     > "$work/queue_bad.txt" 2>&1; then
   echo "FAIL: an unknown step was accepted" >&2; exit 1
@@ -305,8 +313,7 @@ cat > "$fake/tools/experiments/system_study.sh" <<'SH'
 echo "system_study $*" >> "$DEHP_ROOT/ran.txt"
 exit 75
 SH
-printf '#!/usr/bin/env bash
-' > "$fake/tools/experiments/demo_scale.sh"
+printf '#!/usr/bin/env bash\n' > "$fake/tools/experiments/demo_scale.sh"
 rm -f "$fake/ran.txt"
 DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" bimanual \
   > "$work/queue_def.txt" 2>&1 || { echo "FAIL: deferred steps stopped the queue" >&2; cat "$work/queue_def.txt" >&2; exit 1; }
@@ -315,16 +322,19 @@ grep -q "queue: bimanual deferred" "$work/queue_def.txt" && grep -q "queue: abla
   grep -q "queue: all steps done but 3 deferred: bimanual leg_low leg_med" "$work/queue_def.txt" &&
   grep -q "^system_study leg_assembly_med$" "$fake/ran.txt" ||
   { echo "FAIL: the deferred steps:" >&2; cat "$work/queue_def.txt" "$fake/ran.txt" >&2; exit 1; }
-# One queue per LOGDIR: a second one, while the lock is held, runs nothing.
+# One queue per LOGDIR: a second one, while the lock is held, runs nothing, and
+# leaves a stop request meant for the running queue in place.
 rm -f "$fake/ran.txt"
 exec 8> "$work/queue.lock"
 flock -n 8
+touch "$work/queue.stop"
 rc=0
 DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" bimanual \
   > "$work/queue_lock.txt" 2>&1 8>&- || rc=$?
 exec 8>&-
-[[ $rc == 3 && ! -e $fake/ran.txt ]] && grep -q "another queue is running" "$work/queue_lock.txt" ||
-  { echo "FAIL: a second queue (rc $rc):" >&2; cat "$work/queue_lock.txt" >&2; exit 1; }
+[[ $rc == 3 && ! -e $fake/ran.txt && -e $work/queue.stop ]] && grep -q "another queue is running" "$work/queue_lock.txt" ||
+  { echo "FAIL: a second queue (rc $rc), or it dropped the running queue's stop request:" >&2; cat "$work/queue_lock.txt" >&2; exit 1; }
+rm -f "$work/queue.stop"
 # A failing ablation other than the last stops the queue with its status.
 cat > "$fake/tools/experiments/table1_dehp.sh" <<'SH'
 #!/usr/bin/env bash
@@ -340,10 +350,17 @@ DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh
 grep -q "ablations failed with status 5" "$work/queue_abl.txt" || { cat "$work/queue_abl.txt" >&2; exit 1; }
 # queue.sh --stop: refused when no queue runs; from inside a step (the lock is
 # held), the queue stops before its next step; a stale request does not stop a new queue.
+for d in "$work" "$work/empty_logdir"; do  # a free lock file, and none at all
+  mkdir -p "$d"
+  rc=0
+  DEHP=$work/fake_dehp LOGDIR=$d "$fake/tools/experiments/queue.sh" --stop > "$work/stop0.txt" 2>&1 || rc=$?
+  [[ $rc == 1 && ! -e $d/queue.stop ]] && grep -q "no queue is running" "$work/stop0.txt" ||
+    { echo "FAIL: --stop without a queue in $d (rc $rc):" >&2; cat "$work/stop0.txt" >&2; exit 1; }
+done
 rc=0
-DEHP=$work/fake_dehp LOGDIR=$work "$fake/tools/experiments/queue.sh" --stop > "$work/stop0.txt" 2>&1 || rc=$?
-[[ $rc == 1 && ! -e $work/queue.stop ]] && grep -q "no queue is running" "$work/stop0.txt" ||
-  { echo "FAIL: --stop without a queue (rc $rc):" >&2; cat "$work/stop0.txt" >&2; exit 1; }
+DEHP=$work/fake_dehp LOGDIR=$work "$fake/tools/experiments/queue.sh" --stop leg_low > "$work/stop1.txt" 2>&1 || rc=$?
+[[ $rc == 2 ]] && grep -q "takes no other argument" "$work/stop1.txt" ||
+  { echo "FAIL: --stop with a step (rc $rc):" >&2; cat "$work/stop1.txt" >&2; exit 1; }
 cat > "$fake/tools/experiments/strategies.sh" <<'SH'
 #!/usr/bin/env bash
 echo "strategies $*" >> "$DEHP_ROOT/ran.txt"
@@ -359,7 +376,8 @@ grep -q "queue: strategies done" "$work/queue_stop.txt" &&
   { echo "FAIL: --stop from a step:" >&2; cat "$work/queue_stop.txt" "$fake/ran.txt" >&2; exit 1; }
 touch "$work/queue.stop"
 rm -f "$fake/ran.txt"
-DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" demo_scale > "$work/queue_stale.txt" 2>&1
+DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" demo_scale > "$work/queue_stale.txt" 2>&1 ||
+  { echo "FAIL: the queue after a stale stop request failed:" >&2; cat "$work/queue_stale.txt" >&2; exit 1; }
 grep -q "queue: demo_scale done" "$work/queue_stale.txt" && [[ ! -e $work/queue.stop ]] ||
   { echo "FAIL: a stale stop request stopped a new queue:" >&2; cat "$work/queue_stale.txt" >&2; exit 1; }
 ls "$work"/dehp-queue.* > /dev/null 2>&1 && { echo "FAIL: the queue left its copy behind" >&2; exit 1; }

@@ -1,5 +1,6 @@
 #include "tools/dehp/progress.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -17,7 +18,9 @@ class ProgressTest : public ::testing::Test {
     file_ = std::tmpfile();
     ASSERT_NE(file_, nullptr);
   }
-  void TearDown() override { std::fclose(file_); }
+  void TearDown() override {
+    if (file_ != nullptr) std::fclose(file_);
+  }
 
   Progress Make(int64_t total, bool tty) {
     Progress::Sink sink;
@@ -74,6 +77,26 @@ TEST_F(ProgressTest, ASlowLoopInALogStillGetsALineAMinute) {
     EXPECT_EQ(drawn[i] - drawn[i - 1], absl::Minutes(1)) << "line " << i;
   }
   EXPECT_NE(Lines().back().find("loss 0.5"), std::string::npos);
+}
+
+TEST_F(ProgressTest, ATenthLineRestartsTheMinute) {
+  // One unit every 25 s: a tenth (10 units) is 250 s, out of step with the minute.
+  Progress p = Make(100, /*tty=*/false);
+  std::vector<int> drawn;
+  for (int done = 0; done < 100; ++done) {
+    const size_t before = Lines().size();
+    p.Update(done, "");
+    if (Lines().size() > before) drawn.push_back(done);
+    now_ += absl::Seconds(25);
+  }
+  for (int tenth = 10; tenth < 100; tenth += 10) {
+    // the tenth gets its line; the next comes with the first update a minute after it
+    auto it = std::find(drawn.begin(), drawn.end(), tenth);
+    ASSERT_NE(it, drawn.end()) << "no line at unit " << tenth;
+    ASSERT_NE(it + 1, drawn.end());
+    EXPECT_EQ(*(it + 1), tenth + 3) << "after the tenth at unit " << tenth;
+  }
+  for (size_t i = 1; i < drawn.size(); ++i) EXPECT_LE(drawn[i] - drawn[i - 1], 3) << "line " << i;
 }
 
 TEST_F(ProgressTest, ATerminalIsRedrawnInPlaceAtMostFiveTimesASecond) {

@@ -1,7 +1,8 @@
 // A one-line progress display for long loops: rate, ETA and a status text.
 // On a terminal it is redrawn in place; in a log it gets a line at every
-// tenth of the work, and at least one a minute between them, so that a log of
-// a 2-hour job still says within a minute whether the job is alive.
+// tenth of the work, and between them at the first Update a minute or more
+// after the last line, so that a log of a 2-hour job still shows, about once a
+// minute, that the job is alive (unless one unit of work takes longer).
 #ifndef DEHP_TOOLS_DEHP_PROGRESS_H_
 #define DEHP_TOOLS_DEHP_PROGRESS_H_
 
@@ -19,10 +20,10 @@ class Progress {
  public:
   // Where and how it draws; the defaults are stderr and the wall clock.
   struct Sink {
-    std::FILE* out = nullptr;                 // nullptr: stderr
+    std::FILE* out = nullptr;                 // nullptr: stderr; borrowed, outlives the Progress
     int tty = -1;                             // -1: ask isatty(out)
     std::function<absl::Time()> now;          // empty: absl::Now
-    absl::Duration log_every = absl::Minutes(1);  // the most a log waits for a line
+    absl::Duration log_every = absl::Minutes(1);  // a log's line between tenths; <= 0: every update
   };
 
   Progress(std::string label, int64_t total);

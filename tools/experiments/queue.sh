@@ -2,14 +2,17 @@
 # Every experiment still open in results/PLAN.md, one after another, each step
 # resumable and skipped once finished: rerun the same command each session.
 #
-#   tools/experiments/queue.sh [--list | --stop] [FIRST_STEP]
+#   tools/experiments/queue.sh [--list] [FIRST_STEP]
+#   tools/experiments/queue.sh --stop
 #
 #   --list      print the steps and each one's command, run nothing
-#   --stop      ask the running queue to stop once its current step ends (it
-#               writes LOGDIR/queue.stop, which the queue reads between steps):
-#               the way to change the order, the binary or DEADLINE without
-#               killing a step; rerun the queue afterwards to go on
 #   FIRST_STEP  start at this step's name (the earlier ones are not run)
+#   --stop      ask the running queue to stop once its current step ends (it
+#               writes LOGDIR/queue.stop, which the queue reads between steps;
+#               a step can take hours, see LOGDIR/queue.log): the way to change
+#               the order, the binary or DEADLINE without killing a step. The
+#               stopped queue exits 0 with "stopped before STEP"; run it again to
+#               go on. A request that no queue read is dropped when one starts.
 #
 # Steps, in the order of results/PLAN.md:
 #   strategies   issue 14: the training-free strategies, tuned and final
@@ -112,6 +115,10 @@ main() {
       *) first=$a ;;
     esac
   done
+  if ((stop)) && [[ $list == 1 || -n $first ]]; then
+    echo "queue.sh: --stop takes no other argument (it only asks the running queue to stop)" >&2
+    return 2
+  fi
   if [[ -n $first ]] && ! printf '%s\n' "${steps[@]}" | grep -qx -- "$first"; then
     echo "queue.sh: no step '$first'; the steps are: ${steps[*]}" >&2
     return 2
@@ -141,12 +148,15 @@ main() {
   fi
   [[ -x $dehp ]] || { echo "queue.sh: no dehp binary at '$dehp' (set DEHP)" >&2; return 2; }
   # One queue per LOGDIR: the lock is held for the queue's life (and by the steps it
-  # starts, which inherit it); tools/experiments/session.sh tests it.
+  # starts, which inherit it); tools/experiments/session.sh and --stop test it.
   exec 9> "$logdir/queue.lock"
   flock -n 9 || { echo "queue.sh: another queue is running (it holds $logdir/queue.lock)" >&2; return 3; }
-  rm -f "$logdir/queue.stop"  # a request to a queue that has ended
+  # A request to a queue that has ended; removed only once the lock is ours, so
+  # that a refused second queue never drops a request to the running one.
+  rm -f "$logdir/queue.stop" || echo "queue.sh: warning: cannot remove $logdir/queue.stop" >&2
   snap=$(mktemp -d "${TMPDIR:-/tmp}/dehp-queue.XXXXXX")
-  trap 'rm -rf "$snap"' EXIT
+  # (expanded now: main's locals are gone when the trap runs)
+  trap "rm -rf $(printf %q "$snap"); rm -f $(printf %q "$logdir/queue.stop")" EXIT
   cp tools/experiments/*.sh "$snap/"
   export DEHP=$dehp DEHP_ROOT=$root
   local rev
@@ -159,8 +169,7 @@ main() {
     [[ $s == "$first" ]] && started=1
     ((started)) || continue
     if [[ -e $logdir/queue.stop ]]; then
-      rm -f "$logdir/queue.stop"
-      echo "[$(date +%T)] queue: stopped before $s, as asked (queue.sh --stop); run the queue again to go on"
+      echo "[$(date +%T)] queue: stopped before $s, as asked (queue.sh --stop)${deferred[*]:+; deferred in this run: ${deferred[*]}}; run the queue again to go on"
       return 0
     fi
     log=$logdir/queue_$s.log

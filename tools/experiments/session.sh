@@ -102,7 +102,9 @@ fi
 if [[ -e $logdir/queue.lock ]] && ! flock -n "$logdir/queue.lock" true; then
   say "a queue is already running (it holds $logdir/queue.lock); log $logdir/queue.log"
   [[ -z $ends_in ]] ||
-    say "warning: --ends-in does not reach the running queue; it keeps the DEADLINE it started with (if any); LOGDIR=$logdir tools/experiments/queue.sh --stop ends it after its current step, and then this command starts a new one"
+    { say "warning: --ends-in does not reach the running queue; it keeps the DEADLINE it started with (if any)"
+      say "  LOGDIR=$logdir tools/experiments/queue.sh --stop asks it to stop after its current step (maybe hours;"
+      say "  see $logdir/queue.log); once it has stopped, run this again for a queue with the new --ends-in"; }
   exit 0
 fi
 deadline=()
