@@ -52,10 +52,10 @@ target_link_libraries(learner_test PRIVATE dehp_learner)
 dehp_test(common_dataset_test common/dataset/demo_file_test.cc)
 target_link_libraries(common_dataset_test PRIVATE dehp_dataset)
 
-dehp_test(tools_test tools/restart_policy_test.cc tools/progress_test.cc
-  ${PROJECT_SOURCE_DIR}/tools/dehp/progress.cc)
+dehp_test(tools_test tools/restart_policy_test.cc tools/progress_test.cc tools/horizon_trace_test.cc
+  ${PROJECT_SOURCE_DIR}/tools/dehp/progress.cc ${PROJECT_SOURCE_DIR}/tools/dehp/horizon_trace.cc)
 target_include_directories(tools_test PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(tools_test PRIVATE absl::time absl::strings)
+target_link_libraries(tools_test PRIVATE dehp_actor absl::time absl::strings)
 
 dehp_test(actor_test actor/point_insert_test.cc actor/speed_cut_horizon_test.cc
   actor/strategies_test.cc

@@ -96,7 +96,8 @@ HorizonTrace::HorizonTrace(const actor::TaskSpec& spec, const ExecutionHorizonHe
   } else if (spec.name == "point_insert") {
     phase_names_.assign(std::begin(kPiPhases), std::end(kPiPhases));
   } else {
-    phase_names_ = {"all"};
+    by_stage_ = true;
+    for (int k = 1; k <= spec.num_stages; ++k) phase_names_.push_back(absl::StrCat("stage", k));
   }
   phase_sum_.assign(phase_names_.size(), 0.0);
   phase_count_.assign(phase_names_.size(), 0.0);
@@ -105,13 +106,19 @@ HorizonTrace::HorizonTrace(const actor::TaskSpec& spec, const ExecutionHorizonHe
 }
 
 void HorizonTrace::Observe(int seed_index, const ChunkTransition& c) {
-  const DecisionContext d = ClassifyDecision(spec_.name, c.obs);
+  DecisionContext d = ClassifyDecision(spec_.name, c.obs);
+  if (by_stage_) {
+    auto [it, fresh] = last_stages_.try_emplace({seed_index, c.env}, c.episode, 0);
+    const int done = !fresh && it->second.first == c.episode ? it->second.second : 0;
+    it->second = {c.episode, c.stages_done};
+    d.phase = absl::StrCat("stage", std::min(done, spec_.num_stages - 1) + 1);
+  }
   if (!d.done) {
     for (size_t i = 0; i < phase_names_.size(); ++i) {
       if (phase_names_[i] == d.phase) phase_sum_[i] += c.h, phase_count_[i] += 1;
     }
     const double mm = 1e3 * d.target_distance;
-    for (size_t b = 0; b + 1 < bin_edges_mm_.size(); ++b) {
+    for (size_t b = 0; !by_stage_ && b + 1 < bin_edges_mm_.size(); ++b) {
       if (mm >= bin_edges_mm_[b] && mm < bin_edges_mm_[b + 1])
         bin_sum_[b] += c.h, bin_count_[b] += 1;
     }
@@ -155,7 +162,7 @@ std::string HorizonTrace::AggregateJson() const {
         phase_count_[i],
         phase_count_[i] > 0 ? absl::StrFormat("%.3f", phase_sum_[i] / phase_count_[i]) : "null"));
   }
-  for (size_t b = 0; b + 1 < bin_edges_mm_.size(); ++b) {
+  for (size_t b = 0; !by_stage_ && b + 1 < bin_edges_mm_.size(); ++b) {
     const bool last = b + 2 == bin_edges_mm_.size();
     bins.push_back(absl::StrFormat(
         "{\"from_mm\": %g, \"to_mm\": %s, \"decisions\": %.0f, \"mean_h\": %s}", bin_edges_mm_[b],
@@ -167,12 +174,14 @@ std::string HorizonTrace::AggregateJson() const {
 }
 
 std::string HorizonTrace::Table() const {
-  std::string t = "  mean chosen h by task phase:\n";
+  std::string t = by_stage_ ? "  mean chosen h by the stage the episode works on:\n"
+                            : "  mean chosen h by task phase:\n";
   for (size_t i = 0; i < phase_names_.size(); ++i) {
     if (phase_count_[i] == 0) continue;
     absl::StrAppendFormat(&t, "    %-10s %6.2f  (%.0f decisions)\n", phase_names_[i],
                           phase_sum_[i] / phase_count_[i], phase_count_[i]);
   }
+  if (by_stage_) return t;
   t += "  mean chosen h by distance of the current peg to its hole (xy):\n";
   for (size_t b = 0; b + 1 < bin_edges_mm_.size(); ++b) {
     if (bin_count_[b] == 0) continue;

@@ -5,7 +5,9 @@
 #ifndef DEHP_TOOLS_DEHP_HORIZON_TRACE_H_
 #define DEHP_TOOLS_DEHP_HORIZON_TRACE_H_
 
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "actor/rollout.h"
@@ -22,7 +24,8 @@ namespace dehp::cli {
 // transport (held, > 20 mm from its hole in xy), align (held, within 20 mm,
 // bottom not yet 2 mm below the fixture top), insert (held, bottom in the
 // hole). point_insert: approach (> 20 mm from the hole), align (within 20 mm,
-// not in the hole), insert. Other tasks: "all".
+// not in the hole), insert. Other tasks: "all" (HorizonTrace then groups the
+// decisions by the stage the episode is working on instead).
 struct DecisionContext {
   std::string phase;
   double target_distance = 0.0;  // m: current peg (point_insert: peg) to its hole, xy
@@ -57,8 +60,8 @@ class HorizonTrace {
   HorizonTrace(const actor::TaskSpec& spec, const ExecutionHorizonHead<float>* head,
                const diffusion::DiffusionPolicy* policy);
 
-  // Every decision of the evaluation; the trace keeps seed 0's first episode
-  // on env 0, the aggregates take all.
+  // Every decision of the evaluation, in each env's order; the trace keeps seed
+  // 0's first episode on env 0, the aggregates take all.
   void Observe(int seed_index, const ChunkTransition& c);
 
   // {"horizon": H, "decisions": [{"t", "executed", "h", "stages_done",
@@ -80,6 +83,12 @@ class HorizonTrace {
   const diffusion::DiffusionPolicy* policy_;
   int64_t trace_episode_ = -1;
   std::vector<Decision> trace_;
+  // Tasks without a phase classifier (bimanual_insertion, leg_assembly): phase k
+  // is "stageK", the stage the episode works on at the decision, i.e. the stages
+  // done at the end of its env's previous chunk in the same episode; and no
+  // distance table, which has no meaning there.
+  bool by_stage_ = false;
+  std::map<std::pair<int, int>, std::pair<int64_t, int>> last_stages_;  // (seed, env) -> (episode, done)
   std::vector<std::string> phase_names_;
   std::vector<double> phase_sum_, phase_count_;
   std::vector<double> bin_edges_mm_ = {0, 5, 10, 20, 50, 100, 1e9};

@@ -72,6 +72,10 @@ def main():
     a1.set_ylim(0, H)
     labels = [f"{b['from_mm']:g}-{b['to_mm']:g}" if b["to_mm"] is not None else f">{b['from_mm']:g}"
               for b in bins]
+    if not bins:  # a task without a distance feature (grouped by stage instead)
+        a2.axis("off")
+        a2.text(0.5, 0.5, "no distance-to-target feature for this task", ha="center",
+                va="center", transform=a2.transAxes)
     a2.plot(range(len(bins)), [b["mean_h"] for b in bins], "o-", color="C1")
     a2.set_xticks(range(len(bins)), labels)
     a2.set_xlabel("current peg to its hole, xy (mm)")
