@@ -18,13 +18,18 @@ ChunkTransition Chunk(int env, int64_t episode, int h, int stages_done_after) {
   return c;
 }
 
+actor::TaskSpec Spec(const char* name, int horizon) {
+  actor::TaskSpec spec;
+  spec.name = name;
+  spec.num_stages = 3;
+  spec.horizon = horizon;
+  return spec;
+}
+
 // A task without a phase classifier gets its decisions grouped by the stage its
 // episode works on: the stages done at the end of the env's previous chunk.
 TEST(HorizonTraceTest, TasksWithoutPhasesAreGroupedByTheStageWorkedOn) {
-  actor::TaskSpec spec;
-  spec.name = "bimanual_insertion";
-  spec.num_stages = 3;
-  spec.horizon = 16;
+  const actor::TaskSpec spec = Spec("bimanual_insertion", 16);
   HorizonTrace trace(spec, nullptr, nullptr);
   // seed index 1: aggregates only (the per-decision trace is seed 0, env 0).
   trace.Observe(1, Chunk(0, 0, 8, 0));   // stage1
@@ -53,10 +58,7 @@ TEST(HorizonTraceTest, TasksWithoutPhasesAreGroupedByTheStageWorkedOn) {
 
 // The seeds are kept apart: env 0 of another seed starts at stage1.
 TEST(HorizonTraceTest, SeedsDoNotShareAnEnvsStage) {
-  actor::TaskSpec spec;
-  spec.name = "leg_assembly";
-  spec.num_stages = 3;
-  spec.horizon = 32;
+  const actor::TaskSpec spec = Spec("leg_assembly", 32);
   HorizonTrace trace(spec, nullptr, nullptr);
   trace.Observe(1, Chunk(0, 0, 8, 2));
   trace.Observe(2, Chunk(0, 0, 30, 0));  // seed 2's env 0, episode 0: stage1

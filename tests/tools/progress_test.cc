@@ -40,9 +40,7 @@ class ProgressTest : public ::testing::Test {
     return text;
   }
 
-  std::vector<std::string> Lines() {
-    return absl::StrSplit(Text(), '\n', absl::SkipEmpty());
-  }
+  std::vector<std::string> Lines() { return absl::StrSplit(Text(), '\n', absl::SkipEmpty()); }
 
   std::FILE* file_ = nullptr;
   absl::Time now_ = absl::FromUnixSeconds(1'000'000);

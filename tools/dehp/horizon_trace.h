@@ -88,7 +88,8 @@ class HorizonTrace {
   // done at the end of its env's previous chunk in the same episode; and no
   // distance table, which has no meaning there.
   bool by_stage_ = false;
-  std::map<std::pair<int, int>, std::pair<int64_t, int>> last_stages_;  // (seed, env) -> (episode, done)
+  std::map<std::pair<int, int>, std::pair<int64_t, int>>
+      last_stages_;  // (seed, env) -> (episode, done)
   std::vector<std::string> phase_names_;
   std::vector<double> phase_sum_, phase_count_;
   std::vector<double> bin_edges_mm_ = {0, 5, 10, 20, 50, 100, 1e9};

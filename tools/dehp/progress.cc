@@ -35,9 +35,9 @@ void Progress::Update(int64_t done, const std::string& text) {
   const int filled = static_cast<int>(width * done / total_);
   std::string bar(filled, '#');
   bar.resize(width, '.');
-  std::fprintf(out_, "%s%s [%s] %lld/%lld %.0f/s eta %.0fs %s%s", tty_ ? "\r" : "",
-               label_.c_str(), bar.c_str(), static_cast<long long>(done),
-               static_cast<long long>(total_), rate, eta, text.c_str(), tty_ ? "\033[K" : "\n");
+  std::fprintf(out_, "%s%s [%s] %lld/%lld %.0f/s eta %.0fs %s%s", tty_ ? "\r" : "", label_.c_str(),
+               bar.c_str(), static_cast<long long>(done), static_cast<long long>(total_), rate, eta,
+               text.c_str(), tty_ ? "\033[K" : "\n");
   std::fflush(out_);
 }
 

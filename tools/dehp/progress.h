@@ -20,9 +20,9 @@ class Progress {
  public:
   // Where and how it draws; the defaults are stderr and the wall clock.
   struct Sink {
-    std::FILE* out = nullptr;                 // nullptr: stderr; borrowed, outlives the Progress
-    int tty = -1;                             // -1: ask isatty(out)
-    std::function<absl::Time()> now;          // empty: absl::Now
+    std::FILE* out = nullptr;         // nullptr: stderr; borrowed, outlives the Progress
+    int tty = -1;                     // -1: ask isatty(out)
+    std::function<absl::Time()> now;  // empty: absl::Now
     absl::Duration log_every = absl::Minutes(1);  // a log's line between tenths; <= 0: every update
   };
 
