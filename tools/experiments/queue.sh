@@ -24,12 +24,13 @@
 #                carried over a session's end: each one only when it fits before
 #                DEADLINE, else deferred to the next queue run (early in the queue, so
 #                that it meets a session's start, where the time is)
-#   bimanual     issue 15 item 1 (system_study.sh bimanual_insertion)
 #   leg_low      issue 15 item 2 (system_study.sh leg_assembly_low)
+#   bimanual     issue 15 item 1 (system_study.sh bimanual_insertion)
 #   leg_med      issue 15 item 2 (system_study.sh leg_assembly_med)
-#                These three (sweep and DEHP, ~1-2 h each once their policies exist)
+#                These three (sweep and DEHP, ~1-3 h each once their policies exist)
 #                come before the ~8 h of sigma 0.1 ablations, so that issue 15's
-#                risks show early.
+#                risks show early; leg_low first, as its sweep (~1 h) is the one
+#                system of the three with no measurement yet.
 #   ablations_s01  issue 14: the same four ablations at sigma 0.1 (~2 h each)
 #   timing       issue 14: the wall-time pass over every row of the strategy table,
 #                the ablations at both sigma included (strategies_timing.sh
@@ -55,7 +56,7 @@
 #      ...) are unset: a queue runs the real experiments.
 set -euo pipefail
 
-steps=(strategies ablations policies bimanual leg_low leg_med ablations_s01 timing demo_scale)
+steps=(strategies ablations policies leg_low bimanual leg_med ablations_s01 timing demo_scale)
 strategies=(speed_cut temporal_ensemble similarity entropy queue bid)
 
 # Runs (or, with --list, prints) one command of a step.
