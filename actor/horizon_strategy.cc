@@ -59,6 +59,7 @@ void StrategyRollout::Step(std::vector<EpisodeSummary>* episodes) {
     in_.t.clear();
     in_.queued.resize(b);
     in_.rngs.clear();
+    in_.stages_done.clear();
     for (Eigen::Index k = 0; k < b; ++k) {
       const int i = in_.envs[k];
       in_.obs.row(k) = Eigen::Map<const Eigen::RowVectorXf>(envs_->obs(i), od);
@@ -69,6 +70,7 @@ void StrategyRollout::Step(std::vector<EpisodeSummary>* episodes) {
       in_.t.push_back(envs_->t(i));
       envs_->CopyQueue(i, &in_.queued[k]);
       in_.rngs.push_back(envs_->rng(i));
+      in_.stages_done.push_back(envs_->env(i).task_env().StagesDone());
     }
     sampler_.SampleDdim(rows_obs, absl::MakeSpan(row_rngs_), &in_.chunks);
     for (Eigen::Index k = 0; k < b; ++k) {

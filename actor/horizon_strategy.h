@@ -46,6 +46,9 @@ struct StrategyInput {
   // Each env's actions still queued (rows x A, raw), oldest first.
   std::vector<std::vector<float>> queued;
   std::vector<Rng*> rngs;  // each env's stream (for strategies that sample)
+  // Each env's stages completed so far in its current episode (the env's
+  // info, not its observation): privileged, for diagnostic oracles only.
+  std::vector<int> stages_done;
 };
 
 class HorizonStrategy {

@@ -144,6 +144,27 @@ class Bid : public HorizonStrategy {
   std::vector<Rng> row_rngs_;
 };
 
+// The stage oracle, a diagnostic and not a baseline: a fixed h for each stage
+// of the task, h_by_stage[k] while the episode works on stage k (k stages
+// done; the last entry also once every stage is done). It reads the env's
+// stage progress (StrategyInput::stages_done), which no deployable strategy
+// gets, and so measures what a horizon chosen by stage alone can give on a
+// frozen policy: with the fixed-h sweep, the headroom that a learned head has
+// beyond the best fixed h. One sample per decision, no early replanning.
+class StageOracle : public HorizonStrategy {
+ public:
+  StageOracle(std::vector<int> h_by_stage, int horizon, int action_dim);
+  std::string name() const override { return "stage_oracle"; }
+  void Decide(const StrategyInput& in, std::vector<std::vector<float>>* next,
+              std::vector<int>* chosen_h) override;
+  // The rule: the h for an episode that has done `stages_done` stages.
+  int HFor(int stages_done) const;
+
+ private:
+  std::vector<int> h_;
+  int A_;
+};
+
 }  // namespace dehp::actor
 
 #endif  // DEHP_ACTOR_STRATEGIES_H_

@@ -140,7 +140,7 @@ struct StrategyCell {
 };
 
 constexpr char kStrategyNames[] =
-    "fixed, speed_cut, temporal_ensemble, similarity, entropy, queue, bid";
+    "fixed, speed_cut, temporal_ensemble, similarity, entropy, queue, bid, stage_oracle";
 
 absl::StatusOr<StrategyCell> MakeStrategy(const std::string& name, const std::string& args,
                                           const actor::TaskSpec& spec,
@@ -168,6 +168,11 @@ absl::StatusOr<StrategyCell> MakeStrategy(const std::string& name, const std::st
     knobs = {{"fraction", 0.5, 0, 1, false}};
   } else if (name == "bid") {
     knobs = {{"n", 16, 2, 64, true}, {"h", double(H) / 2, 1, double(H), true}};
+  } else if (name == "stage_oracle") {
+    // h1 while the episode works on its first stage, h2 on its second, ...
+    for (int k = 1; k <= std::max(1, spec.num_stages); ++k) {
+      knobs.push_back({absl::StrCat("h", k), double(std::max(1, H / 2)), 1, double(H), true});
+    }
   } else {
     return absl::InvalidArgumentError(
         absl::StrCat("--strategy=", name, ": the strategies are: ", kStrategyNames));
@@ -240,6 +245,12 @@ absl::StatusOr<StrategyCell> MakeStrategy(const std::string& name, const std::st
     const double fraction = get("fraction");
     c.make_strategy = [=](int, ThreadPool*, uint64_t) {
       return std::make_unique<actor::QueueThreshold>(H, A, fraction);
+    };
+  } else if (name == "stage_oracle") {
+    std::vector<int> hs;
+    for (const Knob& k : knobs) hs.push_back(static_cast<int>(k.value));
+    c.make_strategy = [=](int, ThreadPool*, uint64_t) {
+      return std::make_unique<actor::StageOracle>(hs, H, A);
     };
   } else {  // bid
     if (weak_path.empty()) {
@@ -636,6 +647,10 @@ usage: dehp eval --task=point_insert --policy=policy.ckpt --h=4 [--head=head.ckp
       bid                n=N (16), h=N (H/2), weak=POLICY.ckpt (required): bidirectional
                          decoding; N samples from the policy and N from the weaker one per
                          decision, backward coherence + forward contrast, execute h
+      stage_oracle       h1=N, h2=N, ... (H/2 each, one per stage of the task): a diagnostic,
+                         not a baseline; h_k while the episode works on stage k, read from
+                         the env's stage progress (privileged), so what a horizon chosen by
+                         stage alone gives on the frozen policy
                     Compute is accounted as base-policy calls per episode (BID counts the weak
                     policy's too) and wall ms per episode on --threads.
   --noise=SIGMA     action noise at execution (default: the task config's)
