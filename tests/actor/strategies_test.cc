@@ -356,6 +356,18 @@ TEST_F(StrategyRolloutTest, FixedHorizonThroughTheStrategyLoopIsRollout) {
   }
 }
 
+// With one h for every stage the stage oracle is fixed h, episode for episode.
+TEST_F(StrategyRolloutTest, TheStageOracleWithOneHIsFixedH) {
+  const int H = task_->spec().horizon, A = task_->spec().action_dim;
+  for (int h : {2, H}) {
+    const Factory oracle = [&](ThreadPool*) {
+      return std::make_unique<StageOracle>(std::vector<int>{h, h}, H, A);
+    };
+    EXPECT_TRUE(RunStrategy(*task_, *policy_, oracle, 2) == RunRollout(*task_, *policy_, h, 1))
+        << "h " << h;
+  }
+}
+
 TEST_F(StrategyRolloutTest, EveryStrategyIsTheSameOnOneAndTwoThreads) {
   const TaskSpec& spec = task_->spec();
   const int H = spec.horizon, A = spec.action_dim;
