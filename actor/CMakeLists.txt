@@ -10,6 +10,7 @@ add_library(dehp_actor
   speed_cut_horizon.cc
   horizon_strategy.cc
   strategies.cc
+  stage_oracle.cc
   run_setup.cc
   tasks/capsule_arm.cc
   tasks/bimanual_insertion.cc

@@ -49,7 +49,9 @@ void StrategyRollout::Step(std::vector<EpisodeSummary>* episodes) {
   for (int i = 0; i < envs_->size(); ++i) {
     if (!envs_->active(i)) continue;
     const int q = envs_->queued(i);
-    if (q == 0 || strategy_->Replan(i, q)) in_.envs.push_back(i);
+    if (q == 0 || strategy_->Replan(i, q, envs_->env(i).task_env().StagesDone())) {
+      in_.envs.push_back(i);
+    }
   }
   if (!in_.envs.empty()) {
     const auto b = static_cast<Eigen::Index>(in_.envs.size());

@@ -60,8 +60,10 @@ class HorizonStrategy {
   // Denoiser calls per decision and env, for the compute accounting: samples()
   // plus any the strategy makes itself (BID's weaker policy).
   virtual int calls_per_decision() const { return samples(); }
-  // Whether env i decides now although `queued` > 0 actions remain.
-  virtual bool Replan(int /*env*/, int /*queued*/) const { return false; }
+  // Whether env i decides now although `queued` > 0 actions remain;
+  // stages_done is its episode's stage progress (privileged, as in
+  // StrategyInput).
+  virtual bool Replan(int /*env*/, int /*queued*/, int /*stages_done*/) const { return false; }
   // Writes next[b], env b's new queue: 1..H rows x A (raw), which replaces
   // whatever it had queued. chosen_h[b] reports how many actions of the
   // newest chunk the decision committed to (for the mean executed h).

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <utility>
 
 namespace dehp::actor {
 namespace {
@@ -173,32 +172,6 @@ void QueueThreshold::Decide(const StrategyInput& in, std::vector<std::vector<flo
     q.assign(c, c + static_cast<size_t>(H_) * A_);
     const std::vector<float>& old = in.queued[k];
     for (size_t i = 0; i < old.size() && i < q.size(); ++i) q[i] = kOld * old[i] + kNew * q[i];
-  }
-}
-
-// --- the stage oracle ---------------------------------------------------------
-
-StageOracle::StageOracle(std::vector<int> h_by_stage, int horizon, int action_dim)
-    : h_(std::move(h_by_stage)), A_(action_dim) {
-  if (h_.empty()) h_.push_back(horizon);  // a task with no stage list: fixed h = H
-  for (int& h : h_) h = std::clamp(h, 1, horizon);
-}
-
-int StageOracle::HFor(int stages_done) const {
-  const int k = std::clamp(stages_done, 0, static_cast<int>(h_.size()) - 1);
-  return h_[k];
-}
-
-void StageOracle::Decide(const StrategyInput& in, std::vector<std::vector<float>>* next,
-                         std::vector<int>* chosen_h) {
-  const size_t b = in.envs.size();
-  next->resize(b);
-  chosen_h->resize(b);
-  for (size_t k = 0; k < b; ++k) {
-    const int h = HFor(in.stages_done[k]);
-    const float* c = in.chunks.row(static_cast<Eigen::Index>(k)).data();
-    (*next)[k].assign(c, c + static_cast<size_t>(h) * A_);
-    (*chosen_h)[k] = h;
   }
 }
 

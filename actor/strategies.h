@@ -53,7 +53,7 @@ class SimilaritySwitch : public HorizonStrategy {
                    double tau)
       : norm_(action_norm), H_(horizon), A_(action_dim), tau_(tau) {}
   std::string name() const override { return "similarity"; }
-  bool Replan(int, int) const override { return true; }
+  bool Replan(int, int, int) const override { return true; }
   void Decide(const StrategyInput& in, std::vector<std::vector<float>>* next,
               std::vector<int>* chosen_h) override;
   // Cosine similarity of two equal-length vectors (1 when both are zero).
@@ -101,7 +101,7 @@ class QueueThreshold : public HorizonStrategy {
  public:
   QueueThreshold(int horizon, int action_dim, double fraction);
   std::string name() const override { return "queue"; }
-  bool Replan(int, int queued) const override { return queued <= threshold_; }
+  bool Replan(int, int queued, int) const override { return queued <= threshold_; }
   void Decide(const StrategyInput& in, std::vector<std::vector<float>>* next,
               std::vector<int>* chosen_h) override;
 
@@ -142,27 +142,6 @@ class Bid : public HorizonStrategy {
   std::vector<std::vector<float>> prev_n_;  // per env: the last executed chunk, normalised
   nn::MatrixF weak_obs_, weak_chunks_, weak_chunks_n_;
   std::vector<Rng> row_rngs_;
-};
-
-// The stage oracle, a diagnostic and not a baseline: a fixed h for each stage
-// of the task, h_by_stage[k] while the episode works on stage k (k stages
-// done; the last entry also once every stage is done). It reads the env's
-// stage progress (StrategyInput::stages_done), which no deployable strategy
-// gets, and so measures what a horizon chosen by stage alone can give on a
-// frozen policy: with the fixed-h sweep, the headroom that a learned head has
-// beyond the best fixed h. One sample per decision, no early replanning.
-class StageOracle : public HorizonStrategy {
- public:
-  StageOracle(std::vector<int> h_by_stage, int horizon, int action_dim);
-  std::string name() const override { return "stage_oracle"; }
-  void Decide(const StrategyInput& in, std::vector<std::vector<float>>* next,
-              std::vector<int>* chosen_h) override;
-  // The rule: the h for an episode that has done `stages_done` stages.
-  int HFor(int stages_done) const;
-
- private:
-  std::vector<int> h_;
-  int A_;
 };
 
 }  // namespace dehp::actor

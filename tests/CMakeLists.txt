@@ -59,6 +59,7 @@ target_link_libraries(tools_test PRIVATE dehp_actor absl::time absl::strings)
 
 dehp_test(actor_test actor/point_insert_test.cc actor/speed_cut_horizon_test.cc
   actor/strategies_test.cc
+  actor/stage_oracle_test.cc
   actor/task_facts_test.cc
   actor/rollout_test.cc)
 target_link_libraries(actor_test PRIVATE dehp_actor)

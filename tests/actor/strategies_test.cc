@@ -4,7 +4,6 @@
 // every strategy gives the same episodes on 1 and 2 threads.
 #include "actor/strategies.h"
 
-#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numeric>
@@ -79,7 +78,7 @@ TEST(SimilaritySwitchTest, KeepsASimilarChunkAndSwitchesOnADissimilarOne) {
       diffusion::MinMaxNormalizer::Create({-1, -1}, {1, 1});
   ASSERT_TRUE(norm.ok());
   SimilaritySwitch s(&*norm, 3, 2, 0.5);
-  EXPECT_TRUE(s.Replan(0, 2));  // samples at every step
+  EXPECT_TRUE(s.Replan(0, 2, 0));  // samples at every step
   StrategyInput in;
   in.envs = {0, 1, 2};
   in.t = {5, 5, 5};
@@ -121,9 +120,9 @@ TEST(EntropyCutTest, CutsWhereTheSamplesSpreadAndExecutesTheMostTypical) {
 
 TEST(QueueThresholdTest, ReplansAtTheThresholdAndBlendsTheOverlap) {
   QueueThreshold q(8, 1, 0.25);  // threshold 2 of H = 8
-  EXPECT_FALSE(q.Replan(0, 3));
-  EXPECT_TRUE(q.Replan(0, 2));
-  EXPECT_TRUE(q.Replan(0, 0));
+  EXPECT_FALSE(q.Replan(0, 3, 0));
+  EXPECT_TRUE(q.Replan(0, 2, 0));
+  EXPECT_TRUE(q.Replan(0, 0, 0));
   StrategyInput in;
   in.envs = {0};
   in.t = {6};
@@ -169,95 +168,6 @@ TEST(BidTest, ForwardContrastAvoidsTheWeakPolicysMode) {
       0.1f, 0;
   for (int i = 0; i < 3; ++i) weak2.row(i) << 0.05f, 100.0f;
   EXPECT_EQ(Bid::Select(strong2, 0, weak2, 0, 3, nullptr, 1, 1, 2, 1.0), 1);
-}
-
-// H = 8, A = 2; a stage list of three, and an h over H that is clamped.
-TEST(StageOracleTest, ExecutesEachStagesHAndKeepsTheLastOnceAllAreDone) {
-  StageOracle o({6, 2, 20}, 8, 2);
-  EXPECT_EQ(o.HFor(0), 6);
-  EXPECT_EQ(o.HFor(1), 2);
-  EXPECT_EQ(o.HFor(2), 8);
-  EXPECT_EQ(o.HFor(3), 8);  // every stage done
-  StrategyInput in;
-  in.envs = {0, 4, 5};
-  in.t = {0, 9, 30};
-  in.stages_done = {1, 0, 3};
-  in.chunks.resize(3, 16);
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 16; ++c) in.chunks(r, c) = static_cast<float>(100 * r + c);
-  }
-  in.queued.resize(3);
-  std::vector<std::vector<float>> next;
-  std::vector<int> h;
-  o.Decide(in, &next, &h);
-  EXPECT_EQ(h, (std::vector<int>{2, 6, 8}));
-  ASSERT_EQ(next.size(), 3u);
-  for (int r = 0; r < 3; ++r) {
-    ASSERT_EQ(next[r].size(), static_cast<size_t>(2 * h[r])) << r;
-    for (size_t c = 0; c < next[r].size(); ++c) EXPECT_EQ(next[r][c], 100 * r + c) << r;
-  }
-  StageOracle none({}, 8, 2);  // no stage list: fixed h = H
-  EXPECT_EQ(none.HFor(0), 8);
-}
-
-// The rollout tells a strategy each deciding env's stage progress. A spy
-// drives every env with the task's expert, one action per decision, so that
-// episodes pass their stages, and compares what it is told with the env.
-class ExpertSpy : public HorizonStrategy {
- public:
-  ExpertSpy(const Task& task, const BatchedEnvs* envs) : envs_(envs), rng_(5, 0) {
-    for (int i = 0; i < envs->size(); ++i) experts_.push_back(task.NewExpert());
-  }
-  std::string name() const override { return "expert_spy"; }
-  void Decide(const StrategyInput& in, std::vector<std::vector<float>>* next,
-              std::vector<int>* chosen_h) override {
-    const size_t A = envs_->spec().action_dim;
-    next->resize(in.envs.size());
-    chosen_h->resize(in.envs.size());
-    ASSERT_EQ(in.stages_done.size(), in.envs.size());
-    for (size_t k = 0; k < in.envs.size(); ++k) {
-      const int i = in.envs[k];
-      const TaskEnv& env = envs_->env(i).task_env();
-      if (in.t[k] == 0) experts_[i]->Reset(env, &rng_);
-      told.push_back(in.stages_done[k]);
-      actual.push_back(env.StagesDone());
-      // env i holds the expert's action for i + 1 steps, so that the envs
-      // decide at different steps (a deciding env's index is not its row)
-      (*chosen_h)[k] = i + 1;
-      std::vector<float>& q = (*next)[k];
-      q.resize(A * (i + 1));
-      experts_[i]->Act(env, q.data());
-      for (int r = 1; r <= i; ++r) std::copy(q.begin(), q.begin() + A, q.begin() + r * A);
-    }
-  }
-  std::vector<int> told, actual;
-
- private:
-  const BatchedEnvs* envs_;
-  std::vector<std::unique_ptr<Expert>> experts_;
-  Rng rng_;
-};
-
-TEST(StageProgressTest, TheRolloutPassesEachDecidingEnvsStagesDone) {
-  v1::TaskConfig config;
-  config.set_name("bimanual_insertion");  // three stages: grasp, align, insert
-  config.mutable_bimanual_insertion();
-  absl::StatusOr<std::unique_ptr<Task>> task = MakeTask(config);
-  ASSERT_TRUE(task.ok()) << task.status();
-  ASSERT_EQ((*task)->spec().num_stages, 3);
-  const std::unique_ptr<diffusion::DiffusionPolicy> policy = diffusion::MakeTestPolicy(
-      (*task)->spec().obs_dim, (*task)->spec().action_dim, (*task)->spec().horizon, 5);
-  ThreadPool pool(2);
-  BatchedEnvs envs(task->get(), 3, 11, 0.0, &pool);
-  ExpertSpy spy(**task, &envs);
-  StrategyRollout rollout(&envs, policy.get(), &pool, 11, &spy);
-  rollout.Reset();
-  std::vector<EpisodeSummary> done;
-  for (int s = 0; s < 400; ++s) rollout.Step(&done);
-  EXPECT_EQ(spy.told, spy.actual);
-  ASSERT_FALSE(spy.actual.empty());
-  // the expert got the envs past stage 1 while deciding, so the check bites
-  EXPECT_GE(*std::max_element(spy.actual.begin(), spy.actual.end()), 2);
 }
 
 // --- the rollout loop on point_insert -------------------------------------------
@@ -356,18 +266,6 @@ TEST_F(StrategyRolloutTest, FixedHorizonThroughTheStrategyLoopIsRollout) {
   }
 }
 
-// With one h for every stage the stage oracle is fixed h, episode for episode.
-TEST_F(StrategyRolloutTest, TheStageOracleWithOneHIsFixedH) {
-  const int H = task_->spec().horizon, A = task_->spec().action_dim;
-  for (int h : {2, H}) {
-    const Factory oracle = [&](ThreadPool*) {
-      return std::make_unique<StageOracle>(std::vector<int>{h, h}, H, A);
-    };
-    EXPECT_TRUE(RunStrategy(*task_, *policy_, oracle, 2) == RunRollout(*task_, *policy_, h, 1))
-        << "h " << h;
-  }
-}
-
 TEST_F(StrategyRolloutTest, EveryStrategyIsTheSameOnOneAndTwoThreads) {
   const TaskSpec& spec = task_->spec();
   const int H = spec.horizon, A = spec.action_dim;
@@ -390,8 +288,6 @@ TEST_F(StrategyRolloutTest, EveryStrategyIsTheSameOnOneAndTwoThreads) {
          return std::make_unique<Bid>(weak, pool, kSeed, kEnvs, 4, 3, H, A);
        },
        8},
-      {"stage_oracle",
-       [&](ThreadPool*) { return std::make_unique<StageOracle>(std::vector<int>{3}, H, A); }, 1},
   };
   for (const Case& c : cases) {
     int64_t decisions1 = 0, decisions2 = 0;

@@ -274,9 +274,10 @@ grep -q EDITED "$fake/ran.txt" && { echo "FAIL: the edited working-tree script r
 [[ $(grep -c "^table1_dehp " "$fake/ran.txt") == 8 ]] && grep -q "^table1_dehp warm_h3 p512x240k 0 1$" "$fake/ran.txt" &&
   grep -q "^table1_dehp no_warmup p512x240k 0.1 1$" "$fake/ran.txt" ||
   { echo "FAIL: the four ablations at sigma 0 and 0.1:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
-# the base policies, then bimanual and leg_assembly (their policies are pretrained by
-# then) before the sigma 0.1 ablations, the wall-time pass after them, the table again
-# (strategies.sh --table-only), then the demonstration-scale study
+# the base policies, then leg_assembly low, bimanual and leg_assembly medium (their
+# policies are pretrained by then) before the sigma 0.1 ablations, the wall-time pass
+# after them, the table again (strategies.sh --table-only), then the demonstration-scale
+# study
 [[ $(grep -v EDITED "$fake/ran.txt" | cut -d' ' -f1,2 | sed 's|/[^ ]*/||' | tr '\n' ';') == \
    "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;system_study policy_only;system_study policy_only;system_study policy_only;system_study leg_assembly_low;system_study bimanual_insertion;system_study leg_assembly_med;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;demo_scale;" ]] ||
   { echo "FAIL: the order of the steps:" >&2; cat "$fake/ran.txt" >&2; exit 1; }

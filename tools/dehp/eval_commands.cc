@@ -17,6 +17,7 @@
 #include "absl/strings/str_split.h"
 #include "actor/run_setup.h"
 #include "actor/speed_cut_horizon.h"
+#include "actor/stage_oracle.h"
 #include "actor/strategies.h"
 #include "actor/task.h"
 #include "common/diffusion/policy_checkpoint.h"
@@ -44,8 +45,8 @@ ABSL_FLAG(std::string, oracle, "",
           "eval: the two-phase oracle H_NEAR,H_FAR,RADIUS_MM instead of a fixed h (issue 13 "
           "item 4): h_near while the current peg is within RADIUS_MM of its hole");
 ABSL_FLAG(std::string, strategy, "",
-          "eval: a training-free horizon strategy instead of a fixed h: speed_cut, "
-          "temporal_ensemble, similarity, entropy, queue, bid (issue 14)");
+          "eval: a horizon strategy instead of --h: fixed, speed_cut, temporal_ensemble, "
+          "similarity, entropy, queue, bid (issue 14), or the diagnostic stage_oracle");
 ABSL_FLAG(std::string, strategy_args, "",
           "eval: the strategy's knobs as k=v,... (see dehp eval --help)");
 ABSL_FLAG(std::string, video, "",
@@ -169,7 +170,7 @@ absl::StatusOr<StrategyCell> MakeStrategy(const std::string& name, const std::st
   } else if (name == "bid") {
     knobs = {{"n", 16, 2, 64, true}, {"h", double(H) / 2, 1, double(H), true}};
   } else if (name == "stage_oracle") {
-    // h1 while the episode works on its first stage, h2 on its second, ...
+    // h1 for chunks begun with no stage done, h2 with one done, ...
     for (int k = 1; k <= std::max(1, spec.num_stages); ++k) {
       knobs.push_back({absl::StrCat("h", k), double(std::max(1, H / 2)), 1, double(H), true});
     }
@@ -648,9 +649,9 @@ usage: dehp eval --task=point_insert --policy=policy.ckpt --h=4 [--head=head.ckp
                          decoding; N samples from the policy and N from the weaker one per
                          decision, backward coherence + forward contrast, execute h
       stage_oracle       h1=N, h2=N, ... (H/2 each, one per stage of the task): a diagnostic,
-                         not a baseline; h_k while the episode works on stage k, read from
-                         the env's stage progress (privileged), so what a horizon chosen by
-                         stage alone gives on the frozen policy
+                         not a baseline; h_k for each chunk begun while stage k is worked on,
+                         replanning when the stage changes, read from the env's progress
+                         (privileged): what a horizon chosen by the stage alone gives
                     Compute is accounted as base-policy calls per episode (BID counts the weak
                     policy's too) and wall ms per episode on --threads.
   --noise=SIGMA     action noise at execution (default: the task config's)

@@ -29,8 +29,8 @@
 #   leg_med      issue 15 item 2 (system_study.sh leg_assembly_med)
 #                These three (sweep and DEHP, ~1-3 h each once their policies exist)
 #                come before the ~8 h of sigma 0.1 ablations, so that issue 15's
-#                risks show early; leg_low first, as its sweep (~1 h) is the one
-#                system of the three with no measurement yet.
+#                risks show early; leg_low first, as it is the one system with a
+#                base policy and no measurement yet (its sweep, ~1 h).
 #   ablations_s01  issue 14: the same four ablations at sigma 0.1 (~2 h each)
 #   timing       issue 14: the wall-time pass over every row of the strategy table,
 #                the ablations at both sigma included (strategies_timing.sh
