@@ -165,6 +165,32 @@ assert all(r["randomization"] == "low" for r in rows), rows
 ev = json.load(open(f"{out}/dehp/low_s0_r1/eval_greedy.json"))
 assert ev["mean_length"] <= 1100, ev["mean_length"]
 PY
+# SEGMENTS: warm restarts of the pretraining past its config's steps, each run once;
+# the committed frozen policy stands on its own only when it has the last segment's
+# steps (a new segment on a clone without work/ means pretraining again).
+g=$work/seg
+OUT=$g SEGMENTS=30 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s1.txt" 2>&1 ||
+  { tail -20 "$work/s1.txt"; echo "FAIL: SEGMENTS=30" >&2; exit 1; }
+grep -q -- "--steps=30 --resume" "$work/s1.txt" && [[ -f $g/work/policy_tilted.30.done ]] &&
+  "$dehp" inspect "$g/checkpoints/policy_tilted.ckpt" | grep -q "^train_step: 30$" ||
+  { echo "FAIL: the segment to 30 steps:" >&2; cat "$work/s1.txt" >&2; exit 1; }
+OUT=$g SEGMENTS=30 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s2.txt" 2>&1 ||
+  { tail -20 "$work/s2.txt"; echo "FAIL: SEGMENTS=30 again" >&2; exit 1; }
+! grep -q "dehp pretrain\|dehp collect" "$work/s2.txt" ||
+  { echo "FAIL: a rerun pretrained again:" >&2; cat "$work/s2.txt" >&2; exit 1; }
+rm -rf "$g/work"
+OUT=$g SEGMENTS=30 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s3.txt" 2>&1 ||
+  { tail -20 "$work/s3.txt"; echo "FAIL: SEGMENTS=30 without work/" >&2; exit 1; }
+grep -q "is committed and work/ has no pretraining state" "$work/s3.txt" ||
+  { echo "FAIL: the committed 30-step policy was not taken:" >&2; cat "$work/s3.txt" >&2; exit 1; }
+rc=0
+OUT=$g SEGMENTS=30,40 DEADLINE=$(($(date +%s) + 60)) POLICY_ONLY=1 \
+  tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s4.txt" 2>&1 || rc=$?
+[[ $rc == 75 ]] && grep -q "(3 part(s) of ~" "$work/s4.txt" ||
+  { echo "FAIL: a new segment without work/ (rc $rc):" >&2; cat "$work/s4.txt" >&2; exit 1; }
+if OUT=$g SEGMENTS=lots tools/experiments/system_study.sh bimanual_insertion 1 > /dev/null 2>&1; then
+  echo "FAIL: SEGMENTS=lots was accepted" >&2; exit 1
+fi
 if tools/experiments/system_study.sh no_such_system > /dev/null 2>&1; then
   echo "FAIL: an unknown system was accepted" >&2; exit 1
 fi

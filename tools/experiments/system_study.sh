@@ -37,6 +37,12 @@
 #      results/<system dir>), DEHP_ROOT (the repository to run in, default this
 #      script's).
 #      POLICY_ONLY=1 stops after the frozen base policy (steps 1-2).
+#      SEGMENTS: the pretraining's warm restarts past the policy config's total steps
+#      (--resume --steps=N for each N in turn, as Table 1's p512 went to 240k); default
+#      none, and 120000 for leg_assembly_med (stop 28: its 60k-step policy picked the
+#      leg in 0-30% of 10 tuning episodes and finished none). Each segment is budgeted
+#      PRETRAIN_MINUTES against DEADLINE. The committed frozen policy is taken as final
+#      only when its train_step (dehp inspect) is the last segment's.
 #      DEADLINE (seconds since the epoch; unset: none) is when this machine's session
 #      ends, and with it every background job and maybe work/. A base policy whose
 #      resume state is too big to carry over (bimanual ~40 MB, leg_assembly ~110 MB) is
@@ -72,6 +78,7 @@ case $system in
     train_config=configs/leg_assembly_train.textproto
     hs=1,2,4,8,16,24,32 demos=800 dir=results/leg_assembly
     column=(--column "randomization=$level")
+    segments=; [[ $level == med ]] && segments=120000
     pretrain_minutes=120 ;;
   *)
     echo "usage: system_study.sh bimanual_insertion|leg_assembly_low|leg_assembly_med [RUN]" >&2
@@ -79,6 +86,10 @@ case $system in
 esac
 [[ $run =~ ^[0-9]+$ ]] || { echo "system_study.sh: RUN must be a number, got '$run'" >&2; exit 2; }
 pretrain_minutes=${PRETRAIN_MINUTES:-$pretrain_minutes}
+segments=${SEGMENTS-${segments:-}}
+for s in ${segments//,/ }; do
+  [[ $s =~ ^[0-9]+$ ]] || { echo "system_study.sh: SEGMENTS must be step counts like 120000,240000, got '$segments'" >&2; exit 2; }
+done
 deadline=${DEADLINE:-}
 [[ $pretrain_minutes =~ ^[0-9]+$ ]] || { echo "system_study.sh: PRETRAIN_MINUTES must be a number" >&2; exit 2; }
 [[ -z $deadline || $deadline =~ ^[0-9]+$ ]] ||
@@ -103,11 +114,27 @@ source "$here/dehp_run_lib.sh"
 # clone, or work/ lost), neither step runs again.
 policy=$work/$name.ckpt
 frozen=$out/checkpoints/$name.ckpt
-if [[ -f $frozen && ! -f $policy ]]; then
+# The pretraining's parts still to run: the config's own steps (marker $name.done),
+# then each segment ($name.<steps>.done).
+last_steps=; todo=0
+[[ -f $work/$name.done ]] || todo=1
+for s in ${segments//,/ }; do
+  last_steps=$s
+  [[ -f $work/$name.$s.done ]] || todo=$((todo + 1))
+done
+frozen_final=0
+if [[ -f $frozen ]]; then
+  if [[ -z $last_steps ]]; then frozen_final=1
+  else
+    frozen_steps=$("$dehp" inspect --policy="$frozen" 2> /dev/null | sed -n 's/^train_step: //p')
+    [[ $frozen_steps == "$last_steps" ]] && frozen_final=1
+  fi
+fi
+if ((frozen_final)) && [[ ! -f $policy ]]; then
   log "the frozen policy $frozen is committed and work/ has no pretraining state: demonstrations and pretraining skipped"
-elif [[ -n $deadline && ! -f $work/$name.done && ! -d $out/carry/$name ]] &&
-    (($(date +%s) + 10#$pretrain_minutes * 60 > deadline)); then
-  log "deferred: the demonstrations and pretraining of $name (~$pretrain_minutes min) would end after the session's deadline ($(date -d "@$deadline" +%T)), and their resume state cannot be carried over; run this again early in a session"
+elif [[ -n $deadline ]] && ((todo > 0)) && [[ ! -d $out/carry/$name ]] &&
+    (($(date +%s) + 10#$pretrain_minutes * 60 * todo > deadline)); then
+  log "deferred: the demonstrations and pretraining of $name ($todo part(s) of ~$pretrain_minutes min) would end after the session's deadline ($(date -d "@$deadline" +%T)), and their resume state cannot be carried over; run this again early in a session"
   exit 75
 else
   # 1. Demonstrations (the scripted expert at action noise 0.05, as for Table 1).
@@ -126,6 +153,12 @@ else
     touch "$work/$name.done"
     rm -rf "$out/carry/$name"  # a carried-over part of it is spent
   fi
+  for s in ${segments//,/ }; do
+    [[ -f $work/$name.$s.done ]] && continue
+    run "$dehp" pretrain --task=$task --demos="$work/demos_$level.h5" --config="$policy_config" \
+      --out="$policy" --threads="$threads" --steps="$s" --resume
+    touch "$work/$name.$s.done"
+  done
   cp "$policy.loss.csv" "$out/${name}_pretrain_loss.csv" 2> /dev/null || true
   # Everything below runs on the committed file itself: the frozen policy (no
   # resume state), at half precision when its float32 weights are over the 20 MB
