@@ -178,19 +178,43 @@ OUT=$g SEGMENTS=30 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_inse
   { tail -20 "$work/s2.txt"; echo "FAIL: SEGMENTS=30 again" >&2; exit 1; }
 ! grep -q "dehp pretrain\|dehp collect" "$work/s2.txt" ||
   { echo "FAIL: a rerun pretrained again:" >&2; cat "$work/s2.txt" >&2; exit 1; }
+# a second segment on the finished first: one warm restart, and the frozen policy
+# (newer than nothing stale) exported again with its steps
+OUT=$g SEGMENTS=30,40 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s2b.txt" 2>&1 ||
+  { tail -20 "$work/s2b.txt"; echo "FAIL: SEGMENTS=30,40" >&2; exit 1; }
+[[ $(grep -c "dehp pretrain" "$work/s2b.txt") == 1 ]] && grep -q -- "--steps=40 --resume" "$work/s2b.txt" &&
+  ! grep -q "dehp collect" "$work/s2b.txt" &&
+  "$dehp" inspect "$g/checkpoints/policy_tilted.ckpt" | grep -q "^train_step: 40$" ||
+  { echo "FAIL: the segment to 40 steps:" >&2; cat "$work/s2b.txt" >&2; exit 1; }
+# markers left without the policy they belong to: an error, not a silent restart
+mv "$g/work/policy_tilted.ckpt" "$g/policy.bak"
+rc=0
+OUT=$g SEGMENTS=30,40,50 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s2c.txt" 2>&1 || rc=$?
+[[ $rc == 1 ]] && grep -q "to warm-restart to 50 steps" "$work/s2c.txt" && ! grep -q "dehp pretrain" "$work/s2c.txt" ||
+  { echo "FAIL: a segment without its policy (rc $rc):" >&2; cat "$work/s2c.txt" >&2; exit 1; }
 rm -rf "$g/work"
+# without work/: the committed policy at 40 steps is final for SEGMENTS=30 and 30,40
+OUT=$g SEGMENTS=30,40 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s3b.txt" 2>&1 ||
+  { tail -20 "$work/s3b.txt"; echo "FAIL: SEGMENTS=30,40 without work/" >&2; exit 1; }
+grep -q "is committed and work/ has no pretraining state" "$work/s3b.txt" ||
+  { echo "FAIL: the committed 40-step policy was not taken:" >&2; cat "$work/s3b.txt" >&2; exit 1; }
 OUT=$g SEGMENTS=30 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s3.txt" 2>&1 ||
   { tail -20 "$work/s3.txt"; echo "FAIL: SEGMENTS=30 without work/" >&2; exit 1; }
 grep -q "is committed and work/ has no pretraining state" "$work/s3.txt" ||
   { echo "FAIL: the committed 30-step policy was not taken:" >&2; cat "$work/s3.txt" >&2; exit 1; }
+# a new segment without work/: pretraining again, three parts of a minute each,
+# which a deadline 150 s away cannot hold (one part would fit)
 rc=0
-OUT=$g SEGMENTS=30,40 DEADLINE=$(($(date +%s) + 60)) POLICY_ONLY=1 \
+OUT=$g SEGMENTS=30,40,50 DEADLINE=$(($(date +%s) + 150)) PRETRAIN_MINUTES=1 POLICY_ONLY=1 \
   tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s4.txt" 2>&1 || rc=$?
-[[ $rc == 75 ]] && grep -q "(3 part(s) of ~" "$work/s4.txt" ||
+[[ $rc == 75 ]] && grep -q "(4 part(s) of ~1 min)" "$work/s4.txt" ||
   { echo "FAIL: a new segment without work/ (rc $rc):" >&2; cat "$work/s4.txt" >&2; exit 1; }
-if OUT=$g SEGMENTS=lots tools/experiments/system_study.sh bimanual_insertion 1 > /dev/null 2>&1; then
-  echo "FAIL: SEGMENTS=lots was accepted" >&2; exit 1
-fi
+for bad in lots 40,30 0120; do
+  rc=0
+  OUT=$g SEGMENTS=$bad POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s5.txt" 2>&1 || rc=$?
+  [[ $rc == 2 ]] && grep -q "SEGMENTS must be increasing step counts" "$work/s5.txt" ||
+    { echo "FAIL: SEGMENTS=$bad (rc $rc):" >&2; cat "$work/s5.txt" >&2; exit 1; }
+done
 if tools/experiments/system_study.sh no_such_system > /dev/null 2>&1; then
   echo "FAIL: an unknown system was accepted" >&2; exit 1
 fi

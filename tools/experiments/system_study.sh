@@ -87,8 +87,11 @@ esac
 [[ $run =~ ^[0-9]+$ ]] || { echo "system_study.sh: RUN must be a number, got '$run'" >&2; exit 2; }
 pretrain_minutes=${PRETRAIN_MINUTES:-$pretrain_minutes}
 segments=${SEGMENTS-${segments:-}}
+prev=0
 for s in ${segments//,/ }; do
-  [[ $s =~ ^[0-9]+$ ]] || { echo "system_study.sh: SEGMENTS must be step counts like 120000,240000, got '$segments'" >&2; exit 2; }
+  [[ $s =~ ^[1-9][0-9]*$ ]] && ((s > prev)) ||
+    { echo "system_study.sh: SEGMENTS must be increasing step counts like 120000,240000, got '$segments'" >&2; exit 2; }
+  prev=$s
 done
 deadline=${DEADLINE:-}
 [[ $pretrain_minutes =~ ^[0-9]+$ ]] || { echo "system_study.sh: PRETRAIN_MINUTES must be a number" >&2; exit 2; }
@@ -122,16 +125,25 @@ for s in ${segments//,/ }; do
   last_steps=$s
   [[ -f $work/$name.$s.done ]] || todo=$((todo + 1))
 done
+# (A part is budgeted PRETRAIN_MINUTES whatever its length: right for segments of
+# the base's size, as 60k -> 120k is.)
+frozen_steps() {
+  local out
+  out=$("$dehp" inspect --policy="$1") || { log "cannot read $1 with $dehp inspect"; exit 1; }
+  sed -n 's/^train_step: //p' <<< "$out"
+}
 frozen_final=0
 if [[ -f $frozen ]]; then
   if [[ -z $last_steps ]]; then frozen_final=1
   else
-    frozen_steps=$("$dehp" inspect --policy="$frozen" 2> /dev/null | sed -n 's/^train_step: //p')
-    [[ $frozen_steps == "$last_steps" ]] && frozen_final=1
+    fs=$(frozen_steps "$frozen")
+    [[ $fs =~ ^[0-9]+$ ]] && ((fs >= last_steps)) && frozen_final=1
   fi
 fi
 if ((frozen_final)) && [[ ! -f $policy ]]; then
   log "the frozen policy $frozen is committed and work/ has no pretraining state: demonstrations and pretraining skipped"
+elif ((frozen_final && todo > 0)); then
+  log "the frozen policy $frozen is committed and final; work/ is behind it ($todo part(s) not marked done): it is kept, and pretraining skipped"
 elif [[ -n $deadline ]] && ((todo > 0)) && [[ ! -d $out/carry/$name ]] &&
     (($(date +%s) + 10#$pretrain_minutes * 60 * todo > deadline)); then
   log "deferred: the demonstrations and pretraining of $name ($todo part(s) of ~$pretrain_minutes min) would end after the session's deadline ($(date -d "@$deadline" +%T)), and their resume state cannot be carried over; run this again early in a session"
@@ -155,6 +167,7 @@ else
   fi
   for s in ${segments//,/ }; do
     [[ -f $work/$name.$s.done ]] && continue
+    [[ -f $policy ]] || { log "no $policy to warm-restart to $s steps (work/ lost a part of it): remove $work/$name*.done to pretrain again from scratch"; exit 1; }
     run "$dehp" pretrain --task=$task --demos="$work/demos_$level.h5" --config="$policy_config" \
       --out="$policy" --threads="$threads" --steps="$s" --resume
     touch "$work/$name.$s.done"
@@ -163,7 +176,7 @@ else
   # Everything below runs on the committed file itself: the frozen policy (no
   # resume state), at half precision when its float32 weights are over the 20 MB
   # commit limit (the [1024]x7 leg_assembly policy: 30 MB).
-  if [[ ! -f $frozen || $policy -nt $frozen ]]; then
+  if [[ ! -f $frozen || $policy -nt $frozen ]] || ((!frozen_final)); then
     run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --force > /dev/null
     if (($(stat -c %s "$work/$name.frozen.ckpt") > ${COMMIT_LIMIT:-20 * 1024 * 1024})); then
       run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --half --force > /dev/null
@@ -171,6 +184,10 @@ else
     fi
     cp "$work/$name.frozen.ckpt" "$frozen.tmp"
     mv "$frozen.tmp" "$frozen"
+  fi
+  if [[ -n $last_steps ]]; then
+    fs=$(frozen_steps "$frozen")
+    ((fs >= last_steps)) || { log "$frozen has $fs training steps, not the last segment's $last_steps"; exit 1; }
   fi
 fi
 policy=$frozen
