@@ -93,7 +93,7 @@ tools/experiments/system_study.sh bimanual_insertion 1 > "$work/c1.txt" 2>&1 ||
   { tail -20 "$work/c1.txt"; echo "FAIL: system_study.sh (carry run)" >&2; exit 1; }
 o=$OUT
 # an unfinished pretraining, as at the end of a session: nothing after it yet
-rm -r "$o/work/policy_tilted.done" "$o/checkpoints" "$o"/sweep_*.csv "$o/dehp" "$o/work"/dehp_*
+rm -r "$o/work"/policy_tilted*.done "$o/checkpoints" "$o"/sweep_*.csv "$o/dehp" "$o/work"/dehp_*
 tools/experiments/carry.sh "$o" > "$work/carry.txt" 2>&1 || { cat "$work/carry.txt" >&2; exit 1; }
 grep -q "then: git add -A $o/carry/policy_tilted$" "$work/carry.txt" ||
   { echo "FAIL: carry.sh did not carry the pretraining:" >&2; cat "$work/carry.txt" >&2; exit 1; }
@@ -186,6 +186,26 @@ OUT=$g SEGMENTS=30,40 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_i
   ! grep -q "dehp collect" "$work/s2b.txt" &&
   "$dehp" inspect "$g/checkpoints/policy_tilted.ckpt" | grep -q "^train_step: 40$" ||
   { echo "FAIL: the segment to 40 steps:" >&2; cat "$work/s2b.txt" >&2; exit 1; }
+# a warm restart cut off (to 50 steps: its policy in work/ at 40 and unmarked) is
+# carried with the finished parts' markers, and kept by a second carry.sh although
+# the frozen 40-step policy stands in checkpoints/; a rerun without work/ resumes it
+# from the carry at step 40
+rm "$g/work/policy_tilted.done"
+tools/experiments/carry.sh "$g" > "$work/sc1.txt" 2>&1 && tools/experiments/carry.sh "$g" > "$work/sc2.txt" 2>&1 ||
+  { cat "$work"/sc*.txt >&2; exit 1; }
+grep -q "then: git add -A $g/carry/policy_tilted$" "$work/sc2.txt" && ! grep -q "is spent" "$work/sc2.txt" &&
+  [[ -f $g/carry/policy_tilted/policy_tilted.base.done && -f $g/carry/policy_tilted/policy_tilted.40.done ]] ||
+  { echo "FAIL: the cut-off warm restart's carry:" >&2; cat "$work"/sc*.txt >&2; ls "$g/carry/policy_tilted" >&2; exit 1; }
+mv "$g/work" "$g/work.bak" && cp -a "$g/checkpoints" "$g/checkpoints.bak"
+OUT=$g SEGMENTS=30,40,50 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/sc3.txt" 2>&1 ||
+  { tail -20 "$work/sc3.txt"; echo "FAIL: the rerun from the segment's carry" >&2; exit 1; }
+[[ $(grep -c "dehp pretrain" "$work/sc3.txt") == 1 ]] && grep -q -- "--steps=50 --resume" "$work/sc3.txt" &&
+  [[ ! -e $g/carry/policy_tilted && -f $g/work/policy_tilted.done ]] &&
+  "$dehp" inspect "$g/checkpoints/policy_tilted.ckpt" | grep -q "^train_step: 50$" ||
+  { echo "FAIL: the segment did not resume from its carry:" >&2; cat "$work/sc3.txt" >&2; exit 1; }
+rm -rf "$g/work" "$g/checkpoints"  # back to the finished 40-step run
+mv "$g/work.bak" "$g/work" && mv "$g/checkpoints.bak" "$g/checkpoints"
+touch "$g/work/policy_tilted.done"
 # markers left without the policy they belong to: an error, not a silent restart
 mv "$g/work/policy_tilted.ckpt" "$g/policy.bak"
 rc=0
@@ -202,12 +222,13 @@ OUT=$g SEGMENTS=30 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_inse
   { tail -20 "$work/s3.txt"; echo "FAIL: SEGMENTS=30 without work/" >&2; exit 1; }
 grep -q "is committed and work/ has no pretraining state" "$work/s3.txt" ||
   { echo "FAIL: the committed 30-step policy was not taken:" >&2; cat "$work/s3.txt" >&2; exit 1; }
-# a new segment without work/: pretraining again, three parts of a minute each,
-# which a deadline 150 s away cannot hold (one part would fit)
+# a new segment without work/: pretraining again, the base part's 20 steps and three
+# segments budgeted by their steps (10, 10 and 60: 1 + 1 + 1 + 3 min), which a
+# deadline 5 min away cannot hold (a minute a part would fit)
 rc=0
-OUT=$g SEGMENTS=30,40,50 DEADLINE=$(($(date +%s) + 150)) PRETRAIN_MINUTES=1 POLICY_ONLY=1 \
+OUT=$g SEGMENTS=30,40,100 DEADLINE=$(($(date +%s) + 300)) PRETRAIN_MINUTES=1 POLICY_ONLY=1 \
   tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s4.txt" 2>&1 || rc=$?
-[[ $rc == 75 ]] && grep -q "(4 part(s) of ~1 min)" "$work/s4.txt" ||
+[[ $rc == 75 ]] && grep -q "(4 part(s), ~6 min)" "$work/s4.txt" ||
   { echo "FAIL: a new segment without work/ (rc $rc):" >&2; cat "$work/s4.txt" >&2; exit 1; }
 for bad in lots 40,30 0120; do
   rc=0

@@ -118,19 +118,30 @@ carry_pretrain() {
   carried+=("$carry")
 }
 
-# drop_spent DIR: carries whose run has finished since (a DEHP run with
-# dehp/TAG/train.done; a pretraining marked work/NAME.done or whose policy is
-# in checkpoints/) are removed; their deletion is in the printed `git add -A`.
+# train_step FILE: the training step `dehp inspect` reads from a policy file, or
+# nothing.
+train_step() { "$dehp" inspect "$1" 2> /dev/null | sed -n 's/^train_step: //p'; }
+
+# drop_spent DIR: carries whose run has finished since are removed; their deletion
+# is in the printed `git add -A`. A DEHP run is finished with dehp/TAG/train.done; a
+# pretraining when marked work/NAME.done, when demo_scale.sh's policy is in Table
+# 1's checkpoints/ (written only once finished), or when the system study's frozen
+# policy in DIR/checkpoints/ is past the carried step (with SEGMENTS an earlier
+# part's frozen policy stands there while a warm restart goes on).
 drop_spent() {
-  local base=$1 c name
+  local base=$1 c name fs cs
   for c in "$base"/dehp/*/carry "$base"/carry/*; do
     [[ -d $c ]] || continue
     if [[ $c == */dehp/*/carry ]]; then
       [[ -f ${c%/carry}/train.done ]] || continue
     else
       name=$(basename "$c")
-      [[ -f $base/work/$name.done || -f $base/checkpoints/$name.ckpt ||
-         -f results/multi_insertion_t1/checkpoints/$name.ckpt ]] || continue
+      if [[ ! -f $base/work/$name.done && ! -f results/multi_insertion_t1/checkpoints/$name.ckpt ]]; then
+        [[ -f $base/checkpoints/$name.ckpt ]] || continue
+        fs=$(train_step "$base/checkpoints/$name.ckpt")
+        cs=$(train_step "$c/$name.ckpt")
+        [[ $fs =~ ^[0-9]+$ && $cs =~ ^[0-9]+$ ]] && ((fs > cs)) || continue
+      fi
     fi
     rm -rf "$c"
     echo "carry: $c is spent (its run has finished): removed"

@@ -40,9 +40,10 @@
 #      SEGMENTS: the pretraining's warm restarts past the policy config's total steps
 #      (--resume --steps=N for each N in turn, as Table 1's p512 went to 240k); default
 #      none, and 120000 for leg_assembly_med (stop 28: its 60k-step policy picked the
-#      leg in 0-30% of 10 tuning episodes and finished none). Each segment is budgeted
-#      PRETRAIN_MINUTES against DEADLINE. The committed frozen policy is taken as final
-#      only when its train_step (dehp inspect) is the last segment's.
+#      leg in 0-30% of 10 tuning episodes and finished none). A segment is budgeted
+#      PRETRAIN_MINUTES for each policy config's worth of steps it adds, against
+#      DEADLINE. The committed frozen policy is taken as final only when its
+#      train_step (dehp inspect) is the last segment's.
 #      DEADLINE (seconds since the epoch; unset: none) is when this machine's session
 #      ends, and with it every background job and maybe work/. A base policy whose
 #      resume state is too big to carry over (bimanual ~40 MB, leg_assembly ~110 MB) is
@@ -117,16 +118,37 @@ source "$here/dehp_run_lib.sh"
 # clone, or work/ lost), neither step runs again.
 policy=$work/$name.ckpt
 frozen=$out/checkpoints/$name.ckpt
-# The pretraining's parts still to run: the config's own steps (marker $name.done),
-# then each segment ($name.<steps>.done).
-last_steps=; todo=0
-[[ -f $work/$name.done ]] || todo=1
+# The pretraining's parts: the config's own steps (marker $name.base.done), then
+# each segment ($name.<steps>.done); $name.done marks the whole pretraining
+# finished, as in demo_scale.sh, and tells carry.sh not to carry it.
+base_steps=${PRETRAIN_STEPS:-$(sed -n 's/^ *total_steps: *\([0-9][0-9]*\).*/\1/p' "$policy_config" | head -n 1)}
+[[ $base_steps =~ ^[1-9][0-9]*$ ]] ||
+  { echo "system_study.sh: no total_steps in $policy_config (or PRETRAIN_STEPS is not a step count)" >&2; exit 2; }
+all_marked() {
+  local s
+  for s in ${segments//,/ }; do [[ -f $work/$name.$s.done ]] || return 1; done
+}
+# A $name.done left by an earlier SEGMENTS list (or by this script before the base
+# part had its own marker) that lacks a segment now asked for: the base part is
+# done, the whole is not.
+if [[ -f $work/$name.done ]] && ! all_marked; then
+  touch "$work/$name.base.done"
+  rm "$work/$name.done"
+fi
+# Parts still to run and their budget: PRETRAIN_MINUTES for the base part, and for
+# a segment in proportion to its steps (120k -> 240k twice 60k -> 120k).
+last_steps=; todo=0; minutes=0; prev=$base_steps
+if [[ ! -f $work/$name.done && ! -f $work/$name.base.done ]]; then
+  todo=1 minutes=$((10#$pretrain_minutes))
+fi
 for s in ${segments//,/ }; do
   last_steps=$s
-  [[ -f $work/$name.$s.done ]] || todo=$((todo + 1))
+  if [[ ! -f $work/$name.done && ! -f $work/$name.$s.done ]]; then
+    todo=$((todo + 1))
+    minutes=$((minutes + (10#$pretrain_minutes * (s - prev) + base_steps - 1) / base_steps))
+  fi
+  prev=$s
 done
-# (A part is budgeted PRETRAIN_MINUTES whatever its length: right for segments of
-# the base's size, as 60k -> 120k is.)
 frozen_steps() {
   local out
   out=$("$dehp" inspect --policy="$1") || { log "cannot read $1 with $dehp inspect"; exit 1; }
@@ -145,8 +167,8 @@ if ((frozen_final)) && [[ ! -f $policy ]]; then
 elif ((frozen_final && todo > 0)); then
   log "the frozen policy $frozen is committed and final; work/ is behind it ($todo part(s) not marked done): it is kept, and pretraining skipped"
 elif [[ -n $deadline ]] && ((todo > 0)) && [[ ! -d $out/carry/$name ]] &&
-    (($(date +%s) + 10#$pretrain_minutes * 60 * todo > deadline)); then
-  log "deferred: the demonstrations and pretraining of $name ($todo part(s) of ~$pretrain_minutes min) would end after the session's deadline ($(date -d "@$deadline" +%T)), and their resume state cannot be carried over; run this again early in a session"
+    (($(date +%s) + minutes * 60 > deadline)); then
+  log "deferred: the demonstrations and pretraining of $name ($todo part(s), ~$minutes min) would end after the session's deadline ($(date -d "@$deadline" +%T)), and their resume state cannot be carried over; run this again early in a session"
   exit 75
 else
   # 1. Demonstrations (the scripted expert at action noise 0.05, as for Table 1).
@@ -157,21 +179,22 @@ else
   # 2. The frozen base policy (a pretraining carried over by carry.sh, when its
   # resume state is small enough to commit, continues).
   dehp_restore_pretrain "$out/carry" "$work" "$name"
-  if [[ ! -f $work/$name.done ]]; then
+  if [[ ! -f $work/$name.done && ! -f $work/$name.base.done ]]; then
     resume=(--force); [[ -f $policy ]] && resume=(--resume)
     steps=(); [[ -n ${PRETRAIN_STEPS:-} ]] && steps=(--steps="$PRETRAIN_STEPS")
     run "$dehp" pretrain --task=$task --demos="$work/demos_$level.h5" --config="$policy_config" \
       --out="$policy" --threads="$threads" "${steps[@]}" "${resume[@]}"
-    touch "$work/$name.done"
-    rm -rf "$out/carry/$name"  # a carried-over part of it is spent
+    touch "$work/$name.base.done"
   fi
   for s in ${segments//,/ }; do
-    [[ -f $work/$name.$s.done ]] && continue
+    [[ -f $work/$name.done || -f $work/$name.$s.done ]] && continue
     [[ -f $policy ]] || { log "no $policy to warm-restart to $s steps (work/ lost a part of it): remove $work/$name*.done to pretrain again from scratch"; exit 1; }
     run "$dehp" pretrain --task=$task --demos="$work/demos_$level.h5" --config="$policy_config" \
       --out="$policy" --threads="$threads" --steps="$s" --resume
     touch "$work/$name.$s.done"
   done
+  touch "$work/$name.done"
+  rm -rf "$out/carry/$name"  # a carried-over part of it is spent
   cp "$policy.loss.csv" "$out/${name}_pretrain_loss.csv" 2> /dev/null || true
   # Everything below runs on the committed file itself: the frozen policy (no
   # resume state), at half precision when its float32 weights are over the 20 MB
