@@ -149,7 +149,7 @@ toy_train_config configs/leg_assembly_train.textproto "$work/leg_train.textproto
 sed -i 's/^steps_per_env: .*/steps_per_env: 8/' "$work/leg_train.textproto"
 grep -q "^steps_per_env: 8$" "$work/leg_train.textproto" || { echo "FAIL: leg train config pattern" >&2; exit 1; }
 OUT=$work/leg DEMOS=2 POLICY_CONFIG=$work/leg_policy.textproto TRAIN_CONFIG=$work/leg_train.textproto \
-  HS=1,32 EPISODES=1 STEPS=1 COMMIT_LIMIT=1000 \
+  HS=1,32 EPISODES=1 STEPS=1 COMMIT_LIMIT=1000 SEGMENTS=40 \
   tools/experiments/system_study.sh leg_assembly_low 1 > "$work/leg.txt" 2>&1 ||
   { tail -20 "$work/leg.txt"; echo "FAIL: system_study.sh leg_assembly_low" >&2; exit 1; }
 grep -q "keeps its weights at half precision" "$work/leg.txt" ||
@@ -222,14 +222,24 @@ OUT=$g SEGMENTS=30 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_inse
   { tail -20 "$work/s3.txt"; echo "FAIL: SEGMENTS=30 without work/" >&2; exit 1; }
 grep -q "is committed and work/ has no pretraining state" "$work/s3.txt" ||
   { echo "FAIL: the committed 30-step policy was not taken:" >&2; cat "$work/s3.txt" >&2; exit 1; }
-# a new segment without work/: pretraining again, the base part's 20 steps and three
-# segments budgeted by their steps (10, 10 and 60: 1 + 1 + 1 + 3 min), which a
-# deadline 5 min away cannot hold (a minute a part would fit)
+# a new segment without work/: pretraining again, each part budgeted by its steps
+# (the base's 20 and the segments' 10, 10, 60: 1, 1, 1 and 3 min). Against a deadline
+# 150 s away the parts that fit run, and the last is deferred (status 75) with the
+# policy so far exported; then, with that part alone left, nothing runs.
 rc=0
-OUT=$g SEGMENTS=30,40,100 DEADLINE=$(($(date +%s) + 300)) PRETRAIN_MINUTES=1 POLICY_ONLY=1 \
+OUT=$g SEGMENTS=30,40,100 DEADLINE=$(($(date +%s) + 150)) PRETRAIN_MINUTES=1 POLICY_ONLY=1 \
   tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s4.txt" 2>&1 || rc=$?
-[[ $rc == 75 ]] && grep -q "(4 part(s), ~6 min)" "$work/s4.txt" ||
-  { echo "FAIL: a new segment without work/ (rc $rc):" >&2; cat "$work/s4.txt" >&2; exit 1; }
+[[ $rc == 75 ]] && grep -q "warm restart of policy_tilted from 40 to 100 steps (~3 min)" "$work/s4.txt" &&
+  [[ $(grep -c "dehp pretrain" "$work/s4.txt") == 3 && -f $g/work/policy_tilted.40.done ]] &&
+  [[ ! -f $g/work/policy_tilted.100.done && ! -f $g/work/policy_tilted.done ]] &&
+  "$dehp" inspect "$g/checkpoints/policy_tilted.ckpt" | grep -q "^train_step: 40$" ||
+  { echo "FAIL: a part past the deadline (rc $rc):" >&2; cat "$work/s4.txt" >&2; exit 1; }
+rc=0
+OUT=$g SEGMENTS=30,40,100 DEADLINE=$(($(date +%s) + 150)) PRETRAIN_MINUTES=1 POLICY_ONLY=1 \
+  tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s4b.txt" 2>&1 || rc=$?
+[[ $rc == 75 ]] && grep -q "(1 part(s) left, the next ~3 min)" "$work/s4b.txt" &&
+  ! grep -q "dehp pretrain" "$work/s4b.txt" ||
+  { echo "FAIL: the deferred part alone (rc $rc):" >&2; cat "$work/s4b.txt" >&2; exit 1; }
 for bad in lots 40,30 0120; do
   rc=0
   OUT=$g SEGMENTS=$bad POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s5.txt" 2>&1 || rc=$?

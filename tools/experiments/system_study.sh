@@ -39,16 +39,18 @@
 #      POLICY_ONLY=1 stops after the frozen base policy (steps 1-2).
 #      SEGMENTS: the pretraining's warm restarts past the policy config's total steps
 #      (--resume --steps=N for each N in turn, as Table 1's p512 went to 240k); default
-#      none, and 120000 for leg_assembly_med (stop 28: its 60k-step policy picked the
-#      leg in 0-30% of 10 tuning episodes and finished none). A segment is budgeted
-#      PRETRAIN_MINUTES for each policy config's worth of steps it adds, against
-#      DEADLINE. The committed frozen policy is taken as final only when its
-#      train_step (dehp inspect) is the last segment's.
+#      none for bimanual, 120000 for leg_assembly_low and 120000,180000 for
+#      leg_assembly_med (60k -> 120k took the medium policy's grasp from 3-20% to
+#      27-40% of 30 tuning episodes, stop 29). A segment is budgeted PRETRAIN_MINUTES
+#      for each policy config's worth of steps it adds. The committed frozen policy is
+#      taken as final only when its train_step (dehp inspect) is the last segment's.
 #      DEADLINE (seconds since the epoch; unset: none) is when this machine's session
 #      ends, and with it every background job and maybe work/. A base policy whose
 #      resume state is too big to carry over (bimanual ~40 MB, leg_assembly ~110 MB) is
-#      lost when cut off. So when its demonstrations and pretraining would end after
-#      DEADLINE, nothing is run and the script exits with status 75 ("deferred");
+#      lost when cut off. So the pretraining runs part by part (the config's steps,
+#      then each segment), each only when its budget ends before DEADLINE; at the
+#      first part that does not fit, the policy so far is exported to checkpoints/ and
+#      the script exits with status 75 ("deferred");
 #      tools/experiments/queue.sh goes on with its next step and tries this one again in
 #      its next run (tools/experiments/session.sh --ends-in sets DEADLINE). The time
 #      budgeted is PRETRAIN_MINUTES: default 50 for bimanual and 120 for a leg_assembly
@@ -79,7 +81,9 @@ case $system in
     train_config=configs/leg_assembly_train.textproto
     hs=1,2,4,8,16,24,32 demos=800 dir=results/leg_assembly
     column=(--column "randomization=$level")
-    segments=; [[ $level == med ]] && segments=120000
+    # warm restarts (stop 29): 60k -> 120k took the medium policy's grasp from 3-20%
+    # to 27-40% of 30 tuning episodes; each 60k-step part is one session's start
+    segments=120000; [[ $level == med ]] && segments=120000,180000
     pretrain_minutes=120 ;;
   *)
     echo "usage: system_study.sh bimanual_insertion|leg_assembly_low|leg_assembly_med [RUN]" >&2
@@ -137,22 +141,43 @@ if [[ -f $work/$name.done ]] && ! all_marked; then
 fi
 # Parts still to run and their budget: PRETRAIN_MINUTES for the base part, and for
 # a segment in proportion to its steps (120k -> 240k twice 60k -> 120k).
-last_steps=; todo=0; minutes=0; prev=$base_steps
+# The script runs the parts that fit before DEADLINE, one by one, and defers the
+# rest: so a session's start takes one 60k-step part of a leg_assembly policy.
+part_minutes() { echo $(((10#$pretrain_minutes * $1 + base_steps - 1) / base_steps)); }
+last_steps=; todo=0; first_minutes=; prev=$base_steps
 if [[ ! -f $work/$name.done && ! -f $work/$name.base.done ]]; then
-  todo=1 minutes=$((10#$pretrain_minutes))
+  todo=1 first_minutes=$((10#$pretrain_minutes))
 fi
 for s in ${segments//,/ }; do
   last_steps=$s
   if [[ ! -f $work/$name.done && ! -f $work/$name.$s.done ]]; then
     todo=$((todo + 1))
-    minutes=$((minutes + (10#$pretrain_minutes * (s - prev) + base_steps - 1) / base_steps))
+    first_minutes=${first_minutes:-$(part_minutes $((s - prev)))}
   fi
   prev=$s
 done
+# fits MINUTES: a part of that budget ends before DEADLINE (or there is none, or
+# the pretraining's resume state is carried over, so a cut-off loses nothing).
+fits() { [[ -z $deadline || -d $out/carry/$name ]] || (($(date +%s) + $1 * 60 <= deadline)); }
 frozen_steps() {
   local out
   out=$("$dehp" inspect --policy="$1") || { log "cannot read $1 with $dehp inspect"; exit 1; }
   sed -n 's/^train_step: //p' <<< "$out"
+}
+# export_frozen: work/'s policy into checkpoints/, which everything after the
+# pretraining runs on: the frozen policy (no resume state), at half precision when
+# its float32 weights are over the 20 MB commit limit (the [1024]x7 leg_assembly
+# policy: 30 MB). A deferred warm restart exports its parts so far, to look at.
+export_frozen() {
+  cp "$policy.loss.csv" "$out/${name}_pretrain_loss.csv" 2> /dev/null || true
+  [[ ! -f $frozen || $policy -nt $frozen ]] || ((!frozen_final)) || return 0
+  run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --force > /dev/null
+  if (($(stat -c %s "$work/$name.frozen.ckpt") > ${COMMIT_LIMIT:-20 * 1024 * 1024})); then
+    run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --half --force > /dev/null
+    log "note: the float32 policy is over 20 MB; the frozen policy keeps its weights at half precision"
+  fi
+  cp "$work/$name.frozen.ckpt" "$frozen.tmp"
+  mv "$frozen.tmp" "$frozen"
 }
 frozen_final=0
 if [[ -f $frozen ]]; then
@@ -166,9 +191,8 @@ if ((frozen_final)) && [[ ! -f $policy ]]; then
   log "the frozen policy $frozen is committed and work/ has no pretraining state: demonstrations and pretraining skipped"
 elif ((frozen_final && todo > 0)); then
   log "the frozen policy $frozen is committed and final; work/ is behind it ($todo part(s) not marked done): it is kept, and pretraining skipped"
-elif [[ -n $deadline ]] && ((todo > 0)) && [[ ! -d $out/carry/$name ]] &&
-    (($(date +%s) + minutes * 60 > deadline)); then
-  log "deferred: the demonstrations and pretraining of $name ($todo part(s), ~$minutes min) would end after the session's deadline ($(date -d "@$deadline" +%T)), and their resume state cannot be carried over; run this again early in a session"
+elif ((todo > 0)) && ! fits "$first_minutes"; then
+  log "deferred: the demonstrations and pretraining of $name ($todo part(s) left, the next ~$first_minutes min) would end after the session's deadline ($(date -d "@$deadline" +%T)), and their resume state cannot be carried over; run this again early in a session"
   exit 75
 else
   # 1. Demonstrations (the scripted expert at action noise 0.05, as for Table 1).
@@ -186,8 +210,15 @@ else
       --out="$policy" --threads="$threads" "${steps[@]}" "${resume[@]}"
     touch "$work/$name.base.done"
   fi
+  prev=$base_steps
   for s in ${segments//,/ }; do
+    from=$prev prev=$s
     [[ -f $work/$name.done || -f $work/$name.$s.done ]] && continue
+    if ! fits "$(part_minutes $((s - from)))"; then
+      export_frozen
+      log "deferred: the warm restart of $name from $from to $s steps (~$(part_minutes $((s - from))) min) would end after the session's deadline ($(date -d "@$deadline" +%T)); the parts before it are done, and $frozen has $(frozen_steps "$frozen") steps; run this again early in a session"
+      exit 75
+    fi
     [[ -f $policy ]] || { log "no $policy to warm-restart to $s steps (work/ lost a part of it): remove $work/$name*.done to pretrain again from scratch"; exit 1; }
     run "$dehp" pretrain --task=$task --demos="$work/demos_$level.h5" --config="$policy_config" \
       --out="$policy" --threads="$threads" --steps="$s" --resume
@@ -195,19 +226,7 @@ else
   done
   touch "$work/$name.done"
   rm -rf "$out/carry/$name"  # a carried-over part of it is spent
-  cp "$policy.loss.csv" "$out/${name}_pretrain_loss.csv" 2> /dev/null || true
-  # Everything below runs on the committed file itself: the frozen policy (no
-  # resume state), at half precision when its float32 weights are over the 20 MB
-  # commit limit (the [1024]x7 leg_assembly policy: 30 MB).
-  if [[ ! -f $frozen || $policy -nt $frozen ]] || ((!frozen_final)); then
-    run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --force > /dev/null
-    if (($(stat -c %s "$work/$name.frozen.ckpt") > ${COMMIT_LIMIT:-20 * 1024 * 1024})); then
-      run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --half --force > /dev/null
-      log "note: the float32 policy is over 20 MB; the frozen policy keeps its weights at half precision"
-    fi
-    cp "$work/$name.frozen.ckpt" "$frozen.tmp"
-    mv "$frozen.tmp" "$frozen"
-  fi
+  export_frozen
   if [[ -n $last_steps ]]; then
     fs=$(frozen_steps "$frozen")
     ((fs >= last_steps)) || { log "$frozen has $fs training steps, not the last segment's $last_steps"; exit 1; }
