@@ -179,13 +179,24 @@ OUT=$g SEGMENTS=30 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_inse
 ! grep -q "dehp pretrain\|dehp collect" "$work/s2.txt" ||
   { echo "FAIL: a rerun pretrained again:" >&2; cat "$work/s2.txt" >&2; exit 1; }
 # a second segment on the finished first: one warm restart, and the frozen policy
-# (newer than nothing stale) exported again with its steps
+# (newer than nothing stale) exported again with its steps; the 30-step policy's
+# sweep and DEHP run (planted here) are set aside under its name, not mixed with the
+# new policy's
+mkdir -p "$g/dehp/tilted_s0_r1" "$g/work/dehp_tilted_s0_r1"
+echo "h,success_mean" > "$g/sweep_tilted.csv"
+touch "$g/dehp/tilted_s0_r1/eval_greedy.json" "$g/checkpoints/head_tilted_s0_r1.ckpt"
 OUT=$g SEGMENTS=30,40 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s2b.txt" 2>&1 ||
   { tail -20 "$work/s2b.txt"; echo "FAIL: SEGMENTS=30,40" >&2; exit 1; }
 [[ $(grep -c "dehp pretrain" "$work/s2b.txt") == 1 ]] && grep -q -- "--steps=40 --resume" "$work/s2b.txt" &&
   ! grep -q "dehp collect" "$work/s2b.txt" &&
   "$dehp" inspect "$g/checkpoints/policy_tilted.ckpt" | grep -q "^train_step: 40$" ||
   { echo "FAIL: the segment to 40 steps:" >&2; cat "$work/s2b.txt" >&2; exit 1; }
+for f in sweep_tilted dehp/tilted_s0_r1 checkpoints/head_tilted_s0_r1 work/dehp_tilted_s0_r1; do
+  ext=; [[ $f == sweep_* ]] && ext=.csv; [[ $f == checkpoints/* ]] && ext=.ckpt
+  [[ -e $g/${f}_policy30$ext && ! -e $g/$f$ext ]] ||
+    { echo "FAIL: the 30-step policy's $f$ext was not set aside:" >&2; cat "$work/s2b.txt" >&2; exit 1; }
+done
+[[ -e $g/dehp/tilted_s0_r1_policy30/eval_greedy.json ]] || { echo "FAIL: the set-aside run lost its files" >&2; exit 1; }
 # a warm restart cut off (to 50 steps: its policy in work/ at 40 and unmarked) is
 # carried with the finished parts' markers, and kept by a second carry.sh although
 # the frozen 40-step policy stands in checkpoints/; a rerun without work/ resumes it

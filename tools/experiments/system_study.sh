@@ -122,6 +122,7 @@ source "$here/dehp_run_lib.sh"
 # clone, or work/ lost), neither step runs again.
 policy=$work/$name.ckpt
 frozen=$out/checkpoints/$name.ckpt
+sweep=$out/sweep_$level.csv
 # The pretraining's parts: the config's own steps (marker $name.base.done), then
 # each segment ($name.<steps>.done); $name.done marks the whole pretraining
 # finished, as in demo_scale.sh, and tells carry.sh not to carry it.
@@ -176,8 +177,30 @@ export_frozen() {
     run "$dehp" inspect --policy="$policy" --out="$work/$name.frozen.ckpt" --half --force > /dev/null
     log "note: the float32 policy is over 20 MB; the frozen policy keeps its weights at half precision"
   fi
+  if [[ -f $frozen ]]; then
+    local was now
+    was=$(frozen_steps "$frozen") now=$(frozen_steps "$work/$name.frozen.ckpt")
+    [[ $was == "$now" ]] || set_aside "$was"
+  fi
   cp "$work/$name.frozen.ckpt" "$frozen.tmp"
   mv "$frozen.tmp" "$frozen"
+}
+# set_aside STEPS: the sweep and DEHP results of the frozen policy about to be
+# replaced (STEPS training steps) get a _policySTEPS suffix, kept as its record:
+# table1.py reads every row of the sweep, and a head is trained on one policy.
+set_aside() {
+  local f to
+  for f in "$sweep" "$out"/dehp/"${level}"_s0_r[0-9]* "$out"/checkpoints/head_"${level}"_s0_r[0-9]*.ckpt \
+      "$work"/dehp_"${level}"_s0_r[0-9]*; do
+    [[ -e $f && $f != *_policy* ]] || continue
+    case $f in
+      *.csv | *.ckpt) to=${f%.*}_policy$1.${f##*.} ;;
+      *) to=${f}_policy$1 ;;
+    esac
+    [[ ! -e $to ]] || { log "cannot set $f aside: $to exists; move one of them"; exit 1; }
+    mv "$f" "$to"
+    log "the frozen policy changes ($1 steps to more): $f moved to $to"
+  done
 }
 frozen_final=0
 if [[ -f $frozen ]]; then
@@ -239,7 +262,6 @@ if [[ ${POLICY_ONLY:-} == 1 ]]; then
 fi
 
 # 3. The sigma 0 sweep (resumes cell by cell).
-sweep=$out/sweep_$level.csv
 run "$dehp" sweep --task=$task --policy="$policy" --hs="$hs" --noises=0 --episodes="$episodes" \
   --seeds="$seeds" --seed=7001 --threads="$threads" --out="$sweep"
 
