@@ -182,6 +182,8 @@ OUT=$g SEGMENTS=30 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_inse
 # (newer than nothing stale) exported again with its steps; the 30-step policy's
 # sweep and DEHP run (planted here) are set aside under its name, not mixed with the
 # new policy's
+# (and a work/ from before the base part had its own marker: NAME.done, no base.done)
+rm "$g/work/policy_tilted.base.done"
 mkdir -p "$g/dehp/tilted_s0_r1" "$g/work/dehp_tilted_s0_r1"
 echo "h,success_mean" > "$g/sweep_tilted.csv"
 touch "$g/dehp/tilted_s0_r1/eval_greedy.json" "$g/checkpoints/head_tilted_s0_r1.ckpt"
@@ -193,7 +195,8 @@ OUT=$g SEGMENTS=30,40 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_i
   { echo "FAIL: the segment to 40 steps:" >&2; cat "$work/s2b.txt" >&2; exit 1; }
 for f in sweep_tilted dehp/tilted_s0_r1 checkpoints/head_tilted_s0_r1 work/dehp_tilted_s0_r1; do
   ext=; [[ $f == sweep_* ]] && ext=.csv; [[ $f == checkpoints/* ]] && ext=.ckpt
-  [[ -e $g/${f}_policy30$ext && ! -e $g/$f$ext ]] ||
+  to=$g/${f}_policy30$ext; [[ $f == work/* ]] && to=$g/work/old_${f#work/}_policy30
+  [[ -e $to && ! -e $g/$f$ext ]] ||
     { echo "FAIL: the 30-step policy's $f$ext was not set aside:" >&2; cat "$work/s2b.txt" >&2; exit 1; }
 done
 [[ -e $g/dehp/tilted_s0_r1_policy30/eval_greedy.json ]] || { echo "FAIL: the set-aside run lost its files" >&2; exit 1; }
@@ -207,6 +210,7 @@ tools/experiments/carry.sh "$g" > "$work/sc1.txt" 2>&1 && tools/experiments/carr
 grep -q "then: git add -A $g/carry/policy_tilted$" "$work/sc2.txt" && ! grep -q "is spent" "$work/sc2.txt" &&
   [[ -f $g/carry/policy_tilted/policy_tilted.base.done && -f $g/carry/policy_tilted/policy_tilted.40.done ]] ||
   { echo "FAIL: the cut-off warm restart's carry:" >&2; cat "$work"/sc*.txt >&2; ls "$g/carry/policy_tilted" >&2; exit 1; }
+cp -a "$g/carry/policy_tilted" "$work/carry40"
 mv "$g/work" "$g/work.bak" && cp -a "$g/checkpoints" "$g/checkpoints.bak"
 OUT=$g SEGMENTS=30,40,50 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/sc3.txt" 2>&1 ||
   { tail -20 "$work/sc3.txt"; echo "FAIL: the rerun from the segment's carry" >&2; exit 1; }
@@ -214,7 +218,13 @@ OUT=$g SEGMENTS=30,40,50 POLICY_ONLY=1 tools/experiments/system_study.sh bimanua
   [[ ! -e $g/carry/policy_tilted && -f $g/work/policy_tilted.done ]] &&
   "$dehp" inspect "$g/checkpoints/policy_tilted.ckpt" | grep -q "^train_step: 50$" ||
   { echo "FAIL: the segment did not resume from its carry:" >&2; cat "$work/sc3.txt" >&2; exit 1; }
-rm -rf "$g/work" "$g/checkpoints"  # back to the finished 40-step run
+# the 40-step carry beside the 50-step frozen policy and an unmarked work/: spent
+cp -a "$work/carry40" "$g/carry/policy_tilted"
+rm "$g/work/policy_tilted.done"
+tools/experiments/carry.sh "$g" > "$work/sc4.txt" 2>&1 || { cat "$work/sc4.txt" >&2; exit 1; }
+grep -q "$g/carry/policy_tilted is spent" "$work/sc4.txt" ||
+  { echo "FAIL: a carry behind the frozen policy was kept:" >&2; cat "$work/sc4.txt" >&2; exit 1; }
+rm -rf "$g/work" "$g/checkpoints" "$g/carry"  # back to the finished 40-step run
 mv "$g/work.bak" "$g/work" && mv "$g/checkpoints.bak" "$g/checkpoints"
 touch "$g/work/policy_tilted.done"
 # markers left without the policy they belong to: an error, not a silent restart
@@ -234,23 +244,32 @@ OUT=$g SEGMENTS=30 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_inse
 grep -q "is committed and work/ has no pretraining state" "$work/s3.txt" ||
   { echo "FAIL: the committed 30-step policy was not taken:" >&2; cat "$work/s3.txt" >&2; exit 1; }
 # a new segment without work/: pretraining again, each part budgeted by its steps
-# (the base's 20 and the segments' 10, 10, 60: 1, 1, 1 and 3 min). Against a deadline
-# 150 s away the parts that fit run, and the last is deferred (status 75) with the
-# policy so far exported; then, with that part alone left, nothing runs.
+# (the base's 20 and the segments' 10 each: 1 min; 50 -> 160: 6 min). Against a
+# deadline 4 min away the parts that fit run, and the last is deferred (status 75)
+# with the policy so far (50 steps) exported over the committed 40-step one.
 rc=0
-OUT=$g SEGMENTS=30,40,100 DEADLINE=$(($(date +%s) + 150)) PRETRAIN_MINUTES=1 POLICY_ONLY=1 \
+OUT=$g SEGMENTS=30,40,50,160 DEADLINE=$(($(date +%s) + 240)) PRETRAIN_MINUTES=1 POLICY_ONLY=1 \
   tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s4.txt" 2>&1 || rc=$?
-[[ $rc == 75 ]] && grep -q "warm restart of policy_tilted from 40 to 100 steps (~3 min)" "$work/s4.txt" &&
-  [[ $(grep -c "dehp pretrain" "$work/s4.txt") == 3 && -f $g/work/policy_tilted.40.done ]] &&
-  [[ ! -f $g/work/policy_tilted.100.done && ! -f $g/work/policy_tilted.done ]] &&
-  "$dehp" inspect "$g/checkpoints/policy_tilted.ckpt" | grep -q "^train_step: 40$" ||
+[[ $rc == 75 ]] && grep -q "warm restart of policy_tilted from 50 to 160 steps (~6 min)" "$work/s4.txt" &&
+  [[ $(grep -c "dehp pretrain" "$work/s4.txt") == 4 && -f $g/work/policy_tilted.50.done ]] &&
+  [[ ! -f $g/work/policy_tilted.160.done && ! -f $g/work/policy_tilted.done ]] &&
+  "$dehp" inspect "$g/checkpoints/policy_tilted.ckpt" | grep -q "^train_step: 50$" ||
   { echo "FAIL: a part past the deadline (rc $rc):" >&2; cat "$work/s4.txt" >&2; exit 1; }
+# again without work/, deferred at 30 steps: the committed 50-step policy is kept
+rm -rf "$g/work"
 rc=0
-OUT=$g SEGMENTS=30,40,100 DEADLINE=$(($(date +%s) + 150)) PRETRAIN_MINUTES=1 POLICY_ONLY=1 \
+OUT=$g SEGMENTS=30,160 DEADLINE=$(($(date +%s) + 240)) PRETRAIN_MINUTES=1 POLICY_ONLY=1 \
   tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s4b.txt" 2>&1 || rc=$?
-[[ $rc == 75 ]] && grep -q "(1 part(s) left, the next ~3 min)" "$work/s4b.txt" &&
-  ! grep -q "dehp pretrain" "$work/s4b.txt" ||
-  { echo "FAIL: the deferred part alone (rc $rc):" >&2; cat "$work/s4b.txt" >&2; exit 1; }
+[[ $rc == 75 ]] && grep -q "kept .*policy_tilted.ckpt (50 steps): work/'s policy so far has 30" "$work/s4b.txt" &&
+  "$dehp" inspect "$g/checkpoints/policy_tilted.ckpt" | grep -q "^train_step: 50$" ||
+  { echo "FAIL: a less-trained policy replaced the committed one (rc $rc):" >&2; cat "$work/s4b.txt" >&2; exit 1; }
+# then, with that part alone left, nothing runs
+rc=0
+OUT=$g SEGMENTS=30,160 DEADLINE=$(($(date +%s) + 240)) PRETRAIN_MINUTES=1 POLICY_ONLY=1 \
+  tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s4c.txt" 2>&1 || rc=$?
+[[ $rc == 75 ]] && grep -q "(1 part(s) left, the next ~7 min)" "$work/s4c.txt" &&
+  ! grep -q "dehp pretrain" "$work/s4c.txt" ||
+  { echo "FAIL: the deferred part alone (rc $rc):" >&2; cat "$work/s4c.txt" >&2; exit 1; }
 for bad in lots 40,30 0120; do
   rc=0
   OUT=$g SEGMENTS=$bad POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s5.txt" 2>&1 || rc=$?

@@ -179,7 +179,13 @@ export_frozen() {
   fi
   if [[ -f $frozen ]]; then
     local was now
-    was=$(frozen_steps "$frozen") now=$(frozen_steps "$work/$name.frozen.ckpt")
+    was=$(frozen_steps "$frozen")
+    now=$(frozen_steps "$work/$name.frozen.ckpt")
+    [[ $was =~ ^[0-9]+$ && $now =~ ^[0-9]+$ ]] || { log "cannot read the train_step of $frozen or of work/'s policy"; exit 1; }
+    if [[ ${1:-} == partial ]] && ((now <= was)); then
+      log "kept $frozen ($was steps): work/'s policy so far has $now"
+      return 0
+    fi
     [[ $was == "$now" ]] || set_aside "$was"
   fi
   cp "$work/$name.frozen.ckpt" "$frozen.tmp"
@@ -187,19 +193,25 @@ export_frozen() {
 }
 # set_aside STEPS: the sweep and DEHP results of the frozen policy about to be
 # replaced (STEPS training steps) get a _policySTEPS suffix, kept as its record:
-# table1.py reads every row of the sweep, and a head is trained on one policy.
+# table1.py reads every row of the sweep, and a head is trained on one policy. The
+# old policy's DEHP training state in work/ becomes work/old_dehp_..., which
+# carry.sh (work/dehp_*) does not carry.
 set_aside() {
-  local f to
+  local f to moves=() i
   for f in "$sweep" "$out"/dehp/"${level}"_s0_r[0-9]* "$out"/checkpoints/head_"${level}"_s0_r[0-9]*.ckpt \
       "$work"/dehp_"${level}"_s0_r[0-9]*; do
-    [[ -e $f && $f != *_policy* ]] || continue
+    [[ -e $f && ${f##*/} != *_policy* ]] || continue
     case $f in
+      "$work"/*) to=$work/old_${f##*/}_policy$1 ;;
       *.csv | *.ckpt) to=${f%.*}_policy$1.${f##*.} ;;
       *) to=${f}_policy$1 ;;
     esac
     [[ ! -e $to ]] || { log "cannot set $f aside: $to exists; move one of them"; exit 1; }
-    mv "$f" "$to"
-    log "the frozen policy changes ($1 steps to more): $f moved to $to"
+    moves+=("$f" "$to")
+  done
+  for ((i = 0; i < ${#moves[@]}; i += 2)); do
+    mv "${moves[i]}" "${moves[i + 1]}"
+    log "the frozen policy changes (from $1 steps): ${moves[i]} moved to ${moves[i + 1]}"
   done
 }
 frozen_final=0
@@ -238,7 +250,7 @@ else
     from=$prev prev=$s
     [[ -f $work/$name.done || -f $work/$name.$s.done ]] && continue
     if ! fits "$(part_minutes $((s - from)))"; then
-      export_frozen
+      export_frozen partial
       log "deferred: the warm restart of $name from $from to $s steps (~$(part_minutes $((s - from))) min) would end after the session's deadline ($(date -d "@$deadline" +%T)); the parts before it are done, and $frozen has $(frozen_steps "$frozen") steps; run this again early in a session"
       exit 75
     fi
@@ -296,6 +308,7 @@ run "$py" tools/experiments/plot_dehp_curve.py "$dout/learning_curve.png" "$dout
 # 5. The table: this level's rows (every DEHP run of it), then all levels together.
 evals=()
 for d in "$out"/dehp/${level}_s0_r*; do
+  [[ ${d##*/} =~ ^${level}_s0_r[0-9]+$ ]] || continue  # not the runs of an earlier policy
   for f in "$d"/eval_sampled.json "$d"/eval_greedy.json; do [[ -f $f ]] && evals+=("$f"); done
 done
 run "$py" tools/experiments/table1.py --sweep "$sweep" --seed 7001 --hs "$hs" "${column[@]}" \
