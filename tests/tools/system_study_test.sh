@@ -276,6 +276,10 @@ for bad in lots 40,30 0120; do
   [[ $rc == 2 ]] && grep -q "SEGMENTS must be increasing step counts" "$work/s5.txt" ||
     { echo "FAIL: SEGMENTS=$bad (rc $rc):" >&2; cat "$work/s5.txt" >&2; exit 1; }
 done
+rc=0
+OUT=$g SEGMENTS=20,40 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s6.txt" 2>&1 || rc=$?
+[[ $rc == 2 ]] && grep -q "SEGMENTS must be past the policy config's 20 steps" "$work/s6.txt" ||
+  { echo "FAIL: a segment at the base's steps (rc $rc):" >&2; cat "$work/s6.txt" >&2; exit 1; }
 if tools/experiments/system_study.sh no_such_system > /dev/null 2>&1; then
   echo "FAIL: an unknown system was accepted" >&2; exit 1
 fi

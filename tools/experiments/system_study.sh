@@ -129,6 +129,10 @@ sweep=$out/sweep_$level.csv
 base_steps=${PRETRAIN_STEPS:-$(sed -n 's/^ *total_steps: *\([0-9][0-9]*\).*/\1/p' "$policy_config" | head -n 1)}
 [[ $base_steps =~ ^[1-9][0-9]*$ ]] ||
   { echo "system_study.sh: no total_steps in $policy_config (or PRETRAIN_STEPS is not a step count)" >&2; exit 2; }
+for s in ${segments//,/ }; do
+  ((s > base_steps)) ||
+    { echo "system_study.sh: SEGMENTS must be past the policy config's $base_steps steps, got '$segments'" >&2; exit 2; }
+done
 all_marked() {
   local s
   for s in ${segments//,/ }; do [[ -f $work/$name.$s.done ]] || return 1; done
