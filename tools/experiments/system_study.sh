@@ -264,12 +264,12 @@ else
     touch "$work/$name.$s.done"
   done
   touch "$work/$name.done"
-  rm -rf "$out/carry/$name"  # a carried-over part of it is spent
   export_frozen
   if [[ -n $last_steps ]]; then
     fs=$(frozen_steps "$frozen")
     ((fs >= last_steps)) || { log "$frozen has $fs training steps, not the last segment's $last_steps"; exit 1; }
   fi
+  rm -rf "$out/carry/$name"  # a carried-over part of it is spent
 fi
 policy=$frozen
 if [[ ${POLICY_ONLY:-} == 1 ]]; then
