@@ -112,6 +112,8 @@ for f in ckpt-000003.ckpt metrics.jsonl head.ckpt; do
   [[ -s $o/dehp/tilted_s0_r1/carry/$f ]] || { echo "FAIL: carry.sh wrote no $f" >&2; exit 1; }
 done
 rm -rf "$o/work"
+# an earlier policy's run set aside beside it stays out of the table (one training run)
+mkdir -p "$o/dehp/tilted_s0_r1_policy7" && echo '{}' > "$o/dehp/tilted_s0_r1_policy7/eval_greedy.json"
 STEPS=5 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/c3.txt" 2>&1 ||
   { tail -20 "$work/c3.txt"; echo "FAIL: the rerun from the DEHP carry" >&2; exit 1; }
 grep -q "resuming from the carried-over .*ckpt-000003.ckpt" "$work/c3.txt" ||
@@ -120,6 +122,8 @@ grep -q "resuming from the carried-over .*ckpt-000003.ckpt" "$work/c3.txt" ||
 /usr/bin/python3 - "$o" <<'PY'
 import csv, json, sys
 o = sys.argv[1]
+dehp_rows = [r for r in csv.DictReader(open(f"{o}/table.csv")) if r["method"].startswith("dehp")]
+assert dehp_rows and all(r["train_runs"] == "1" for r in dehp_rows), dehp_rows
 its = [json.loads(l)["iteration"] for l in open(f"{o}/dehp/tilted_s0_r1/metrics.jsonl") if l.strip()]
 assert its == [0, 1, 2, 3, 4], its  # iterations 0-2 carried, 3-4 trained after the resume
 steps = [int(r["step"]) for r in csv.DictReader(open(f"{o}/policy_tilted_pretrain_loss.csv"))]

@@ -129,10 +129,8 @@ sweep=$out/sweep_$level.csv
 base_steps=${PRETRAIN_STEPS:-$(sed -n 's/^ *total_steps: *\([0-9][0-9]*\).*/\1/p' "$policy_config" | head -n 1)}
 [[ $base_steps =~ ^[1-9][0-9]*$ ]] ||
   { echo "system_study.sh: no total_steps in $policy_config (or PRETRAIN_STEPS is not a step count)" >&2; exit 2; }
-for s in ${segments//,/ }; do
-  ((s > base_steps)) ||
-    { echo "system_study.sh: SEGMENTS must be past the policy config's $base_steps steps, got '$segments'" >&2; exit 2; }
-done
+[[ -z $segments ]] || ((${segments%%,*} > base_steps)) ||
+  { echo "system_study.sh: SEGMENTS must be past the policy config's $base_steps steps, got '$segments'" >&2; exit 2; }
 all_marked() {
   local s
   for s in ${segments//,/ }; do [[ -f $work/$name.$s.done ]] || return 1; done
@@ -253,9 +251,10 @@ else
   for s in ${segments//,/ }; do
     from=$prev prev=$s
     [[ -f $work/$name.done || -f $work/$name.$s.done ]] && continue
-    if ! fits "$(part_minutes $((s - from)))"; then
+    minutes=$(part_minutes $((s - from)))
+    if ! fits "$minutes"; then
       export_frozen partial
-      log "deferred: the warm restart of $name from $from to $s steps (~$(part_minutes $((s - from))) min) would end after the session's deadline ($(date -d "@$deadline" +%T)); the parts before it are done, and $frozen has $(frozen_steps "$frozen") steps; run this again early in a session"
+      log "deferred: the warm restart of $name from $from to $s steps (~$minutes min) would end after the session's deadline ($(date -d "@$deadline" +%T)); the parts before it are done, and $frozen has $(frozen_steps "$frozen") steps; run this again early in a session"
       exit 75
     fi
     [[ -f $policy ]] || { log "no $policy to warm-restart to $s steps (work/ lost a part of it): remove $work/$name*.done to pretrain again from scratch"; exit 1; }
