@@ -225,6 +225,14 @@ OUT=$g SEGMENTS=30,40,50 POLICY_ONLY=1 tools/experiments/system_study.sh bimanua
 # the 40-step carry beside the 50-step frozen policy and an unmarked work/: spent
 cp -a "$work/carry40" "$g/carry/policy_tilted"
 rm "$g/work/policy_tilted.done"
+# (but with the frozen policy unreadable, which is past it is not known: kept)
+cp "$g/checkpoints/policy_tilted.ckpt" "$work/frozen50.ckpt"
+head -c 300 "$work/frozen50.ckpt" > "$g/checkpoints/policy_tilted.ckpt"
+tools/experiments/carry.sh "$g" > "$work/sc5.txt" 2>&1 || { cat "$work/sc5.txt" >&2; exit 1; }
+! grep -q "is spent" "$work/sc5.txt" && [[ -f $g/carry/policy_tilted/policy_tilted.ckpt ]] ||
+  { echo "FAIL: a carry beside an unreadable frozen policy was dropped:" >&2; cat "$work/sc5.txt" >&2; exit 1; }
+cp "$work/frozen50.ckpt" "$g/checkpoints/policy_tilted.ckpt"
+rm -rf "$g/carry/policy_tilted" && cp -a "$work/carry40" "$g/carry/policy_tilted"
 tools/experiments/carry.sh "$g" > "$work/sc4.txt" 2>&1 || { cat "$work/sc4.txt" >&2; exit 1; }
 grep -q "$g/carry/policy_tilted is spent" "$work/sc4.txt" ||
   { echo "FAIL: a carry behind the frozen policy was kept:" >&2; cat "$work/sc4.txt" >&2; exit 1; }
@@ -238,6 +246,15 @@ OUT=$g SEGMENTS=30,40,50 POLICY_ONLY=1 tools/experiments/system_study.sh bimanua
 [[ $rc == 1 ]] && grep -q "to warm-restart to 50 steps" "$work/s2c.txt" && ! grep -q "dehp pretrain" "$work/s2c.txt" ||
   { echo "FAIL: a segment without its policy (rc $rc):" >&2; cat "$work/s2c.txt" >&2; exit 1; }
 rm -rf "$g/work"
+# a committed policy that cannot be read: an error that names it, not a retraining
+cp "$g/checkpoints/policy_tilted.ckpt" "$work/frozen40.ckpt"
+head -c 300 "$work/frozen40.ckpt" > "$g/checkpoints/policy_tilted.ckpt"
+rc=0
+OUT=$g SEGMENTS=30,40 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s2d.txt" 2>&1 || rc=$?
+[[ $rc == 1 ]] && grep -q "cannot read the train_step of $g/checkpoints/policy_tilted.ckpt" "$work/s2d.txt" &&
+  ! grep -q "dehp pretrain\|dehp collect" "$work/s2d.txt" ||
+  { echo "FAIL: an unreadable frozen policy (rc $rc):" >&2; cat "$work/s2d.txt" >&2; exit 1; }
+cp "$work/frozen40.ckpt" "$g/checkpoints/policy_tilted.ckpt"
 # without work/: the committed policy at 40 steps is final for SEGMENTS=30 and 30,40
 OUT=$g SEGMENTS=30,40 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s3b.txt" 2>&1 ||
   { tail -20 "$work/s3b.txt"; echo "FAIL: SEGMENTS=30,40 without work/" >&2; exit 1; }

@@ -31,6 +31,8 @@
 # env: DEHP (binary, default build/tools/dehp)
 set -euo pipefail
 dehp=${DEHP:-build/tools/dehp}
+# shellcheck source=tools/experiments/dehp_run_lib.sh
+source "$(dirname "$0")/dehp_run_lib.sh"
 limit=$((20 * 1024 * 1024))
 dirs=("$@")
 if ((${#dirs[@]} == 0)); then
@@ -118,9 +120,6 @@ carry_pretrain() {
   carried+=("$carry")
 }
 
-# train_step FILE: the training step `dehp inspect` reads from a policy file, or
-# nothing.
-train_step() { "$dehp" inspect "$1" 2> /dev/null | sed -n 's/^train_step: //p'; }
 
 # drop_spent DIR: carries whose run has finished since are removed; their deletion
 # is in the printed `git add -A`. A DEHP run is finished with dehp/TAG/train.done; a
@@ -138,9 +137,9 @@ drop_spent() {
       name=$(basename "$c")
       if [[ ! -f $base/work/$name.done && ! -f results/multi_insertion_t1/checkpoints/$name.ckpt ]]; then
         [[ -f $base/checkpoints/$name.ckpt ]] || continue
-        fs=$(train_step "$base/checkpoints/$name.ckpt")
-        cs=$(train_step "$c/$name.ckpt")
-        [[ $fs =~ ^[0-9]+$ && $cs =~ ^[0-9]+$ ]] && ((fs > cs)) || continue
+        # either policy unreadable (dehp says which): the carry is kept
+        fs=$(dehp_train_step "$dehp" "$base/checkpoints/$name.ckpt") &&
+          cs=$(dehp_train_step "$dehp" "$c/$name.ckpt") && ((fs > cs)) || continue
       fi
     fi
     rm -rf "$c"

@@ -1,6 +1,17 @@
 # The DEHP training and evaluation steps that table1_dehp.sh and system_study.sh
-# share. Source it from the repository root after defining `log MESSAGE` (append to
+# share (and carry.sh's reading of a policy's train step). Source it from the repository root after defining `log MESSAGE` (append to
 # the experiment's commands.log) and `run COMMAND...` (log, then run).
+
+# dehp_train_step DEHP FILE: prints the training step of a policy file, as
+# `dehp inspect` reads it; fails, saying why on stderr, when the file cannot be
+# read or names no step. carry.sh and system_study.sh compare policies with it.
+dehp_train_step() {
+  local out step
+  out=$("$1" inspect --policy="$2") || return 1
+  step=$(sed -n 's/^train_step: //p' <<< "$out")
+  [[ $step =~ ^[0-9]+$ ]] || { echo "$2: dehp inspect shows no train_step" >&2; return 1; }
+  echo "$step"
+}
 
 # dehp_restore_carry OUT WORK: a DEHP run carried over from an earlier session
 # (tools/experiments/carry.sh committed its newest learner checkpoint, metrics and

@@ -162,11 +162,8 @@ done
 # fits MINUTES: a part of that budget ends before DEADLINE (or there is none, or
 # the pretraining's resume state is carried over, so a cut-off loses nothing).
 fits() { [[ -z $deadline || -d $out/carry/$name ]] || (($(date +%s) + $1 * 60 <= deadline)); }
-frozen_steps() {
-  local out
-  out=$("$dehp" inspect --policy="$1") || { log "cannot read $1 with $dehp inspect"; exit 1; }
-  sed -n 's/^train_step: //p' <<< "$out"
-}
+# frozen_steps FILE: its train step; the script stops when it cannot be read.
+frozen_steps() { dehp_train_step "$dehp" "$1" || { log "cannot read the train_step of $1 with $dehp inspect" >&2; exit 1; }; }
 # export_frozen: work/'s policy into checkpoints/, which everything after the
 # pretraining runs on: the frozen policy (no resume state), at half precision when
 # its float32 weights are over the 20 MB commit limit (the [1024]x7 leg_assembly
@@ -183,7 +180,6 @@ export_frozen() {
     local was now
     was=$(frozen_steps "$frozen")
     now=$(frozen_steps "$work/$name.frozen.ckpt")
-    [[ $was =~ ^[0-9]+$ && $now =~ ^[0-9]+$ ]] || { log "cannot read the train_step of $frozen or of work/'s policy"; exit 1; }
     if [[ ${1:-} == partial ]] && ((now <= was)); then
       log "kept $frozen ($was steps): work/'s policy so far has $now"
       return 0
@@ -221,7 +217,7 @@ if [[ -f $frozen ]]; then
   if [[ -z $last_steps ]]; then frozen_final=1
   else
     fs=$(frozen_steps "$frozen")
-    [[ $fs =~ ^[0-9]+$ ]] && ((fs >= last_steps)) && frozen_final=1
+    ((fs >= last_steps)) && frozen_final=1
   fi
 fi
 if ((frozen_final)) && [[ ! -f $policy ]]; then
