@@ -204,6 +204,9 @@ for f in sweep_tilted dehp/tilted_s0_r1 checkpoints/head_tilted_s0_r1 work/dehp_
     { echo "FAIL: the 30-step policy's $f$ext was not set aside:" >&2; cat "$work/s2b.txt" >&2; exit 1; }
 done
 [[ -e $g/dehp/tilted_s0_r1_policy30/eval_greedy.json ]] || { echo "FAIL: the set-aside run lost its files" >&2; exit 1; }
+# (the replaced policy, in no commit here, is kept beside its results)
+"$dehp" inspect "$g/checkpoints/policy_tilted_policy30.ckpt" | grep -q "^train_step: 30$" ||
+  { echo "FAIL: the replaced 30-step policy was not kept:" >&2; cat "$work/s2b.txt" >&2; exit 1; }
 # a warm restart cut off (to 50 steps: its policy in work/ at 40 and unmarked) is
 # carried with the finished parts' markers, and kept by a second carry.sh although
 # the frozen 40-step policy stands in checkpoints/; a rerun without work/ resumes it

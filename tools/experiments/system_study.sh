@@ -193,9 +193,19 @@ export_frozen() {
 # replaced (STEPS training steps) get a _policySTEPS suffix, kept as its record:
 # table1.py reads every row of the sweep, and a head is trained on one policy. The
 # old policy's DEHP training state in work/ becomes work/old_dehp_..., which
-# carry.sh (work/dehp_*) does not carry.
+# carry.sh (work/dehp_*) does not carry. The old policy itself is named in the log
+# by the commit that holds it, or, when no commit holds this file, kept beside them
+# as checkpoints/NAME_policySTEPS.ckpt, so the set-aside heads can be evaluated again.
 set_aside() {
-  local f to moves=() i
+  local f to moves=() i rev kept=${frozen%.ckpt}_policy$1.ckpt
+  rev=$(git log -1 --format=%h -- "$frozen" 2> /dev/null) || rev=
+  if [[ -n $rev ]] && git show "$rev:$(git ls-files --full-name -- "$frozen")" 2> /dev/null | cmp -s - "$frozen"; then
+    log "the $1-step policy being replaced is $frozen in git at $rev"
+  else
+    [[ ! -e $kept ]] || { log "cannot keep the $1-step policy as $kept: it exists; move it"; exit 1; }
+    cp "$frozen" "$kept"
+    log "the $1-step policy being replaced is in no commit: kept as $kept"
+  fi
   for f in "$sweep" "$out"/dehp/"${level}"_s0_r[0-9]* "$out"/checkpoints/head_"${level}"_s0_r[0-9]*.ckpt \
       "$work"/dehp_"${level}"_s0_r[0-9]*; do
     [[ -e $f && ${f##*/} != *_policy* ]] || continue
