@@ -189,6 +189,7 @@ OUT=$g SEGMENTS=30 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_inse
 # (and a work/ from before the base part had its own marker: NAME.done, no base.done)
 rm "$g/work/policy_tilted.base.done"
 mkdir -p "$g/dehp/tilted_s0_r1" "$g/work/dehp_tilted_s0_r1"
+echo "train: ..." > "$g/work/dehp_tilted_s0_r1.log"
 echo "h,success_mean" > "$g/sweep_tilted.csv"
 touch "$g/dehp/tilted_s0_r1/eval_greedy.json" "$g/checkpoints/head_tilted_s0_r1.ckpt"
 OUT=$g SEGMENTS=30,40 POLICY_ONLY=1 tools/experiments/system_study.sh bimanual_insertion 1 > "$work/s2b.txt" 2>&1 ||
@@ -204,6 +205,7 @@ for f in sweep_tilted dehp/tilted_s0_r1 checkpoints/head_tilted_s0_r1 work/dehp_
     { echo "FAIL: the 30-step policy's $f$ext was not set aside:" >&2; cat "$work/s2b.txt" >&2; exit 1; }
 done
 [[ -e $g/dehp/tilted_s0_r1_policy30/eval_greedy.json ]] || { echo "FAIL: the set-aside run lost its files" >&2; exit 1; }
+[[ -f $g/work/old_dehp_tilted_s0_r1_policy30.log ]] || { echo "FAIL: the run's log was not set aside by name" >&2; ls "$g/work" >&2; exit 1; }
 # (the replaced policy, in no commit here, is kept beside its results)
 "$dehp" inspect "$g/checkpoints/policy_tilted_policy30.ckpt" | grep -q "^train_step: 30$" ||
   { echo "FAIL: the replaced 30-step policy was not kept:" >&2; cat "$work/s2b.txt" >&2; exit 1; }

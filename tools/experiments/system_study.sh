@@ -211,6 +211,7 @@ set_aside() {
       "$work"/dehp_"${level}"_s0_r[0-9]*; do
     [[ -e $f && ${f##*/} != *_policy* ]] || continue
     case $f in
+      "$work"/*.log) to=$work/old_${f##*/}; to=${to%.log}_policy$1.log ;;
       "$work"/*) to=$work/old_${f##*/}_policy$1 ;;
       *.csv | *.ckpt) to=${f%.*}_policy$1.${f##*.} ;;
       *) to=${f}_policy$1 ;;
