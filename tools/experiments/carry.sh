@@ -120,7 +120,6 @@ carry_pretrain() {
   carried+=("$carry")
 }
 
-
 # drop_spent DIR: carries whose run has finished since are removed; their deletion
 # is in the printed `git add -A`. A DEHP run is finished with dehp/TAG/train.done; a
 # pretraining when marked work/NAME.done, when demo_scale.sh's policy is in Table

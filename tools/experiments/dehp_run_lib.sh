@@ -1,6 +1,7 @@
 # The DEHP training and evaluation steps that table1_dehp.sh and system_study.sh
-# share (and carry.sh's reading of a policy's train step). Source it from the repository root after defining `log MESSAGE` (append to
-# the experiment's commands.log) and `run COMMAND...` (log, then run).
+# share, and the reading of a policy's train step that carry.sh shares too. Source
+# it from the repository root after defining `log MESSAGE` (append to the
+# experiment's commands.log) and `run COMMAND...` (log, then run).
 
 # dehp_train_step DEHP FILE: prints the training step of a policy file, as
 # `dehp inspect` reads it; fails, saying why on stderr, when the file cannot be

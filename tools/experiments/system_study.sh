@@ -42,8 +42,8 @@
 #      none for bimanual, 120000,180000,240000 for both leg_assembly levels (60k ->
 #      120k took the medium policy's grasp from 3-20% to 27-40% of 30 tuning episodes,
 #      stop 29, and the low policy's success at h = 8 from 9.3% to 19.3% of 300, stop
-#      30; Table 1's p512 gained up to 240k and on to 480k). A segment is budgeted PRETRAIN_MINUTES
-#      for each policy config's worth of steps it adds. The committed frozen policy is
+#      30; Table 1's p512 gained up to 240k and on to 480k). A segment is budgeted
+#      PRETRAIN_MINUTES for each policy config's worth of steps it adds. The committed frozen policy is
 #      taken as final only when its train_step (dehp inspect) is the last segment's.
 #      DEADLINE (seconds since the epoch; unset: none) is when this machine's session
 #      ends, and with it every background job and maybe work/. A base policy whose
