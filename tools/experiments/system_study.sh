@@ -201,11 +201,9 @@ set_aside() {
   local f to moves=() i rev kept=${frozen%.ckpt}_policy$1.ckpt
   rev=$(git log -1 --format=%h -- "$frozen" 2> /dev/null) || rev=
   if [[ -n $rev ]] && git show "$rev:$(git ls-files --full-name -- "$frozen")" 2> /dev/null | cmp -s - "$frozen"; then
-    log "the $1-step policy being replaced is $frozen in git at $rev"
+    kept=
   else
     [[ ! -e $kept ]] || { log "cannot keep the $1-step policy as $kept: it exists; move it"; exit 1; }
-    cp "$frozen" "$kept"
-    log "the $1-step policy being replaced is in no commit: kept as $kept"
   fi
   for f in "$sweep" "$out"/dehp/"${level}"_s0_r[0-9]* "$out"/checkpoints/head_"${level}"_s0_r[0-9]*.ckpt \
       "$work"/dehp_"${level}"_s0_r[0-9]*; do
@@ -219,6 +217,13 @@ set_aside() {
     [[ ! -e $to ]] || { log "cannot set $f aside: $to exists; move one of them"; exit 1; }
     moves+=("$f" "$to")
   done
+  # every check passed: only now is anything copied or moved
+  if [[ -n $kept ]]; then
+    cp "$frozen" "$kept"
+    log "the $1-step policy being replaced is in no commit: kept as $kept"
+  else
+    log "the $1-step policy being replaced is $frozen in git at $rev"
+  fi
   for ((i = 0; i < ${#moves[@]}; i += 2)); do
     mv "${moves[i]}" "${moves[i + 1]}"
     log "the frozen policy changes (from $1 steps): ${moves[i]} moved to ${moves[i + 1]}"
