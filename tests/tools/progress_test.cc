@@ -116,5 +116,21 @@ TEST_F(ProgressTest, FinishPrintsTheTotalAndTheTime) {
   EXPECT_EQ(Text(), "work done: 60000 in 90.0s loss 0.08\n");
 }
 
+TEST_F(ProgressTest, AResumedRunCountsOnlyItsOwnWork) {
+  // 60000 units were done before; this run does 6000 more in 60 s, 100 a second,
+  // so 54000 are left: 540 s. Counting the resumed units would show 1100/s and 49 s.
+  Progress p = Make(120000, /*tty=*/false);
+  p.ResumeAt(60000);
+  now_ += absl::Seconds(60);
+  p.Update(66000, "");
+  const std::vector<std::string> lines = Lines();
+  ASSERT_EQ(lines.size(), 1u) << Text();
+  EXPECT_NE(lines[0].find("66000/120000 100/s eta 540s"), std::string::npos) << lines[0];
+  now_ += absl::Seconds(540);
+  p.Finish("");
+  EXPECT_NE(Text().find("work done: 60000 in 600.0s (resumed at 60000)"), std::string::npos)
+      << Text();
+}
+
 }  // namespace
 }  // namespace dehp::cli

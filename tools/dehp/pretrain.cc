@@ -239,6 +239,7 @@ absl::Status Run(const std::vector<std::string>&) {
   int window_n = 0;
   const absl::Time start = absl::Now();
   const int64_t first = (*trainer)->step();
+  progress.ResumeAt(first);
   const int stop_after = absl::GetFlag(FLAGS_stop_after);
   for (int64_t step = first; step < pc.total_steps(); ++step) {
     if (stop_after > 0 && step - first >= stop_after) {
@@ -258,7 +259,9 @@ absl::Status Run(const std::vector<std::string>&) {
       return absl::InternalError(
           absl::StrCat("loss became non-finite at step ", step, "; lower the learning rate"));
     }
-    recent = window_n == 0 && step == 0 ? loss : 0.98 * recent + 0.02 * loss;
+    // The shown loss is a running mean; it starts at this run's first step, so a
+    // resumed run does not show a mean pulled toward 0 for its first few hundred steps.
+    recent = step == first ? loss : 0.98 * recent + 0.02 * loss;
     window += loss;
     ++window_n;
     if ((step + 1) % 100 == 0 || step + 1 == pc.total_steps()) {

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <utility>
 
 #include "absl/strings/str_format.h"
@@ -20,6 +21,11 @@ Progress::Progress(std::string label, int64_t total, Sink sink)
       start_(Now()),
       last_draw_(absl::InfinitePast()) {}
 
+void Progress::ResumeAt(int64_t done) {
+  resumed_ = std::clamp<int64_t>(done, 0, total_);
+  start_ = Now();
+}
+
 void Progress::Update(int64_t done, const std::string& text) {
   const absl::Time now = Now();
   const int64_t decile = done * 10 / total_;
@@ -29,7 +35,7 @@ void Progress::Update(int64_t done, const std::string& text) {
   last_draw_ = now;
   last_decile_ = decile;
   const double secs = absl::ToDoubleSeconds(now - start_);
-  const double rate = secs > 0 ? done / secs : 0.0;
+  const double rate = secs > 0 ? (done - resumed_) / secs : 0.0;
   const double eta = rate > 0 ? (total_ - done) / rate : 0.0;
   const int width = 24;
   const int filled = static_cast<int>(width * done / total_);
@@ -43,8 +49,11 @@ void Progress::Update(int64_t done, const std::string& text) {
 
 void Progress::Finish(const std::string& text) {
   const double secs = absl::ToDoubleSeconds(Now() - start_);
-  std::fprintf(out_, "%s%s done: %lld in %.1fs %s%s\n", tty_ ? "\r" : "", label_.c_str(),
-               static_cast<long long>(total_), secs, text.c_str(), tty_ ? "\033[K" : "");
+  const std::string resumed =
+      resumed_ > 0 ? absl::StrFormat(" (resumed at %lld)", static_cast<long long>(resumed_)) : "";
+  std::fprintf(out_, "%s%s done: %lld in %.1fs%s %s%s\n", tty_ ? "\r" : "", label_.c_str(),
+               static_cast<long long>(total_ - resumed_), secs, resumed.c_str(), text.c_str(),
+               tty_ ? "\033[K" : "");
   std::fflush(out_);
 }
 

@@ -30,6 +30,9 @@ class Progress {
   Progress(std::string label, int64_t total, Sink sink);
   // done units so far; text is appended (e.g. "loss 0.031").
   void Update(int64_t done, const std::string& text);
+  // done units were finished before this run (a resumed job): the rate, the ETA and
+  // Finish's count then cover only the work of this run. Call it before Update.
+  void ResumeAt(int64_t done);
   void Finish(const std::string& text);
 
  private:
@@ -43,6 +46,7 @@ class Progress {
   absl::Duration log_every_;
   absl::Time start_;
   absl::Time last_draw_;
+  int64_t resumed_ = 0;
   int64_t last_decile_ = -1;
 };
 
