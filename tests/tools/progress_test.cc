@@ -132,5 +132,29 @@ TEST_F(ProgressTest, AResumedRunCountsOnlyItsOwnWork) {
       << Text();
 }
 
+TEST(RemainingTimeTest, MeasuresTheRateFromTheFirstSample) {
+  RemainingTime r;
+  const absl::Time t0 = absl::FromUnixSeconds(1'000'000);
+  // A resumed run: 600 of 1000 iterations were done before this one started.
+  EXPECT_FALSE(r.Sample(600, 1000, t0).has_value());
+  EXPECT_FALSE(r.Sample(600, 1000, t0 + absl::Seconds(5)).has_value());  // no progress yet
+  // 10 iterations in 20 s: 2 s each, 390 left.
+  const std::optional<absl::Duration> left = r.Sample(610, 1000, t0 + absl::Seconds(20));
+  ASSERT_TRUE(left.has_value());
+  EXPECT_EQ(*left, absl::Seconds(780));
+  // Past the target (a learner that overshoots) is no time left, not a negative one.
+  EXPECT_EQ(r.Sample(1010, 1000, t0 + absl::Seconds(60)), absl::ZeroDuration());
+  // A count that goes back (the learner restarted from an older checkpoint) starts over.
+  EXPECT_FALSE(r.Sample(500, 1000, t0 + absl::Seconds(70)).has_value());
+  EXPECT_EQ(r.Sample(501, 1000, t0 + absl::Seconds(71)), absl::Seconds(499));
+}
+
+TEST(ShortDurationTest, ReadsAtAGlance) {
+  EXPECT_EQ(ShortDuration(absl::Seconds(45)), "45s");
+  EXPECT_EQ(ShortDuration(absl::Seconds(750)), "12m30s");
+  EXPECT_EQ(ShortDuration(absl::Seconds(3900)), "1h05m");
+  EXPECT_EQ(ShortDuration(-absl::Seconds(3)), "0s");
+}
+
 }  // namespace
 }  // namespace dehp::cli

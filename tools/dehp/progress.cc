@@ -57,4 +57,22 @@ void Progress::Finish(const std::string& text) {
   std::fflush(out_);
 }
 
+std::optional<absl::Duration> RemainingTime::Sample(int64_t done, int64_t total, absl::Time now) {
+  if (first_done_ < 0 || done < first_done_) {  // the first sample, or a count that went back
+    first_done_ = done;
+    first_time_ = now;
+    return std::nullopt;
+  }
+  if (done == first_done_ || now <= first_time_) return std::nullopt;
+  const double per_unit = absl::ToDoubleSeconds(now - first_time_) / (done - first_done_);
+  return absl::Seconds(per_unit * static_cast<double>(std::max<int64_t>(total - done, 0)));
+}
+
+std::string ShortDuration(absl::Duration d) {
+  const int64_t s = std::max<int64_t>(absl::ToInt64Seconds(d + absl::Milliseconds(500)), 0);
+  if (s >= 3600) return absl::StrFormat("%dh%02dm", s / 3600, s / 60 % 60);
+  if (s >= 60) return absl::StrFormat("%dm%02ds", s / 60, s % 60);
+  return absl::StrFormat("%ds", s);
+}
+
 }  // namespace dehp::cli

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <functional>
+#include <optional>
 #include <string>
 
 #include "absl/time/clock.h"
@@ -49,6 +50,22 @@ class Progress {
   int64_t resumed_ = 0;
   int64_t last_decile_ = -1;
 };
+
+// The time left of a job whose progress is read from outside, such as a learner's
+// iteration count: the rate is measured from the first sample, so work done before
+// it (by a run this one resumes) does not count.
+class RemainingTime {
+ public:
+  // done of total units at now; nullopt until a sample shows progress since the first.
+  std::optional<absl::Duration> Sample(int64_t done, int64_t total, absl::Time now);
+
+ private:
+  int64_t first_done_ = -1;
+  absl::Time first_time_;
+};
+
+// "1h05m", "12m30s", "45s": a duration for a progress line.
+std::string ShortDuration(absl::Duration d);
 
 }  // namespace dehp::cli
 

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,7 @@
 #include "tools/dehp/flags.h"
 #include "tools/dehp/head_file.h"
 #include "tools/dehp/live_eval.h"
+#include "tools/dehp/progress.h"
 #include "tools/dehp/restart_policy.h"
 #include "tools/dehp/supervisor.h"
 #include "tools/dehp/task_flags.h"
@@ -208,7 +210,7 @@ absl::StatusOr<RunFiles> WriteRunFiles(const TrainPlan& plan) {
 
 // One progress line from the learner's GetStatus (and the live evaluation).
 std::string ProgressLine(const v1::LearnerStatus& st, int actors, absl::Duration elapsed,
-                         const LiveEvaluator* evaluator) {
+                         std::optional<absl::Duration> left, const LiveEvaluator* evaluator) {
   int alive = 0;
   for (const v1::ActorStatus& a : st.actors()) alive += a.alive();
   std::string line = absl::StrFormat(
@@ -217,6 +219,7 @@ std::string ProgressLine(const v1::LearnerStatus& st, int actors, absl::Duration
       static_cast<long long>(st.iteration()), st.target_iterations(), Thousands(st.env_steps()),
       100 * st.rolling_success(), st.rolling_stage_success(), st.mean_h(), st.value_loss(), alive,
       actors, absl::ToDoubleSeconds(elapsed));
+  if (left.has_value()) absl::StrAppend(&line, "  eta ", ShortDuration(*left));
   if (evaluator != nullptr) {
     const std::string e = evaluator->Summary();
     if (!e.empty()) absl::StrAppend(&line, "  ", e);
@@ -295,6 +298,7 @@ absl::Status SuperviseTraining(const TrainPlan& plan, const RunFiles& files, boo
   };
   absl::Time last_print = absl::InfinitePast();
   const absl::Time start = absl::Now();
+  RemainingTime remaining;  // from this run's iterations only, so a resume reads right
   absl::StatusOr<bool> done = false;
   while (!g_interrupted) {
     done = processes.Poll(&g_interrupted, notice);
@@ -302,8 +306,10 @@ absl::Status SuperviseTraining(const TrainPlan& plan, const RunFiles& files, boo
     if (absl::Now() - last_print >= (tty ? absl::Seconds(1) : absl::Seconds(15))) {
       absl::StatusOr<v1::LearnerStatus> st = actor::GetStatus(stub.get(), absl::Seconds(2));
       if (st.ok()) {
-        const std::string line =
-            ProgressLine(*st, plan.actors, absl::Now() - start, evaluator.get());
+        const absl::Time now = absl::Now();
+        const std::string line = ProgressLine(
+            *st, plan.actors, now - start,
+            remaining.Sample(st->iteration(), st->target_iterations(), now), evaluator.get());
         if (tty) {
           std::printf("\r%-120s", line.c_str());
         } else {
