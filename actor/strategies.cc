@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 namespace dehp::actor {
 namespace {
@@ -172,6 +173,32 @@ void QueueThreshold::Decide(const StrategyInput& in, std::vector<std::vector<flo
     q.assign(c, c + static_cast<size_t>(H_) * A_);
     const std::vector<float>& old = in.queued[k];
     for (size_t i = 0; i < old.size() && i < q.size(); ++i) q[i] = kOld * old[i] + kNew * q[i];
+  }
+}
+
+// --- seam blending under a chosen horizon -----------------------------------
+
+SeamBlend::SeamBlend(std::unique_ptr<HorizonPolicy> inner, int num_envs, int horizon,
+                     int action_dim, double old_weight)
+    : inner_("seam_blend", std::move(inner), horizon, action_dim),
+      H_(horizon),
+      A_(action_dim),
+      old_(static_cast<float>(old_weight)),
+      new_(static_cast<float>(1.0 - old_weight)),
+      h_(num_envs, horizon) {}
+
+void SeamBlend::Decide(const StrategyInput& in, std::vector<std::vector<float>>* next,
+                       std::vector<int>* chosen_h) {
+  inner_.Decide(in, &inner_next_, chosen_h);
+  const size_t b = in.envs.size();
+  next->resize(b);
+  for (size_t k = 0; k < b; ++k) {
+    h_[in.envs[k]] = (*chosen_h)[k];  // 1..H (PolicyStrategy clamps)
+    const float* c = in.chunks.row(static_cast<Eigen::Index>(k)).data();
+    std::vector<float>& q = (*next)[k];
+    q.assign(c, c + static_cast<size_t>(H_) * A_);
+    const std::vector<float>& old = in.queued[k];  // empty at an episode's start
+    for (size_t i = 0; i < old.size() && i < q.size(); ++i) q[i] = old_ * old[i] + new_ * q[i];
   }
 }
 

@@ -109,6 +109,34 @@ class QueueThreshold : public HorizonStrategy {
   int H_, A_, threshold_;
 };
 
+// Seam blending under a chosen horizon (ours; issue 14's follow-up to the
+// queue threshold, whose gain on multi_insertion is the blending): any
+// HorizonPolicy (fixed h, a DEHP head, the speed cut) chooses h for each new
+// chunk as it would alone, but the queue holds the whole chunk, and its first
+// actions are blended with the previous chunk's predictions for the same steps
+// (those left after its h executed): old_weight * old + (1 - old_weight) * new,
+// as QueueThreshold blends its overlap. The env replans once h actions of it
+// have run. The head sees the raw new chunk, as in training; the blend only
+// changes what is executed. With FixedHorizon(h) and old_weight 0.3 this is
+// QueueThreshold with threshold H - h, step for step.
+class SeamBlend : public HorizonStrategy {
+ public:
+  // inner decides h; it is used as PolicyStrategy uses it.
+  SeamBlend(std::unique_ptr<HorizonPolicy> inner, int num_envs, int horizon, int action_dim,
+            double old_weight);
+  std::string name() const override { return "seam_blend"; }
+  bool Replan(int env, int queued, int) const override { return queued <= H_ - h_[env]; }
+  void Decide(const StrategyInput& in, std::vector<std::vector<float>>* next,
+              std::vector<int>* chosen_h) override;
+
+ private:
+  PolicyStrategy inner_;
+  int H_, A_;
+  float old_, new_;
+  std::vector<int> h_;  // each env's h of its current chunk (H: no early replan)
+  std::vector<std::vector<float>> inner_next_;
+};
+
 // Bidirectional decoding (BID: Liu et al., "Bidirectional Decoding: Improving
 // Action Chunking via Closed-Loop Resampling", 2025): N chunks are sampled
 // from the policy and N from a weaker one (an earlier checkpoint of the same

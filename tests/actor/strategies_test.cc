@@ -138,6 +138,35 @@ TEST(QueueThresholdTest, ReplansAtTheThresholdAndBlendsTheOverlap) {
   for (int i = 2; i < 8; ++i) EXPECT_FLOAT_EQ(next[0][i], 1.0f);
 }
 
+TEST(SeamBlendTest, ExecutesTheChosenHOfAChunkBlendedWithThePreviousOne) {
+  SeamBlend sb(std::make_unique<FixedHorizon>(3), 2, 8, 1, 0.3);  // 2 envs, H = 8, A = 1
+  EXPECT_FALSE(sb.Replan(1, 1, 0));  // no chunk yet: only an empty queue decides
+  StrategyInput in;
+  in.envs = {1};
+  in.t = {0};
+  in.chunks.resize(1, 8);
+  in.chunks << 1, 2, 3, 4, 5, 6, 7, 8;
+  in.chunks_n = in.chunks;
+  in.obs_n.resize(1, 1);
+  in.queued = {{}};
+  in.rngs = {nullptr};
+  std::vector<std::vector<float>> next;
+  std::vector<int> h;
+  sb.Decide(in, &next, &h);
+  ASSERT_EQ(next[0].size(), 8u);  // the whole chunk is queued, unblended at the start
+  EXPECT_EQ(h[0], 3);
+  for (int i = 0; i < 8; ++i) EXPECT_FLOAT_EQ(next[0][i], i + 1.0f);
+  EXPECT_FALSE(sb.Replan(1, 6, 0));  // 2 of the 3 run
+  EXPECT_TRUE(sb.Replan(1, 5, 0));   // the 3 ran: the 5 predictions left blend in
+  EXPECT_FALSE(sb.Replan(0, 5, 0));  // env 0 has its own state
+  in.chunks << 10, 10, 10, 10, 10, 10, 10, 10;
+  in.queued = {{4, 5, 6, 7, 8}};
+  sb.Decide(in, &next, &h);
+  ASSERT_EQ(next[0].size(), 8u);
+  for (int i = 0; i < 5; ++i) EXPECT_FLOAT_EQ(next[0][i], 0.3f * (i + 4) + 0.7f * 10) << i;
+  for (int i = 5; i < 8; ++i) EXPECT_FLOAT_EQ(next[0][i], 10.0f) << i;
+}
+
 // H = 4, A = 1, h = 2, N = 3 strong samples and 3 weak ones.
 TEST(BidTest, PrefersTheSampleCoherentWithThePreviousChunk) {
   nn::MatrixF strong(3, 4), weak(3, 4);
@@ -303,6 +332,28 @@ TEST_F(StrategyRolloutTest, EveryStrategyIsTheSameOnOneAndTwoThreads) {
       EXPECT_GT(one.episodes[k + 3], 0) << c.name;
     }
   }
+}
+
+TEST_F(StrategyRolloutTest, SeamBlendOnAFixedHIsTheQueueThreshold) {
+  // QueueThreshold replans with H - 2 actions queued and blends them 0.3 / 0.7:
+  // SeamBlend on a fixed h = 2 with weight 0.3 is the same rule, step for step.
+  const int H = task_->spec().horizon, A = task_->spec().action_dim;
+  const Factory queue = [&](ThreadPool*) {
+    return std::make_unique<QueueThreshold>(H, A, double(H - 2) / H);
+  };
+  const Factory blend = [&](ThreadPool*) {
+    return std::make_unique<SeamBlend>(std::make_unique<FixedHorizon>(2), kEnvs, H, A, 0.3);
+  };
+  const Factory other = [&](ThreadPool*) {
+    return std::make_unique<SeamBlend>(std::make_unique<FixedHorizon>(2), kEnvs, H, A, 0.6);
+  };
+  const Trace want = RunStrategy(*task_, *policy_, queue, 1);
+  ASSERT_FALSE(want.episodes.empty());
+  EXPECT_TRUE(RunStrategy(*task_, *policy_, blend, 1) == want);
+  EXPECT_TRUE(RunStrategy(*task_, *policy_, blend, 2) == want);
+  EXPECT_FALSE(RunStrategy(*task_, *policy_, other, 1) == want);  // the weight matters
+  const Trace unblended = RunRollout(*task_, *policy_, 2, 1);
+  EXPECT_FALSE(unblended == want);  // and the blend does: it is not fixed h = 2
 }
 
 TEST_F(StrategyRolloutTest, TemporalEnsemblingDecidesEveryStep) {

@@ -49,6 +49,10 @@ ABSL_FLAG(std::string, strategy, "",
           "similarity, entropy, queue, bid (issue 14), or the diagnostic stage_oracle");
 ABSL_FLAG(std::string, strategy_args, "",
           "eval: the strategy's knobs as k=v,... (see dehp eval --help)");
+ABSL_FLAG(double, blend_seams, 0.0,
+          "eval: blend each new chunk's first actions with the previous chunk's predictions "
+          "for the same steps, W x old + (1 - W) x new (W in (0, 1); 0: off), under --h, "
+          "--head, --oracle or a one-sample strategy (fixed, speed_cut)");
 ABSL_FLAG(std::string, video, "",
           "eval: also film N episodes (MP4 per episode + a contact sheet PNG beside --out); "
           "replay: the MP4 file to write");
@@ -364,10 +368,34 @@ absl::Status RunEval(const std::vector<std::string>&) {
     make = [h] { return std::make_unique<actor::FixedHorizon>(h); };
     what = absl::StrCat("fixed h=", h);
   }
-  const DecisionFeature feature = head ? DistanceToHoleFeature(*l->task) : nullptr;
+  const double blend = absl::GetFlag(FLAGS_blend_seams);
+  if (blend != 0.0) {
+    if (!(blend > 0.0 && blend < 1.0)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--blend_seams=W is the old chunk's weight, in (0, 1) (0: off), e.g. 0.3; got ", blend));
+    }
+    if (make_strategy) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--blend_seams goes with --h, --head, --oracle or --strategy=fixed / speed_cut, not "
+          "--strategy=",
+          absl::GetFlag(FLAGS_strategy), ", which writes its own queue"));
+    }
+    if (video_episodes > 0) {
+      return absl::InvalidArgumentError("--video does not film --blend_seams runs");
+    }
+    const int H = spec.horizon, A = spec.action_dim;
+    make_strategy = [make, blend, H, A](int envs, ThreadPool*, uint64_t) {
+      return std::make_unique<actor::SeamBlend>(make(), envs, H, A, blend);
+    };
+    absl::StrAppend(&what, absl::StrFormat(", seams blended %g old + %g new", blend, 1 - blend));
+  }
+  // The head's decision trace and distance profile need Evaluate's observer,
+  // which the strategy loop (--blend_seams) does not have.
+  const bool traced = head && !make_strategy;
+  const DecisionFeature feature = traced ? DistanceToHoleFeature(*l->task) : nullptr;
   std::unique_ptr<HorizonTrace> trace;
   DecisionObserver observer;
-  if (head) {
+  if (traced) {
     trace = std::make_unique<HorizonTrace>(spec, head->head.get(), l->policy.get());
     observer = [&trace](int s, const ChunkTransition& c) { trace->Observe(s, c); };
   }
@@ -628,6 +656,10 @@ usage: dehp eval --task=point_insert --policy=policy.ckpt --h=4 [--head=head.ckp
   --greedy          with --head: execute the most likely h (argmax of pi_len) instead
   --oracle=N,F,R    the two-phase oracle instead of a fixed h: h = N while the current peg
                     is within R mm of its hole (privileged state), F elsewhere
+  --blend_seams=W   blend each new chunk's first actions with the previous chunk's
+                    predictions for the same steps, W old + (1 - W) new (LeRobot's queue uses
+                    0.3), and execute the chosen h of the blend; with --h, --head, --oracle,
+                    or --strategy=fixed / speed_cut (the head's decision trace is not drawn)
   --video=N         also film N episodes of one env on seed --seed (headless EGL + ffmpeg):
                     OUT_video_ep0.mp4 ... and OUT_video_sheet.png beside --out, with the step,
                     the stages done and the chunk's h (a bar coloured by h) overlaid
