@@ -96,6 +96,28 @@ assert rows["best_fixed"]["ms_per_episode"] == "100.0"
 assert rows["dehp_sampled"]["ms_per_episode"] == "70.0", rows["dehp_sampled"]
 assert abs(float(rows["dehp_sampled"]["stage2_attempt"]) - 0.8 / 0.95) < 1e-3
 PY
+# --blend: DEHP run 1's greedy head with blended seams, one row named from its file
+mkdir -p "$st/blend"
+cat > "$st/blend/final_w0.3_s0.json" <<'JSON'
+{"action_noise": 0, "success_mean": 0.85, "success_std": 0.02, "stage_mean": [0.9, 0.85],
+ "episodes_per_seed": 1000, "num_seeds": 3, "mean_executed_h": 3.1, "calls_per_episode": 140,
+ "ms_per_episode": 700.0}
+JSON
+$py "$root/tools/experiments/strategies_table.py" --sweep "$st/sweep.csv" --seed 7001 \
+  --blend "$st/blend/final_w0.3_s0.json" --out "$st/out_blend" > /dev/null
+$py - "$st/out_blend/table.csv" <<'PY'
+import csv, sys
+rows = {r["strategy"]: r for r in csv.DictReader(open(sys.argv[1]))}
+b = rows["dehp_greedy_blend_seams"]
+assert b["params"] == "w=0.3" and b["success_mean"] == "0.8500" and b["sigma"] == "0", b
+assert abs(float(b["stage2_attempt"]) - 0.85 / 0.9) < 1e-3, b
+PY
+cp "$st/blend/final_w0.3_s0.json" "$st/blend/final_w0.3_s0.1.json"  # its name says 0.1, it holds 0
+if $py "$root/tools/experiments/strategies_table.py" --sweep "$st/sweep.csv" --seed 7001 \
+    --blend "$st/blend/final_w0.3_s0.1.json" --out "$st/out_blend2" 2> "$st/err_blend.txt"; then
+  echo "FAIL: a blend file whose name and sigma differ was accepted" >&2; exit 1
+fi
+grep -q "not its name's" "$st/err_blend.txt" || { cat "$st/err_blend.txt" >&2; exit 1; }
 # best_cell.py --seed picks by the same rule
 [[ $($py "$root/tools/experiments/best_cell.py" --seed=7001 "$st/sweep.csv" 0 h) == 3 ]] ||
   { echo "best_cell.py --seed=7001 did not pick h = 3" >&2; exit 1; }
@@ -228,6 +250,18 @@ if (cd "$tf" && DEHP=$work/timing_dehp tools/experiments/strategies_timing.sh --
   echo "FAIL: an unknown flag was accepted" >&2; exit 1
 fi
 grep -q "unknown flag '--no-such-flag'" "$work/timing6.txt" || { cat "$work/timing6.txt" >&2; exit 1; }
+# A blended-seams final cell adds its row: run 1's greedy head with --blend_seams=W.
+mkdir -p "$tf/results/horizon_strategies/blend_seams"
+echo '{}' > "$tf/results/horizon_strategies/blend_seams/final_w0.3_s0.json"
+rm -f "$work/calls.txt"
+(cd "$tf" && CALLS=$work/calls.txt DEHP=$work/timing_dehp EPISODES=2 CPU=0 \
+  tools/experiments/strategies_timing.sh p > "$work/timing7.txt" 2>&1) ||
+  { cat "$work/timing7.txt" >&2; exit 1; }
+grep -q -- "--head=results/multi_insertion_t1/checkpoints/head_p_s0_r1.ckpt --greedy --blend_seams=0.3 " "$work/calls.txt" ||
+  { echo "FAIL: the blended-seams row was not timed" >&2; cat "$work/calls.txt" >&2; exit 1; }
+[[ $(grep -c -- --blend_seams "$work/calls.txt") == 1 ]] || { echo "FAIL: blended seams timed at sigma 0.1 too" >&2; exit 1; }
+grep -q "^0,dehp_greedy_blend_seams,w=0.3,2," "$tf/results/horizon_strategies/timing_p.csv" ||
+  { echo "FAIL: no blended-seams row in the timing CSV" >&2; cat "$tf/results/horizon_strategies/timing_p.csv" >&2; exit 1; }
 unset IDLE_LOAD WAIT
 # queue.sh runs each step from a private copy of tools/experiments/ (so an edit
 # of the working tree mid-run changes nothing), in order, with ABLATION set per

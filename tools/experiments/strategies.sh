@@ -96,7 +96,9 @@ done
 shopt -s nullglob
 evals=(results/multi_insertion_t1/dehp/"$name"_s*/eval_{sampled,greedy}.json)
 # the wall-time pass's figures, once it has run (tools/experiments/queue.sh, step timing)
+# DEHP run 1's greedy head with blended seams (results/horizon_strategies/blend_seams/)
+blend=("$out"/blend_seams/final_w*_s*.json)
 timing=()
 [[ -f $out/timing_$name.csv ]] && timing=(--timing "$out/timing_$name.csv")
 /usr/bin/python3 tools/experiments/strategies_table.py --sweep "$sweep" \
-  --strategies "$out/final_$name.csv" --seed 7001 --dehp "${evals[@]}" "${timing[@]}" --out "$out"
+  --strategies "$out/final_$name.csv" --seed 7001 --dehp "${evals[@]}" --blend "${blend[@]}" "${timing[@]}" --out "$out"

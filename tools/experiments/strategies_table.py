@@ -2,7 +2,8 @@
 """The horizon-strategy table (issue 14, item 4) on one frozen policy.
 
     strategies_table.py --sweep SWEEP.csv --strategies FINAL.csv --seed S
-                        [--dehp EVAL.json ...] --out DIR
+                        [--dehp EVAL.json ...] [--blend final_w<W>_s<SIGMA>.json ...]
+                        [--timing TIMING.csv] --out DIR
 
 SWEEP.csv is the Table 1 fixed-h sweep (`dehp sweep`): the best fixed h per sigma at first
 evaluation seed S. FINAL.csv is tools/experiments/strategies.sh's final_<policy>.csv (one row
@@ -10,7 +11,8 @@ per strategy and sigma, tuned knobs in `params`, wall ms per episode). Each EVAL
 `dehp eval --head` result; its directory name says which run it is:
 results/multi_insertion_t1/dehp/<policy>_s<sigma>_r<run>[_<ablation>]/eval_<sampled|greedy>.json.
 Runs of one (sigma, method) are pooled: mean and standard deviation over training runs (with
-one run, over evaluation seeds).
+one run, over evaluation seeds). Each --blend JSON is DEHP run 1's greedy head evaluated with
+`--blend_seams=W` (results/horizon_strategies/blend_seams/): row dehp_greedy_blend_seams.
 
 Writes DIR/table.csv and DIR/table.md: one row per (sigma, strategy), strategy best_fixed, a
 strategy name, dehp_sampled / dehp_greedy, or dehp_<ablation>_sampled / _greedy. Per-attempt
@@ -69,6 +71,9 @@ def main():
     ap.add_argument("--strategies", help="strategies.sh final CSV (absent: no strategy rows yet)")
     ap.add_argument("--seed", required=True, type=int)
     ap.add_argument("--dehp", nargs="*", default=[])
+    ap.add_argument("--blend", nargs="*", default=[],
+                    help="`dehp eval --head --greedy --blend_seams=W` results of DEHP run 1, "
+                    "named .../final_w<W>_s<sigma>.json: rows dehp_greedy_blend_seams, knobs w=W")
     ap.add_argument("--timing", help="strategies_timing.sh CSV: its ms/episode replaces each row's "
                     "own (one short pass under one load, so the rows compare)")
     ap.add_argument("--sigmas", default="0,0.1",
@@ -123,6 +128,27 @@ def main():
             "ms_per_episode": statistics.mean(ms) if len(ms) == len(runs) else None,
         }
         for k, v in enumerate(attempts(stages), 1):
+            row[f"stage{k}_attempt"] = v
+        rows.append(row)
+    for path in a.blend:
+        m = re.fullmatch(r"final_w([0-9.]+)_s([0-9.]+)\.json", os.path.basename(path))
+        if not m:
+            sys.exit(f"strategies_table.py: --blend: cannot read W and sigma from '{path}' "
+                     "(final_w<W>_s<sigma>.json)")
+        with open(path) as f:
+            r = json.load(f)
+        if f"{float(r['action_noise']):g}" != f"{float(m.group(2)):g}":
+            sys.exit(f"strategies_table.py: {path} holds sigma {r['action_noise']}, not its name's")
+        row = {
+            "sigma": f"{float(r['action_noise']):g}", "method": "dehp_greedy_blend_seams",
+            "params": f"w={float(m.group(1)):g}",
+            "episodes": r["episodes_per_seed"] * r["num_seeds"],
+            "eval_seeds": f"{a.seed}-{a.seed + r['num_seeds'] - 1}", "train_runs": 1,
+            "success_mean": r["success_mean"], "success_std": r["success_std"],
+            "mean_executed_h": r["mean_executed_h"], "calls_per_episode": r["calls_per_episode"],
+            "ms_per_episode": r.get("ms_per_episode"),
+        }
+        for k, v in enumerate(attempts(r["stage_mean"]), 1):
             row[f"stage{k}_attempt"] = v
         rows.append(row)
     rows = [r for r in rows if r["sigma"] in keep]

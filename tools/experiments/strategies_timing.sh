@@ -18,7 +18,8 @@
 # Rows: the best fixed h of the Table 1 sweep (best_cell.py at seed 7001) and every (sigma, strategy, params) of
 # final_<policy>.csv, at sigma 0 and 0.1, plus the sampled and greedy heads of DEHP run 1 at
 # each of those sigma (results/multi_insertion_t1/checkpoints/head_<policy>_s<sigma>_r1.ckpt;
-# the DEHP ablations' heads too when they exist). For a fair figure, run it on an otherwise
+# the DEHP ablations' heads too when they exist), and run 1's greedy head with blended seams
+# where results/horizon_strategies/blend_seams/final_w<W>_s<sigma>.json exists. For a fair figure, run it on an otherwise
 # idle machine: it records the load average before and after each row and warns when the
 # 1-minute load before a row is at or above IDLE_LOAD.
 #
@@ -129,6 +130,13 @@ PY
     method=dehp${ablation:+_$ablation}
     printf '%s|%s_sampled||--head=%s\n' "$sigma" "$method" "$head" >> "$plan"
     printf '%s|%s_greedy||--head=%s|--greedy\n' "$sigma" "$method" "$head" >> "$plan"
+  done
+  # run 1's greedy head with blended seams, where its final cell exists
+  for f in "$out"/blend_seams/final_w*_s"$sigma".json; do
+    w=${f##*/final_w}
+    w=${w%_s"$sigma".json}
+    printf '%s|dehp_greedy_blend_seams|w=%s|--head=%s|--greedy|--blend_seams=%s\n' "$sigma" "$w" \
+      "results/multi_insertion_t1/checkpoints/head_${name}_s${sigma}_r1.ckpt" "$w" >> "$plan"
   done
   shopt -u nullglob
 done
