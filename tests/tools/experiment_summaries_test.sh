@@ -101,7 +101,7 @@ mkdir -p "$st/blend"
 cat > "$st/blend/final_w0.3_s0.json" <<'JSON'
 {"action_noise": 0, "success_mean": 0.85, "success_std": 0.02, "stage_mean": [0.9, 0.85],
  "episodes_per_seed": 1000, "num_seeds": 3, "mean_executed_h": 3.1, "calls_per_episode": 140,
- "ms_per_episode": 700.0}
+ "ms_per_episode": 700.0, "blend_seams": 0.3}
 JSON
 $py "$root/tools/experiments/strategies_table.py" --sweep "$st/sweep.csv" --seed 7001 \
   --blend "$st/blend/final_w0.3_s0.json" --out "$st/out_blend" > /dev/null
@@ -118,6 +118,13 @@ if $py "$root/tools/experiments/strategies_table.py" --sweep "$st/sweep.csv" --s
   echo "FAIL: a blend file whose name and sigma differ was accepted" >&2; exit 1
 fi
 grep -q "not its name's" "$st/err_blend.txt" || { cat "$st/err_blend.txt" >&2; exit 1; }
+sed 's/"blend_seams": 0.3/"blend_seams": 0.5/' "$st/blend/final_w0.3_s0.json" > "$st/blend/w.json"
+mv "$st/blend/w.json" "$st/blend/final_w0.3_s0.json"  # a run at another W under this name
+if $py "$root/tools/experiments/strategies_table.py" --sweep "$st/sweep.csv" --seed 7001 \
+    --blend "$st/blend/final_w0.3_s0.json" --out "$st/out_blend3" 2> "$st/err_blend3.txt"; then
+  echo "FAIL: a blend file run at another W than its name's was accepted" >&2; exit 1
+fi
+grep -q "was not run with --blend_seams=0.3" "$st/err_blend3.txt" || { cat "$st/err_blend3.txt" >&2; exit 1; }
 # best_cell.py --seed picks by the same rule
 [[ $($py "$root/tools/experiments/best_cell.py" --seed=7001 "$st/sweep.csv" 0 h) == 3 ]] ||
   { echo "best_cell.py --seed=7001 did not pick h = 3" >&2; exit 1; }
@@ -253,15 +260,27 @@ grep -q "unknown flag '--no-such-flag'" "$work/timing6.txt" || { cat "$work/timi
 # A blended-seams final cell adds its row: run 1's greedy head with --blend_seams=W.
 mkdir -p "$tf/results/horizon_strategies/blend_seams"
 echo '{}' > "$tf/results/horizon_strategies/blend_seams/final_w0.3_s0.json"
+echo '{}' > "$tf/results/horizon_strategies/blend_seams/final_w0.30_s0.1.json"
 rm -f "$work/calls.txt"
 (cd "$tf" && CALLS=$work/calls.txt DEHP=$work/timing_dehp EPISODES=2 CPU=0 \
   tools/experiments/strategies_timing.sh p > "$work/timing7.txt" 2>&1) ||
   { cat "$work/timing7.txt" >&2; exit 1; }
 grep -q -- "--head=results/multi_insertion_t1/checkpoints/head_p_s0_r1.ckpt --greedy --blend_seams=0.3 " "$work/calls.txt" ||
   { echo "FAIL: the blended-seams row was not timed" >&2; cat "$work/calls.txt" >&2; exit 1; }
-[[ $(grep -c -- --blend_seams "$work/calls.txt") == 1 ]] || { echo "FAIL: blended seams timed at sigma 0.1 too" >&2; exit 1; }
-grep -q "^0,dehp_greedy_blend_seams,w=0.3,2," "$tf/results/horizon_strategies/timing_p.csv" ||
-  { echo "FAIL: no blended-seams row in the timing CSV" >&2; cat "$tf/results/horizon_strategies/timing_p.csv" >&2; exit 1; }
+grep -q -- "--noise=0.1 .*--head=results/multi_insertion_t1/checkpoints/head_p_s0.1_r1.ckpt --greedy --blend_seams=0.3 " "$work/calls.txt" ||
+  { echo "FAIL: the sigma 0.1 blended-seams row was not timed with its own head" >&2; cat "$work/calls.txt" >&2; exit 1; }
+[[ $(grep -c -- --blend_seams "$work/calls.txt") == 2 ]] || { echo "FAIL: not one blended-seams row per sigma" >&2; exit 1; }
+grep -q "^0,dehp_greedy_blend_seams,w=0.3,2," "$tf/results/horizon_strategies/timing_p.csv" &&
+  grep -q "^0.1,dehp_greedy_blend_seams,w=0.3,2," "$tf/results/horizon_strategies/timing_p.csv" ||
+  { echo "FAIL: no blended-seams rows in the timing CSV" >&2; cat "$tf/results/horizon_strategies/timing_p.csv" >&2; exit 1; }
+# a blended-seams cell without its run-1 head stops the pass with a message
+rm "$ck/head_p_s0.1_r1.ckpt"
+if (cd "$tf" && CALLS=$work/calls.txt DEHP=$work/timing_dehp EPISODES=2 CPU=0 \
+    tools/experiments/strategies_timing.sh p > "$work/timing8.txt" 2>&1); then
+  echo "FAIL: a blended-seams cell without its head was timed" >&2; exit 1
+fi
+grep -q "final_w0.30_s0.1.json needs results/multi_insertion_t1/checkpoints/head_p_s0.1_r1.ckpt" "$work/timing8.txt" ||
+  { cat "$work/timing8.txt" >&2; exit 1; }
 unset IDLE_LOAD WAIT
 # queue.sh runs each step from a private copy of tools/experiments/ (so an edit
 # of the working tree mid-run changes nothing), in order, with ABLATION set per

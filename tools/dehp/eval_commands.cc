@@ -383,6 +383,13 @@ absl::Status RunEval(const std::vector<std::string>&) {
     if (video_episodes > 0) {
       return absl::InvalidArgumentError("--video does not film --blend_seams runs");
     }
+    if (!head && absl::GetFlag(FLAGS_strategy).empty() && absl::GetFlag(FLAGS_oracle).empty() &&
+        (absl::GetFlag(FLAGS_h) <= 0 || absl::GetFlag(FLAGS_h) >= spec.horizon)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--blend_seams at h = H (", spec.horizon,
+          ") has nothing to blend: a chunk run to its end leaves no predictions for the next "
+          "one; pass --h below H, --head or --oracle"));
+    }
     const int H = spec.horizon, A = spec.action_dim;
     make_strategy = [make, blend, H, A](int envs, ThreadPool*, uint64_t) {
       return std::make_unique<actor::SeamBlend>(make(), envs, H, A, blend);
@@ -414,6 +421,10 @@ absl::Status RunEval(const std::vector<std::string>&) {
       100 * r.success_mean, 100 * r.success_std, StageText(r).c_str(), r.length_mean,
       r.executed_h_mean, r.calls_mean, r.ms_per_episode, r.threads);
   std::string json = r.Json();
+  if (blend != 0.0) {  // what the run was, in the file (strategies_table.py checks it)
+    json = absl::StrCat(json.substr(0, json.size() - 1),
+                        ", \"blend_seams\": ", absl::StrFormat("%g", blend), "}");
+  }
   if (feature) {
     DistanceProfile prof;
     prof.Add(r.decisions);
@@ -659,7 +670,9 @@ usage: dehp eval --task=point_insert --policy=policy.ckpt --h=4 [--head=head.ckp
   --blend_seams=W   blend each new chunk's first actions with the previous chunk's
                     predictions for the same steps, W old + (1 - W) new (LeRobot's queue uses
                     0.3), and execute the chosen h of the blend; with --h, --head, --oracle,
-                    or --strategy=fixed / speed_cut (the head's decision trace is not drawn)
+                    or --strategy=fixed / speed_cut (the head's decision trace is not drawn);
+                    a chunk run to its end (h = H) leaves nothing to blend into the next;
+                    the JSON records "blend_seams": W
   --video=N         also film N episodes of one env on seed --seed (headless EGL + ffmpeg):
                     OUT_video_ep0.mp4 ... and OUT_video_sheet.png beside --out, with the step,
                     the stages done and the chunk's h (a bar coloured by h) overlaid

@@ -139,6 +139,9 @@ def main():
             r = json.load(f)
         if f"{float(r['action_noise']):g}" != f"{float(m.group(2)):g}":
             sys.exit(f"strategies_table.py: {path} holds sigma {r['action_noise']}, not its name's")
+        if "blend_seams" not in r or float(r["blend_seams"]) != float(m.group(1)):
+            sys.exit(f"strategies_table.py: {path} was not run with --blend_seams={m.group(1)} "
+                     f"(its blend_seams: {r.get('blend_seams', 'none')})")
         row = {
             "sigma": f"{float(r['action_noise']):g}", "method": "dehp_greedy_blend_seams",
             "params": f"w={float(m.group(1)):g}",

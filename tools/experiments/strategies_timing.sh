@@ -132,11 +132,13 @@ PY
     printf '%s|%s_greedy||--head=%s|--greedy\n' "$sigma" "$method" "$head" >> "$plan"
   done
   # run 1's greedy head with blended seams, where its final cell exists
+  head=results/multi_insertion_t1/checkpoints/head_${name}_s${sigma}_r1.ckpt
   for f in "$out"/blend_seams/final_w*_s"$sigma".json; do
+    [[ -f $head ]] || { echo "strategies_timing.sh: $f needs $head" >&2; exit 1; }
     w=${f##*/final_w}
-    w=${w%_s"$sigma".json}
+    w=$(printf %g "${w%_s"$sigma".json}")  # as strategies_table.py writes it: 0.30 -> 0.3
     printf '%s|dehp_greedy_blend_seams|w=%s|--head=%s|--greedy|--blend_seams=%s\n' "$sigma" "$w" \
-      "results/multi_insertion_t1/checkpoints/head_${name}_s${sigma}_r1.ckpt" "$w" >> "$plan"
+      "$head" "$w" >> "$plan"
   done
   shopt -u nullglob
 done
