@@ -52,6 +52,40 @@ grep -q "common budget: 500 env steps" <<< "$out" || { echo "$out" >&2; exit 1; 
 # The last fifth of 500 env steps is [400, 500]: sync's 0.2 at 400 and 0.8 at 500.
 grep -Eq "^sync +1 +1000 .* 50\.0%" <<< "$out" || { echo "$out" >&2; exit 1; }
 grep -Eq "^async +1 +500 .* 50\.0%" <<< "$out" || { echo "$out" >&2; exit 1; }
+# leg_failures.py: final observations of hand-placed legs (leg centre at [22, 25),
+# quaternion w x y z at [25, 29), the recess floor at [36, 39)) land in their classes.
+$py - "$work/legs.txt" <<'PY'
+import math, sys
+c45 = math.cos(math.pi / 4)
+def line(env, leg, quat, floor=(0.30, 0.0, 0.02)):
+    obs = [0.0] * 43
+    obs[22:25], obs[25:29], obs[36:39] = leg, quat, floor
+    return f"truncated env {env}: " + " ".join(f"{v:.6f}" for v in obs)
+up, side = (1, 0, 0, 0), (c45, c45, 0, 0)  # side: 90 degrees about x
+lines = [
+    line(0, (0.30, 0.0, 0.02 + 0.050 + 0.002), up),  # in the bore, 2 mm above its floor
+    line(1, (0.10, 0.10, 0.012), side),              # lying on the table
+    line(2, (0.32, 0.05, 0.052), side),              # lying on the tabletop
+    line(3, (0.05, -0.15, 0.050), up),               # upright where it stood
+    line(4, (0.15, 0.0, 0.20), up),                  # held high, far from the bore
+    "some other stderr line",
+]
+open(sys.argv[1], "w").write("\n".join(lines) + "\n")
+PY
+$py "$root/tools/experiments/leg_failures.py" "$work/legs.txt" --csv "$work/legs.csv" > "$work/legs_out.txt"
+grep -q "^5 failed episodes" "$work/legs_out.txt" || { cat "$work/legs_out.txt" >&2; exit 1; }
+$py - "$work/legs.csv" <<'PY'
+import csv, sys
+got = [r["class"] for r in csv.DictReader(open(sys.argv[1]))]
+want = ["upright in the bore", "lying on the table", "lying on the tabletop",
+        "upright where it stood", "held above the table"]
+assert len(got) == len(want) and all(g.startswith(w) for g, w in zip(got, want)), got
+PY
+sed 's/^truncated env 0: .*/truncated env 0: 1 2 3/' "$work/legs.txt" > "$work/legs_bad.txt"
+if $py "$root/tools/experiments/leg_failures.py" "$work/legs_bad.txt" 2> "$work/legs_err.txt"; then
+  echo "FAIL: leg_failures.py read a short observation" >&2; exit 1
+fi
+grep -q "3 values, not leg_assembly's 43" "$work/legs_err.txt" || { cat "$work/legs_err.txt" >&2; exit 1; }
 # strategies_table.py: the best fixed h per sigma, a strategy row, a DEHP run; rows at a
 # sigma outside --sigmas are left out, and --timing's ms/episode replaces the rows' own.
 st=$work/st
