@@ -39,10 +39,10 @@
 #      POLICY_ONLY=1 stops after the frozen base policy (steps 1-2).
 #      SEGMENTS: the pretraining's warm restarts past the policy config's total steps
 #      (--resume --steps=N for each N in turn, as Table 1's p512 went to 240k); default
-#      none for bimanual, 120000,180000,240000 for both leg_assembly levels (60k ->
+#      none for bimanual, 120000,180000 for both leg_assembly levels (60k ->
 #      120k took the medium policy's grasp from 3-20% to 27-40% of 30 tuning episodes,
 #      stop 29, and the low policy's success at h = 8 from 9.3% to 19.3% of 300, stop
-#      30; Table 1's p512 gained up to 240k and on to 480k). A segment is budgeted
+#      30; 180k took it only to 20.3%, stop 31, so 240k is not run). A segment is budgeted
 #      PRETRAIN_MINUTES for each policy config's worth of steps it adds. The committed frozen policy is
 #      taken as final only when its train_step (dehp inspect) is the last segment's.
 #      DEADLINE (seconds since the epoch; unset: none) is when this machine's session
@@ -82,9 +82,11 @@ case $system in
     train_config=configs/leg_assembly_train.textproto
     hs=1,2,4,8,16,24,32 demos=800 dir=results/leg_assembly
     column=(--column "randomization=$level")
-    # warm restarts (stops 29-30): 60k -> 120k doubled both levels' grasp and the low
-    # level's success; each 60k-step part is one session's start
-    segments=120000,180000,240000
+    # warm restarts (stops 29-31): 60k -> 120k doubled both levels' grasp and the low
+    # level's success; 120k -> 180k took the low level's grasp from 85% to 92% but its
+    # success only from 19.3% to 20.3% (300 tuning episodes, h = 8), so the
+    # parts stop at 180k; each 60k-step part is one session's start
+    segments=120000,180000
     pretrain_minutes=120 ;;
   *)
     echo "usage: system_study.sh bimanual_insertion|leg_assembly_low|leg_assembly_med [RUN]" >&2
