@@ -361,12 +361,11 @@ grep -q EDITED "$fake/ran.txt" && { echo "FAIL: the edited working-tree script r
 [[ $(grep -c "^table1_dehp " "$fake/ran.txt") == 8 ]] && grep -q "^table1_dehp warm_h3 p512x240k 0 1$" "$fake/ran.txt" &&
   grep -q "^table1_dehp no_warmup p512x240k 0.1 1$" "$fake/ran.txt" ||
   { echo "FAIL: the four ablations at sigma 0 and 0.1:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
-# the base policies, then leg_assembly low, bimanual and leg_assembly medium (their
-# policies are pretrained by then) before the sigma 0.1 ablations, the wall-time pass
-# after them, the table again (strategies.sh --table-only), then the demonstration-scale
-# study
+# the sigma 0.1 ablations, the wall-time pass after them and the table again
+# (strategies.sh --table-only), then the base policies, bimanual, leg_assembly low and
+# medium (their policies are pretrained by then), then the demonstration-scale study
 [[ $(grep -v EDITED "$fake/ran.txt" | cut -d' ' -f1,2 | sed 's|/[^ ]*/||' | tr '\n' ';') == \
-   "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;system_study policy_only;system_study policy_only;system_study policy_only;system_study leg_assembly_low;system_study bimanual_insertion;system_study leg_assembly_med;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;demo_scale;" ]] ||
+   "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;system_study policy_only;system_study policy_only;system_study policy_only;system_study bimanual_insertion;system_study leg_assembly_low;system_study leg_assembly_med;demo_scale;" ]] ||
   { echo "FAIL: the order of the steps:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 grep -q "^strategies [^ ]*/strategies.sh --table-only p512x240k$" "$fake/ran.txt" ||
   { echo "FAIL: the timing step's table is not --table-only:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
@@ -378,7 +377,7 @@ grep -q "queue: demo_scale failed with status 3" "$work/queue.txt" &&
   grep -q "queue: leg_med done" "$work/queue.txt" ||
   { echo "FAIL: the queue did not stop at the failing step" >&2; cat "$work/queue.txt" >&2; exit 1; }
 # FIRST_STEP skips the earlier steps; a failing step in the middle stops the queue
-# (bimanual and leg_med, after it, do not run); an unknown step is refused.
+# (leg_med and demo_scale, after it, do not run); an unknown step is refused.
 cat > "$fake/tools/experiments/system_study.sh" <<'SH'
 #!/usr/bin/env bash
 echo "system_study $*" >> "$DEHP_ROOT/ran.txt"
@@ -403,11 +402,11 @@ exit 75
 SH
 printf '#!/usr/bin/env bash\n' > "$fake/tools/experiments/demo_scale.sh"
 rm -f "$fake/ran.txt"
-DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" leg_low \
+DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh" bimanual \
   > "$work/queue_def.txt" 2>&1 || { echo "FAIL: deferred steps stopped the queue" >&2; cat "$work/queue_def.txt" >&2; exit 1; }
-grep -q "queue: bimanual deferred" "$work/queue_def.txt" && grep -q "queue: ablations_s01 done" "$work/queue_def.txt" &&
+grep -q "queue: bimanual deferred" "$work/queue_def.txt" && grep -q "queue: leg_low deferred" "$work/queue_def.txt" &&
   grep -q "queue: demo_scale done" "$work/queue_def.txt" &&
-  grep -q "queue: all steps done but 3 deferred: leg_low bimanual leg_med" "$work/queue_def.txt" &&
+  grep -q "queue: all steps done but 3 deferred: bimanual leg_low leg_med" "$work/queue_def.txt" &&
   grep -q "^system_study leg_assembly_med$" "$fake/ran.txt" ||
   { echo "FAIL: the deferred steps:" >&2; cat "$work/queue_def.txt" "$fake/ran.txt" >&2; exit 1; }
 # One queue per LOGDIR: a second one, while the lock is held, runs nothing, and

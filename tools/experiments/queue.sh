@@ -19,23 +19,21 @@
 #                (strategies.sh p512x240k; finished cells are skipped)
 #   ablations    issue 14: the four DEHP ablations at sigma 0, training run 1
 #                (table1_dehp.sh p512x240k 0 1 with ABLATION=...)
+#   ablations_s01  issue 14: the same four ablations at sigma 0.1 (~1.7 h each)
+#   timing       issue 14: the wall-time pass over every row of the strategy table,
+#                the ablations at both sigma included (strategies_timing.sh
+#                --if-incomplete, nothing else of the queue beside it), then the table
+#                with its ms/episode column (strategies.sh --table-only: no cell is run).
+#                Issue 14's last ~3.5 h come first (stop 31): it is the issue nearest
+#                to closing, and issue 15's runs are ~20 h either way.
 #   policies     issue 15: the base policies of bimanual and of both leg_assembly levels
 #                (system_study.sh with POLICY_ONLY=1), whose resume state cannot be
 #                carried over a session's end: each one only when it fits before
 #                DEADLINE, else deferred to the next queue run (early in the queue, so
 #                that it meets a session's start, where the time is)
-#   leg_low      issue 15 item 2 (system_study.sh leg_assembly_low)
 #   bimanual     issue 15 item 1 (system_study.sh bimanual_insertion)
+#   leg_low      issue 15 item 2 (system_study.sh leg_assembly_low)
 #   leg_med      issue 15 item 2 (system_study.sh leg_assembly_med)
-#                These three (sweep and DEHP, ~1-3 h each once their policies exist)
-#                come before the ~8 h of sigma 0.1 ablations, so that issue 15's
-#                risks show early; leg_low first, as it is the one system with a
-#                base policy and no measurement yet (its sweep, ~1 h).
-#   ablations_s01  issue 14: the same four ablations at sigma 0.1 (~2 h each)
-#   timing       issue 14: the wall-time pass over every row of the strategy table,
-#                the ablations at both sigma included (strategies_timing.sh
-#                --if-incomplete, nothing else of the queue beside it), then the table
-#                with its ms/episode column (strategies.sh --table-only: no cell is run)
 #   demo_scale   issue 15 item 3 (demo_scale.sh)
 # The queue first copies the step scripts (tools/experiments/*.sh) to a private
 # directory and runs them from there, so that editing or checking out the working
@@ -56,7 +54,7 @@
 #      ...) are unset: a queue runs the real experiments.
 set -euo pipefail
 
-steps=(strategies ablations policies leg_low bimanual leg_med ablations_s01 timing demo_scale)
+steps=(strategies ablations ablations_s01 timing policies bimanual leg_low leg_med demo_scale)
 strategies=(speed_cut temporal_ensemble similarity entropy queue bid)
 
 # Runs (or, with --list, prints) one command of a step.
