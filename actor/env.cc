@@ -16,6 +16,7 @@ void Env::Reset(Rng* rng, float* obs) {
   env_->Reset(rng);
   t_ = 0;
   env_->Observe(obs);
+  last_obs_.assign(obs, obs + task_->spec().obs_dim);
 }
 
 StepResult Env::Step(const float* action, Rng* rng, float* obs) {
@@ -33,11 +34,13 @@ StepResult Env::Step(const float* action, Rng* rng, float* obs) {
   StepResult r;
   r.stages_done = env_->StagesDone();
   if (FatalWarningCount(env_->data()) != warnings_before) {
+    std::copy(last_obs_.begin(), last_obs_.end(), obs);  // see env.h
     r.truncated = true;
     r.warning = true;
     ++warning_episodes_;
     return r;
   }
+  last_obs_.assign(obs, obs + spec.obs_dim);
   if (r.stages_done >= spec.num_stages) {
     r.reward = 1.0f;
     r.terminated = true;

@@ -1,7 +1,11 @@
 // Gymnasium-like wrapper over a TaskEnv: reset -> obs; step(action) -> obs,
 // reward, terminated, truncated, info (stages). Adds the execution-time action
 // noise from the env's own RNG, enforces the time limit and turns MuJoCo
-// warnings (bad qpos/qvel/qacc, full contact buffers) into a truncation.
+// warnings (bad qpos/qvel/qacc, full contact buffers) into a truncation. The
+// state after such a warning is not the task's (MuJoCo may have reset it, or it
+// holds the blown-up values), so that step reports the last observation before
+// it: a truncated transition bootstraps from a state the episode really reached,
+// and no peer ever sees a blown-up observation.
 //
 // Thread-safety: an Env is not thread-safe; one thread uses it at a time.
 // Different Envs of one Task may step on different threads at once (the
@@ -37,6 +41,7 @@ class Env {
   // owns and keeps for the step noise, see Step). Writes the first obs.
   void Reset(Rng* rng, float* obs);
   // Executes one action: noise from rng, clip to [-1, 1], one control step.
+  // Writes the obs after it, or after a MuJoCo warning the obs before it.
   StepResult Step(const float* action, Rng* rng, float* obs);
 
   int t() const { return t_; }
@@ -52,6 +57,7 @@ class Env {
   int t_ = 0;
   int64_t warning_episodes_ = 0;
   std::vector<float> noisy_;
+  std::vector<float> last_obs_;  // the latest observation written (Reset or Step)
 };
 
 }  // namespace dehp::actor

@@ -196,9 +196,16 @@ TEST_P(TaskContractTest, NonFiniteActionTruncatesTheEpisodeAsAWarning) {
   std::vector<float> bad(task_->spec().action_dim, std::numeric_limits<float>::quiet_NaN());
   Rng rng(1, 0);
   env.Reset(&rng, obs.data());
-  const StepResult r = env.Step(bad.data(), &rng, obs.data());
+  // One good step first, so that the obs before the warning is not the reset's.
+  std::vector<float> zero(task_->spec().action_dim, 0.0f);
+  env.Step(zero.data(), &rng, obs.data());
+  const std::vector<float> before = obs;
+  std::vector<float> out(obs.size(), -12345.0f);  // a caller's buffer need not hold the obs
+  const StepResult r = env.Step(bad.data(), &rng, out.data());
   EXPECT_TRUE(r.truncated);
   EXPECT_TRUE(r.warning);
+  // The blown-up (or MuJoCo-reset) state is not reported: the last real obs is.
+  EXPECT_EQ(out, before);
   EXPECT_FALSE(r.success);
   EXPECT_EQ(r.reward, 0.0f);
   EXPECT_EQ(env.warning_episodes(), 1);
