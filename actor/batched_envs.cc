@@ -71,6 +71,10 @@ void BatchedEnvs::Step() {
   total_steps_ += num_active();
 }
 
+void BatchedEnvs::SetObservationBounds(const std::vector<float>& lo, const std::vector<float>& hi) {
+  for (auto& e : envs_) e->SetObservationBounds(lo, hi);
+}
+
 int BatchedEnvs::num_active() const {
   int n = 0;
   for (char a : active_) n += a;

@@ -32,6 +32,8 @@ class BatchedEnvs {
 
   // Resets every env (in parallel) and clears every queue.
   void ResetAll();
+  // Env::SetObservationBounds on every env.
+  void SetObservationBounds(const std::vector<float>& lo, const std::vector<float>& hi);
 
   int size() const { return static_cast<int>(envs_.size()); }
   const TaskSpec& spec() const { return task_->spec(); }

@@ -1,6 +1,9 @@
 #include "actor/env.h"
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <utility>
 
 #include "actor/mujoco_util.h"
 
@@ -19,6 +22,17 @@ void Env::Reset(Rng* rng, float* obs) {
   last_obs_.assign(obs, obs + task_->spec().obs_dim);
 }
 
+void Env::SetObservationBounds(std::vector<float> lo, std::vector<float> hi) {
+  const size_t n = static_cast<size_t>(task_->spec().obs_dim);
+  if (lo.size() != n || hi.size() != n) {
+    std::fprintf(stderr, "Env::SetObservationBounds: %zu / %zu bounds for %zu obs dimensions\n",
+                 lo.size(), hi.size(), n);
+    std::abort();  // a programming error
+  }
+  obs_lo_ = std::move(lo);
+  obs_hi_ = std::move(hi);
+}
+
 StepResult Env::Step(const float* action, Rng* rng, float* obs) {
   const TaskSpec& spec = task_->spec();
   for (int i = 0; i < spec.action_dim; ++i) {
@@ -33,7 +47,11 @@ StepResult Env::Step(const float* action, Rng* rng, float* obs) {
 
   StepResult r;
   r.stages_done = env_->StagesDone();
-  if (FatalWarningCount(env_->data()) != warnings_before) {
+  bool blown_up = false;
+  for (size_t i = 0; i < obs_lo_.size(); ++i) {
+    if (!(obs[i] >= obs_lo_[i] && obs[i] <= obs_hi_[i])) blown_up = true;
+  }
+  if (blown_up || FatalWarningCount(env_->data()) != warnings_before) {
     std::copy(last_obs_.begin(), last_obs_.end(), obs);  // see env.h
     r.truncated = true;
     r.warning = true;

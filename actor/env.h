@@ -44,6 +44,12 @@ class Env {
   // Writes the obs after it, or after a MuJoCo warning the obs before it.
   StepResult Step(const float* action, Rng* rng, float* obs);
 
+  // From the next step on, an observation outside [lo, hi] (one entry per obs
+  // dimension; common/dehp/obs_bounds.h) ends the episode as a MuJoCo warning
+  // does: a state the simulation blew up into without MuJoCo noticing (a body
+  // at ~1000 m/s). Empty (the default): unchecked.
+  void SetObservationBounds(std::vector<float> lo, std::vector<float> hi);
+
   int t() const { return t_; }
   const Task& task() const { return *task_; }
   const TaskEnv& task_env() const { return *env_; }
@@ -58,6 +64,7 @@ class Env {
   int64_t warning_episodes_ = 0;
   std::vector<float> noisy_;
   std::vector<float> last_obs_;  // the latest observation written (Reset or Step)
+  std::vector<float> obs_lo_, obs_hi_;
 };
 
 }  // namespace dehp::actor

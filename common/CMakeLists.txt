@@ -26,6 +26,7 @@ add_library(dehp_common
   dehp/distributional_critic.cc
   dehp/execution_horizon_head.cc
   dehp/episode_tally.cc
+  dehp/obs_bounds.cc
   dehp/head_checkpoint.cc
   dehp/task_setup.cc
   dehp/transition_codec.cc

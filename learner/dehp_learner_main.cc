@@ -28,6 +28,7 @@
 #include "absl/synchronization/notification.h"
 #include "absl/time/clock.h"
 #include "common/crc32c.h"
+#include "common/dehp/obs_bounds.h"
 #include "common/dehp/task_setup.h"
 #include "common/dehp/train_config.h"
 #include "common/diffusion/policy_checkpoint.h"
@@ -407,7 +408,7 @@ absl::Status Run() {
   so.shape.max_steps = spec.max_steps;
   so.shape.reward_min = spec.reward_min;
   so.shape.reward_max = spec.reward_max;
-  service::SetValueBounds(policy.norm_stats(), 10.0, &so.shape);
+  service::SetValueBounds(policy.norm_stats(), dehp::kSaneObsMargin, &so.shape);
   so.base_policy_crc32c = policy_crc;
   so.train_config = tc;
   so.gamma = (*learner)->ppo().gamma();

@@ -11,6 +11,7 @@
 #include "absl/time/clock.h"
 #include "actor/client/iteration_collector.h"
 #include "common/dehp/episode_tally.h"
+#include "common/dehp/obs_bounds.h"
 #include "common/dehp/train_config.h"
 #include "common/diffusion/policy_checkpoint.h"
 #include "common/log.h"
@@ -248,6 +249,10 @@ absl::Status DehpActor::AsyncLoop(const v1::RegisterResponse& reg, WeightsSubscr
     const uint64_t seed = ActorIterationSeed(tc.seed(), options_.actor_id, -1);
     envs_ = std::make_unique<BatchedEnvs>(task_, tc.envs(), seed, task_->config().action_noise(),
                                           pool_);
+    // an env that blows up ends its episode, rather than send what the learner refuses
+    const ObsBounds b =
+        SaneObsBounds(policy_->obs_normalizer().min(), policy_->obs_normalizer().max());
+    envs_->SetObservationBounds(b.lo, b.hi);
     rollout_ = std::make_unique<Rollout>(envs_.get(), policy_, pool_, seed, reg.gamma());
     rollout_->Reset();
   }

@@ -2,6 +2,7 @@
 
 #include "actor/batched_envs.h"
 #include "common/crc32c.h"
+#include "common/dehp/obs_bounds.h"
 
 namespace dehp::actor {
 
@@ -9,6 +10,9 @@ CollectedIteration CollectIteration(const Task& task, const diffusion::Diffusion
                                     HorizonPolicy* horizon, ThreadPool* pool,
                                     const CollectOptions& o) {
   BatchedEnvs envs(&task, o.envs, o.seed, task.config().action_noise(), pool);
+  // an env that blows up ends its episode, rather than send what the learner refuses
+  const ObsBounds b = SaneObsBounds(policy.obs_normalizer().min(), policy.obs_normalizer().max());
+  envs.SetObservationBounds(b.lo, b.hi);
   Rollout rollout(&envs, &policy, pool, o.seed, o.gamma);
   rollout.Reset();
   CollectedIteration out;

@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "common/dehp/obs_bounds.h"
 
 namespace dehp::service {
 namespace {
@@ -144,19 +147,12 @@ absl::Status ValidateSummary(const v1::IterationSummary& s, const TransitionShap
 }  // namespace
 
 void SetValueBounds(const v1::NormStats& norm, double margin, TransitionShape* shape) {
-  // Raw units (m, rad, m/s). The demonstrations can span a sliver of what a
-  // rollout reaches: a quaternion component that is -0.99 in every demo is
-  // +0.4 after a sign flip, a tumbling peg spins fast. Only the absurd is
-  // refused.
-  constexpr double kObsSlack = 100.0;
-  const int n = norm.obs_min_size();
-  shape->obs_lo.resize(n);
-  shape->obs_hi.resize(n);
-  for (int i = 0; i < n; ++i) {
-    const double lo = norm.obs_min(i), hi = norm.obs_max(i), range = hi - lo;
-    shape->obs_lo[i] = static_cast<float>(lo - margin * range - kObsSlack);
-    shape->obs_hi[i] = static_cast<float>(hi + margin * range + kObsSlack);
-  }
+  // common/dehp/obs_bounds.h: the rule an actor's envs also end episodes by
+  const std::vector<float> min(norm.obs_min().begin(), norm.obs_min().end());
+  const std::vector<float> max(norm.obs_max().begin(), norm.obs_max().end());
+  ObsBounds b = SaneObsBounds(min, max, margin);
+  shape->obs_lo = std::move(b.lo);
+  shape->obs_hi = std::move(b.hi);
   shape->chunk_bound = 4.0f;
 }
 

@@ -13,6 +13,7 @@
 
 #include "actor/env.h"
 #include "actor/task.h"
+#include "common/dehp/obs_bounds.h"
 #include "common/rng.h"
 #include "gtest/gtest.h"
 #include "tests/actor/task_test_util.h"
@@ -209,6 +210,40 @@ TEST_P(TaskContractTest, NonFiniteActionTruncatesTheEpisodeAsAWarning) {
   EXPECT_FALSE(r.success);
   EXPECT_EQ(r.reward, 0.0f);
   EXPECT_EQ(env.warning_episodes(), 1);
+}
+
+TEST_P(TaskContractTest, AnObservationPastItsBoundsEndsTheEpisodeAsAWarning) {
+  Env env(task_.get(), 0.0);
+  const int n = task_->spec().obs_dim;
+  std::vector<float> obs(n);
+  Rng rng(1, 0);
+  env.Reset(&rng, obs.data());
+  std::vector<float> zero(task_->spec().action_dim, 0.0f);
+  env.Step(zero.data(), &rng, obs.data());
+  // Bounds that the current obs is just inside and a moving arm leaves at once.
+  const std::vector<float> before = obs;
+  env.SetObservationBounds(before, before);
+  std::vector<float> push(task_->spec().action_dim, 1.0f);
+  std::vector<float> out(n, -12345.0f);
+  const StepResult r = env.Step(push.data(), &rng, out.data());
+  EXPECT_TRUE(r.truncated);
+  EXPECT_TRUE(r.warning);
+  EXPECT_EQ(out, before);  // the last observation inside them
+  EXPECT_EQ(env.warning_episodes(), 1);
+  // Wide bounds change nothing.
+  Env free_env(task_.get(), 0.0);
+  free_env.Reset(&rng, obs.data());
+  free_env.SetObservationBounds(std::vector<float>(n, -1e6f), std::vector<float>(n, 1e6f));
+  EXPECT_FALSE(free_env.Step(push.data(), &rng, obs.data()).warning);
+}
+
+TEST(SaneObsBoundsTest, WidensTheDemoRangeByTheMarginAndTheSlack) {
+  const ObsBounds b = SaneObsBounds({0.0f, -1.0f}, {1.0f, 1.0f}, 10.0);
+  ASSERT_EQ(b.lo.size(), 2u);
+  EXPECT_FLOAT_EQ(b.lo[0], -10.0f - kSaneObsSlack);
+  EXPECT_FLOAT_EQ(b.hi[0], 11.0f + kSaneObsSlack);
+  EXPECT_FLOAT_EQ(b.lo[1], -21.0f - kSaneObsSlack);
+  EXPECT_FLOAT_EQ(b.hi[1], 21.0f + kSaneObsSlack);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllTasks, TaskContractTest, ::testing::ValuesIn(kCases),
