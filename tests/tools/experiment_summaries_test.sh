@@ -130,6 +130,22 @@ assert rows["best_fixed"]["ms_per_episode"] == "100.0"
 assert rows["dehp_sampled"]["ms_per_episode"] == "70.0", rows["dehp_sampled"]
 assert abs(float(rows["dehp_sampled"]["stage2_attempt"]) - 0.8 / 0.95) < 1e-3
 PY
+grep -q "from one timing pass" "$st/out/table.md" || { echo "FAIL: a one-round pass not named so" >&2; exit 1; }
+# a pass of 3 rounds: the markdown gives each row's median ratio to the best fixed h and says
+# what the figure is
+{
+  echo "sigma,strategy,params,episodes,threads,ms_per_episode,calls_per_episode,load_before,load_after,rounds,ms_min,ms_max,ratio_to_best_fixed"
+  echo "0,best_fixed,h=3,30,1,100.00,150,0.1,0.1,3,90.00,130.00,1.000"
+  echo "0,speed_cut,fraction=0.5,30,1,80.00,120,0.1,0.1,3,70.00,90.00,0.812"
+  echo "0,dehp_sampled,,30,1,70.00,130,0.1,0.1,3,60.00,75.00,0.705"
+} > "$st/timing_r.csv"
+$py "$root/tools/experiments/strategies_table.py" --sweep "$st/sweep.csv" --strategies "$st/final.csv" \
+  --seed 7001 --dehp "$st/runs/p_s0_r1/eval_sampled.json" --timing "$st/timing_r.csv" --out "$st/out_r" > /dev/null
+grep -q "| 70.0 (0.70x) |" "$st/out_r/table.md" && grep -q "| 100.0 (1.00x) |" "$st/out_r/table.md" &&
+  grep -q "the median of 3 rounds" "$st/out_r/table.md" ||
+  { echo "FAIL: the rounds' ratios are not in table.md" >&2; cat "$st/out_r/table.md" >&2; exit 1; }
+grep -q "^0,dehp_sampled,.*,130.0,70.0.\?$" "$st/out_r/table.csv" ||
+  { echo "FAIL: table.csv's ms_per_episode is not the median" >&2; cat "$st/out_r/table.csv" >&2; exit 1; }
 # --blend: DEHP run 1's greedy head with blended seams, one row named from its file
 mkdir -p "$st/blend"
 cat > "$st/blend/final_w0.3_s0.json" <<'JSON'
@@ -242,8 +258,9 @@ for a in "$@"; do case $a in --out=*) out=${a#--out=} ;; esac; done
 echo '{"ms_per_episode": 12.5, "calls_per_episode": 100}' > "$out"
 SH
 chmod +x "$work/timing_dehp"
-# IDLE_LOAD high: this machine is busy while tests run, and no row may count as loaded here
-export IDLE_LOAD=1000 WAIT=0
+# IDLE_LOAD high: this machine is busy while tests run, and no row may count as loaded here;
+# one round per pass until the rounds' own case below
+export IDLE_LOAD=1000 WAIT=0 ROUNDS=1
 (cd "$tf" && CALLS=$work/calls.txt DEHP=$work/timing_dehp EPISODES=2 CPU=0 \
   tools/experiments/strategies_timing.sh p > "$work/timing.txt" 2>&1) ||
   { cat "$work/timing.txt" >&2; exit 1; }
@@ -291,6 +308,51 @@ if (cd "$tf" && DEHP=$work/timing_dehp tools/experiments/strategies_timing.sh --
   echo "FAIL: an unknown flag was accepted" >&2; exit 1
 fi
 grep -q "unknown flag '--no-such-flag'" "$work/timing6.txt" || { cat "$work/timing6.txt" >&2; exit 1; }
+# ROUNDS=3 times the whole plan three times, round after round. A fake host gets slower and
+# faster between rounds (the best fixed h takes 10, 30, 20 ms; every other row 20, 60, 50):
+# each row's figure is its median (20 and 50), its range is kept, and ratio_to_best_fixed is
+# the median of the per-round ratios (2, 2, 2.5 -> 2.000), not the ratio of the medians (2.5).
+cat > "$work/rounds_dehp" <<'SH'
+#!/bin/sh
+n=$(($(cat "$COUNT" 2>/dev/null || echo 0) + 1))
+echo $n > "$COUNT"
+round=$(( (n - 1) / 10 % 3 ))  # ten timed rows per round in this plan
+case "$*" in
+  *--strategy=fixed*) ms=$(echo 10 30 20 | cut -d' ' -f$((round + 1))) ;;
+  *) ms=$(echo 20 60 50 | cut -d' ' -f$((round + 1))) ;;
+esac
+for a in "$@"; do case $a in --out=*) out=${a#--out=} ;; esac; done
+echo "{\"ms_per_episode\": $ms, \"calls_per_episode\": 100}" > "$out"
+SH
+chmod +x "$work/rounds_dehp"
+(cd "$tf" && COUNT=$work/count.txt DEHP=$work/rounds_dehp EPISODES=2 CPU=0 ROUNDS=3 \
+  tools/experiments/strategies_timing.sh p > "$work/timing_r.txt" 2>&1) ||
+  { cat "$work/timing_r.txt" >&2; exit 1; }
+[[ $(cat "$work/count.txt") == 30 ]] || { echo "FAIL: 3 rounds did not time 3 x 10 rows" >&2; exit 1; }
+$py - "$tf/results/horizon_strategies/timing_p.csv" <<'PY'
+import csv, sys
+rows = {(r["sigma"], r["strategy"]): r for r in csv.DictReader(open(sys.argv[1]))}
+assert len(rows) == 11, sorted(rows)
+for k in [("0", "best_fixed"), ("0", "fixed"), ("0.1", "best_fixed")]:
+    r = rows[k]
+    assert (r["ms_per_episode"], r["ms_min"], r["ms_max"], r["ratio_to_best_fixed"], r["rounds"]) == \
+        ("20.00", "10.00", "30.00", "1.000", "3"), r
+for k in [("0", "speed_cut"), ("0", "dehp_obs_only_greedy"), ("0.1", "bid")]:
+    r = rows[k]
+    assert (r["ms_per_episode"], r["ms_min"], r["ms_max"], r["ratio_to_best_fixed"]) == \
+        ("50.00", "20.00", "60.00", "2.000"), r
+PY
+# a pass of 3 rounds is complete for ROUNDS=3, not for one round
+(cd "$tf" && COUNT=$work/count.txt DEHP=$work/rounds_dehp EPISODES=2 ROUNDS=3 \
+  tools/experiments/strategies_timing.sh --if-incomplete p > "$work/timing_r2.txt" 2>&1) ||
+  { cat "$work/timing_r2.txt" >&2; exit 1; }
+grep -q "already times all" "$work/timing_r2.txt" && [[ $(cat "$work/count.txt") == 30 ]] ||
+  { echo "FAIL: a 3-round pass was timed again at ROUNDS=3" >&2; cat "$work/timing_r2.txt" >&2; exit 1; }
+(cd "$tf" && COUNT=$work/count.txt DEHP=$work/rounds_dehp EPISODES=2 CPU=0 \
+  tools/experiments/strategies_timing.sh --if-incomplete p > "$work/timing_r3.txt" 2>&1) ||
+  { cat "$work/timing_r3.txt" >&2; exit 1; }
+[[ $(cat "$work/count.txt") == 40 ]] ||
+  { echo "FAIL: a 3-round pass counted as complete for 1 round" >&2; exit 1; }
 # A blended-seams final cell adds its row: run 1's greedy head with --blend_seams=W.
 mkdir -p "$tf/results/horizon_strategies/blend_seams"
 echo '{}' > "$tf/results/horizon_strategies/blend_seams/final_w0.3_s0.json"

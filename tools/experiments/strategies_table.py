@@ -160,11 +160,13 @@ def main():
     rows.sort(key=lambda r: (float(r["sigma"]), r["method"] != "best_fixed",
                              -r["success_mean"]))
     timed = None
+    rounds = 1
     if a.timing:
         timed = {}
         with open(a.timing) as f:
             for t in csv.DictReader(f):
                 timed[(f"{float(t['sigma']):g}", t["strategy"], t["params"])] = t
+        rounds = max(int(t.get("rounds") or 1) for t in timed.values()) if timed else 1
         for r in rows:
             t = timed.get((r["sigma"], r["method"], r["params"]))
             if t is None and any(k[:2] == (r["sigma"], r["method"]) for k in timed):
@@ -172,6 +174,8 @@ def main():
                       f"{r['sigma']} with other knobs than '{r['params']}' (rerun "
                       "strategies_timing.sh); its ms/episode is left empty", file=sys.stderr)
             r["ms_per_episode"] = float(t["ms_per_episode"]) if t else None
+            # older passes (one round) have no ratio column
+            r["ms_ratio"] = float(t["ratio_to_best_fixed"]) if t and t.get("ratio_to_best_fixed") else None
 
     os.makedirs(a.out, exist_ok=True)
     stage_cols = [c for c in COLUMNS if c.endswith("_attempt")]
@@ -193,6 +197,8 @@ def main():
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         ms = "" if r["ms_per_episode"] is None else f"{r['ms_per_episode']:.1f}"
+        if r.get("ms_ratio") is not None:
+            ms += f" ({r['ms_ratio']:.2f}x)"
         st = " | ".join(f"{pct(r[c])}%" if c in r else "" for c in stage_cols)
         lines.append(f"| {r['sigma']} | {r['method']} | {r['params']} | {r['train_runs']} | "
                      f"{pct(r['success_mean'])} ± {pct(r['success_std'])}% | {st} | "
@@ -200,9 +206,15 @@ def main():
     note = (f"\nEvaluation seeds {a.seed}-{a.seed + 2} (1000 episodes each), never used for tuning. ± is "
             "the standard deviation over training runs where there are several, otherwise over the "
             "evaluation seeds. " + (
-                f"ms/episode is wall time per episode from one timing pass ({os.path.basename(a.timing)}: "
-                "every row back to back on one pinned core and one thread, a few episodes each), "
-                "empty where that pass has no row.\n" if timed is not None else
+                (f"ms/episode is wall time per episode from one timing pass ({os.path.basename(a.timing)}: "
+                 "every row back to back on one pinned core and one thread, a few episodes each), "
+                 "empty where that pass has no row.\n" if rounds == 1 else
+                 f"ms/episode is wall time per episode, the median of {rounds} rounds of one timing "
+                 f"pass ({os.path.basename(a.timing)}: each round times every row back to back on "
+                 "one pinned core and one thread, a few episodes each, so that a drift of the "
+                 "shared host's speed spreads over all rows); in brackets, the median over the "
+                 "rounds of its time over the best fixed h's in the same round, the figure to "
+                 "compare rows by. Empty where that pass has no row.\n") if timed is not None else
                 "ms/episode is wall time on the evaluation's threads, empty where the "
                 "binary that made the row did not record it.\n"))
     with open(os.path.join(a.out, "table.md"), "w") as f:

@@ -28,7 +28,12 @@
 #      of the final seeds, and no success figure is read from this pass), WAIT (seconds
 #      --if-incomplete waits for an idle machine, default 1800; then it times anyway, and
 #      the rows taken under load count as missing for the next --if-incomplete),
-#      IDLE_LOAD (the 1-minute load average below which the machine counts as idle, 1.5).
+#      IDLE_LOAD (the 1-minute load average below which the machine counts as idle, 1.5),
+#      ROUNDS (default 3: the whole plan is timed this many times, round after round, so that a
+#      drift of the shared host's speed spreads over every row instead of one block of rows; each
+#      row's ms_per_episode is its median over the rounds, with ms_min and ms_max beside it, and
+#      ratio_to_best_fixed is the median over rounds of its time over the best fixed h's time in
+#      the same round, the figure to compare rows by).
 set -euo pipefail
 usage="usage: strategies_timing.sh [--if-incomplete] POLICY_NAME"
 if_incomplete=0
@@ -43,6 +48,8 @@ for a in "$@"; do
 done
 [[ -n $name ]] || { echo "$usage" >&2; exit 2; }
 wait_max=${WAIT:-1800}
+rounds=${ROUNDS:-3}
+[[ $rounds =~ ^[0-9]+$ && $rounds -ge 1 ]] || { echo "ROUNDS must be a number >= 1" >&2; exit 2; }
 idle=${IDLE_LOAD:-1.5}
 [[ $wait_max =~ ^[0-9]+$ ]] || { echo "WAIT must be a number of seconds" >&2; exit 2; }
 dehp=${DEHP:-build/tools/dehp}
@@ -61,7 +68,7 @@ weak=${WEAK:-results/multi_insertion_t1/checkpoints/p512.ckpt}
 csv=$out/timing_$name.csv
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-echo "sigma,strategy,params,episodes,threads,ms_per_episode,calls_per_episode,load_before,load_after" > "$tmp/timing.csv"
+echo "round,sigma,strategy,params,episodes,threads,ms_per_episode,calls_per_episode,load_before,load_after" > "$tmp/timing.csv"
 
 load1() { cut -d' ' -f1 /proc/loadavg; }
 # time_row SIGMA STRATEGY PARAMS -- dehp eval arguments
@@ -78,16 +85,16 @@ time_row() {
     --out="$tmp/row.json" < /dev/null > "$tmp/row.txt" 2>&1 ||
     { cat "$tmp/row.txt" >&2; echo "strategies_timing.sh: eval failed for $strategy at sigma $sigma" >&2; exit 1; }
   after=$(load1)
-  /usr/bin/python3 - "$tmp/row.json" "$sigma" "$strategy" "$params" "$episodes" "$before" "$after" \
+  /usr/bin/python3 - "$tmp/row.json" "$round" "$sigma" "$strategy" "$params" "$episodes" "$before" "$after" \
     >> "$tmp/timing.csv" <<'PY'
 import json, sys
-path, sigma, strategy, params, episodes, before, after = sys.argv[1:]
+path, round_, sigma, strategy, params, episodes, before, after = sys.argv[1:]
 r = json.load(open(path))
 params = '"' + params.replace('"', '""') + '"' if "," in params else params
-print(f"{sigma},{strategy},{params},{episodes},1,{r['ms_per_episode']:.2f},"
+print(f"{round_},{sigma},{strategy},{params},{episodes},1,{r['ms_per_episode']:.2f},"
       f"{r['calls_per_episode']:.1f},{before},{after}")
 PY
-  echo "[$(date +%T)] sigma $sigma $strategy ${params:-}: $(tail -n 1 "$tmp/timing.csv" | awk -F, '{print $(NF-3)}') ms/episode"
+  echo "[$(date +%T)] round $round/$rounds: sigma $sigma $strategy ${params:-}: $(tail -n 1 "$tmp/timing.csv" | awk -F, '{print $(NF-3)}') ms/episode"
 }
 
 # The plan, one row per line: sigma, strategy, params, then each dehp eval argument, separated
@@ -146,10 +153,11 @@ done
 # --if-incomplete: every planned (sigma, strategy, params) already has a row in the CSV, at
 # this many episodes and taken on an idle machine
 if ((if_incomplete)) && [[ -f $csv ]] &&
-    /usr/bin/python3 - "$csv" "$plan" "$episodes" "$idle" <<'PY'
+    /usr/bin/python3 - "$csv" "$plan" "$episodes" "$idle" "$rounds" <<'PY'
 import csv, sys
 have = {(f"{float(r['sigma']):g}", r["strategy"], r["params"]) for r in csv.DictReader(open(sys.argv[1]))
-        if int(r["episodes"]) == int(sys.argv[3]) and float(r["load_before"]) < float(sys.argv[4])}
+        if int(r["episodes"]) == int(sys.argv[3]) and float(r["load_before"]) < float(sys.argv[4])
+        and int(r.get("rounds") or 1) == int(sys.argv[5])}
 want = [(f"{float(f[0]):g}", f[1], f[2])
         for f in (l.split("|") for l in open(sys.argv[2]).read().splitlines())]
 missing = [w for w in want if w not in have]
@@ -171,19 +179,49 @@ if ((if_incomplete)); then
   done
 fi
 
-while IFS='|' read -r -a f; do
-  sigma=${f[0]} strategy=${f[1]} params=${f[2]}
-  if [[ ${f[3]} == same-as-best_fixed ]]; then  # the row just timed
-    grep "^$sigma,best_fixed," "$tmp/timing.csv" | sed 's/,best_fixed,/,fixed,/' >> "$tmp/timing.csv"
-    continue
-  fi
-  time_row "$sigma" "$strategy" "$params" -- "${f[@]:3}"
-done < "$plan"
+for ((round = 1; round <= rounds; round++)); do
+  while IFS='|' read -r -a f; do
+    sigma=${f[0]} strategy=${f[1]} params=${f[2]}
+    if [[ ${f[3]} == same-as-best_fixed ]]; then  # the row just timed
+      grep "^$round,$sigma,best_fixed," "$tmp/timing.csv" | sed 's/,best_fixed,/,fixed,/' >> "$tmp/timing.csv"
+      continue
+    fi
+    time_row "$sigma" "$strategy" "$params" -- "${f[@]:3}"
+  done < "$plan"
+done
+# one row per planned row, in the plan's order: the median over the rounds, its range, the
+# worst load seen, and the median ratio to the best fixed h of the same sigma and round
+/usr/bin/python3 - "$tmp/timing.csv" "$rounds" > "$tmp/summary.csv" <<'PY'
+import csv, statistics, sys
+raw = list(csv.DictReader(open(sys.argv[1])))
+rounds = int(sys.argv[2])
+key = lambda r: (r["sigma"], r["strategy"], r["params"])
+order, by = [], {}
+for r in raw:
+    if key(r) not in by:
+        order.append(key(r))
+    by.setdefault(key(r), {})[r["round"]] = r
+w = csv.writer(sys.stdout, lineterminator="\n")
+w.writerow(["sigma", "strategy", "params", "episodes", "threads", "ms_per_episode",
+            "calls_per_episode", "load_before", "load_after", "rounds", "ms_min", "ms_max",
+            "ratio_to_best_fixed"])
+for k in order:
+    rs = by[k]
+    assert len(rs) == rounds, (k, sorted(rs))
+    base = by[(k[0], "best_fixed", next(b[2] for b in order if b[0] == k[0] and b[1] == "best_fixed"))]
+    ms = [float(r["ms_per_episode"]) for r in rs.values()]
+    ratio = [float(rs[i]["ms_per_episode"]) / float(base[i]["ms_per_episode"]) for i in rs]
+    first = rs["1"]
+    w.writerow([*k, first["episodes"], first["threads"], f"{statistics.median(ms):.2f}",
+                first["calls_per_episode"], max(float(r["load_before"]) for r in rs.values()),
+                max(float(r["load_after"]) for r in rs.values()), rounds, f"{min(ms):.2f}",
+                f"{max(ms):.2f}", f"{statistics.median(ratio):.3f}"])
+PY
 mkdir -p "$out"
-cp "$tmp/timing.csv" "$csv.tmp"
+cp "$tmp/summary.csv" "$csv.tmp"
 mv "$csv.tmp" "$csv"
-echo "wrote $csv ($(($(wc -l < "$csv") - 1)) rows; $episodes episodes each, one thread on core $cpu)"
-loaded=$(awk -F, -v m="$idle" 'NR > 1 && $(NF-1) >= m' "$csv" | wc -l)
+echo "wrote $csv ($(($(wc -l < "$csv") - 1)) rows; $episodes episodes each, the median of $rounds rounds, one thread on core $cpu)"
+loaded=$(awk -F, -v m="$idle" 'NR > 1 && $(NF-5) >= m' "$csv" | wc -l)  # load_before
 if ((loaded)); then
   echo "warning: $loaded row(s) began at a load average of $idle or more: their figures are not from an idle machine, and --if-incomplete will time the pass again" >&2
 fi
