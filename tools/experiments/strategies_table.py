@@ -166,7 +166,7 @@ def main():
         with open(a.timing) as f:
             for t in csv.DictReader(f):
                 timed[(f"{float(t['sigma']):g}", t["strategy"], t["params"])] = t
-        rounds = max(int(t.get("rounds") or 1) for t in timed.values()) if timed else 1
+        rounds = max((int(t.get("rounds") or 1) for t in timed.values()), default=1)
         for r in rows:
             t = timed.get((r["sigma"], r["method"], r["params"]))
             if t is None and any(k[:2] == (r["sigma"], r["method"]) for k in timed):

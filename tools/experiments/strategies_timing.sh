@@ -151,7 +151,7 @@ PY
 done
 
 # --if-incomplete: every planned (sigma, strategy, params) already has a row in the CSV, at
-# this many episodes and taken on an idle machine
+# this many episodes and rounds, and taken on an idle machine
 if ((if_incomplete)) && [[ -f $csv ]] &&
     /usr/bin/python3 - "$csv" "$plan" "$episodes" "$idle" "$rounds" <<'PY'
 import csv, sys
@@ -205,10 +205,11 @@ w = csv.writer(sys.stdout, lineterminator="\n")
 w.writerow(["sigma", "strategy", "params", "episodes", "threads", "ms_per_episode",
             "calls_per_episode", "load_before", "load_after", "rounds", "ms_min", "ms_max",
             "ratio_to_best_fixed"])
+best = {k[0]: by[k] for k in order if k[1] == "best_fixed"}  # per sigma, by round
 for k in order:
     rs = by[k]
     assert len(rs) == rounds, (k, sorted(rs))
-    base = by[(k[0], "best_fixed", next(b[2] for b in order if b[0] == k[0] and b[1] == "best_fixed"))]
+    base = best[k[0]]
     ms = [float(r["ms_per_episode"]) for r in rs.values()]
     ratio = [float(rs[i]["ms_per_episode"]) / float(base[i]["ms_per_episode"]) for i in rs]
     first = rs["1"]
