@@ -425,9 +425,10 @@ grep -q EDITED "$fake/ran.txt" && { echo "FAIL: the edited working-tree script r
   { echo "FAIL: the four ablations at sigma 0 and 0.1:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 # the sigma 0.1 ablations, the wall-time pass after them and the table again
 # (strategies.sh --table-only), then the base policies, bimanual, leg_assembly low and
-# medium (their policies are pretrained by then), then the demonstration-scale study
+# medium (their policies are pretrained by then), bimanual's training runs 2 and 3, then
+# the demonstration-scale study
 [[ $(grep -v EDITED "$fake/ran.txt" | cut -d' ' -f1,2 | sed 's|/[^ ]*/||' | tr '\n' ';') == \
-   "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;system_study policy_only;system_study policy_only;system_study policy_only;system_study bimanual_insertion;system_study leg_assembly_low;system_study leg_assembly_med;demo_scale;" ]] ||
+   "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;system_study policy_only;system_study policy_only;system_study policy_only;system_study bimanual_insertion;system_study leg_assembly_low;system_study leg_assembly_med;system_study bimanual_insertion;system_study bimanual_insertion;demo_scale;" ]] ||
   { echo "FAIL: the order of the steps:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 grep -q "^strategies [^ ]*/strategies.sh --table-only p512x240k$" "$fake/ran.txt" ||
   { echo "FAIL: the timing step's table is not --table-only:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
@@ -468,8 +469,9 @@ DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh
   > "$work/queue_def.txt" 2>&1 || { echo "FAIL: deferred steps stopped the queue" >&2; cat "$work/queue_def.txt" >&2; exit 1; }
 grep -q "queue: bimanual deferred" "$work/queue_def.txt" && grep -q "queue: leg_low deferred" "$work/queue_def.txt" &&
   grep -q "queue: demo_scale done" "$work/queue_def.txt" &&
-  grep -q "queue: all steps done but 3 deferred: bimanual leg_low leg_med" "$work/queue_def.txt" &&
-  grep -q "^system_study leg_assembly_med$" "$fake/ran.txt" ||
+  grep -q "queue: all steps done but 4 deferred: bimanual leg_low leg_med bimanual_runs" "$work/queue_def.txt" &&
+  grep -q "^system_study leg_assembly_med$" "$fake/ran.txt" &&
+  grep -q "^system_study bimanual_insertion 2$" "$fake/ran.txt" && ! grep -q "^system_study bimanual_insertion 3$" "$fake/ran.txt" ||
   { echo "FAIL: the deferred steps:" >&2; cat "$work/queue_def.txt" "$fake/ran.txt" >&2; exit 1; }
 # One queue per LOGDIR: a second one, while the lock is held, runs nothing, and
 # leaves a stop request meant for the running queue in place.

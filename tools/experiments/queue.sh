@@ -34,6 +34,9 @@
 #   bimanual     issue 15 item 1 (system_study.sh bimanual_insertion)
 #   leg_low      issue 15 item 2 (system_study.sh leg_assembly_low)
 #   leg_med      issue 15 item 2 (system_study.sh leg_assembly_med)
+#   bimanual_runs  issue 15 item 1: DEHP training runs 2 and 3 on bimanual, for the
+#                variance over training runs (system_study.sh bimanual_insertion 2, 3;
+#                ~2.7 h each; the table gathers every run)
 #   demo_scale   issue 15 item 3 (demo_scale.sh)
 # The queue first copies the step scripts (tools/experiments/*.sh) to a private
 # directory and runs them from there, so that editing or checking out the working
@@ -54,7 +57,7 @@
 #      ...) are unset: a queue runs the real experiments.
 set -euo pipefail
 
-steps=(strategies ablations ablations_s01 timing policies bimanual leg_low leg_med demo_scale)
+steps=(strategies ablations ablations_s01 timing policies bimanual leg_low leg_med bimanual_runs demo_scale)
 strategies=(speed_cut temporal_ensemble similarity entropy queue bid)
 
 # Runs (or, with --list, prints) one command of a step.
@@ -96,6 +99,10 @@ step_bimanual() { go "$snap/system_study.sh" bimanual_insertion; }
 step_demo_scale() { ABLATION= go "$snap/demo_scale.sh"; }
 step_leg_low() { go "$snap/system_study.sh" leg_assembly_low; }
 step_leg_med() { go "$snap/system_study.sh" leg_assembly_med; }
+step_bimanual_runs() {
+  go "$snap/system_study.sh" bimanual_insertion 2 || return
+  go "$snap/system_study.sh" bimanual_insertion 3
+}
 
 # The whole queue is one function, read by bash before it runs: an edit of this
 # file while it runs changes nothing.
