@@ -428,7 +428,7 @@ grep -q EDITED "$fake/ran.txt" && { echo "FAIL: the edited working-tree script r
 # medium (their policies are pretrained by then), bimanual's training runs 2 and 3, then
 # the demonstration-scale study
 [[ $(grep -v EDITED "$fake/ran.txt" | cut -d' ' -f1,2 | sed 's|/[^ ]*/||' | tr '\n' ';') == \
-   "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;system_study policy_only;system_study policy_only;system_study policy_only;system_study bimanual_insertion;system_study leg_assembly_low;system_study leg_assembly_med;system_study bimanual_insertion;system_study bimanual_insertion;demo_scale;" ]] ||
+   "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;system_study policy_only;system_study policy_only;system_study policy_only;system_study bimanual_insertion;system_study leg_assembly_low;system_study leg_assembly_med;system_study bimanual_insertion;system_study bimanual_insertion;system_study leg_assembly_low;system_study leg_assembly_low;demo_scale;" ]] ||
   { echo "FAIL: the order of the steps:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 grep -q "^strategies [^ ]*/strategies.sh --table-only p512x240k$" "$fake/ran.txt" ||
   { echo "FAIL: the timing step's table is not --table-only:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
@@ -469,9 +469,10 @@ DEHP=$work/fake_dehp LOGDIR=$work TMPDIR=$work "$fake/tools/experiments/queue.sh
   > "$work/queue_def.txt" 2>&1 || { echo "FAIL: deferred steps stopped the queue" >&2; cat "$work/queue_def.txt" >&2; exit 1; }
 grep -q "queue: bimanual deferred" "$work/queue_def.txt" && grep -q "queue: leg_low deferred" "$work/queue_def.txt" &&
   grep -q "queue: demo_scale done" "$work/queue_def.txt" &&
-  grep -q "queue: all steps done but 4 deferred: bimanual leg_low leg_med bimanual_runs" "$work/queue_def.txt" &&
+  grep -q "queue: all steps done but 5 deferred: bimanual leg_low leg_med bimanual_runs leg_low_runs" "$work/queue_def.txt" &&
   grep -q "^system_study leg_assembly_med$" "$fake/ran.txt" &&
-  grep -q "^system_study bimanual_insertion 2$" "$fake/ran.txt" && ! grep -q "^system_study bimanual_insertion 3$" "$fake/ran.txt" ||
+  grep -q "^system_study bimanual_insertion 2$" "$fake/ran.txt" && ! grep -q "^system_study bimanual_insertion 3$" "$fake/ran.txt" &&
+  grep -q "^system_study leg_assembly_low 2$" "$fake/ran.txt" && ! grep -q "^system_study leg_assembly_low 3$" "$fake/ran.txt" ||
   { echo "FAIL: the deferred steps:" >&2; cat "$work/queue_def.txt" "$fake/ran.txt" >&2; exit 1; }
 # One queue per LOGDIR: a second one, while the lock is held, runs nothing, and
 # leaves a stop request meant for the running queue in place.

@@ -37,6 +37,10 @@
 #   bimanual_runs  issue 15 item 1: DEHP training runs 2 and 3 on bimanual, for the
 #                variance over training runs (system_study.sh bimanual_insertion 2, 3;
 #                ~2.7 h each; the table gathers every run)
+#   leg_low_runs issue 15 item 2: DEHP training runs 2 and 3 at leg_assembly's low
+#                level (system_study.sh leg_assembly_low 2, 3; ~2.4 h of training and
+#                ~0.4 h of evaluations each). Run 1 missed the +15 asked by 0.5 points
+#                (stop 35), so the spread over runs decides it.
 #   demo_scale   issue 15 item 3 (demo_scale.sh)
 # The queue first copies the step scripts (tools/experiments/*.sh) to a private
 # directory and runs them from there, so that editing or checking out the working
@@ -57,7 +61,7 @@
 #      ...) are unset: a queue runs the real experiments.
 set -euo pipefail
 
-steps=(strategies ablations ablations_s01 timing policies bimanual leg_low leg_med bimanual_runs demo_scale)
+steps=(strategies ablations ablations_s01 timing policies bimanual leg_low leg_med bimanual_runs leg_low_runs demo_scale)
 strategies=(speed_cut temporal_ensemble similarity entropy queue bid)
 
 # Runs (or, with --list, prints) one command of a step.
@@ -102,6 +106,10 @@ step_leg_med() { go "$snap/system_study.sh" leg_assembly_med; }
 step_bimanual_runs() {
   go "$snap/system_study.sh" bimanual_insertion 2 || return
   go "$snap/system_study.sh" bimanual_insertion 3
+}
+step_leg_low_runs() {
+  go "$snap/system_study.sh" leg_assembly_low 2 || return
+  go "$snap/system_study.sh" leg_assembly_low 3
 }
 
 # The whole queue is one function, read by bash before it runs: an edit of this
