@@ -425,8 +425,8 @@ grep -q EDITED "$fake/ran.txt" && { echo "FAIL: the edited working-tree script r
   { echo "FAIL: the four ablations at sigma 0 and 0.1:" >&2; cat "$fake/ran.txt" >&2; exit 1; }
 # the sigma 0.1 ablations, the wall-time pass after them and the table again
 # (strategies.sh --table-only), then the base policies, bimanual, leg_assembly low and
-# medium (their policies are pretrained by then), bimanual's training runs 2 and 3, then
-# the demonstration-scale study
+# medium (their policies are pretrained by then), bimanual's training runs 2 and 3, the low leg level's
+# runs 2 and 3, then the demonstration-scale study
 [[ $(grep -v EDITED "$fake/ran.txt" | cut -d' ' -f1,2 | sed 's|/[^ ]*/||' | tr '\n' ';') == \
    "strategies strategies.sh;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;table1_dehp obs_only;table1_dehp mse_critic;table1_dehp warm_h3;table1_dehp no_warmup;timing --if-incomplete;strategies strategies.sh;system_study policy_only;system_study policy_only;system_study policy_only;system_study bimanual_insertion;system_study leg_assembly_low;system_study leg_assembly_med;system_study bimanual_insertion;system_study bimanual_insertion;system_study leg_assembly_low;system_study leg_assembly_low;demo_scale;" ]] ||
   { echo "FAIL: the order of the steps:" >&2; cat "$fake/ran.txt" >&2; exit 1; }

@@ -103,14 +103,14 @@ step_bimanual() { go "$snap/system_study.sh" bimanual_insertion; }
 step_demo_scale() { ABLATION= go "$snap/demo_scale.sh"; }
 step_leg_low() { go "$snap/system_study.sh" leg_assembly_low; }
 step_leg_med() { go "$snap/system_study.sh" leg_assembly_med; }
-step_bimanual_runs() {
-  go "$snap/system_study.sh" bimanual_insertion 2 || return
-  go "$snap/system_study.sh" bimanual_insertion 3
+# DEHP training runs 2 and 3 of one system_study.sh system, for the spread over
+# training runs; a deferred run 2 (75) returns before run 3 starts.
+later_runs() {
+  go "$snap/system_study.sh" "$1" 2 || return
+  go "$snap/system_study.sh" "$1" 3
 }
-step_leg_low_runs() {
-  go "$snap/system_study.sh" leg_assembly_low 2 || return
-  go "$snap/system_study.sh" leg_assembly_low 3
-}
+step_bimanual_runs() { later_runs bimanual_insertion; }
+step_leg_low_runs() { later_runs leg_assembly_low; }
 
 # The whole queue is one function, read by bash before it runs: an edit of this
 # file while it runs changes nothing.
